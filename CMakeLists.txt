@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(mamm VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Metric-Aligning Motion Matching: re-time a motion to follow any control sequence")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MAMM_BUILD_TESTS "Build the unit and CLI tests (GoogleTest, CTest)" ON)
+option(MAMM_BUILD_BENCH "Build the benchmarks under bench/" ON)
+option(MAMM_BUILD_PYTHON "Build the pybind11 Python module (needs pybind11-dev, python3-dev)" ON)
+option(MAMM_WERROR "Treat compiler warnings as errors (CI)" OFF)
+option(MAMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MAMM_NATIVE "Optimise for the building machine's CPU (-march=native)" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP COMPONENTS CXX)
+
+# Project-wide warning and sanitizer flags, applied through an interface target so that
+# third-party headers (Eigen, pybind11, gtest) are included as SYSTEM and stay quiet.
+add_library(mamm_flags INTERFACE)
+target_compile_options(mamm_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion)
+if(MAMM_WERROR)
+  target_compile_options(mamm_flags INTERFACE -Werror)
+endif()
+if(MAMM_SANITIZE)
+  target_compile_options(mamm_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(mamm_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(MAMM_NATIVE)
+  target_compile_options(mamm_flags INTERFACE -march=native)
+endif()
+
+include(cmake/MammLibrary.cmake)
+
+add_subdirectory(src)
+add_subdirectory(apps/mamm)
+
+if(MAMM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(MAMM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(MAMM_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development)
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND AND Python3_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "mamm: Python module off (install pybind11-dev and python3-dev to build it)")
+  endif()
+endif()

@@ -1,0 +1,14 @@
+# Benchmarks print figures (medians, ratios to the machine's measured GEMM rate); they never
+# pass or fail on time. Run them by hand: build/release/bench/<name>.
+function(mamm_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} mamm_flags)
+  target_compile_definitions(${name} PRIVATE
+    MAMM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data" MAMM_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
+endfunction()
+
+mamm_add_bench(bench_bvh SOURCES bench_bvh.cpp DEPS mamm::io mamm::motion)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_fsugw.cpp)
+  mamm_add_bench(bench_fsugw SOURCES bench_fsugw.cpp DEPS mamm::ot)
+endif()
