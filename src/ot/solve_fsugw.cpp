@@ -1,0 +1,611 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mamm/ot/solve_fsugw.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace mamm::ot {
+namespace {
+
+using Eigen::Index;
+
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+std::string shape(Index rows, Index cols) {
+  return std::to_string(rows) + "x" + std::to_string(cols);
+}
+
+// Appends every problem with the arguments to `problems`; the messages name the argument.
+template <typename S>
+void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>& problems) {
+  if (D.rows() != D.cols() || D.rows() == 0) {
+    problems.push_back(std::string(name) + " must be square and non-empty (got " +
+                       shape(D.rows(), D.cols()) + ")");
+    return;
+  }
+  if (!D.allFinite()) {
+    problems.push_back(std::string(name) + " has a NaN or infinite entry");
+    return;
+  }
+  if (D.minCoeff() < S(0)) problems.push_back(std::string(name) + " has a negative entry");
+  const S scale = D.cwiseAbs().maxCoeff();
+  const S asymmetry = (D - D.transpose()).cwiseAbs().maxCoeff();
+  if (asymmetry > std::sqrt(std::numeric_limits<S>::epsilon()) * scale) {
+    std::ostringstream out;
+    out << name << " must be symmetric (max |D - D^T| = " << asymmetry << ")";
+    problems.push_back(out.str());
+  }
+}
+
+struct Layout {
+  Index ny = 0, nx = 0;
+  bool masked = false;          // an effective mask (user mask and/or fixed rows) exists
+  PlanMask allow;               // effective mask: user mask, fixed rows made one-hot
+  std::vector<char> fixed;      // per row: 1 if fixed
+  std::vector<char> reachable;  // per column: 1 if some free or fixed entry may be nonzero
+};
+
+template <typename S>
+std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a,
+                         const Vec<S>& b, const FsugwOptions& options, const Mat<S>* initial_plan,
+                         const PlanMask* mask, std::span<const FixedRow> fixed_rows,
+                         Layout& layout) {
+  std::vector<std::string> problems;
+  const std::string option_problems = options.validate();
+  if (!option_problems.empty()) problems.push_back("options: " + option_problems);
+  check_distances<S>("D_Y", D_Y, problems);
+  check_distances<S>("D_X", D_X, problems);
+  const Index ny = D_Y.rows(), nx = D_X.rows();
+  layout.ny = ny;
+  layout.nx = nx;
+  const std::string plan_shape = shape(ny, nx);
+  if (C.size() == 0) {
+    if (!(options.alpha == 1.0)) {
+      problems.push_back("C is empty but alpha < 1 needs a " + plan_shape + " cost");
+    }
+  } else if (C.rows() != ny || C.cols() != nx) {
+    problems.push_back("C must be " + plan_shape + " (#patches_y x #patches_x, got " +
+                       shape(C.rows(), C.cols()) + ")");
+  } else if (!C.allFinite()) {
+    problems.push_back("C has a NaN or infinite entry");
+  }
+  bool a_ok = false, b_ok = false;
+  if (a.size() != ny) {
+    problems.push_back("a must have #patches_y = " + std::to_string(ny) + " entries (got " +
+                       std::to_string(a.size()) + ")");
+  } else if (!a.allFinite() || !(a.minCoeff() > S(0))) {
+    problems.push_back("a must be positive and finite");
+  } else {
+    a_ok = true;
+  }
+  if (b.size() != nx) {
+    problems.push_back("b must have #patches_x = " + std::to_string(nx) + " entries (got " +
+                       std::to_string(b.size()) + ")");
+  } else if (!b.allFinite() || b.minCoeff() < S(0) || !(b.sum() > S(0))) {
+    problems.push_back("b must be nonnegative and finite, with a positive sum");
+  } else {
+    b_ok = true;
+  }
+  if (mask != nullptr && (mask->rows() != ny || mask->cols() != nx)) {
+    problems.push_back("mask must be " + plan_shape + " (got " + shape(mask->rows(), mask->cols()) +
+                       ")");
+    mask = nullptr;
+  }
+  if (initial_plan != nullptr) {
+    if (initial_plan->rows() != ny || initial_plan->cols() != nx) {
+      problems.push_back("initial_plan must be " + plan_shape + " (got " +
+                         shape(initial_plan->rows(), initial_plan->cols()) + ")");
+      initial_plan = nullptr;
+    } else if (!initial_plan->allFinite() || initial_plan->minCoeff() < S(0)) {
+      problems.push_back("initial_plan must be nonnegative and finite");
+      initial_plan = nullptr;
+    }
+  }
+  const bool shapes_ok = problems.empty() ||
+                         (ny > 0 && nx > 0 && D_Y.rows() == D_Y.cols() && D_X.rows() == D_X.cols());
+  layout.fixed.assign(static_cast<size_t>(std::max<Index>(ny, 0)), 0);
+  for (size_t n = 0; n < fixed_rows.size(); ++n) {
+    const FixedRow& f = fixed_rows[n];
+    const std::string which = "fixed_rows[" + std::to_string(n) + "]";
+    if (f.row < 0 || f.row >= ny || f.column < 0 || f.column >= nx) {
+      problems.push_back(which + " = (" + std::to_string(f.row) + ", " + std::to_string(f.column) +
+                         ") is outside the " + plan_shape + " plan");
+      continue;
+    }
+    if (layout.fixed[static_cast<size_t>(f.row)]) {
+      problems.push_back(which + " fixes row " + std::to_string(f.row) + " a second time");
+      continue;
+    }
+    layout.fixed[static_cast<size_t>(f.row)] = 1;
+    if (mask != nullptr && (*mask)(f.row, f.column) == 0) {
+      problems.push_back(which + " fixes row " + std::to_string(f.row) + " to column " +
+                         std::to_string(f.column) + ", which the mask forces to zero");
+    }
+  }
+  if (!problems.empty() || !shapes_ok) {
+    std::string joined;
+    for (const std::string& p : problems) joined += (joined.empty() ? "" : "; ") + p;
+    return joined;
+  }
+
+  // Effective mask.
+  layout.masked = mask != nullptr || !fixed_rows.empty();
+  if (layout.masked) {
+    if (mask != nullptr) {
+      layout.allow = *mask;
+    } else {
+      layout.allow.setOnes(ny, nx);
+    }
+    for (const FixedRow& f : fixed_rows) {
+      layout.allow.row(f.row).setZero();
+      layout.allow(f.row, f.column) = 1;
+    }
+    for (Index i = 0; i < ny; ++i) {
+      bool any = false;
+      for (Index k = 0; k < nx && !any; ++k) any = layout.allow(i, k) != 0;
+      if (!any) problems.push_back("mask makes row " + std::to_string(i) + " all zero");
+    }
+  }
+  const bool balanced = std::isinf(options.lambda);
+  layout.reachable.assign(static_cast<size_t>(nx), 1);
+  if (layout.masked) {
+    for (Index k = 0; k < nx; ++k) {
+      layout.reachable[static_cast<size_t>(k)] = layout.allow.col(k).any() ? 1 : 0;
+    }
+  }
+  if (a_ok && b_ok) {
+    for (Index k = 0; k < nx; ++k) {
+      if (!balanced && layout.reachable[static_cast<size_t>(k)] && !(b(k) > S(0))) {
+        problems.push_back("b[" + std::to_string(k) +
+                           "] is 0 but the plan can reach that column (KL would be infinite); "
+                           "mask the column or make b positive");
+        break;
+      }
+    }
+    if (balanced) {
+      const double sa = static_cast<double>(a.sum()), sb = static_cast<double>(b.sum());
+      if (std::abs(sa - sb) >
+          std::sqrt(static_cast<double>(std::numeric_limits<S>::epsilon())) * std::max(sa, sb)) {
+        std::ostringstream out;
+        out << "balanced (lambda = infinity) needs sum(a) = sum(b) (got " << sa << " and " << sb
+            << ")";
+        problems.push_back(out.str());
+      }
+      // Every row must reach a column with positive b; fixed rows must fit into b.
+      std::vector<double> fixed_mass(static_cast<size_t>(nx), 0.0);
+      for (const FixedRow& f : fixed_rows) {
+        fixed_mass[static_cast<size_t>(f.column)] += static_cast<double>(a(f.row));
+      }
+      for (Index k = 0; k < nx; ++k) {
+        const double bk = static_cast<double>(b(k));
+        if (fixed_mass[static_cast<size_t>(k)] > bk * (1.0 + 1e-9) + 1e-300) {
+          std::ostringstream out;
+          out << "fixed_rows put mass " << fixed_mass[static_cast<size_t>(k)] << " on column " << k
+              << " but the balanced b[" << k << "] is " << bk;
+          problems.push_back(out.str());
+          break;
+        }
+      }
+      for (Index i = 0; i < ny; ++i) {
+        bool any = false;
+        for (Index k = 0; k < nx && !any; ++k) {
+          any = (!layout.masked || layout.allow(i, k) != 0) && b(k) > S(0);
+        }
+        if (!any) {
+          problems.push_back("row " + std::to_string(i) +
+                             " can reach no column with b > 0 (balanced is infeasible)");
+          break;
+        }
+      }
+      for (Index k = 0; k < nx; ++k) {
+        if (b(k) > S(0) && !layout.reachable[static_cast<size_t>(k)]) {
+          problems.push_back("column " + std::to_string(k) +
+                             " has b > 0 but is masked for every row (balanced is infeasible)");
+          break;
+        }
+      }
+    }
+  }
+  if (initial_plan != nullptr && problems.empty()) {
+    for (Index i = 0; i < ny; ++i) {
+      if (layout.fixed[static_cast<size_t>(i)]) continue;
+      double mass = 0;
+      for (Index k = 0; k < nx; ++k) {
+        if (!layout.masked || layout.allow(i, k) != 0)
+          mass += static_cast<double>((*initial_plan)(i, k));
+      }
+      if (!(mass > 0)) {
+        problems.push_back("initial_plan row " + std::to_string(i) +
+                           " has no mass on the entries the mask allows");
+        break;
+      }
+    }
+  }
+  std::string joined;
+  for (const std::string& p : problems) joined += (joined.empty() ? "" : "; ") + p;
+  return joined;
+}
+
+// Sets entries the effective mask forbids to -infinity.
+template <typename S>
+void apply_mask(const Layout& layout, Mat<S>& logT) {
+  if (!layout.masked) return;
+  const S neg_inf = -std::numeric_limits<S>::infinity();
+  for (Index k = 0; k < logT.cols(); ++k) {
+    logT.col(k) = (layout.allow.col(k).array() != 0).select(logT.col(k), neg_inf);
+  }
+}
+
+// Row KL projection in the log domain: logT <- logT - logsumexp_row(logT) + log a, T = exp(logT).
+// `scratch` is an ny by nx buffer. Returns false on a non-finite row sum. When `change` is not
+// null, it receives ||T_new - T_old||_F^2 and `norm` ||T_old||_F^2.
+template <typename S>
+bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, double* change,
+                  double* norm) {
+  const Index nx = logT.cols();
+  const Vec<S> row_max = logT.rowwise().maxCoeff();
+  if (!row_max.allFinite()) return false;
+  Vec<S> row_sum = Vec<S>::Zero(logT.rows());
+  for (Index k = 0; k < nx; ++k) {
+    scratch.col(k).array() = (logT.col(k) - row_max).array().exp();
+    row_sum += scratch.col(k);
+  }
+  const Vec<S> scale = a.cwiseQuotient(row_sum);
+  const Vec<S> shift = a.array().log() - row_max.array() - row_sum.array().log();
+  if (!shift.allFinite() || !scale.allFinite()) return false;
+  double dd = 0, nn = 0;
+  for (Index k = 0; k < nx; ++k) {
+    logT.col(k) += shift;
+    scratch.col(k).array() *= scale.array();
+    if (change != nullptr) {
+      dd += static_cast<double>((scratch.col(k) - T.col(k)).squaredNorm());
+      nn += static_cast<double>(T.col(k).squaredNorm());
+    }
+    T.col(k) = scratch.col(k);
+  }
+  if (change != nullptr) *change = dd;
+  if (norm != nullptr) *norm = nn;
+  return true;
+}
+
+// Balanced projection: log-domain Sinkhorn onto T 1 = a, T^T 1 = b of exp(logK). Overwrites logK
+// by log T and T by the plan. Returns the number of iterations, -1 on a numerical failure; sets
+// `converged` and `error` (||T^T 1 - b||_2 at the end).
+template <typename S>
+int sinkhorn_project(const Vec<S>& a, const Vec<S>& b, const Layout& layout,
+                     const FsugwOptions& options, Mat<S>& logK, Mat<S>& T, bool& converged,
+                     double& error) {
+  const Index ny = logK.rows(), nx = logK.cols();
+  const S neg_inf = -std::numeric_limits<S>::infinity();
+  Vec<S> f = Vec<S>::Zero(ny), g = Vec<S>::Zero(nx);
+  const Vec<S> log_a = a.array().log();
+  Vec<S> column(ny), row_max(ny), row_sum(ny), lse(nx);
+  std::vector<char> active(static_cast<size_t>(nx));
+  for (Index k = 0; k < nx; ++k) {
+    active[static_cast<size_t>(k)] = (b(k) > S(0) && layout.reachable[static_cast<size_t>(k)]);
+  }
+  converged = false;
+  error = std::numeric_limits<double>::infinity();
+  int it = 0;
+  for (;; ++it) {
+    // Column pass: g_k = log b_k - logsumexp_i(logK_ik + f_i); the plan before it has column sums
+    // exp(g_k + lse_k), rows exact, so its error is measured for free.
+    double err2 = 0;
+    for (Index k = 0; k < nx; ++k) {
+      if (!active[static_cast<size_t>(k)]) {
+        lse(k) = 0;
+        continue;
+      }
+      column = logK.col(k) + f;
+      const S m = column.maxCoeff();
+      lse(k) = m + std::log((column.array() - m).exp().sum());
+      if (!std::isfinite(lse(k))) return -1;
+      if (it > 0) {
+        const double diff =
+            std::exp(static_cast<double>(g(k) + lse(k))) - static_cast<double>(b(k));
+        err2 += diff * diff;
+      }
+    }
+    if (it > 0) {
+      // Keep g of the last row pass, so the returned plan has exact rows (the hard marginal).
+      error = std::sqrt(err2);
+      if (error <= options.sinkhorn_tolerance) {
+        converged = true;
+        break;
+      }
+      if (it >= options.sinkhorn_iterations) break;
+    }
+    for (Index k = 0; k < nx; ++k) {
+      g(k) = active[static_cast<size_t>(k)] ? S(std::log(b(k)) - lse(k)) : neg_inf;
+    }
+    // Row pass: f_i = log a_i - logsumexp_k(logK_ik + g_k).
+    row_max.setConstant(neg_inf);
+    for (Index k = 0; k < nx; ++k) {
+      if (active[static_cast<size_t>(k)]) {
+        row_max = row_max.cwiseMax(logK.col(k) + Vec<S>::Constant(ny, g(k)));
+      }
+    }
+    if (!row_max.allFinite()) return -1;
+    row_sum.setZero();
+    for (Index k = 0; k < nx; ++k) {
+      if (active[static_cast<size_t>(k)]) {
+        row_sum.array() += (logK.col(k).array() + g(k) - row_max.array()).exp();
+      }
+    }
+    f = log_a.array() - row_max.array() - row_sum.array().log();
+    if (!f.allFinite()) return -1;
+  }
+  // log T = log K + f 1^T + 1 g^T.
+  for (Index k = 0; k < nx; ++k) {
+    if (!active[static_cast<size_t>(k)]) {
+      logK.col(k).setConstant(neg_inf);
+      T.col(k).setZero();
+      continue;
+    }
+    logK.col(k).array() += f.array() + g(k);
+    T.col(k).array() = logK.col(k).array().exp();
+  }
+  return it;
+}
+
+// Terms of the current plan. G = D_Y T D_X, r = (D_Y.*D_Y) a, c = (D_X.*D_X) nu with the plan's
+// own nu; mu = a (exact up to rounding after the row projection).
+template <typename S>
+FsugwTerms plan_terms(const Mat<S>& T, const Mat<S>& logT, const Mat<S>& G, const Mat<S>& C,
+                      bool has_c, const Vec<S>& a, const Vec<S>& b, const Vec<S>& nu,
+                      const Vec<S>& r, const Vec<S>& c, double kappa, const FsugwOptions& options) {
+  FsugwTerms terms;
+  double cross = 0, w = 0, tlogt = 0, mass = 0;
+  for (Index k = 0; k < T.cols(); ++k) {
+    cross += static_cast<double>(T.col(k).dot(G.col(k)));
+    if (has_c) w += static_cast<double>(T.col(k).dot(C.col(k)));
+    tlogt += static_cast<double>(
+        (T.col(k).array() > S(0)).select(T.col(k).array() * logT.col(k).array(), S(0)).sum());
+    mass += static_cast<double>(T.col(k).sum());
+  }
+  terms.gw = static_cast<double>(a.dot(r)) + static_cast<double>(nu.dot(c)) - 2.0 * cross;
+  terms.w = w;
+  for (Index k = 0; k < nu.size(); ++k) {
+    const double n = static_cast<double>(nu(k)), bk = static_cast<double>(b(k));
+    terms.kl += (n > 0 ? n * std::log(n / bk) : 0.0) - n + bk;
+  }
+  terms.entropy = mass - tlogt;
+  const bool balanced = std::isinf(options.lambda);
+  terms.objective = kappa * (options.alpha * terms.gw + (1.0 - options.alpha) * terms.w +
+                             (balanced ? 0.0 : options.lambda * terms.kl)) -
+                    options.epsilon * terms.entropy;
+  return terms;
+}
+
+}  // namespace
+
+template <typename Scalar>
+FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
+                                const Mat<Scalar>& C, const Vec<Scalar>& a, const Vec<Scalar>& b,
+                                const FsugwOptions& options, const Mat<Scalar>* initial_plan,
+                                const PlanMask* mask, std::span<const FixedRow> fixed_rows) {
+  using S = Scalar;
+  FsugwResult<S> result;
+  Layout layout;
+  result.message =
+      check_inputs<S>(D_Y, D_X, C, a, b, options, initial_plan, mask, fixed_rows, layout);
+  if (!result.message.empty()) {
+    result.status = FsugwStatus::InvalidInput;
+    return result;
+  }
+  const Index ny = layout.ny, nx = layout.nx;
+  const bool balanced = std::isinf(options.lambda);
+  const bool has_c = C.size() > 0;
+  const bool use_c = has_c && options.alpha < 1.0;
+  const double kappa = options.scale_by_rows ? static_cast<double>(ny) : 1.0;
+  result.kappa = kappa;
+  const S eps = static_cast<S>(options.epsilon);
+  const S alpha = static_cast<S>(options.alpha);
+  const S k_s = static_cast<S>(kappa);
+  const S neg_inf = -std::numeric_limits<S>::infinity();
+
+  // Initial plan: a b^T / sum(b) (or the warm start), masked, projected onto the rows.
+  Mat<S> logT(ny, nx), T(ny, nx), scratch(ny, nx), G(ny, nx);
+  if (initial_plan != nullptr) {
+    logT = initial_plan->array().log();
+  } else {
+    const Vec<S> log_b = (b / b.sum()).array().log();
+    for (Index k = 0; k < nx; ++k) logT.col(k) = a.array().log() + log_b(k);
+  }
+  apply_mask<S>(layout, logT);
+  T.setZero();
+  if (!project_rows<S>(a, logT, T, scratch, nullptr, nullptr)) {
+    result.status = FsugwStatus::NumericalIssue;
+    result.message = "the initial plan could not be projected onto the row marginal";
+    result.plan.resize(0, 0);
+    return result;
+  }
+
+  const Mat<S> DX2 = D_X.cwiseAbs2();
+  const Vec<S> r = D_Y.cwiseAbs2() * a;  // (D_Y .* D_Y) mu with mu = T 1 = a
+  const Vec<S> log_b = b.array().log();
+  Vec<S> nu(nx), c_true(nx), c_grad(nx), col_term(nx);
+  const Vec<S> row_term = (k_s * S(2) * alpha) * r;
+  const S gemm_weight = -S(4) * k_s * alpha;
+  const S c_weight = k_s * (S(1) - alpha);
+  const S lambda_k = balanced ? S(0) : k_s * static_cast<S>(options.lambda);
+  const S tiny = std::numeric_limits<S>::min();
+  std::vector<char> free_row(static_cast<size_t>(ny), 1);
+  for (Index i = 0; i < ny; ++i)
+    free_row[static_cast<size_t>(i)] = !layout.fixed[static_cast<size_t>(i)];
+  bool any_free = std::find(free_row.begin(), free_row.end(), 1) != free_row.end();
+
+  // Evaluates G = D_Y T D_X and the column marginal of the current plan.
+  auto evaluate = [&]() {
+    nu = T.colwise().sum().transpose();
+    c_true.noalias() = DX2 * nu;
+    scratch.noalias() = D_Y * T;  // GEMM 1: 2 L_Y^2 L_X flops
+    G.noalias() = scratch * D_X;  // GEMM 2: 2 L_Y L_X^2 flops
+  };
+
+  S step = 0;
+  bool sinkhorn_failed = false;
+  double sinkhorn_error = 0;
+  int sinkhorn_failed_at = -1;
+  FsugwStatus status = FsugwStatus::Success;
+  std::string message;
+  bool converged = false;
+  Mat<S> last_good;
+  for (int it = 0; it < options.iterations; ++it) {
+    evaluate();
+    const FsugwTerms terms =
+        plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
+    if (it == 0) result.initial = terms;
+    result.trace.push_back(terms.objective);
+    if (!std::isfinite(terms.objective)) {
+      status = FsugwStatus::NumericalIssue;
+      message = "non-finite objective at iteration " + std::to_string(it);
+      break;
+    }
+    // Column part of smooth: kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)].
+    if (options.gradient_marginal == GradientMarginal::Target) {
+      c_grad.noalias() = DX2 * b;
+    } else {
+      c_grad = c_true;
+    }
+    for (Index k = 0; k < nx; ++k) {
+      if (!layout.reachable[static_cast<size_t>(k)]) {
+        col_term(k) = 0;  // every entry of the column is masked: the value is never used
+        continue;
+      }
+      col_term(k) = k_s * S(2) * alpha * c_grad(k);
+      if (!balanced) col_term(k) += lambda_k * (std::log(std::max(nu(k), tiny)) - log_b(k));
+    }
+    // smooth_ik = row_term_i + col_term_k + gemm_weight G_ik + c_weight C_ik.
+    if (it == 0) {
+      if (options.step_rule == StepRule::InverseEpsilon) {
+        step = S(1) / eps;
+      } else {
+        S lo = std::numeric_limits<S>::infinity(), hi = -lo;
+        for (Index k = 0; k < nx; ++k) {
+          for (Index i = 0; i < ny; ++i) {
+            if (!free_row[static_cast<size_t>(i)]) continue;
+            if (layout.masked && layout.allow(i, k) == 0) continue;
+            S v = row_term(i) + col_term(k) + gemm_weight * G(i, k);
+            if (use_c) v += c_weight * C(i, k);
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+        }
+        const S cap = S(1) / (eps + lambda_k);
+        const S range = hi - lo;
+        step = (any_free && range > S(0)) ? std::min(S(4) / range, cap) : cap;
+      }
+      if (!(step > S(0)) || !std::isfinite(step)) {
+        status = FsugwStatus::NumericalIssue;
+        message = "the step size is not positive and finite";
+        break;
+      }
+      result.step = static_cast<double>(step);
+    }
+    last_good = T;
+    const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
+    for (Index k = 0; k < nx; ++k) {
+      auto x = logT.col(k).array();
+      const S ck = col_term(k);
+      if (keep == S(0)) {
+        x = -step * (row_term.array() + ck + gemm_weight * G.col(k).array());
+      } else {
+        x = keep * x - step * (row_term.array() + ck + gemm_weight * G.col(k).array());
+      }
+      if (use_c) x -= (step * c_weight) * C.col(k).array();
+    }
+    apply_mask<S>(layout, logT);
+    double change = 0, norm = 0;
+    if (!balanced) {
+      if (!project_rows<S>(a, logT, T, scratch, &change, &norm)) {
+        status = FsugwStatus::NumericalIssue;
+        message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
+        break;
+      }
+    } else {
+      bool sk_converged = false;
+      double sk_error = 0;
+      const int sk = sinkhorn_project<S>(a, b, layout, options, logT, T, sk_converged, sk_error);
+      if (sk < 0) {
+        status = FsugwStatus::NumericalIssue;
+        message = "non-finite Sinkhorn potential at iteration " + std::to_string(it);
+        break;
+      }
+      result.sinkhorn_iterations += sk;
+      if (!sk_converged && !sinkhorn_failed) {
+        sinkhorn_failed = true;
+        sinkhorn_failed_at = it;
+        sinkhorn_error = sk_error;
+      }
+      change = static_cast<double>((T - last_good).squaredNorm());
+      norm = static_cast<double>(last_good.squaredNorm());
+    }
+    result.iterations = it + 1;
+    result.last_change = norm > 0 ? std::sqrt(change / norm) : 0.0;
+    if (options.tolerance > 0 && result.last_change <= options.tolerance) {
+      converged = true;
+      break;
+    }
+  }
+
+  if (status == FsugwStatus::NumericalIssue) {
+    if (last_good.size() == 0 || !last_good.allFinite()) {
+      result.plan.resize(0, 0);
+    } else {
+      result.plan = std::move(last_good);
+    }
+    result.status = status;
+    result.message = message;
+    return result;
+  }
+  evaluate();
+  result.final = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
+  result.trace.push_back(result.final.objective);
+  if (!T.allFinite() || !std::isfinite(result.final.objective)) {
+    result.status = FsugwStatus::NumericalIssue;
+    result.message = "non-finite final plan or objective";
+    result.plan = std::move(last_good);
+    return result;
+  }
+  result.plan = std::move(T);
+  if (sinkhorn_failed) {
+    std::ostringstream out;
+    out << "Sinkhorn did not reach sinkhorn_tolerance " << options.sinkhorn_tolerance << " within "
+        << options.sinkhorn_iterations << " iterations at mirror step " << sinkhorn_failed_at
+        << " (column error " << sinkhorn_error << ")";
+    result.status = FsugwStatus::NoConvergence;
+    result.message = out.str();
+  } else if (options.tolerance > 0 && !converged) {
+    std::ostringstream out;
+    out << "relative plan change " << result.last_change << " above tolerance " << options.tolerance
+        << " after " << result.iterations << " iterations";
+    result.status = FsugwStatus::NoConvergence;
+    result.message = out.str();
+  } else {
+    result.status = FsugwStatus::Success;
+    result.message = converged ? "plan change below tolerance" : "ran every iteration";
+  }
+  (void)neg_inf;
+  return result;
+}
+
+// Scalar for the hot path: both are instantiated; the alignment pipeline calls double.
+// FILLED IN FROM bench_fsugw BELOW.
+template FsugwResult<float> solve_fsugw<float>(const Mat<float>&, const Mat<float>&,
+                                               const Mat<float>&, const Vec<float>&,
+                                               const Vec<float>&, const FsugwOptions&,
+                                               const Mat<float>*, const PlanMask*,
+                                               std::span<const FixedRow>);
+template FsugwResult<double> solve_fsugw<double>(const Mat<double>&, const Mat<double>&,
+                                                 const Mat<double>&, const Vec<double>&,
+                                                 const Vec<double>&, const FsugwOptions&,
+                                                 const Mat<double>*, const PlanMask*,
+                                                 std::span<const FixedRow>);
+
+}  // namespace mamm::ot
