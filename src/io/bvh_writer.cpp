@@ -1,1 +1,132 @@
-// in progress
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "mamm/io/atomic_file.hpp"
+#include "mamm/io/write_bvh.hpp"
+#include "mamm/motion/rotation.hpp"
+
+namespace mamm::io {
+namespace {
+
+using motion::Motion;
+
+void append_number(std::string& out, double v) {
+  if (v == 0.0) v = 0.0;  // no "-0"
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);  // shortest round-trip form
+  out.append(buf, res.ptr);
+}
+
+// The joint's rotation axes in its original order, completed with the missing ones in Z, Y, X order.
+std::array<int, 3> write_order(const motion::Joint& j) {
+  std::vector<int> axes = j.rotation_axes();
+  for (int a : {2, 1, 0}) {
+    if (std::find(axes.begin(), axes.end(), a) == axes.end()) axes.push_back(a);
+  }
+  return {axes[0], axes[1], axes[2]};
+}
+
+// True when some frame's translation of joint j differs from its OFFSET.
+bool animated_translation(const Motion& m, int j) {
+  const Eigen::RowVector3d off = m.skeleton.joints[j].offset.transpose();
+  for (int f = 0; f < m.frames(); ++f) {
+    if (m.translations.block<1, 3>(f, 3 * j) != off) return true;
+  }
+  return false;
+}
+
+const char* const kRotName[3] = {"Xrotation", "Yrotation", "Zrotation"};
+
+}  // namespace
+
+std::string format_bvh(const Motion& m) {
+  const int nj = m.joints();
+  std::vector<std::array<int, 3>> order(nj);
+  std::vector<bool> positions(nj, false);
+  for (int j = 0; j < nj; ++j) {
+    order[j] = write_order(m.skeleton.joints[j]);
+    positions[j] = j == 0 || animated_translation(m, j);
+  }
+  std::string out;
+  out.reserve(static_cast<size_t>(m.frames()) * nj * 3 * 12 + 4096);
+  out += "HIERARCHY\n";
+  std::vector<int> open;  // joints whose '{' is written and '}' is not
+  auto indent = [&](size_t depth) { out.append(depth, '\t'); };
+  auto close_top = [&]() {
+    const motion::Joint& j = m.skeleton.joints[open.back()];
+    if (j.end_site) {
+      indent(open.size());
+      out += "End Site\n";
+      indent(open.size());
+      out += "{\n";
+      indent(open.size() + 1);
+      out += "OFFSET";
+      for (int a = 0; a < 3; ++a) {
+        out += ' ';
+        append_number(out, (*j.end_site)[a]);
+      }
+      out += '\n';
+      indent(open.size());
+      out += "}\n";
+    }
+    open.pop_back();
+    indent(open.size());
+    out += "}\n";
+  };
+  for (int j = 0; j < nj; ++j) {
+    const motion::Joint& joint = m.skeleton.joints[j];
+    while (!open.empty() && open.back() != joint.parent) close_top();
+    indent(open.size());
+    out += (j == 0 ? "ROOT " : "JOINT ") + joint.name + "\n";
+    indent(open.size());
+    out += "{\n";
+    indent(open.size() + 1);
+    out += "OFFSET";
+    for (int a = 0; a < 3; ++a) {
+      out += ' ';
+      append_number(out, joint.offset[a]);
+    }
+    out += '\n';
+    indent(open.size() + 1);
+    out += positions[j] ? "CHANNELS 6 Xposition Yposition Zposition" : "CHANNELS 3";
+    for (int a : order[j]) {
+      out += ' ';
+      out += kRotName[a];
+    }
+    out += '\n';
+    open.push_back(j);
+  }
+  while (!open.empty()) close_top();
+
+  out += "MOTION\nFrames: " + std::to_string(m.frames()) + "\n";
+  char dt[64];
+  std::snprintf(dt, sizeof(dt), "Frame Time: %.10f\n", 1.0 / m.fps);
+  out += dt;
+  std::vector<Eigen::Vector3d> prev(nj, Eigen::Vector3d::Zero());
+  for (int f = 0; f < m.frames(); ++f) {
+    for (int j = 0; j < nj; ++j) {
+      if (positions[j]) {
+        for (int a = 0; a < 3; ++a) {
+          append_number(out, m.translations(f, 3 * j + a));
+          out += ' ';
+        }
+      }
+      prev[j] = motion::quaternion_to_euler(m.rotation(f, j), order[j], prev[j]);
+      for (int a = 0; a < 3; ++a) {
+        append_number(out, prev[j][a]);
+        out += (j == nj - 1 && a == 2) ? '\n' : ' ';
+      }
+    }
+  }
+  return out;
+}
+
+void write_bvh(const std::string& path, const Motion& motion) {
+  write_file_atomically(path, format_bvh(motion));
+}
+
+}  // namespace mamm::io

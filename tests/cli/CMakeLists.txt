@@ -1,1 +1,116 @@
-# tests for cli
+# CLI behaviour through CTest, on exact error texts (the ozz-animation way): fixture files are
+# written here at configure time, each test runs the real `mamm` binary through expect_cli.cmake.
+set(FIX ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+set(OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+file(MAKE_DIRECTORY ${FIX} ${OUT})
+
+# mamm_cli_test(<name> RC <code> ARGS <args...> [STDERR <exact>] [STDOUT_HAS <text>] [NO_FILE <path>])
+function(mamm_cli_test name)
+  cmake_parse_arguments(T "" "RC;STDERR;STDOUT_HAS;NO_FILE" "ARGS" ${ARGN})
+  string(REPLACE ";" "|" joined "${T_ARGS}")
+  set(defs -DMAMM=$<TARGET_FILE:mamm> "-DARGS=${joined}" -DRC=${T_RC} -DWORKDIR=${PROJECT_SOURCE_DIR})
+  if(DEFINED T_STDERR)
+    list(APPEND defs "-DSTDERR=${T_STDERR}")
+  endif()
+  if(DEFINED T_STDOUT_HAS)
+    list(APPEND defs "-DSTDOUT_HAS=${T_STDOUT_HAS}")
+  endif()
+  if(DEFINED T_NO_FILE)
+    list(APPEND defs "-DNO_FILE=${T_NO_FILE}")
+  endif()
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} ${defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_cli.cmake)
+endfunction()
+
+# A valid two-joint header; each malformed fixture below breaks one thing.
+set(HEAD [=[HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+  JOINT Chest
+  {
+    OFFSET 0 5 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 3 0
+    }
+  }
+}
+]=])
+set(FRAME "0 10 0 0 0 0 15 0 0\n")
+
+# name | file content | expected message after "mamm convert: <file>"
+file(WRITE ${FIX}/good.bvh "${HEAD}MOTION\nFrames: 2\nFrame Time: 0.0333333\n${FRAME}${FRAME}")
+file(WRITE ${FIX}/no_motion.bvh "${HEAD}")
+file(WRITE ${FIX}/extra_brace.bvh "${HEAD}}\nMOTION\nFrames: 1\nFrame Time: 0.1\n${FRAME}")
+string(REPLACE "    End Site\n    {\n      OFFSET 0 3 0\n    }\n  }\n" "" unclosed "${HEAD}")
+file(WRITE ${FIX}/unclosed_brace.bvh "${unclosed}MOTION\nFrames: 1\nFrame Time: 0.1\n${FRAME}")
+string(REPLACE "Xrotation Yrotation" "Wrotation Yrotation" badchan "${HEAD}")
+file(WRITE ${FIX}/unknown_channel.bvh "${badchan}MOTION\nFrames: 1\nFrame Time: 0.1\n${FRAME}")
+file(WRITE ${FIX}/not_a_number.bvh "${HEAD}MOTION\nFrames: 2\nFrame Time: 0.1\n${FRAME}0 10 abc 0 0 0 15 0 0\n")
+file(WRITE ${FIX}/not_finite.bvh "${HEAD}MOTION\nFrames: 2\nFrame Time: 0.1\n${FRAME}0 10 0 0 0 0 15 nan 0\n")
+file(WRITE ${FIX}/infinite.bvh "${HEAD}MOTION\nFrames: 1\nFrame Time: 0.1\ninf 10 0 0 0 0 15 0 0\n")
+file(WRITE ${FIX}/wrong_count.bvh "${HEAD}MOTION\nFrames: 2\nFrame Time: 0.1\n${FRAME}0 10 0 0 0 0 15 0\n")
+file(WRITE ${FIX}/too_few_frames.bvh "${HEAD}MOTION\nFrames: 3\nFrame Time: 0.1\n${FRAME}${FRAME}")
+file(WRITE ${FIX}/zero_frames.bvh "${HEAD}MOTION\nFrames: 0\nFrame Time: 0.1\n")
+file(WRITE ${FIX}/zero_frame_time.bvh "${HEAD}MOTION\nFrames: 1\nFrame Time: 0\n${FRAME}")
+file(WRITE ${FIX}/negative_frame_time.bvh "${HEAD}MOTION\nFrames: 1\nFrame Time: -0.03\n${FRAME}")
+file(WRITE ${FIX}/huge_frames.bvh "${HEAD}MOTION\nFrames: 4000000000\nFrame Time: 0.1\n${FRAME}")
+file(WRITE ${FIX}/empty.bvh "")
+
+set(bad_cases
+  "no_motion|15: no MOTION section (expected 'MOTION' after the hierarchy)"
+  "extra_brace|16: unbalanced braces: '}' without a matching '{'"
+  "unclosed_brace|2: unbalanced braces: the block of 'Hips' opened here is not closed before MOTION"
+  "unknown_channel|9: unknown channel 'Wrotation' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)"
+  "not_a_number|20: value 3 of frame 2 ('abc') is not a number"
+  "not_finite|20: value 8 of frame 2 is not finite ('nan')"
+  "infinite|19: value 1 of frame 1 is not finite ('inf')"
+  "wrong_count|20: expected 9 values on frame line 2, found 8"
+  "too_few_frames|20: file ends after 2 frame lines, but 'Frames:' declares 3"
+  "zero_frames|17: 'Frames: 0': a motion needs at least one frame"
+  "zero_frame_time|18: 'Frame Time: 0' must be positive"
+  "negative_frame_time|18: 'Frame Time: -0.03' must be positive"
+  "huge_frames|17: 'Frames: 4000000000' is too large to be real (the rest of the file has room for at most 3 frame lines, the reader's limit is 10000000)"
+)
+foreach(c IN LISTS bad_cases)
+  string(FIND "${c}" "|" bar)
+  string(SUBSTRING "${c}" 0 ${bar} name)
+  math(EXPR rest "${bar} + 1")
+  string(SUBSTRING "${c}" ${rest} -1 msg)
+  mamm_cli_test(convert_${name} RC 1 ARGS convert ${FIX}/${name}.bvh ${OUT}/${name}.bvh
+                STDERR "mamm convert: ${FIX}/${name}.bvh:${msg}" NO_FILE ${OUT}/${name}.bvh)
+  mamm_cli_test(inspect_${name} RC 1 ARGS inspect ${FIX}/${name}.bvh STDERR "mamm inspect: ${FIX}/${name}.bvh:${msg}")
+endforeach()
+mamm_cli_test(convert_empty RC 1 ARGS convert ${FIX}/empty.bvh ${OUT}/empty.bvh
+              STDERR "mamm convert: ${FIX}/empty.bvh: empty file (expected 'HIERARCHY')" NO_FILE ${OUT}/empty.bvh)
+mamm_cli_test(convert_missing RC 1 ARGS convert ${FIX}/missing.bvh ${OUT}/missing.bvh
+              STDERR "mamm convert: ${FIX}/missing.bvh: cannot open: No such file or directory" NO_FILE ${OUT}/missing.bvh)
+
+# Success paths.
+mamm_cli_test(convert_good RC 0 ARGS convert ${FIX}/good.bvh ${OUT}/good.bvh STDOUT_HAS "wrote ${OUT}/good.bvh: 2 frames at 30 fps")
+mamm_cli_test(convert_resample RC 0 ARGS convert data/cmu_01_01_30fps.bvh ${OUT}/sample_15.bvh --fps 15
+              STDOUT_HAS ": 344 frames at 15 fps")
+mamm_cli_test(inspect_sample RC 0 ARGS inspect data/cmu_01_01_30fps.bvh STDOUT_HAS "frames      688 at 30 fps (22.900 s)")
+mamm_cli_test(inspect_json RC 0 ARGS inspect data/cmu_01_01_30fps.bvh --json STDOUT_HAS "\"up_axis_guess\": \"+Y\"")
+mamm_cli_test(help RC 0 ARGS --help STDOUT_HAS "usage: mamm <command> [options]")
+mamm_cli_test(convert_help RC 0 ARGS convert --help STDOUT_HAS "usage: mamm convert IN.bvh OUT.bvh [--fps F]")
+
+# Usage errors: exit 2, a message naming the problem.
+mamm_cli_test(no_command RC 2 ARGS "")
+mamm_cli_test(unknown_command RC 2 ARGS frobnicate STDERR "mamm: unknown command 'frobnicate' (try 'mamm --help')")
+mamm_cli_test(convert_unknown_flag RC 2 ARGS convert a.bvh b.bvh --speed 2
+              STDERR "mamm convert: unknown option '--speed'\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+mamm_cli_test(convert_bad_fps RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/badfps.bvh --fps fast
+              STDERR "mamm convert: option '--fps' expects a number, got 'fast'\nusage: mamm convert IN.bvh OUT.bvh [--fps F]"
+              NO_FILE ${OUT}/badfps.bvh)
+mamm_cli_test(convert_fps_range RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/badfps2.bvh --fps 0
+              STDERR "mamm convert: option '--fps' must be between 0.001 and 10000, got 0\nusage: mamm convert IN.bvh OUT.bvh [--fps F]"
+              NO_FILE ${OUT}/badfps2.bvh)
+mamm_cli_test(convert_missing_value RC 2 ARGS convert a.bvh b.bvh --fps
+              STDERR "mamm convert: option '--fps' needs a value (F)\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+mamm_cli_test(convert_one_file RC 2 ARGS convert a.bvh
+              STDERR "mamm convert: expected an input and an output BVH file\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+mamm_cli_test(inspect_two_files RC 2 ARGS inspect a.bvh b.bvh
+              STDERR "mamm inspect: expected one BVH file\nusage: mamm inspect FILE.bvh [--json]")

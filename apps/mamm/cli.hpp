@@ -1,0 +1,52 @@
+// Small command-line helpers shared by the mamm subcommands: flag parsing with exact usage
+// errors, and the exit-code convention (0 success, 1 bad input, 2 bad usage).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace mamm::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 1;
+constexpr int kExitUsage = 2;
+
+/// Thrown for bad usage (unknown flag, missing value, bad number); the caller prints it and the
+/// command's usage hint and exits 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct FlagSpec {
+  std::string name;     ///< "--fps"
+  std::string value;    ///< metavariable ("F"); empty for a switch
+  std::string help;     ///< one line
+};
+
+/// Parsed arguments of one subcommand.
+class Args {
+ public:
+  /// Parses argv-style words against the flag specs. "--help"/"-h" sets help(). Throws UsageError.
+  Args(const std::vector<std::string>& words, const std::vector<FlagSpec>& specs);
+
+  bool help() const { return help_; }
+  bool has(const std::string& flag) const { return values_.count(flag) > 0; }
+  std::optional<std::string> get(const std::string& flag) const;
+  /// The flag's value as a finite number in [lo, hi]; throws UsageError naming the flag.
+  std::optional<double> number(const std::string& flag, double lo, double hi) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  bool help_ = false;
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> positional_;
+};
+
+/// "  --fps F      resample to F frames per second" lines for --help.
+std::string format_flags(const std::vector<FlagSpec>& specs);
+
+}  // namespace mamm::cli

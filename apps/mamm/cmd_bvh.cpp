@@ -1,0 +1,176 @@
+// mamm inspect, mamm convert.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "cli.hpp"
+#include "commands.hpp"
+#include "mamm/io/error.hpp"
+#include "mamm/io/read_bvh.hpp"
+#include "mamm/io/write_bvh.hpp"
+#include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/resample.hpp"
+
+namespace mamm::cli {
+namespace {
+
+// Runs a command body, mapping UsageError to exit 2 and IoError to exit 1.
+template <class F>
+int guarded(const char* command, const std::string& usage, F&& body) {
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "mamm %s: %s\n%s", command, e.what(), usage.c_str());
+    return kExitUsage;
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "mamm %s: %s\n", command, e.what());
+    return kExitBadInput;
+  }
+}
+
+struct UpAxis {
+  int axis = 1;
+  bool positive = true;
+};
+
+// Guess: the axis along which the body's extent is largest in the median frame; its sign is the
+// side on which the pelvis (the top branching joint: the first with two or more children) is farther
+// from the lowest joint: hips sit higher above the feet than the head sits above the hips.
+UpAxis guess_up_axis(const motion::Skeleton& skel, const Eigen::MatrixXd& fk) {
+  std::vector<int> children(skel.joints.size(), 0);
+  for (const motion::Joint& j : skel.joints) {
+    if (j.parent >= 0) ++children[j.parent];
+  }
+  int pelvis = 0;
+  for (int j = 0; j < skel.size(); ++j) {
+    if (children[j] >= 2) {
+      pelvis = j;
+      break;
+    }
+  }
+  const int nf = static_cast<int>(fk.rows());
+  const int nj = static_cast<int>(fk.cols() / 3);
+  UpAxis up;
+  std::array<std::vector<double>, 3> extent, below, above;
+  for (int f = 0; f < nf; f += std::max(1, nf / 200)) {
+    for (int a = 0; a < 3; ++a) {
+      double lo = fk(f, a), hi = fk(f, a);
+      for (int j = 1; j < nj; ++j) {
+        lo = std::min(lo, fk(f, 3 * j + a));
+        hi = std::max(hi, fk(f, 3 * j + a));
+      }
+      extent[a].push_back(hi - lo);
+      below[a].push_back(fk(f, 3 * pelvis + a) - lo);
+      above[a].push_back(hi - fk(f, 3 * pelvis + a));
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double best = -1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double e = median(extent[a]);
+    if (e > best) {
+      best = e;
+      up.axis = a;
+    }
+  }
+  up.positive = median(below[up.axis]) >= median(above[up.axis]);
+  return up;
+}
+
+const std::string kInspectUsage = "usage: mamm inspect FILE.bvh [--json]\n";
+const std::vector<FlagSpec> kInspectFlags = {{"--json", "", "print the description as JSON"}};
+
+}  // namespace
+
+int run_inspect(const std::vector<std::string>& words) {
+  return guarded("inspect", kInspectUsage, [&] {
+    const Args args(words, kInspectFlags);
+    if (args.help()) {
+      std::printf("%s\nDescribes a BVH file: joints, channels, frames, fps, duration, root height\n"
+                  "range and a guess of the up axis.\n\noptions:\n%s",
+                  kInspectUsage.c_str(), format_flags(kInspectFlags).c_str());
+      return kExitOk;
+    }
+    if (args.positional().size() != 1) throw UsageError("expected one BVH file");
+    const std::string& path = args.positional()[0];
+    const motion::Motion m = io::read_bvh(path);
+    const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+    const UpAxis up = guess_up_axis(m.skeleton, fk);
+    const double root_lo = fk.col(up.axis).minCoeff();
+    const double root_hi = fk.col(up.axis).maxCoeff();
+    std::map<std::string, int> orders;
+    int with_position = 0;
+    for (const motion::Joint& j : m.skeleton.joints) {
+      std::string o;
+      for (motion::Channel c : j.channels) o += std::string(motion::channel_name(c)).substr(0, 1) + (motion::is_rotation(c) ? "r" : "p");
+      orders[o.empty() ? "(none)" : o]++;
+      if (j.has_position()) ++with_position;
+    }
+    const char axis_name[3] = {'X', 'Y', 'Z'};
+    const std::string up_text = std::string(up.positive ? "+" : "-") + axis_name[up.axis];
+    if (args.has("--json")) {
+      nlohmann::json j;
+      j["file"] = path;
+      j["joints"] = m.joints();
+      j["channels"] = m.skeleton.channel_count();
+      j["joints_with_position_channels"] = with_position;
+      j["frames"] = m.frames();
+      j["fps"] = m.fps;
+      j["duration_s"] = m.duration();
+      j["root_height_range"] = {root_lo, root_hi};
+      j["up_axis_guess"] = up_text;
+      j["rest_extent"] = m.skeleton.rest_extent();
+      j["channel_orders"] = orders;
+      nlohmann::json names = nlohmann::json::array();
+      for (const motion::Joint& jt : m.skeleton.joints) names.push_back(jt.name);
+      j["joint_names"] = names;
+      std::printf("%s\n", j.dump(2).c_str());
+      return kExitOk;
+    }
+    std::printf("file        %s\n", path.c_str());
+    std::printf("joints      %d (%d channels; %d joint%s with position channels)\n", m.joints(),
+                m.skeleton.channel_count(), with_position, with_position == 1 ? "" : "s");
+    std::printf("frames      %d at %.4g fps (%.3f s)\n", m.frames(), m.fps, m.duration());
+    std::printf("root height %.4g to %.4g along %s (file units)\n", root_lo, root_hi, up_text.c_str());
+    std::printf("up axis     %s (guess)\n", up_text.c_str());
+    std::printf("rest extent %.4g (file units)\n", m.skeleton.rest_extent());
+    std::printf("channels   ");
+    for (const auto& [o, n] : orders) std::printf(" %s x%d", o.c_str(), n);
+    std::printf("\n");
+    return kExitOk;
+  });
+}
+
+namespace {
+const std::string kConvertUsage = "usage: mamm convert IN.bvh OUT.bvh [--fps F]\n";
+const std::vector<FlagSpec> kConvertFlags = {
+    {"--fps", "F", "resample to F frames per second (slerp of rotations); default: keep every frame"}};
+}  // namespace
+
+int run_convert(const std::vector<std::string>& words) {
+  return guarded("convert", kConvertUsage, [&] {
+    const Args args(words, kConvertFlags);
+    if (args.help()) {
+      std::printf("%s\nRe-writes a BVH file in the subset that Blender and three.js read the same way:\n"
+                  "6 channels on the root, 3 rotation channels elsewhere in each joint's own order.\n"
+                  "The output is written to a temporary file and renamed into place.\n\noptions:\n%s",
+                  kConvertUsage.c_str(), format_flags(kConvertFlags).c_str());
+      return kExitOk;
+    }
+    if (args.positional().size() != 2) throw UsageError("expected an input and an output BVH file");
+    const std::optional<double> fps = args.number("--fps", 1e-3, 10000.0);
+    motion::Motion m = io::read_bvh(args.positional()[0]);
+    if (fps) m = motion::resample(m, *fps);
+    io::write_bvh(args.positional()[1], m);
+    std::printf("wrote %s: %d frames at %.4g fps\n", args.positional()[1].c_str(), m.frames(), m.fps);
+    return kExitOk;
+  });
+}
+
+}  // namespace mamm::cli

@@ -1,0 +1,54 @@
+// mamm: command-line front end. Thin: parse flags, call the library, print.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "commands.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const std::vector<std::string>&);
+};
+
+const Command kCommands[] = {
+    {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",
+     mamm::cli::run_inspect},
+    {"convert", "re-write a BVH file in the safe subset, optionally resampled", mamm::cli::run_convert},
+};
+
+void print_usage(std::FILE* to) {
+  std::fprintf(to,
+               "mamm %s: Metric-Aligning Motion Matching\n\n"
+               "usage: mamm <command> [options]   (mamm <command> --help for its options)\n\n"
+               "commands:\n",
+               MAMM_VERSION);
+  for (const Command& c : kCommands) std::fprintf(to, "  %-10s %s\n", c.name, c.summary);
+  std::fprintf(to, "\nexit codes: 0 success, 1 bad input, 2 bad usage\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> words(argv + 1, argv + argc);
+  if (words.empty()) {
+    print_usage(stderr);
+    return mamm::cli::kExitUsage;
+  }
+  if (words[0] == "--help" || words[0] == "-h" || words[0] == "help") {
+    print_usage(stdout);
+    return mamm::cli::kExitOk;
+  }
+  if (words[0] == "--version") {
+    std::printf("mamm %s\n", MAMM_VERSION);
+    return mamm::cli::kExitOk;
+  }
+  for (const Command& c : kCommands) {
+    if (words[0] == c.name) return c.run(std::vector<std::string>(words.begin() + 1, words.end()));
+  }
+  std::fprintf(stderr, "mamm: unknown command '%s' (try 'mamm --help')\n", words[0].c_str());
+  return mamm::cli::kExitUsage;
+}

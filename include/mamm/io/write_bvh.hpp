@@ -1,0 +1,21 @@
+// BVH writer: the subset that Blender and three.js read the same way.
+#pragma once
+
+#include <string>
+
+#include "mamm/motion/motion.hpp"
+
+namespace mamm::io {
+
+/// BVH text for a motion: one ROOT with 6 channels (Xposition Yposition Zposition, then the root's
+/// rotation channels in its original order), 3 rotation channels on every other joint in its
+/// original order (completed Z, Y, X where the original had fewer), End Sites kept, Frame Time with
+/// 10 decimals and every value in shortest round-trip form. A non-root joint whose translation
+/// differs from its OFFSET in any frame keeps 3 position channels before its rotations, so nothing
+/// is lost. Euler angles are chosen continuous from frame to frame.
+std::string format_bvh(const motion::Motion& motion);
+
+/// Writes format_bvh(motion) to `path` through a temporary file and a rename (write_file_atomically).
+void write_bvh(const std::string& path, const motion::Motion& motion);
+
+}  // namespace mamm::io

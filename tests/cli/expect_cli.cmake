@@ -1,0 +1,36 @@
+# Runs one mamm command and checks what a user sees: the exit code, the exact stderr text (or a
+# stdout fragment), and that a named output file does not exist afterwards.
+#   -DMAMM=<binary> -DARGS=<args joined by '|'> -DRC=<expected exit code>
+#   [-DSTDERR=<exact stderr, without the final newline>] [-DSTDOUT_HAS=<fragment>] [-DNO_FILE=<path>]
+#   [-DWORKDIR=<dir>]
+string(REPLACE "|" ";" args "${ARGS}")
+if(NO_FILE)
+  file(REMOVE "${NO_FILE}")
+endif()
+if(NOT WORKDIR)
+  set(WORKDIR ".")
+endif()
+execute_process(COMMAND "${MAMM}" ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
+                WORKING_DIRECTORY "${WORKDIR}" TIMEOUT 120)
+if(NOT rc STREQUAL RC)
+  message(FATAL_ERROR "exit code ${rc}, expected ${RC}\nstdout: ${out}\nstderr: ${err}")
+endif()
+if(DEFINED STDERR)
+  string(REGEX REPLACE "\n$" "" err_line "${err}")
+  if(NOT err_line STREQUAL STDERR)
+    message(FATAL_ERROR "stderr differs\n  got:      [${err_line}]\n  expected: [${STDERR}]")
+  endif()
+endif()
+if(DEFINED STDOUT_HAS)
+  string(FIND "${out}" "${STDOUT_HAS}" pos)
+  if(pos EQUAL -1)
+    message(FATAL_ERROR "stdout lacks [${STDOUT_HAS}]\nstdout: ${out}\nstderr: ${err}")
+  endif()
+endif()
+if(NO_FILE AND EXISTS "${NO_FILE}")
+  message(FATAL_ERROR "the command left an output file behind: ${NO_FILE}")
+endif()
+file(GLOB leftovers "${NO_FILE}.tmp-*")
+if(NO_FILE AND leftovers)
+  message(FATAL_ERROR "temporary files left behind: ${leftovers}")
+endif()

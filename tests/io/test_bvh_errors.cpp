@@ -1,0 +1,85 @@
+// Library-level error behaviour of the BVH reader. The exact texts of each malformed case are
+// asserted through the CLI in tests/cli; here: limits, and that no mutation of a real file can make
+// the reader crash, hang or throw anything but IoError.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "mamm/io/atomic_file.hpp"
+#include "mamm/io/error.hpp"
+#include "mamm/io/read_bvh.hpp"
+#include "test_data.hpp"
+
+using namespace mamm;
+
+namespace {
+const char* kSmall =
+    "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
+    "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3 90 0 0 0 0 90\n1 2 3 90 0 0 0 0 90\n";
+
+std::string error_of(const std::string& text, const io::BvhLimits& limits = {}) {
+  try {
+    io::parse_bvh(text, "t.bvh", limits);
+  } catch (const io::IoError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+}  // namespace
+
+TEST(BvhErrors, ErrorNamesFileAndLine) {
+  std::string text = kSmall;
+  text.replace(text.find("0 0 90\n1"), 6, "0 x 90");
+  try {
+    io::parse_bvh(text, "bad.bvh");
+    FAIL();
+  } catch (const io::IoError& e) {
+    EXPECT_EQ(e.file(), "bad.bvh");
+    EXPECT_EQ(e.line(), 19);
+    EXPECT_STREQ(e.what(), "bad.bvh:19: value 8 of frame 1 ('x') is not a number");
+  }
+}
+
+TEST(BvhErrors, JointAndFrameLimits) {
+  io::BvhLimits limits;
+  limits.max_joints = 1;
+  EXPECT_EQ(error_of(kSmall, limits), "t.bvh:6: more than 1 joints (the reader's limit)");
+  limits = {};
+  limits.max_frames = 1;
+  EXPECT_EQ(error_of(kSmall, limits),
+            "t.bvh:17: 'Frames: 2' is too large to be real (the rest of the file has room for at most 4 "
+            "frame lines, the reader's limit is 1)");
+}
+
+TEST(BvhErrors, DuplicateAndExtraLinesAreErrors) {
+  std::string dup = kSmall;
+  dup.replace(dup.find("Zrotation Yrotation Xrotation\n JOINT"), 9, "Xrotation");
+  EXPECT_EQ(error_of(dup), "t.bvh:5: channel Xrotation listed twice for joint 'r'");
+  EXPECT_EQ(error_of(std::string(kSmall) + "1 2 3 90 0 0 0 0 90\n"),
+            "t.bvh:21: more frame lines than 'Frames: 2' declares");
+  EXPECT_EQ(error_of(std::string(kSmall) + "\n\n  \n"), "(no error)");  // trailing blank lines are fine
+}
+
+TEST(BvhErrors, TruncatedAndMutatedRealFilesNeverCrash) {
+  const std::string text = io::read_file((test::repo_data() / "cmu_01_01_30fps.bvh").string());
+  std::mt19937 rng(1234);
+  int errors = 0;
+  // Truncations at many points, including inside the hierarchy and mid-number.
+  for (size_t cut = 0; cut < text.size(); cut += 997) {
+    const std::string e = error_of(text.substr(0, cut));
+    if (e != "(no error)") ++errors;
+  }
+  // Random byte replacements with characters that matter to the grammar.
+  const std::string alphabet = "{}\n\r\t -+.eE0123456789xMOTIONFrames:";
+  for (int k = 0; k < 300; ++k) {
+    std::string t = text.substr(0, 12000);
+    for (int m = 0; m < 4; ++m) {
+      t[std::uniform_int_distribution<size_t>(0, t.size() - 1)(rng)] =
+          alphabet[std::uniform_int_distribution<size_t>(0, alphabet.size() - 1)(rng)];
+    }
+    const std::string e = error_of(t);
+    if (e != "(no error)") ++errors;
+  }
+  EXPECT_GT(errors, 300);  // almost every mutation is caught, and none crashed
+}
