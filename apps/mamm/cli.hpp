@@ -2,11 +2,14 @@
 // errors, and the exit-code convention (0 success, 1 bad input, 2 bad usage).
 #pragma once
 
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "mamm/io/error.hpp"
 
 namespace mamm::cli {
 
@@ -45,6 +48,21 @@ class Args {
   std::map<std::string, std::string> values_;
   std::vector<std::string> positional_;
 };
+
+/// Runs a command body, mapping UsageError to exit 2 (message and usage on stderr) and
+/// io::IoError to exit 1 (its "FILE:LINE: message" on stderr).
+template <class F>
+int guarded(const char* command, const std::string& usage, F&& body) {
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "mamm %s: %s\n%s", command, e.what(), usage.c_str());
+    return kExitUsage;
+  } catch (const io::IoError& e) {
+    std::fprintf(stderr, "mamm %s: %s\n", command, e.what());
+    return kExitBadInput;
+  }
+}
 
 /// "  --fps F      resample to F frames per second" lines for --help.
 std::string format_flags(const std::vector<FlagSpec>& specs);

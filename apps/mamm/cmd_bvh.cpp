@@ -17,20 +17,6 @@
 namespace mamm::cli {
 namespace {
 
-// Runs a command body, mapping UsageError to exit 2 and IoError to exit 1.
-template <class F>
-int guarded(const char* command, const std::string& usage, F&& body) {
-  try {
-    return body();
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "mamm %s: %s\n%s", command, e.what(), usage.c_str());
-    return kExitUsage;
-  } catch (const io::IoError& e) {
-    std::fprintf(stderr, "mamm %s: %s\n", command, e.what());
-    return kExitBadInput;
-  }
-}
-
 struct UpAxis {
   int axis = 1;
   bool positive = true;

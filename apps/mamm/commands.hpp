@@ -8,5 +8,6 @@ namespace mamm::cli {
 
 int run_inspect(const std::vector<std::string>& words);
 int run_convert(const std::vector<std::string>& words);
+int run_align(const std::vector<std::string>& words);
 
 }  // namespace mamm::cli

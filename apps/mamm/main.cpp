@@ -15,6 +15,8 @@ struct Command {
 };
 
 const Command kCommands[] = {
+    {"align", "re-time a motion so that it follows a control sequence (waveform, labels, motion, matrix)",
+     mamm::cli::run_align},
     {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",
      mamm::cli::run_inspect},
     {"convert", "re-write a BVH file in the safe subset, optionally resampled", mamm::cli::run_convert},

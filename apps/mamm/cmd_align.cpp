@@ -1,0 +1,260 @@
+// mamm align: motion + control -> a new motion that follows the control.
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "cli.hpp"
+#include "commands.hpp"
+#include "mamm/align/align.hpp"
+#include "mamm/align/metrics.hpp"
+#include "mamm/control/keyframes.hpp"
+#include "mamm/control/load.hpp"
+#include "mamm/io/atomic_file.hpp"
+#include "mamm/io/error.hpp"
+#include "mamm/io/read_bvh.hpp"
+#include "mamm/io/write_bvh.hpp"
+#include "mamm/motion/features.hpp"
+#include "mamm/motion/resample.hpp"
+#include "mamm/motion/trim.hpp"
+#include "mamm/patch/patches.hpp"
+#include "mamm/report/heatmap.hpp"
+
+namespace mamm::cli {
+namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+const align::AlignOptions kDefaults;
+
+const std::string kAlignUsage =
+    "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n";
+
+std::vector<FlagSpec> align_flags() {
+  return {
+      {"--motion", "M.bvh", "the original motion (any BVH skeleton)"},
+      {"--control", "FILE", "the control sequence: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv)"},
+      {"--control-type", "T", "wave, labels, motion or matrix (default: from the extension)"},
+      {"--control-fps", "F", "rate of a control stored as plain CSV or labels (default: the working rate)"},
+      {"--out", "OUT.bvh", "the output motion (written atomically)"},
+      {"--report", "R.json", "write a JSON report: options used, per-stage losses and seconds, quality"},
+      {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
+      {"--keyframes", "K.json", "soft, hard and negative keyframes (format in the README)"},
+      {"--alpha", "A", "GW weight vs. fidelity, 0..1 (default " + num(kDefaults.alpha) + ")"},
+      {"--lambda", "L", "weight of the soft column marginal, >= 0, 'inf' for balanced (default " + num(kDefaults.lambda) + ")"},
+      {"--epsilon", "E", "entropy weight, > 0 (default " + num(kDefaults.epsilon) + ")"},
+      {"--stages", "N", "coarse-to-fine stages, 1..12 (default " + std::to_string(kDefaults.stages) + ")"},
+      {"--rounds", "M", "extract-solve-blend rounds per stage (default " + std::to_string(kDefaults.rounds) + ")"},
+      {"--patch", "P", "frames per patch, odd (default " + std::to_string(kDefaults.patch) + ")"},
+      {"--normalize", "max|mean", std::string("patch-distance normalisation (default ") + align::to_string(kDefaults.normalize) + ")"},
+      {"--iterations", "K", "mirror-descent iterations per solve (default " + std::to_string(kDefaults.solver_iterations) + ")"},
+      {"--loop", "", "make the output an infinite loop (circular patches, seamless root motion)"},
+      {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
+      {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
+      {"--trim", "auto|none|N", "drop leading outlier frames of the motion (T-pose): auto, none or a count (default auto)"},
+  };
+}
+
+// A progress bar on a terminal, plain lines otherwise.
+class ProgressPrinter {
+ public:
+  ProgressPrinter() : tty_(::isatty(2) == 1) {}
+  bool operator()(const align::Progress& p) {
+    if (tty_) {
+      const int width = 30;
+      const int filled = static_cast<int>(p.fraction * width + 0.5);
+      std::fprintf(stderr, "\r[%s%s] stage %d/%d round %2d/%d %3.0f%%", std::string(filled, '#').c_str(),
+                   std::string(width - filled, ' ').c_str(), p.stage + 1, p.stages, std::max(p.round + 1, 0), p.rounds,
+                   100.0 * p.fraction);
+      if (p.fraction >= 1.0) std::fprintf(stderr, "\n");
+    } else if (p.round == p.rounds - 1) {
+      std::fprintf(stderr, "stage %d/%d done (%3.0f%%)\n", p.stage + 1, p.stages, 100.0 * p.fraction);
+    }
+    return true;
+  }
+
+ private:
+  bool tty_;
+};
+
+nlohmann::json terms_json(const ot::FsugwTerms& t) {
+  return {{"gw", t.gw}, {"w", t.w}, {"kl", t.kl}, {"entropy", t.entropy}, {"objective", t.objective}};
+}
+
+}  // namespace
+
+int run_align(const std::vector<std::string>& words) {
+  const std::vector<FlagSpec> flags = align_flags();
+  const std::string usage = kAlignUsage + "(mamm align --help lists the options)\n";
+  return guarded("align", usage, [&] {
+    const Args args(words, flags);
+    if (args.help()) {
+      std::printf("%s\nRe-times and re-composes the motion so that it follows the control (Metric-Aligning\n"
+                  "Motion Matching): the output has the control's length at the working rate, and each of\n"
+                  "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
+                  "exit codes: 0 success, 1 bad input, 2 bad usage\n",
+                  kAlignUsage.c_str(), format_flags(flags).c_str());
+      return kExitOk;
+    }
+    if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional()[0] + "'");
+    for (const char* required : {"--motion", "--control", "--out"}) {
+      if (!args.has(required)) throw UsageError(std::string("missing ") + required);
+    }
+    const std::string motion_path = *args.get("--motion");
+    const std::string control_path = *args.get("--control");
+    const std::string out_path = *args.get("--out");
+    namespace fs = std::filesystem;
+    auto same_file = [](const std::string& a, const std::string& b) {
+      std::error_code ec;
+      return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+    };
+    if (same_file(out_path, motion_path) || same_file(out_path, control_path)) {
+      throw UsageError("--out " + out_path + " would overwrite an input");
+    }
+    if (args.has("--report") && same_file(*args.get("--report"), out_path)) {
+      throw UsageError("--report and --out name the same file");
+    }
+
+    align::AlignOptions opt;
+    if (auto v = args.number("--alpha", 0.0, 1.0)) opt.alpha = *v;
+    if (auto s = args.get("--lambda"); s && (*s == "inf" || *s == "infinity")) {
+      opt.lambda = std::numeric_limits<double>::infinity();
+    } else if (auto v = args.number("--lambda", 0.0, 1e6)) {
+      opt.lambda = *v;
+    }
+    if (auto v = args.number("--epsilon", 1e-6, 1e6)) {
+      opt.epsilon = *v;
+    }
+    if (auto v = args.number("--stages", 1, 12)) opt.stages = static_cast<int>(*v);
+    if (auto v = args.number("--rounds", 1, 1000)) opt.rounds = static_cast<int>(*v);
+    if (auto v = args.number("--patch", 3, 61)) opt.patch = static_cast<int>(*v);
+    if (auto v = args.number("--iterations", 1, 10000)) opt.solver_iterations = static_cast<int>(*v);
+    for (const char* f : {"--stages", "--rounds", "--patch", "--iterations"}) {
+      if (auto v = args.number(f, -1e9, 1e9); v && *v != std::floor(*v)) throw UsageError(std::string("option '") + f + "' expects a whole number");
+    }
+    if (auto s = args.get("--normalize")) {
+      if (*s == "max") {
+        opt.normalize = align::Normalization::Max;
+      } else if (*s == "mean") {
+        opt.normalize = align::Normalization::Mean;
+      } else {
+        throw UsageError("option '--normalize' expects max or mean, got '" + *s + "'");
+      }
+    }
+    opt.loop = args.has("--loop");
+    if (const std::string m = opt.validate(); !m.empty()) throw UsageError(m);
+    const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
+    const std::optional<double> seconds = args.number("--seconds", 0.1, 36000.0);
+    const std::optional<double> control_fps = args.number("--control-fps", 0.001, 10000.0);
+    control::Kind kind{};
+    if (auto t = args.get("--control-type")) {
+      try {
+        kind = control::parse_kind(*t);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+      }
+    } else {
+      kind = control::infer_kind(control_path);
+    }
+    if (control_fps && kind == control::Kind::Motion) {
+      throw UsageError("--control-fps does not apply to a motion control (a BVH states its own rate)");
+    }
+    std::string trim = args.get("--trim").value_or("auto");
+
+    // The original, at the working rate, without a leading T-pose.
+    const motion::Motion original = io::read_bvh(motion_path);
+    motion::Motion m = motion::resample(original, fps);
+    int trimmed = 0;
+    if (trim == "auto") {
+      trimmed = motion::leading_outliers(m);
+    } else if (trim != "none") {
+      char* end = nullptr;
+      const long n = std::strtol(trim.c_str(), &end, 10);
+      if (trim.empty() || *end != '\0' || n < 0) throw UsageError("option '--trim' expects auto, none or a frame count, got '" + trim + "'");
+      trimmed = static_cast<int>(n);
+    }
+    if (trimmed >= m.frames() - opt.patch) {
+      throw io::IoError(motion_path, 0, "too short: " + std::to_string(m.frames()) + " frames at " + num(fps) +
+                                            " fps after trimming " + std::to_string(trimmed) + ", need at least " +
+                                            std::to_string(opt.patch + 1));
+    }
+    m = motion::drop_leading(m, trimmed);
+    const motion::FeatureLayout layout = motion::feature_layout(m);
+    const Eigen::MatrixXd X = motion::encode(m, layout);
+
+    control::Sequence y = control::load(control_path, kind, control_fps.value_or(fps));
+    y = control::resample(y, fps);
+    if (seconds) y = control::stretch(y, std::max(1, static_cast<int>(std::lround(*seconds * fps))));
+    if (y.frames() < opt.patch) {
+      throw io::IoError(control_path, 0, "too short: " + std::to_string(y.frames()) + " frames at " + num(fps) +
+                                             " fps, need at least one patch of " + std::to_string(opt.patch));
+    }
+
+    align::Constraints cons;
+    if (auto k = args.get("--keyframes")) {
+      cons = control::load_keyframes(*k, {fps, original.fps, trimmed});
+      if (const std::string msg = cons.validate(static_cast<int>(X.rows()), y.frames(), y.dims()); !msg.empty()) {
+        throw io::IoError(*k, 0, msg);
+      }
+    }
+
+    std::fprintf(stderr, "mamm align: %d original frames x %d control frames (%d dims) at %s fps\n",
+                 static_cast<int>(X.rows()), y.frames(), y.dims(), num(fps).c_str());
+    ProgressPrinter printer;
+    const align::AlignResult r = align::align(X, y.values, opt, cons, [&](const align::Progress& p) { return printer(p); });
+    if (!r.ok()) throw io::IoError(control_path, 0, std::string("alignment failed: ") + r.message);
+
+    motion::Motion out = motion::decode(r.output, layout, m);
+    io::write_bvh(out_path, out);
+    const align::Quality q = align::quality(X, r.output, y.values, opt.patch, opt.loop);
+
+    if (auto dir = args.get("--plots")) {
+      std::error_code ec;
+      fs::create_directories(*dir, ec);
+      if (ec) throw io::IoError(*dir, 0, "cannot create the plots folder: " + ec.message());
+      const patch::PatchSpec sy{opt.patch, opt.loop};
+      report::write_heatmap((fs::path(*dir) / "D_Y.png").string(), patch::self_distances(y.values, sy));
+      report::write_heatmap((fs::path(*dir) / "D_Xout.png").string(), patch::self_distances(r.output, sy));
+      report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan);
+    }
+    if (auto rp = args.get("--report")) {
+      nlohmann::json j;
+      j["mamm_version"] = MAMM_VERSION;
+      j["status"] = align::to_string(r.status);
+      j["inputs"] = {{"motion", motion_path}, {"motion_frames", original.frames()}, {"motion_fps", original.fps},
+                     {"trimmed_frames", trimmed}, {"control", control_path}, {"control_type", y.kind},
+                     {"control_frames", y.frames()}, {"control_dims", y.dims()}, {"labels", y.labels}};
+      j["options"] = {{"alpha", opt.alpha}, {"lambda", std::isinf(opt.lambda) ? nlohmann::json("inf") : nlohmann::json(opt.lambda)},
+                      {"epsilon", opt.epsilon}, {"stages", opt.stages}, {"rounds", opt.rounds}, {"patch", opt.patch},
+                      {"normalize", align::to_string(opt.normalize)}, {"solver_iterations", opt.solver_iterations},
+                      {"loop", opt.loop}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
+                      {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim}};
+      j["keyframes"] = {{"soft", cons.soft.size()}, {"hard", cons.hard.size()}, {"negative", cons.negative.size()}};
+      nlohmann::json stages = nlohmann::json::array();
+      for (const align::StageReport& s : r.stages) {
+        stages.push_back({{"frames_x", s.frames_x}, {"frames_y", s.frames_y}, {"patches_x", s.patches_x},
+                          {"patches_y", s.patches_y}, {"seconds", s.seconds}, {"solves", s.solves},
+                          {"losses", terms_json(s.terms)}});
+      }
+      j["stages"] = stages;
+      j["seconds"] = r.seconds;
+      j["gw_evaluations"] = r.gw_evaluations;
+      j["quality"] = {{"structure", q.structure}, {"spread", q.spread}, {"fidelity", q.fidelity},
+                      {"static", q.static_frames}, {"jitter", q.jitter}};
+      j["output"] = {{"path", out_path}, {"frames", out.frames()}, {"fps", out.fps}};
+      io::write_file_atomically(*rp, j.dump(2) + "\n");
+    }
+    std::printf("wrote %s: %d frames at %s fps (%.2f s of alignment; structure %.3f, fidelity %.3f, static %.3f)\n",
+                out_path.c_str(), out.frames(), num(fps).c_str(), r.seconds, q.structure, q.fidelity, q.static_frames);
+    return kExitOk;
+  });
+}
+
+}  // namespace mamm::cli

@@ -1,0 +1,45 @@
+// Options of the MAMM alignment (ALGORITHM.md §3-4).
+#pragma once
+
+#include <string>
+
+namespace mamm::align {
+
+/// How patch distances are scaled before the solver sees them.
+enum class Normalization {
+  Max,   ///< divide by the largest distance (recommended: mean gave ~3x more frozen frames)
+  Mean,  ///< divide by the mean off-diagonal distance
+};
+
+/// "max" or "mean".
+const char* to_string(Normalization n);
+
+/// Settings of align(). Every default here is the one the CLI's --help and the report print.
+struct AlignOptions {
+  /// GW weight against the W (fidelity) term, in [0, 1]. Default: 0.8.
+  double alpha = 0.8;
+  /// Weight of the soft KL column marginal (coverage of the original), >= 0; +infinity is the
+  /// balanced limit. Default: 0.05.
+  double lambda = 0.05;
+  /// Entropy weight, > 0, acting per control patch (epsilon_eff = epsilon / #patches_y).
+  /// Default: 1.0.
+  double epsilon = 1.0;
+  /// Coarse-to-fine stages, 1 to 12; the coarsest is about 4x shorter than the final length.
+  /// Default: 6.
+  int stages = 6;
+  /// Rounds of extract -> solve -> blend per stage, >= 1. Default: 20.
+  int rounds = 20;
+  /// Frames per patch, odd, 3 to 61. Default: 11.
+  int patch = 11;
+  /// Patch-distance normalisation. Default: Normalization::Max.
+  Normalization normalize = Normalization::Max;
+  /// Mirror-descent iterations per solve, >= 1. Default: 25.
+  int solver_iterations = 25;
+  /// Infinite loop: circular patches for the output and the control, circular blend. Default: false.
+  bool loop = false;
+
+  /// Empty when every member is in range, else one message per bad member joined by "; ".
+  std::string validate() const;
+};
+
+}  // namespace mamm::align

@@ -1,0 +1,47 @@
+// Keyframe constraints of the alignment (ALGORITHM.md §5). Times are frames at the working rate.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace mamm::align {
+
+/// A soft keyframe: "around this control sample the output should look like this original pose".
+/// The control side is either a control frame (its patch is used) or a control value (a #dims
+/// vector, used as a static patch: e.g. a point on the sketch canvas away from the curve). Far
+/// from the control, a soft keyframe pushes its pose away (the paper's "negative keyframes").
+struct SoftKeyframe {
+  int control_frame = -1;          ///< control frame, or -1 when control_value is given
+  Eigen::VectorXd control_value;   ///< #dims control sample (used when control_frame < 0)
+  int frame = 0;                   ///< original frame whose patch is the example pose
+  double weight = 1.0;             ///< > 0; the example's mass is weight / #soft keyframes
+};
+
+/// A hard keyframe: the output patch centred at control frame `control_frame` is exactly the
+/// original patch centred at `frame`, in every solve and after every blend.
+struct HardKeyframe {
+  int control_frame = 0;
+  int frame = 0;
+};
+
+/// A hard negative keyframe: original frames first..last (inclusive) must not appear; every
+/// original patch overlapping them is masked out of the plan.
+struct NegativeKeyframe {
+  int first = 0;
+  int last = 0;
+};
+
+struct Constraints {
+  std::vector<SoftKeyframe> soft;
+  std::vector<HardKeyframe> hard;
+  std::vector<NegativeKeyframe> negative;
+
+  bool empty() const { return soft.empty() && hard.empty() && negative.empty(); }
+  /// Empty when valid for an original of `frames_x` frames and a control of `frames_y` frames with
+  /// `dims` dimensions, else a message naming the keyframe ("hard keyframe 2: frame 900 is past
+  /// the original's last frame 687").
+  std::string validate(int frames_x, int frames_y, int dims) const;
+};
+
+}  // namespace mamm::align

@@ -1,0 +1,78 @@
+#include <cmath>
+#include <sstream>
+
+#include "mamm/align/align.hpp"
+
+namespace mamm::align {
+
+const char* to_string(Normalization n) { return n == Normalization::Max ? "max" : "mean"; }
+
+const char* to_string(AlignStatus s) {
+  switch (s) {
+    case AlignStatus::Success: return "success";
+    case AlignStatus::InvalidInput: return "invalid_input";
+    case AlignStatus::Cancelled: return "cancelled";
+    case AlignStatus::NumericalIssue: return "numerical_issue";
+  }
+  return "?";
+}
+
+std::string AlignOptions::validate() const {
+  std::ostringstream msg;
+  auto bad = [&](const std::string& text) { msg << (msg.tellp() > 0 ? "; " : "") << text; };
+  if (!(alpha >= 0.0 && alpha <= 1.0)) bad("alpha must be in [0, 1] (got " + std::to_string(alpha) + ")");
+  if (!(lambda >= 0.0) || std::isnan(lambda)) bad("lambda must be >= 0 (got " + std::to_string(lambda) + ")");
+  if (!(epsilon > 0.0 && std::isfinite(epsilon))) bad("epsilon must be > 0 and finite (got " + std::to_string(epsilon) + ")");
+  if (stages < 1 || stages > 12) bad("stages must be from 1 to 12 (got " + std::to_string(stages) + ")");
+  if (rounds < 1 || rounds > 1000) bad("rounds must be from 1 to 1000 (got " + std::to_string(rounds) + ")");
+  if (patch < 3 || patch > 61 || patch % 2 == 0) bad("patch must be odd, from 3 to 61 (got " + std::to_string(patch) + ")");
+  if (solver_iterations < 1 || solver_iterations > 10000) {
+    bad("solver_iterations must be from 1 to 10000 (got " + std::to_string(solver_iterations) + ")");
+  }
+  return msg.str();
+}
+
+std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
+  auto in = [](int v, int n) { return v >= 0 && v < n; };
+  for (size_t i = 0; i < soft.size(); ++i) {
+    const SoftKeyframe& k = soft[i];
+    const std::string name = "soft keyframe " + std::to_string(i + 1) + ": ";
+    if (!in(k.frame, frames_x)) {
+      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." + std::to_string(frames_x - 1);
+    }
+    if (!(k.weight > 0.0) || !std::isfinite(k.weight)) return name + "weight must be > 0";
+    if (k.control_frame >= 0) {
+      if (!in(k.control_frame, frames_y)) {
+        return name + "control frame " + std::to_string(k.control_frame) + " is outside the control's frames 0.." +
+               std::to_string(frames_y - 1);
+      }
+    } else if (k.control_value.size() != dims || !k.control_value.allFinite()) {
+      return name + "control value needs " + std::to_string(dims) + " finite numbers (got " +
+             std::to_string(k.control_value.size()) + ")";
+    }
+  }
+  for (size_t i = 0; i < hard.size(); ++i) {
+    const HardKeyframe& k = hard[i];
+    const std::string name = "hard keyframe " + std::to_string(i + 1) + ": ";
+    if (!in(k.frame, frames_x)) {
+      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." + std::to_string(frames_x - 1);
+    }
+    if (!in(k.control_frame, frames_y)) {
+      return name + "control frame " + std::to_string(k.control_frame) + " is outside the control's frames 0.." +
+             std::to_string(frames_y - 1);
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (hard[j].control_frame == k.control_frame) return name + "control frame already keyed by hard keyframe " + std::to_string(j + 1);
+    }
+  }
+  for (size_t i = 0; i < negative.size(); ++i) {
+    const NegativeKeyframe& k = negative[i];
+    if (k.first > k.last || !in(k.first, frames_x) || !in(k.last, frames_x)) {
+      return "negative keyframe " + std::to_string(i + 1) + ": frames " + std::to_string(k.first) + ".." +
+             std::to_string(k.last) + " are not a range within the original's frames 0.." + std::to_string(frames_x - 1);
+    }
+  }
+  return {};
+}
+
+}  // namespace mamm::align

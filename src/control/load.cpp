@@ -1,0 +1,303 @@
+#include "mamm/control/load.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+#include <string_view>
+#include <vector>
+
+#include "mamm/io/atomic_file.hpp"
+#include "mamm/io/error.hpp"
+#include "mamm/io/read_bvh.hpp"
+#include "mamm/motion/features.hpp"
+
+namespace mamm::control {
+namespace {
+
+using io::IoError;
+
+// Lines of a text file (LF, CRLF or CR), numbered from 1.
+std::vector<std::string_view> split_lines(std::string_view text) {
+  std::vector<std::string_view> lines;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    const size_t end = text.find_first_of("\r\n", pos);
+    if (end == std::string_view::npos) {
+      if (pos < text.size()) lines.push_back(text.substr(pos));
+      break;
+    }
+    lines.push_back(text.substr(pos, end - pos));
+    pos = end + ((text[end] == '\r' && end + 1 < text.size() && text[end + 1] == '\n') ? 2 : 1);
+  }
+  return lines;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+bool parse_number(std::string_view tok, double& v) {
+  tok = trim(tok);
+  if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
+  if (tok.empty()) return false;
+  const auto [ptr, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  return ec == std::errc() && ptr == tok.data() + tok.size();
+}
+
+// Splits a CSV row on commas, or on whitespace when it has no comma.
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> out;
+  if (line.find(',') != std::string_view::npos) {
+    size_t pos = 0;
+    while (true) {
+      const size_t c = line.find(',', pos);
+      out.push_back(trim(line.substr(pos, c == std::string_view::npos ? std::string_view::npos : c - pos)));
+      if (c == std::string_view::npos) break;
+      pos = c + 1;
+    }
+  } else {
+    size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      const size_t s = i;
+      while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      if (i > s) out.push_back(line.substr(s, i - s));
+    }
+  }
+  return out;
+}
+
+bool skip_line(std::string_view line) {
+  line = trim(line);
+  return line.empty() || line.front() == '#';
+}
+
+// Rows of numbers from a CSV/text file. A first non-comment line that is not numeric is a header.
+Eigen::MatrixXd read_numeric_rows(const std::string& path, const std::string& text) {
+  const std::vector<std::string_view> lines = split_lines(text);
+  std::vector<double> data;
+  long long rows = 0;
+  size_t width = 0;
+  bool first = true;
+  for (size_t li = 0; li < lines.size(); ++li) {
+    if (skip_line(lines[li])) continue;
+    const std::vector<std::string_view> f = split_fields(lines[li]);
+    std::vector<double> vals(f.size());
+    bool numeric = true;
+    for (size_t i = 0; i < f.size() && numeric; ++i) numeric = parse_number(f[i], vals[i]);
+    if (first && !numeric) {  // header line
+      first = false;
+      continue;
+    }
+    first = false;
+    const int line_no = static_cast<int>(li + 1);
+    for (size_t i = 0; i < f.size(); ++i) {
+      if (!parse_number(f[i], vals[i])) {
+        throw IoError(path, line_no, "value " + std::to_string(i + 1) + " ('" + std::string(f[i]) + "') is not a number");
+      }
+      if (!std::isfinite(vals[i])) {
+        throw IoError(path, line_no, "value " + std::to_string(i + 1) + " is not finite ('" + std::string(f[i]) + "')");
+      }
+    }
+    if (width == 0) width = f.size();
+    if (f.size() != width) {
+      throw IoError(path, line_no, "expected " + std::to_string(width) + " values (as on the first row), found " +
+                                       std::to_string(f.size()));
+    }
+    if (++rows > kMaxControlFrames) {
+      throw IoError(path, line_no, "more than " + std::to_string(kMaxControlFrames) + " rows (the control limit)");
+    }
+    data.insert(data.end(), vals.begin(), vals.end());
+  }
+  if (rows == 0) throw IoError(path, 0, "no values (expected one row of numbers per frame)");
+  Eigen::MatrixXd m(rows, static_cast<Eigen::Index>(width));
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) m(r, c) = data[static_cast<size_t>(r) * width + c];
+  }
+  return m;
+}
+
+std::string extension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
+}
+
+void check_fps(const std::string& path, double fps, const char* what) {
+  if (!(fps > 0.0) || !std::isfinite(fps) || fps > 10000.0) {
+    throw IoError(path, 0, std::string(what) + " must be a number from 0 to 10000 (exclusive of 0)");
+  }
+}
+
+}  // namespace
+
+Sequence load_wave(const std::string& path, double csv_fps) {
+  const std::string text = io::read_file(path);
+  Sequence s;
+  s.kind = "wave";
+  s.fps = csv_fps;
+  const std::string_view body = trim(text);
+  if (extension(path) == ".json" || (!body.empty() && body.front() == '{')) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      // nlohmann reports a byte offset; turn it into a line number.
+      const size_t byte = std::min<size_t>(e.byte, text.size());
+      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(byte ? byte - 1 : 0), '\n'));
+      throw IoError(path, line, "invalid JSON (expected {\"fps\": F, \"values\": [...]})");
+    }
+    if (!j.is_object()) throw IoError(path, 0, "expected a JSON object {\"fps\": F, \"values\": [...]}");
+    if (j.contains("fps")) {
+      if (!j["fps"].is_number()) throw IoError(path, 0, "field 'fps' must be a number");
+      s.fps = j["fps"].get<double>();
+      check_fps(path, s.fps, "field 'fps'");
+    }
+    if (!j.contains("values") || !j["values"].is_array()) throw IoError(path, 0, "field 'values' must be an array of numbers");
+    const auto& v = j["values"];
+    if (v.empty()) throw IoError(path, 0, "field 'values' is empty");
+    if (static_cast<long long>(v.size()) > kMaxControlFrames) {
+      throw IoError(path, 0, "field 'values' has more than " + std::to_string(kMaxControlFrames) + " entries (the control limit)");
+    }
+    s.values.resize(static_cast<Eigen::Index>(v.size()), 1);
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number()) throw IoError(path, 0, "field 'values' entry " + std::to_string(i) + " is not a number");
+      s.values(static_cast<Eigen::Index>(i), 0) = v[i].get<double>();
+      if (!std::isfinite(s.values(static_cast<Eigen::Index>(i), 0))) {
+        throw IoError(path, 0, "field 'values' entry " + std::to_string(i) + " is not finite");
+      }
+    }
+    return s;
+  }
+  check_fps(path, csv_fps, "the control rate (--control-fps)");
+  s.values = read_numeric_rows(path, text);
+  if (s.values.cols() != 1) {
+    throw IoError(path, 0, "a waveform has one value per line, this file has " + std::to_string(s.values.cols()) +
+                               " (use --control-type matrix)");
+  }
+  return s;
+}
+
+Sequence load_labels(const std::string& path, double fps) {
+  check_fps(path, fps, "the control rate (--control-fps)");
+  const std::string text = io::read_file(path);
+  const std::vector<std::string_view> lines = split_lines(text);
+  std::vector<int> frames;  // label index per frame
+  std::vector<std::string> names;
+  std::map<std::string, int> index;
+  auto label_id = [&](const std::string& name) {
+    const auto it = index.find(name);
+    if (it != index.end()) return it->second;
+    names.push_back(name);
+    return index[name] = static_cast<int>(names.size()) - 1;
+  };
+  const bool segments = text.find(':') != std::string::npos;
+  for (size_t li = 0; li < lines.size(); ++li) {
+    if (skip_line(lines[li])) continue;
+    const int line_no = static_cast<int>(li + 1);
+    if (!segments) {
+      const int id = label_id(std::string(trim(lines[li])));
+      frames.push_back(id);
+    } else {
+      for (std::string_view tok : split_fields(lines[li])) {
+        const size_t colon = tok.rfind(':');
+        if (colon == std::string_view::npos || colon == 0) {
+          throw IoError(path, line_no, "segment '" + std::string(tok) + "' is not LABEL:COUNT (e.g. walk:60 or jump:1.5s)");
+        }
+        std::string_view count = tok.substr(colon + 1);
+        const bool secs = !count.empty() && count.back() == 's';
+        if (secs) count.remove_suffix(1);
+        double c = 0.0;
+        if (!parse_number(count, c) || !std::isfinite(c) || c <= 0.0) {
+          throw IoError(path, line_no, "segment '" + std::string(tok) + "': the count must be a positive number of frames, or seconds with an 's' suffix");
+        }
+        const double n = secs ? std::round(c * fps) : c;
+        if (!secs && n != std::floor(n)) {
+          throw IoError(path, line_no, "segment '" + std::string(tok) + "': a frame count must be a whole number (add 's' for seconds)");
+        }
+        if (n < 1) throw IoError(path, line_no, "segment '" + std::string(tok) + "' is shorter than one frame");
+        if (static_cast<double>(frames.size()) + n > static_cast<double>(kMaxControlFrames)) {
+          throw IoError(path, line_no, "more than " + std::to_string(kMaxControlFrames) + " frames (the control limit)");
+        }
+        const int id = label_id(std::string(tok.substr(0, colon)));
+        frames.insert(frames.end(), static_cast<size_t>(n), id);
+      }
+    }
+    if (static_cast<long long>(frames.size()) > kMaxControlFrames) {
+      throw IoError(path, line_no, "more than " + std::to_string(kMaxControlFrames) + " frames (the control limit)");
+    }
+  }
+  if (frames.empty()) throw IoError(path, 0, "no labels (expected segments like 'walk:60 jump:30' or one label per line)");
+  Sequence s;
+  s.kind = "labels";
+  s.fps = fps;
+  s.labels = names;
+  s.values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(frames.size()), static_cast<Eigen::Index>(names.size()));
+  for (size_t f = 0; f < frames.size(); ++f) s.values(static_cast<Eigen::Index>(f), frames[f]) = 1.0;
+  return s;
+}
+
+Sequence load_matrix(const std::string& path, double fps) {
+  check_fps(path, fps, "the control rate (--control-fps)");
+  Sequence s;
+  s.kind = "matrix";
+  s.fps = fps;
+  s.values = read_numeric_rows(path, io::read_file(path));
+  return s;
+}
+
+Sequence load_motion(const std::string& path) {
+  const motion::Motion m = io::read_bvh(path);
+  Sequence s;
+  s.kind = "motion";
+  s.fps = m.fps;
+  s.values = motion::encode(m, motion::feature_layout(m));
+  return s;
+}
+
+Kind parse_kind(const std::string& name) {
+  if (name == "wave") return Kind::Wave;
+  if (name == "labels") return Kind::Labels;
+  if (name == "matrix") return Kind::Matrix;
+  if (name == "motion") return Kind::Motion;
+  throw std::invalid_argument("unknown control type '" + name + "' (expected wave, labels, matrix or motion)");
+}
+
+Kind infer_kind(const std::string& path) {
+  const std::string e = extension(path);
+  if (e == ".bvh") return Kind::Motion;
+  if (e == ".txt" || e == ".labels") return Kind::Labels;
+  if (e == ".json") return Kind::Wave;
+  if (e == ".csv" || e == ".tsv") {
+    const std::string text = io::read_file(path);
+    for (std::string_view line : split_lines(text)) {
+      if (skip_line(line)) continue;
+      double v = 0.0;
+      const auto f = split_fields(line);
+      if (f.size() == 1 && parse_number(f[0], v)) return Kind::Wave;
+      if (f.size() > 1) return Kind::Matrix;
+    }
+    return Kind::Wave;
+  }
+  throw IoError(path, 0, "cannot tell the control type from the extension '" + e +
+                             "' (give --control-type wave, labels, matrix or motion)");
+}
+
+Sequence load(const std::string& path, Kind kind, double fps) {
+  switch (kind) {
+    case Kind::Wave: return load_wave(path, fps);
+    case Kind::Labels: return load_labels(path, fps);
+    case Kind::Matrix: return load_matrix(path, fps);
+    case Kind::Motion: return load_motion(path);
+  }
+  throw std::invalid_argument("unknown control kind");
+}
+
+}  // namespace mamm::control

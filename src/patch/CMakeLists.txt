@@ -1,0 +1,1 @@
+mamm_add_stage(patch SOURCES patches.cpp)

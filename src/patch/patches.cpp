@@ -1,0 +1,104 @@
+#include "mamm/patch/patches.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace mamm::patch {
+namespace {
+
+// The frames a spec's patches walk over, laid out linearly: a circular sequence padded with its
+// wrap-around frames, so that its patch i starts at row i; a linear one unchanged.
+Eigen::MatrixXd unrolled(const Eigen::MatrixXd& X, const PatchSpec& spec) {
+  if (!spec.circular) return X;
+  const int n = static_cast<int>(X.rows());
+  Eigen::MatrixXd out(n + spec.size - 1, X.cols());
+  for (int e = 0; e < out.rows(); ++e) out.row(e) = X.row(spec.frame(0, e, n));
+  return out;
+}
+
+}  // namespace
+
+int PatchSpec::patch_at(int f, int frames) const {
+  if (circular) return ((f % frames) + frames) % frames;
+  const int n = count(frames);
+  return std::clamp(f - size / 2, 0, std::max(n - 1, 0));
+}
+
+Eigen::MatrixXd extract(const Eigen::MatrixXd& X, const PatchSpec& spec) {
+  const int n = static_cast<int>(X.rows());
+  const int L = spec.count(n);
+  const Eigen::Index c = X.cols();
+  Eigen::MatrixXd out(L, spec.size * c);
+  for (int i = 0; i < L; ++i) {
+    for (int t = 0; t < spec.size; ++t) out.block(i, t * c, 1, c) = X.row(spec.frame(i, t, n));
+  }
+  return out;
+}
+
+Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  const Eigen::VectorXd na = A.rowwise().squaredNorm();
+  const Eigen::VectorXd nb = B.rowwise().squaredNorm();
+  Eigen::MatrixXd d = -2.0 * A * B.transpose();
+  d.colwise() += na;
+  d.rowwise() += nb.transpose();
+  return d.cwiseMax(0.0);
+}
+
+Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+                          const PatchSpec& spec_b, bool same) {
+  if (spec_a.size != spec_b.size) throw std::invalid_argument("patch::distances: patch sizes differ");
+  if (A.cols() != B.cols()) throw std::invalid_argument("patch::distances: channel counts differ");
+  const int la = spec_a.count(static_cast<int>(A.rows()));
+  const int lb = spec_b.count(static_cast<int>(B.rows()));
+  const Eigen::MatrixXd ua = unrolled(A, spec_a);
+  const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
+  const Eigen::MatrixXd d2 = squared_frame_distances(ua, ub);
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(la, lb);
+  for (int t = 0; t < spec_a.size; ++t) sum += d2.block(t, t, la, lb);
+  Eigen::MatrixXd d = sum.cwiseSqrt();
+  if (same) {
+    d = 0.5 * (d + d.transpose()).eval();
+    d.diagonal().setZero();
+  }
+  return d;
+}
+
+Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
+                              const PatchSpec& spec_out) {
+  const int p = spec_x.size;
+  const Eigen::Index lo = W.rows();
+  const Eigen::Index lx = W.cols();
+  if (spec_x.circular || spec_out.size != p || lx != spec_x.count(frames_x) || lo != spec_out.count(frames_out)) {
+    throw std::invalid_argument("patch::blend: plan shape does not match the patch specs");
+  }
+  // Row-normalised plan: each output patch is a convex combination of original patches.
+  Eigen::VectorXd rs = W.rowwise().sum();
+  for (Eigen::Index i = 0; i < lo; ++i) rs[i] = rs[i] > 0.0 ? 1.0 / rs[i] : 0.0;
+  const Eigen::MatrixXd Wn = rs.asDiagonal() * W;
+  // Accumulate on the unrolled output (row e = output patch start + t), then fold.
+  const int unrolled_rows = spec_out.circular ? frames_out + p - 1 : frames_out;
+  Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(unrolled_rows, frames_x);
+  Eigen::VectorXd cover = Eigen::VectorXd::Zero(unrolled_rows);
+  for (int t = 0; t < p; ++t) {
+    acc.block(t, t, lo, lx) += Wn;
+    cover.segment(t, lo) += (rs.array() > 0.0).cast<double>().matrix();
+  }
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(frames_out, frames_x);
+  Eigen::VectorXd n = Eigen::VectorXd::Zero(frames_out);
+  for (int e = 0; e < unrolled_rows; ++e) {
+    const int f = spec_out.circular ? spec_out.frame(0, e, frames_out) : e;
+    F.row(f) += acc.row(e);
+    n[f] += cover[e];
+  }
+  for (int f = 0; f < frames_out; ++f) {
+    if (n[f] > 0.0) F.row(f) /= n[f];
+  }
+  return F;
+}
+
+Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x, int frames_out,
+                      const PatchSpec& spec_out) {
+  return blend_weights(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out) * X;
+}
+
+}  // namespace mamm::patch
