@@ -231,6 +231,15 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
   return joined;
 }
 
+// exp with exp(-inf) = 0 exactly: Eigen's vectorised exp clamps its argument (to about -709 in
+// double, -88 in float) and so returns a tiny denormal for -infinity, which would put mass on a
+// masked entry.
+template <typename Derived>
+auto exp_or_zero(const Eigen::ArrayBase<Derived>& x) {
+  using S = typename Derived::Scalar;
+  return (x == -std::numeric_limits<S>::infinity()).select(S(0), x.exp());
+}
+
 // Sets entries the effective mask forbids to -infinity.
 template <typename S>
 void apply_mask(const Layout& layout, Mat<S>& logT) {
@@ -252,7 +261,7 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
   if (!row_max.allFinite()) return false;
   Vec<S> row_sum = Vec<S>::Zero(logT.rows());
   for (Index k = 0; k < nx; ++k) {
-    scratch.col(k).array() = (logT.col(k) - row_max).array().exp();
+    scratch.col(k).array() = exp_or_zero((logT.col(k) - row_max).array());
     row_sum += scratch.col(k);
   }
   const Vec<S> scale = a.cwiseQuotient(row_sum);
@@ -348,7 +357,7 @@ int sinkhorn_project(const Vec<S>& a, const Vec<S>& b, const Layout& layout,
       continue;
     }
     logK.col(k).array() += f.array() + g(k);
-    T.col(k).array() = logK.col(k).array().exp();
+    T.col(k).array() = exp_or_zero(logK.col(k).array());
   }
   return it;
 }
@@ -546,6 +555,14 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       change = static_cast<double>((T - last_good).squaredNorm());
       norm = static_cast<double>(last_good.squaredNorm());
     }
+    // Fixed rows are one-hot through the mask already; make them exactly a_i (the balanced
+    // path's exp(log K + f + g) is exact only up to rounding).
+    for (const FixedRow& f : fixed_rows) {
+      T.row(f.row).setZero();
+      T(f.row, f.column) = a(f.row);
+      logT.row(f.row).setConstant(neg_inf);
+      logT(f.row, f.column) = std::log(a(f.row));
+    }
     result.iterations = it + 1;
     result.last_change = norm > 0 ? std::sqrt(change / norm) : 0.0;
     if (options.tolerance > 0 && result.last_change <= options.tolerance) {
@@ -591,7 +608,6 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     result.status = FsugwStatus::Success;
     result.message = converged ? "plan change below tolerance" : "ran every iteration";
   }
-  (void)neg_inf;
   return result;
 }
 
