@@ -1,0 +1,117 @@
+// Keyframes, loops, cancellation and validation of the alignment.
+#include <gtest/gtest.h>
+
+#include "align_test_util.hpp"
+#include "mamm/align/align.hpp"
+#include "mamm/align/metrics.hpp"
+
+using namespace mamm;
+
+namespace {
+// A small, fast schedule for constraint tests (the outcome tests use the defaults).
+align::AlignOptions quick() {
+  align::AlignOptions o;
+  o.stages = 3;
+  o.rounds = 8;
+  return o;
+}
+double frame_jump(const Eigen::MatrixXd& X, Eigen::Index a, Eigen::Index b) { return (X.row(a) - X.row(b)).norm(); }
+}  // namespace
+
+TEST(AlignConstraints, LoopClosesWithoutAPop) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  align::AlignOptions o = quick();
+  o.loop = true;
+  const Eigen::MatrixXd Y = test::sine(150, 50.0);  // three whole periods, so the control loops
+  const align::AlignResult r = align::align(X, Y, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  double largest = 0;
+  for (Eigen::Index f = 1; f < X.rows(); ++f) largest = std::max(largest, frame_jump(X, f - 1, f));
+  const Eigen::Index last = r.output.rows() - 1;
+  EXPECT_LE(frame_jump(r.output, last, 0), largest);
+  // Root displacement is part of the features: the seam is continuous in root velocity too.
+  EXPECT_LE((r.output.row(last).head<3>() - r.output.row(0).head<3>()).norm(),
+            (X.topRows(X.rows() - 1).leftCols<3>() - X.bottomRows(X.rows() - 1).leftCols<3>()).rowwise().norm().maxCoeff());
+}
+
+TEST(AlignConstraints, HardKeyframeHoldsTheKeyedPose) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  const Eigen::MatrixXd Y = test::sine(120, 40.0);
+  align::Constraints c;
+  c.hard.push_back({60, 30});
+  const align::AlignResult r = align::align(X, Y, quick(), c);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_LT((r.output.row(60) - X.row(30)).cwiseAbs().maxCoeff(), 1e-4);
+  // The plan row of the keyed patch is one-hot on the keyed original patch.
+  const Eigen::Index row = 60 - 5, col = 30 - 5;
+  EXPECT_NEAR(r.plan(row, col) * static_cast<double>(r.plan.rows()), 1.0, 1e-9);
+}
+
+TEST(AlignConstraints, SoftKeyframePullsTowardsItsPose) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  const Eigen::MatrixXd Y = test::sine(120, 40.0);
+  const int keyed_time = 30, keyed_frame = 70;
+  const align::AlignResult plain = align::align(X, Y, quick());
+  align::Constraints c;
+  c.soft.push_back({keyed_time, Eigen::VectorXd(), keyed_frame, 1.0});
+  const align::AlignResult keyed = align::align(X, Y, quick(), c);
+  ASSERT_TRUE(plain.ok() && keyed.ok()) << keyed.message;
+  auto near = [&](const Eigen::MatrixXd& out) {
+    double d = 0;
+    for (int t = keyed_time - 3; t <= keyed_time + 3; ++t) d += (out.row(t) - X.row(keyed_frame)).norm();
+    return d;
+  };
+  EXPECT_LT(near(keyed.output), near(plain.output));
+}
+
+TEST(AlignConstraints, NegativeKeyframeRemovesItsFrames) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  const Eigen::MatrixXd Y = test::sine(120, 40.0);
+  align::Constraints c;
+  c.negative.push_back({40, 60});
+  const align::AlignResult r = align::align(X, Y, quick(), c);
+  ASSERT_TRUE(r.ok()) << r.message;
+  // No plan mass on original patches overlapping frames 40..60 (patches 30..60).
+  EXPECT_EQ(r.plan.middleCols(30, 31).cwiseAbs().maxCoeff(), 0.0);
+  const Eigen::VectorXi nearest = align::nearest_rows(r.output, X);
+  int inside = 0;
+  for (Eigen::Index t = 0; t < nearest.size(); ++t) inside += nearest[t] >= 45 && nearest[t] <= 55;
+  EXPECT_EQ(inside, 0);
+}
+
+TEST(AlignConstraints, CancellationStopsTheRun) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  int calls = 0;
+  const align::AlignResult r = align::align(X, test::sine(100, 30.0), quick(), {}, [&](const align::Progress& p) {
+    EXPECT_GE(p.fraction, 0.0);
+    EXPECT_LE(p.fraction, 1.0);
+    return ++calls < 3;
+  });
+  EXPECT_EQ(r.status, align::AlignStatus::Cancelled);
+  EXPECT_EQ(calls, 3);
+}
+
+TEST(AlignConstraints, InvalidInputIsAStatusWithAMessage) {
+  const Eigen::MatrixXd X = Eigen::MatrixXd::Random(50, 4);
+  const Eigen::MatrixXd Y = Eigen::MatrixXd::Random(40, 1);
+  align::AlignOptions o;
+  o.alpha = 2;
+  o.patch = 4;
+  align::AlignResult r = align::align(X, Y, o);
+  EXPECT_EQ(r.status, align::AlignStatus::InvalidInput);
+  EXPECT_EQ(r.message, "alpha must be in [0, 1] (got 2.000000); patch must be odd, from 3 to 61 (got 4)");
+  r = align::align(X, Y.topRows(5));
+  EXPECT_EQ(r.message, "the control has 5 frames, fewer than one patch of 11");
+  align::Constraints c;
+  c.hard.push_back({10, 900});
+  r = align::align(X, Y, {}, c);
+  EXPECT_EQ(r.message, "hard keyframe 1: frame 900 is outside the original's frames 0..49");
+  Eigen::MatrixXd bad = Y;
+  bad(3, 0) = std::nan("");
+  EXPECT_EQ(align::align(X, bad).message, "the control contains NaN or infinity");
+}

@@ -1,0 +1,103 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "mamm/patch/patches.hpp"
+
+using mamm::patch::PatchSpec;
+namespace patch = mamm::patch;
+
+namespace {
+Eigen::MatrixXd random_frames(int n, int c, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd x(n, c);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < c; ++j) x(i, j) = g(rng) + 0.05 * i;  // a drift, so patches differ
+  }
+  return x;
+}
+
+Eigen::MatrixXd brute_distances(const Eigen::MatrixXd& pa, const Eigen::MatrixXd& pb) {
+  Eigen::MatrixXd d(pa.rows(), pb.rows());
+  for (Eigen::Index i = 0; i < pa.rows(); ++i) {
+    for (Eigen::Index k = 0; k < pb.rows(); ++k) d(i, k) = (pa.row(i) - pb.row(k)).norm();
+  }
+  return d;
+}
+}  // namespace
+
+TEST(Patches, CountsAndFrames) {
+  const PatchSpec lin{11, false}, circ{11, true};
+  EXPECT_EQ(lin.count(100), 90);
+  EXPECT_EQ(circ.count(100), 100);
+  EXPECT_EQ(lin.count(5), 0);
+  EXPECT_EQ(circ.frame(0, 0, 100), 95);  // centred on frame 0: starts 5 frames before, wrapping
+  EXPECT_EQ(circ.frame(0, 5, 100), 0);
+  EXPECT_EQ(lin.patch_at(50, 100), 45);
+  EXPECT_EQ(lin.patch_at(2, 100), 0);
+  EXPECT_EQ(lin.patch_at(99, 100), 89);
+}
+
+TEST(Patches, ExtractIsFrameMajor) {
+  const Eigen::MatrixXd x = random_frames(20, 3, 1);
+  const Eigen::MatrixXd p = patch::extract(x, PatchSpec{5, false});
+  ASSERT_EQ(p.rows(), 16);
+  ASSERT_EQ(p.cols(), 15);
+  EXPECT_EQ(p.block(7, 6, 1, 3), x.row(9));  // patch 7, frame 2 = frame 9
+}
+
+TEST(Patches, FrameDistanceIdentityMatchesFlattenedPatches) {
+  const Eigen::MatrixXd a = random_frames(40, 4, 2);
+  const Eigen::MatrixXd b = random_frames(33, 4, 3);
+  for (bool ca : {false, true}) {
+    for (bool cb : {false, true}) {
+      const PatchSpec sa{7, ca}, sb{7, cb};
+      const Eigen::MatrixXd fast = patch::distances(a, sa, b, sb);
+      const Eigen::MatrixXd ref = brute_distances(patch::extract(a, sa), patch::extract(b, sb));
+      ASSERT_EQ(fast.rows(), ref.rows());
+      ASSERT_EQ(fast.cols(), ref.cols());
+      EXPECT_LT((fast - ref).cwiseAbs().maxCoeff(), 1e-9 * ref.maxCoeff()) << ca << cb;
+    }
+  }
+  const Eigen::MatrixXd self = patch::self_distances(a, PatchSpec{7, false});
+  EXPECT_EQ(self, self.transpose());
+  EXPECT_EQ(self.diagonal().cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Patches, DiagonalPlanBlendsBackTheOriginal) {
+  const Eigen::MatrixXd x = random_frames(30, 5, 4);
+  const PatchSpec s{11, false};
+  const int l = s.count(30);
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(l, l) / l;  // rows sum to 1/L
+  EXPECT_LT((patch::blend(identity, x, s, 30, s) - x).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Patches, CircularBlendFoldsTheEnds) {
+  // A circular output of 30 frames whose every patch copies original patch 4: each output frame f
+  // averages original frames 4 + t over the patches covering it, the same for every frame.
+  const Eigen::MatrixXd x = random_frames(40, 2, 5);
+  const PatchSpec sx{5, false}, sy{5, true};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(30, sx.count(40));
+  w.col(4).setOnes();
+  const Eigen::MatrixXd out = patch::blend(w, x, sx, 30, sy);
+  const Eigen::RowVectorXd mean = x.middleRows(4, 5).colwise().mean();
+  for (int f = 0; f < 30; ++f) EXPECT_LT((out.row(f) - mean).norm(), 1e-12);
+  // Frame weights are convex combinations.
+  const Eigen::MatrixXd fw = patch::blend_weights(w, 40, sx, 30, sy);
+  EXPECT_LT((fw.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+}
+
+TEST(Patches, BlendAveragesOverlappingPatches) {
+  // Two output patches of 3 frames over 4 frames: frames 1 and 2 are covered twice.
+  const Eigen::MatrixXd x = (Eigen::MatrixXd(6, 1) << 0, 1, 2, 3, 4, 5).finished();
+  const PatchSpec s{3, false};
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(2, 4);
+  w(0, 0) = 1;  // frames 0,1,2 of x
+  w(1, 3) = 1;  // frames 3,4,5 of x
+  const Eigen::MatrixXd out = patch::blend(w, x, s, 4, s);
+  EXPECT_DOUBLE_EQ(out(0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(out(1, 0), 0.5 * (1 + 3));
+  EXPECT_DOUBLE_EQ(out(2, 0), 0.5 * (2 + 4));
+  EXPECT_DOUBLE_EQ(out(3, 0), 5.0);
+}
