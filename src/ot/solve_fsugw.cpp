@@ -611,8 +611,15 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   return result;
 }
 
-// Scalar for the hot path: both are instantiated; the alignment pipeline calls double.
-// FILLED IN FROM bench_fsugw BELOW.
+// Scalar for the hot path: double. Both are instantiated and tested (FloatAgreesWithDouble), but
+// the alignment pipeline calls double. bench_fsugw on this 2-core machine (Eigen 3.4, SSE2 build,
+// 1 thread) measures float 1.3-2.5x faster for the GW gradient and the solve (594x1441: 0.14 vs
+// 0.35 s per gradient, 4.5 vs 7.6 s for 25 iterations; GEMM is ~70-100% of a solve in both), so
+// float would be the faster choice; but ALGORITHM.md §8 measured a case (a fast sine driving a
+// walk) that float32 tipped into a different stable outcome, and with kappa = L_Y the exponents s *
+// smooth reach hundreds, where float's 24-bit mantissa leaves ~1e-5 relative error per plan entry.
+// Until float is judged on more real cases, double is the default; float is there for the studio's
+// warm re-alignment and for the benchmark.
 template FsugwResult<float> solve_fsugw<float>(const Mat<float>&, const Mat<float>&,
                                                const Mat<float>&, const Vec<float>&,
                                                const Vec<float>&, const FsugwOptions&,
