@@ -8,5 +8,9 @@ cmake --preset release
 cmake --build --preset release
 mkdir -p out
 ./build/release/apps/mamm/mamm inspect data/cmu_01_01_30fps.bvh
-./build/release/apps/mamm/mamm convert data/cmu_01_01_30fps.bvh out/cmu_01_01_safe.bvh
-echo "demo: done; open out/cmu_01_01_safe.bvh in Blender (File > Import > BVH) or any BVH viewer"
+# The first 8 s of CMU 01_01 (forward hops) re-timed to follow a sine whose period shrinks
+# from 2 s to 0.67 s: the hops start slow and get faster.
+./build/release/apps/mamm/mamm align --motion data/cmu_01_01_30fps.bvh --range 0:8 \
+  --control data/wave_chirp.json --out out/demo_hops_chirp.bvh --report out/demo_report.json --plots out/plots
+echo "demo: done. Open out/demo_hops_chirp.bvh in Blender (File > Import > Motion Capture (.bvh)),"
+echo "      read out/demo_report.json, and look at out/plots/*.png (D_Y, D_Xout, plan)."

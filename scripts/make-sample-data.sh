@@ -20,3 +20,15 @@ awk '
 chmod 644 "$tmp"
 mv "$tmp" "$out"
 echo "wrote $out"
+
+# data/wave_chirp.json: the demo's control, a sine whose period shrinks linearly from 60 to 20
+# frames over 10 s at 30 fps (made here, not third-party data).
+wave=$(dirname "$out")/wave_chirp.json
+awk 'BEGIN {
+  n = 300; pi = 3.14159265358979; phase = 0; printf "{\"fps\": 30, \"values\": [";
+  for (t = 0; t < n; t++) {
+    period = 60 - 40 * t / (n - 1);
+    printf "%s%.6f", (t ? ", " : ""), sin(phase); phase += 2 * pi / period;
+  }
+  printf "]}\n" }' > "$wave"
+echo "wrote $wave"

@@ -58,6 +58,7 @@ std::vector<FlagSpec> align_flags() {
       {"--loop", "", "make the output an infinite loop (circular patches, seamless root motion)"},
       {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
+      {"--range", "S0:S1", "use only seconds S0 to S1 of the original motion (default: all of it)"},
       {"--trim", "auto|none|N", "drop leading outlier frames of the motion (T-pose): auto, none or a count (default auto)"},
   };
 }
@@ -186,6 +187,23 @@ int run_align(const std::vector<std::string>& words) {
                                             std::to_string(opt.patch + 1));
     }
     m = motion::drop_leading(m, trimmed);
+    if (auto range = args.get("--range")) {
+      double s0 = 0, s1 = 0;
+      char colon = 0;
+      std::istringstream in(*range);
+      if (!(in >> s0 >> colon >> s1) || colon != ':' || !in.eof() || !(s0 >= 0) || !(s1 > s0)) {
+        throw UsageError("option '--range' expects S0:S1 in seconds with 0 <= S0 < S1, got '" + *range + "'");
+      }
+      const int f0 = std::max(0, static_cast<int>(std::lround(s0 * fps)) - trimmed);
+      const int f1 = std::min(static_cast<int>(std::lround(s1 * fps)) - trimmed, m.frames() - 1);
+      if (f1 - f0 + 1 < opt.patch) {
+        throw io::IoError(motion_path, 0, "--range " + *range + " leaves fewer frames than one patch of " + std::to_string(opt.patch));
+      }
+      m = motion::drop_leading(m, f0);
+      m.translations.conservativeResize(f1 - f0 + 1, Eigen::NoChange);
+      m.rotations.resize(static_cast<size_t>(f1 - f0 + 1) * m.joints());
+      trimmed += f0;
+    }
     const motion::FeatureLayout layout = motion::feature_layout(m);
     const Eigen::MatrixXd X = motion::encode(m, layout);
 
@@ -229,13 +247,14 @@ int run_align(const std::vector<std::string>& words) {
       j["mamm_version"] = MAMM_VERSION;
       j["status"] = align::to_string(r.status);
       j["inputs"] = {{"motion", motion_path}, {"motion_frames", original.frames()}, {"motion_fps", original.fps},
-                     {"trimmed_frames", trimmed}, {"control", control_path}, {"control_type", y.kind},
+                     {"leading_frames_dropped", trimmed}, {"frames_used", X.rows()}, {"control", control_path}, {"control_type", y.kind},
                      {"control_frames", y.frames()}, {"control_dims", y.dims()}, {"labels", y.labels}};
       j["options"] = {{"alpha", opt.alpha}, {"lambda", std::isinf(opt.lambda) ? nlohmann::json("inf") : nlohmann::json(opt.lambda)},
                       {"epsilon", opt.epsilon}, {"stages", opt.stages}, {"rounds", opt.rounds}, {"patch", opt.patch},
                       {"normalize", align::to_string(opt.normalize)}, {"solver_iterations", opt.solver_iterations},
                       {"loop", opt.loop}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
-                      {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim}};
+                      {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim},
+                      {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)}};
       j["keyframes"] = {{"soft", cons.soft.size()}, {"hard", cons.hard.size()}, {"negative", cons.negative.size()}};
       nlohmann::json stages = nlohmann::json::array();
       for (const align::StageReport& s : r.stages) {
