@@ -1,0 +1,154 @@
+# `mamm align` through CTest: exact error texts of bad usage (exit 2, the message then the usage
+# lines) and of bad input (exit 1, "FILE:LINE: message", no output file left), and one tiny run.
+# Included by tests/cli/CMakeLists.txt, which defines FIX, OUT and mamm_cli_test().
+set(MOTION data/cmu_01_01_30fps.bvh)
+set(ALIGN_USAGE "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n(mamm align --help lists the options)")
+
+# A 40-frame waveform (a triangle wave with a header and a comment), and malformed controls.
+set(wave "# triangle wave, one value per frame\nvalue\n")
+foreach(i RANGE 39)
+  math(EXPR phase "${i} % 10")
+  math(EXPR v "${phase} - 5")
+  if(phase GREATER 4)
+    math(EXPR v "5 - ${phase}")
+  endif()
+  string(APPEND wave "${v}\n")
+endforeach()
+file(WRITE ${FIX}/align_wave.csv "${wave}")
+file(WRITE ${FIX}/align_bad_value.csv "value\n0.1\n# comment\n0.2\n0.x3\n0.4\n")
+file(WRITE ${FIX}/align_not_finite.csv "0.1\n0.2\ninf\n")
+file(WRITE ${FIX}/align_ragged.csv "1,2\n3,4\n5\n")
+file(WRITE ${FIX}/align_two_columns.csv "1,2\n3,4\n")
+file(WRITE ${FIX}/align_empty.csv "# nothing\n")
+file(WRITE ${FIX}/align_short.csv "1\n2\n3\n4\n5\n")
+file(WRITE ${FIX}/align_bad_labels.txt "walk:20\njump walk:20\n")
+file(WRITE ${FIX}/align_zero_labels.txt "walk:20 jump:0 walk:20\n")
+file(WRITE ${FIX}/align_bad_wave.json "{\n  \"fps\": 30,\n  \"values\": [1, 2,, 3]\n}\n")
+file(WRITE ${FIX}/align_no_values.json "{\"fps\": 30}\n")
+file(WRITE ${FIX}/align_control.dat "1\n2\n")
+file(WRITE ${FIX}/align_kf_frame.json "{\"hard\": [{\"control_frame\": 5, \"frame\": 5000}]}\n")
+file(WRITE ${FIX}/align_kf_control.json "{\"soft\": [{\"control_frame\": 40, \"frame\": 10}]}\n")
+file(WRITE ${FIX}/align_kf_field.json "{\"hard\": [{\"control_frame\": 5, \"frame\": 10.5}]}\n")
+file(WRITE ${FIX}/align_kf_unknown.json "{\"hard\": [], \"sotf\": []}\n")
+
+# mamm_align_usage(<name> <message> <args...>): exit 2, "mamm align: <message>" and the usage.
+function(mamm_align_usage name message)
+  mamm_cli_test(align_${name} RC 2 ARGS align ${ARGN}
+                STDERR "mamm align: ${message}\n${ALIGN_USAGE}" NO_FILE ${OUT}/align_${name}.bvh)
+endfunction()
+set(OK_IN --motion ${MOTION} --control ${FIX}/align_wave.csv)
+
+mamm_align_usage(no_args "missing --motion")
+mamm_align_usage(no_motion "missing --motion" --control ${FIX}/align_wave.csv --out ${OUT}/align_no_motion.bvh)
+mamm_align_usage(no_control "missing --control" --motion ${MOTION} --out ${OUT}/align_no_control.bvh)
+mamm_align_usage(no_out "missing --out" ${OK_IN})
+mamm_align_usage(unknown_option "unknown option '--speed'" ${OK_IN} --out ${OUT}/align_unknown_option.bvh --speed 2)
+mamm_align_usage(positional "unexpected argument 'extra.bvh'" ${OK_IN} --out ${OUT}/align_positional.bvh extra.bvh)
+mamm_align_usage(twice "option '--alpha' given twice" ${OK_IN} --out ${OUT}/align_twice.bvh --alpha 0.5 --alpha 0.6)
+mamm_align_usage(no_value "option '--alpha' needs a value (A)" ${OK_IN} --out ${OUT}/align_no_value.bvh --alpha)
+mamm_align_usage(switch_value "option '--loop' takes no value" ${OK_IN} --out ${OUT}/align_switch_value.bvh --loop=yes)
+mamm_align_usage(alpha_range "option '--alpha' must be between 0 and 1, got 1.5"
+                 ${OK_IN} --out ${OUT}/align_alpha_range.bvh --alpha 1.5)
+mamm_align_usage(alpha_negative "option '--alpha' must be between 0 and 1, got -0.1"
+                 ${OK_IN} --out ${OUT}/align_alpha_negative.bvh --alpha=-0.1)
+mamm_align_usage(epsilon_nan "option '--epsilon' expects a number, got 'abc'"
+                 ${OK_IN} --out ${OUT}/align_epsilon_nan.bvh --epsilon abc)
+mamm_align_usage(epsilon_zero "option '--epsilon' must be between 1e-06 and 1e+06, got 0"
+                 ${OK_IN} --out ${OUT}/align_epsilon_zero.bvh --epsilon 0)
+mamm_align_usage(lambda_word "option '--lambda' expects a number, got 'big'"
+                 ${OK_IN} --out ${OUT}/align_lambda_word.bvh --lambda big)
+mamm_align_usage(stages_range "option '--stages' must be between 1 and 12, got 13"
+                 ${OK_IN} --out ${OUT}/align_stages_range.bvh --stages 13)
+mamm_align_usage(stages_fraction "option '--stages' expects a whole number"
+                 ${OK_IN} --out ${OUT}/align_stages_fraction.bvh --stages 2.5)
+mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
+                 ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
+mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix or motion)"
+                 ${OK_IN} --out ${OUT}/align_control_type.bvh --control-type foo)
+mamm_align_usage(trim "option '--trim' expects auto, none or a frame count, got 'bad'"
+                 ${OK_IN} --out ${OUT}/align_trim.bvh --trim bad)
+mamm_align_usage(trim_negative "option '--trim' expects auto, none or a frame count, got '-3'"
+                 ${OK_IN} --out ${OUT}/align_trim_negative.bvh --trim=-3)
+# Conflicting flags.
+mamm_align_usage(control_fps_bvh "--control-fps does not apply to a motion control (a BVH states its own rate)"
+                 --motion ${MOTION} --control ${MOTION} --out ${OUT}/align_control_fps_bvh.bvh --control-fps 60)
+mamm_align_usage(control_fps_motion_type
+                 "--control-fps does not apply to a motion control (a BVH states its own rate)"
+                 ${OK_IN} --control-type motion --out ${OUT}/align_control_fps_motion_type.bvh --control-fps 60)
+mamm_align_usage(report_is_out "--report and --out name the same file"
+                 ${OK_IN} --out ${OUT}/align_report_is_out.bvh --report ${OUT}/align_report_is_out.bvh)
+# --out naming an input: no NO_FILE here, the inputs must stay where they are.
+mamm_cli_test(align_out_is_motion RC 2 ARGS align ${OK_IN} --out ${MOTION}
+              STDERR "mamm align: --out ${MOTION} would overwrite an input\n${ALIGN_USAGE}")
+mamm_cli_test(align_out_is_motion_other_spelling RC 2 ARGS align ${OK_IN} --out ./data/../${MOTION}
+              STDERR "mamm align: --out ./data/../${MOTION} would overwrite an input\n${ALIGN_USAGE}")
+mamm_cli_test(align_out_is_control RC 2 ARGS align ${OK_IN} --out ${FIX}/align_wave.csv
+              STDERR "mamm align: --out ${FIX}/align_wave.csv would overwrite an input\n${ALIGN_USAGE}")
+
+# Bad input: exit 1, the file, the line and what was wrong; no output left behind.
+function(mamm_align_bad name message)
+  mamm_cli_test(align_${name} RC 1 ARGS align ${ARGN} --out ${OUT}/align_${name}.bvh
+                STDERR "mamm align: ${message}" NO_FILE ${OUT}/align_${name}.bvh)
+endfunction()
+mamm_align_bad(bad_value "${FIX}/align_bad_value.csv:5: value 1 ('0.x3') is not a number"
+               --motion ${MOTION} --control ${FIX}/align_bad_value.csv)
+mamm_align_bad(not_finite "${FIX}/align_not_finite.csv:3: value 1 is not finite ('inf')"
+               --motion ${MOTION} --control ${FIX}/align_not_finite.csv)
+mamm_align_bad(ragged "${FIX}/align_ragged.csv:3: expected 2 values (as on the first row), found 1"
+               --motion ${MOTION} --control ${FIX}/align_ragged.csv)
+mamm_align_bad(empty_control "${FIX}/align_empty.csv: no values (expected one row of numbers per frame)"
+               --motion ${MOTION} --control ${FIX}/align_empty.csv)
+mamm_align_bad(wave_two_columns
+               "${FIX}/align_two_columns.csv: a waveform has one value per line, this file has 2 (use --control-type matrix)"
+               --motion ${MOTION} --control ${FIX}/align_two_columns.csv --control-type wave)
+mamm_align_bad(short_control "${FIX}/align_short.csv: too short: 5 frames at 30 fps, need at least one patch of 11"
+               --motion ${MOTION} --control ${FIX}/align_short.csv)
+mamm_align_bad(short_after_resample
+               "${FIX}/align_wave.csv: too short: 6 frames at 30 fps, need at least one patch of 11"
+               --motion ${MOTION} --control ${FIX}/align_wave.csv --control-fps 200)
+mamm_align_bad(bad_labels
+               "${FIX}/align_bad_labels.txt:2: segment 'jump' is not LABEL:COUNT (e.g. walk:60 or jump:1.5s)"
+               --motion ${MOTION} --control ${FIX}/align_bad_labels.txt)
+mamm_align_bad(zero_labels
+               "${FIX}/align_zero_labels.txt:1: segment 'jump:0': the count must be a positive number of frames, or seconds with an 's' suffix"
+               --motion ${MOTION} --control ${FIX}/align_zero_labels.txt)
+mamm_align_bad(bad_json "${FIX}/align_bad_wave.json:3: invalid JSON (expected {\"fps\": F, \"values\": [...]})"
+               --motion ${MOTION} --control ${FIX}/align_bad_wave.json)
+mamm_align_bad(json_no_values "${FIX}/align_no_values.json: field 'values' must be an array of numbers"
+               --motion ${MOTION} --control ${FIX}/align_no_values.json)
+mamm_align_bad(unknown_extension
+               "${FIX}/align_control.dat: cannot tell the control type from the extension '.dat' (give --control-type wave, labels, matrix or motion)"
+               --motion ${MOTION} --control ${FIX}/align_control.dat)
+mamm_align_bad(missing_control "${FIX}/align_missing.csv: cannot open: No such file or directory"
+               --motion ${MOTION} --control ${FIX}/align_missing.csv)
+mamm_align_bad(missing_motion "${FIX}/align_missing.bvh: cannot open: No such file or directory"
+               --motion ${FIX}/align_missing.bvh --control ${FIX}/align_wave.csv)
+mamm_align_bad(bad_motion "${FIX}/not_a_number.bvh:20: value 3 of frame 2 ('abc') is not a number"
+               --motion ${FIX}/not_a_number.bvh --control ${FIX}/align_wave.csv)
+mamm_align_bad(short_motion "${FIX}/good.bvh: too short: 2 frames at 30 fps after trimming 0, need at least 12"
+               --motion ${FIX}/good.bvh --control ${FIX}/align_wave.csv)
+mamm_align_bad(keyframe_frame
+               "${FIX}/align_kf_frame.json: hard keyframe 1: frame 5000 is outside the original's frames 0..687"
+               ${OK_IN} --trim none --keyframes ${FIX}/align_kf_frame.json)
+mamm_align_bad(keyframe_control
+               "${FIX}/align_kf_control.json: soft keyframe 1: control frame 40 is outside the control's frames 0..39"
+               ${OK_IN} --trim none --keyframes ${FIX}/align_kf_control.json)
+mamm_align_bad(keyframe_field "${FIX}/align_kf_field.json: hard[0].frame: expected a whole number"
+               ${OK_IN} --keyframes ${FIX}/align_kf_field.json)
+mamm_align_bad(keyframe_unknown
+               "${FIX}/align_kf_unknown.json: sotf: unknown field (expected \"soft\", \"hard\" or \"negative\")"
+               ${OK_IN} --keyframes ${FIX}/align_kf_unknown.json)
+mamm_align_bad(keyframe_missing "${FIX}/align_kf_missing.json: cannot open: No such file or directory"
+               ${OK_IN} --keyframes ${FIX}/align_kf_missing.json)
+
+# One tiny successful run (2 stages of 2 rounds on a 40-frame control): a BVH and a report.
+mamm_cli_test(align_ok RC 0 ARGS align ${OK_IN} --out ${OUT}/align_ok.bvh --report ${OUT}/align_ok.json
+              --stages 2 --rounds 2 STDOUT_HAS "wrote ${OUT}/align_ok.bvh: 40 frames at 30 fps")
+set_tests_properties(cli.align_ok PROPERTIES FIXTURES_SETUP align_ok)
+add_test(NAME cli.align_ok_report COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.json)
+set_tests_properties(cli.align_ok_report PROPERTIES FIXTURES_REQUIRED align_ok
+                     PASS_REGULAR_EXPRESSION "\"control_frames\": 40,.*\"stages\": 2,")
+add_test(NAME cli.align_ok_bvh COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.bvh)
+set_tests_properties(cli.align_ok_bvh PROPERTIES FIXTURES_REQUIRED align_ok
+                     PASS_REGULAR_EXPRESSION "^HIERARCHY.*MOTION\nFrames: 40\n")
+mamm_cli_test(align_help RC 0 ARGS align --help STDOUT_HAS "  --control-fps F       rate of a control stored as plain CSV")
