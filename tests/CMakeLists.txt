@@ -11,7 +11,7 @@ function(mamm_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support)
   target_compile_definitions(${name} PRIVATE
     MAMM_SHARED_DATA="${MAMM_SHARED_DATA}" MAMM_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${name}.")
 endfunction()
 
 add_subdirectory(motion)
@@ -20,3 +20,4 @@ add_subdirectory(ot)
 add_subdirectory(patch)
 add_subdirectory(align)
 add_subdirectory(cli)
+add_subdirectory(control)

@@ -50,7 +50,7 @@ class Args {
 };
 
 /// Runs a command body, mapping UsageError to exit 2 (message and usage on stderr) and
-/// io::IoError to exit 1 (its "FILE:LINE: message" on stderr).
+/// io::IoError to exit 1 (its "FILE:LINE: message" on stderr); any other exception also exits 1.
 template <class F>
 int guarded(const char* command, const std::string& usage, F&& body) {
   try {
@@ -60,6 +60,10 @@ int guarded(const char* command, const std::string& usage, F&& body) {
     return kExitUsage;
   } catch (const io::IoError& e) {
     std::fprintf(stderr, "mamm %s: %s\n", command, e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    // The library reports bad input as IoError; anything else is still an error, never a crash.
+    std::fprintf(stderr, "mamm %s: error: %s\n", command, e.what());
     return kExitBadInput;
   }
 }

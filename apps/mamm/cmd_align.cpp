@@ -2,6 +2,8 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <cerrno>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -119,8 +121,10 @@ int run_align(const std::vector<std::string>& words) {
     if (same_file(out_path, motion_path) || same_file(out_path, control_path)) {
       throw UsageError("--out " + out_path + " would overwrite an input");
     }
-    if (args.has("--report") && same_file(*args.get("--report"), out_path)) {
-      throw UsageError("--report and --out name the same file");
+    if (args.has("--report")) {
+      const std::string rp = *args.get("--report");
+      if (same_file(rp, out_path)) throw UsageError("--report and --out name the same file");
+      if (same_file(rp, motion_path) || same_file(rp, control_path)) throw UsageError("--report " + rp + " would overwrite an input");
     }
 
     align::AlignOptions opt;
@@ -167,20 +171,24 @@ int run_align(const std::vector<std::string>& words) {
     if (control_fps && kind == control::Kind::Motion) {
       throw UsageError("--control-fps does not apply to a motion control (a BVH states its own rate)");
     }
-    std::string trim = args.get("--trim").value_or("auto");
+    const std::string trim = args.get("--trim").value_or("auto");
+    int trim_count = -1;  // -1: auto
+    if (trim == "none") {
+      trim_count = 0;
+    } else if (trim != "auto") {
+      char* end = nullptr;
+      errno = 0;
+      const long n = std::strtol(trim.c_str(), &end, 10);
+      if (trim.empty() || *end != '\0' || n < 0 || n > 1000000 || errno != 0) {
+        throw UsageError("option '--trim' expects auto, none or a frame count from 0 to 1000000, got '" + trim + "'");
+      }
+      trim_count = static_cast<int>(n);
+    }
 
     // The original, at the working rate, without a leading T-pose.
     const motion::Motion original = io::read_bvh(motion_path);
     motion::Motion m = motion::resample(original, fps);
-    int trimmed = 0;
-    if (trim == "auto") {
-      trimmed = motion::leading_outliers(m);
-    } else if (trim != "none") {
-      char* end = nullptr;
-      const long n = std::strtol(trim.c_str(), &end, 10);
-      if (trim.empty() || *end != '\0' || n < 0) throw UsageError("option '--trim' expects auto, none or a frame count, got '" + trim + "'");
-      trimmed = static_cast<int>(n);
-    }
+    int trimmed = trim_count < 0 ? motion::leading_outliers(m) : trim_count;
     if (trimmed >= m.frames() - opt.patch) {
       throw io::IoError(motion_path, 0, "too short: " + std::to_string(m.frames()) + " frames at " + num(fps) +
                                             " fps after trimming " + std::to_string(trimmed) + ", need at least " +
@@ -208,6 +216,10 @@ int run_align(const std::vector<std::string>& words) {
     const Eigen::MatrixXd X = motion::encode(m, layout);
 
     control::Sequence y = control::load(control_path, kind, control_fps.value_or(fps));
+    if (control_fps && y.fps != *control_fps) {
+      throw UsageError("--control-fps " + num(*control_fps) + " conflicts with the rate " + num(y.fps) + " that " +
+                       control_path + " states");
+    }
     y = control::resample(y, fps);
     if (seconds) y = control::stretch(y, std::max(1, static_cast<int>(std::lround(*seconds * fps))));
     if (y.frames() < opt.patch) {

@@ -1,9 +1,12 @@
 #include "mamm/control/keyframes.hpp"
 
+#include "mamm/control/load.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
@@ -43,12 +46,29 @@ class Reader {
     } else {
       fail(field, "needs \"" + frame_key + "\" (a frame of the original) or \"" + time_key + "\" (seconds)");
     }
-    return static_cast<int>(std::lround(seconds * t_.fps)) - t_.trimmed;
+    return to_frame(seconds * t_.fps, field + "." + (o.contains(frame_key) ? frame_key : time_key)) - t_.trimmed;
+  }
+
+  // A frame index from a position in frames; refuses values no clip can reach.
+  int to_frame(double frames, const std::string& field) const {
+    if (!(std::abs(frames) <= 1e8)) fail(field, "out of range (more than 10^8 frames)");
+    return static_cast<int>(std::lround(frames));
+  }
+
+  // Refuses fields this entry kind does not know (a typo would otherwise be ignored).
+  void known_fields(const json& o, std::initializer_list<const char*> names, const std::string& field) const {
+    for (const auto& [key, value] : o.items()) {
+      if (std::none_of(names.begin(), names.end(), [&](const char* n) { return key == n; })) {
+        std::string list;
+        for (const char* n : names) list += std::string(list.empty() ? "" : ", ") + "\"" + n + "\"";
+        fail(field + "." + key, "unknown field (expected " + list + ")");
+      }
+    }
   }
 
   int control(const json& o, const std::string& field) const {
     if (o.contains("control_frame")) return whole(o, "control_frame", field);
-    if (o.contains("control_time")) return static_cast<int>(std::lround(number(o, "control_time", field) * t_.fps));
+    if (o.contains("control_time")) return to_frame(number(o, "control_time", field) * t_.fps, field + ".control_time");
     fail(field, "needs \"control_frame\" or \"control_time\"");
   }
 
@@ -71,9 +91,10 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    const size_t byte = std::min<size_t>(e.byte, text.size());
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(byte ? byte - 1 : 0), '\n'));
-    throw io::IoError(path, line, "invalid JSON (expected {\"soft\": [...], \"hard\": [...], \"negative\": [...]})");
+    throw io::IoError(path, json_error_line(text, e.byte),
+                      "invalid JSON (expected {\"soft\": [...], \"hard\": [...], \"negative\": [...]})");
+  } catch (const json::exception& e) {  // e.g. a number too large for a double
+    throw io::IoError(path, 0, std::string("invalid JSON: ") + e.what());
   }
   const Reader r(path, timing);
   if (!root.is_object()) r.fail("(top level)", "expected an object with \"soft\", \"hard\" and \"negative\" arrays");
@@ -88,6 +109,10 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string field = "soft[" + std::to_string(i) + "]";
       if (!a[i].is_object()) r.fail(field, "expected an object");
+      r.known_fields(a[i], {"control_frame", "control_time", "control", "frame", "time", "weight"}, field);
+      if (a[i].contains("control") + a[i].contains("control_frame") + a[i].contains("control_time") > 1) {
+        r.fail(field, "give one of \"control_frame\", \"control_time\" or \"control\"");
+      }
       align::SoftKeyframe k;
       if (a[i].contains("control")) {
         const json& v = a[i]["control"];
@@ -111,6 +136,7 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string field = "hard[" + std::to_string(i) + "]";
       if (!a[i].is_object()) r.fail(field, "expected an object");
+      r.known_fields(a[i], {"control_frame", "control_time", "frame", "time"}, field);
       c.hard.push_back({r.control(a[i], field), r.original(a[i], "frame", "time", field)});
     }
   }
@@ -119,6 +145,7 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string field = "negative[" + std::to_string(i) + "]";
       if (!a[i].is_object()) r.fail(field, "expected an object");
+      r.known_fields(a[i], {"first", "last", "from_time", "to_time"}, field);
       align::NegativeKeyframe n;
       n.first = r.original(a[i], "first", "from_time", field);
       n.last = r.original(a[i], "last", "to_time", field);

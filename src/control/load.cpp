@@ -23,6 +23,7 @@ using io::IoError;
 
 // Lines of a text file (LF, CRLF or CR), numbered from 1.
 std::vector<std::string_view> split_lines(std::string_view text) {
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
   std::vector<std::string_view> lines;
   size_t pos = 0;
   while (pos <= text.size()) {
@@ -36,6 +37,17 @@ std::vector<std::string_view> split_lines(std::string_view text) {
   }
   return lines;
 }
+
+std::string_view trim(std::string_view s);
+
+}  // namespace
+
+int json_error_line(std::string_view text, size_t byte) {
+  byte = std::min(byte, text.size());
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(byte ? byte - 1 : 0), '\n'));
+}
+
+namespace {
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
@@ -92,7 +104,12 @@ Eigen::MatrixXd read_numeric_rows(const std::string& path, const std::string& te
     std::vector<double> vals(f.size());
     bool numeric = true;
     for (size_t i = 0; i < f.size() && numeric; ++i) numeric = parse_number(f[i], vals[i]);
-    if (first && !numeric) {  // header line
+    // A header names its columns: every field starts with a letter, '_' or a quote. Anything
+    // else that is not a number ("0.x1") is an error, even on the first line.
+    const bool header = std::all_of(f.begin(), f.end(), [](std::string_view x) {
+      return !x.empty() && (std::isalpha(static_cast<unsigned char>(x.front())) || x.front() == '_' || x.front() == '"');
+    });
+    if (first && !numeric && header) {
       first = false;
       continue;
     }
@@ -149,10 +166,9 @@ Sequence load_wave(const std::string& path, double csv_fps) {
     try {
       j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
-      // nlohmann reports a byte offset; turn it into a line number.
-      const size_t byte = std::min<size_t>(e.byte, text.size());
-      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(byte ? byte - 1 : 0), '\n'));
-      throw IoError(path, line, "invalid JSON (expected {\"fps\": F, \"values\": [...]})");
+      throw IoError(path, json_error_line(text, e.byte), "invalid JSON (expected {\"fps\": F, \"values\": [...]})");
+    } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+      throw IoError(path, 0, std::string("invalid JSON: ") + e.what());
     }
     if (!j.is_object()) throw IoError(path, 0, "expected a JSON object {\"fps\": F, \"values\": [...]}");
     if (j.contains("fps")) {
@@ -168,10 +184,11 @@ Sequence load_wave(const std::string& path, double csv_fps) {
     }
     s.values.resize(static_cast<Eigen::Index>(v.size()), 1);
     for (size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_number()) throw IoError(path, 0, "field 'values' entry " + std::to_string(i) + " is not a number");
+      // Entries are counted from 1, like the values of CSV rows.
+      if (!v[i].is_number()) throw IoError(path, 0, "field 'values' entry " + std::to_string(i + 1) + " is not a number");
       s.values(static_cast<Eigen::Index>(i), 0) = v[i].get<double>();
       if (!std::isfinite(s.values(static_cast<Eigen::Index>(i), 0))) {
-        throw IoError(path, 0, "field 'values' entry " + std::to_string(i) + " is not finite");
+        throw IoError(path, 0, "field 'values' entry " + std::to_string(i + 1) + " is not finite");
       }
     }
     return s;
@@ -198,7 +215,10 @@ Sequence load_labels(const std::string& path, double fps) {
     names.push_back(name);
     return index[name] = static_cast<int>(names.size()) - 1;
   };
-  const bool segments = text.find(':') != std::string::npos;
+  // Segments ("walk:60") when any non-comment line holds a ':'; else one label per line.
+  const bool segments = std::any_of(lines.begin(), lines.end(), [](std::string_view l) {
+    return !skip_line(l) && l.find(':') != std::string_view::npos;
+  });
   for (size_t li = 0; li < lines.size(); ++li) {
     if (skip_line(lines[li])) continue;
     const int line_no = static_cast<int>(li + 1);

@@ -114,3 +114,4 @@ mamm_cli_test(convert_one_file RC 2 ARGS convert a.bvh
               STDERR "mamm convert: expected an input and an output BVH file\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
 mamm_cli_test(inspect_two_files RC 2 ARGS inspect a.bvh b.bvh
               STDERR "mamm inspect: expected one BVH file\nusage: mamm inspect FILE.bvh [--json]")
+include(${CMAKE_CURRENT_SOURCE_DIR}/align_cli.cmake)

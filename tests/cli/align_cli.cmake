@@ -65,9 +65,9 @@ mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
 mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix or motion)"
                  ${OK_IN} --out ${OUT}/align_control_type.bvh --control-type foo)
-mamm_align_usage(trim "option '--trim' expects auto, none or a frame count, got 'bad'"
+mamm_align_usage(trim "option '--trim' expects auto, none or a frame count from 0 to 1000000, got 'bad'"
                  ${OK_IN} --out ${OUT}/align_trim.bvh --trim bad)
-mamm_align_usage(trim_negative "option '--trim' expects auto, none or a frame count, got '-3'"
+mamm_align_usage(trim_negative "option '--trim' expects auto, none or a frame count from 0 to 1000000, got '-3'"
                  ${OK_IN} --out ${OUT}/align_trim_negative.bvh --trim=-3)
 # Conflicting flags.
 mamm_align_usage(control_fps_bvh "--control-fps does not apply to a motion control (a BVH states its own rate)"
@@ -152,3 +152,21 @@ add_test(NAME cli.align_ok_bvh COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.b
 set_tests_properties(cli.align_ok_bvh PROPERTIES FIXTURES_REQUIRED align_ok
                      PASS_REGULAR_EXPRESSION "^HIERARCHY.*MOTION\nFrames: 40\n")
 mamm_cli_test(align_help RC 0 ARGS align --help STDOUT_HAS "  --control-fps F       rate of a control stored as plain CSV")
+
+# Regressions: each of these once crashed, was silently misread, or overwrote an input.
+file(WRITE ${FIX}/align_huge_number.json "{\"values\": [1, 1e400]}\n")
+file(WRITE ${FIX}/align_kf_huge_time.json "{\"hard\": [{\"control_frame\": 1, \"time\": 1e300}]}\n")
+file(WRITE ${FIX}/align_kf_typo.json "{\"soft\": [{\"control_frame\": 3, \"frame\": 10, \"wieght\": 5}]}\n")
+file(WRITE ${FIX}/align_wave60.json "{\"fps\": 60, \"values\": [0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1]}\n")
+mamm_align_bad(huge_number "${FIX}/align_huge_number.json: invalid JSON: [json.exception.out_of_range.406] number overflow parsing '1e400'"
+               --motion ${MOTION} --control ${FIX}/align_huge_number.json)
+mamm_align_bad(kf_huge_time "${FIX}/align_kf_huge_time.json: hard[0].time: out of range (more than 10^8 frames)"
+               ${OK_IN} --keyframes ${FIX}/align_kf_huge_time.json)
+mamm_align_bad(kf_typo "${FIX}/align_kf_typo.json: soft[0].wieght: unknown field (expected \"control_frame\", \"control_time\", \"control\", \"frame\", \"time\", \"weight\")"
+               ${OK_IN} --keyframes ${FIX}/align_kf_typo.json)
+mamm_align_usage(trim_huge "option '--trim' expects auto, none or a frame count from 0 to 1000000, got '4294967296'"
+                 ${OK_IN} --out ${OUT}/align_trim_huge.bvh --trim 4294967296)
+mamm_align_usage(report_is_motion "--report ${MOTION} would overwrite an input"
+                 ${OK_IN} --out ${OUT}/align_report_is_motion.bvh --report ${MOTION})
+mamm_align_usage(control_fps_json "--control-fps 10 conflicts with the rate 60 that ${FIX}/align_wave60.json states"
+                 --motion ${MOTION} --control ${FIX}/align_wave60.json --control-fps 10 --out ${OUT}/align_control_fps_json.bvh)

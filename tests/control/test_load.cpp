@@ -157,9 +157,9 @@ TEST(ControlWave, JsonFieldErrors) {
       {R"({"fps": 30})", "field 'values' must be an array of numbers"},
       {R"({"values": 3})", "field 'values' must be an array of numbers"},
       {R"({"values": []})", "field 'values' is empty"},
-      {R"({"values": [1, "two", 3]})", "field 'values' entry 1 is not a number"},
-      {R"({"values": [1, null]})", "field 'values' entry 1 is not a number"},
-      {R"({"values": [[1], [2]]})", "field 'values' entry 0 is not a number"},
+      {R"({"values": [1, "two", 3]})", "field 'values' entry 2 is not a number"},
+      {R"({"values": [1, null]})", "field 'values' entry 2 is not a number"},
+      {R"({"values": [[1], [2]]})", "field 'values' entry 1 is not a number"},
       {R"({"fps": "fast", "values": [1]})", "field 'fps' must be a number"},
       {R"({"fps": 0, "values": [1]})",
        "field 'fps' must be a number from 0 to 10000 (exclusive of 0)"},
@@ -432,4 +432,24 @@ TEST(ControlKind, LoadDispatchesOnTheKind) {
       control::load((test::repo_data() / "cmu_01_01_30fps.bvh").string(), Kind::Motion, 60.0);
   EXPECT_EQ(m.kind, "motion");
   EXPECT_EQ(m.fps, 30.0);
+}
+
+TEST(ControlRegressions, CommentWithColonKeepsOneLabelPerLine) {
+  const test::TempDir dir;
+  const std::string path = dir.write("l.txt", "# one label per line: walk then jump\nwalk\nwalk\njump\n");
+  const control::Sequence s = control::load_labels(path, 30.0);
+  EXPECT_EQ(s.frames(), 3);
+  EXPECT_EQ(s.labels, (std::vector<std::string>{"walk", "jump"}));
+}
+
+TEST(ControlRegressions, FirstValueIsNeverDroppedSilently) {
+  const test::TempDir dir;
+  // A typo on the first line is an error, not a header.
+  const std::string typo = dir.write("t.csv", "0.x1\n2\n3\n");
+  EXPECT_EQ(test::io_error_of([&] { control::load_wave(typo, 30.0); }), typo + ":1: value 1 ('0.x1') is not a number");
+  // A UTF-8 byte order mark is not part of the first value.
+  const std::string bom = dir.write("b.csv", "\xEF\xBB\xBF" "1\n2\n3\n");
+  const control::Sequence s = control::load_wave(bom, 30.0);
+  ASSERT_EQ(s.frames(), 3);
+  EXPECT_EQ(s.values(0, 0), 1.0);
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "mamm/control/sequence.hpp"
 
@@ -37,6 +38,9 @@ Kind parse_kind(const std::string& name);
 /// The kind implied by a file's extension: .bvh motion, .txt/.labels labels, .json wave, .csv wave
 /// when every row has one value else matrix. Throws io::IoError when it cannot tell.
 Kind infer_kind(const std::string& path);
+
+/// The 1-based line holding byte offset `byte` of `text` (for JSON parse errors).
+int json_error_line(std::string_view text, size_t byte);
 
 /// Loads a control of the given kind (see the loaders above); `fps` is the rate of files that do not
 /// state one (CSV, labels).
