@@ -10,6 +10,8 @@ packages=(
   libgtest-dev                                       # unit tests
   pybind11-dev python3-dev python3-numpy             # the Python module
   python3-pot python3-pytest                         # reference solver (POT 0.8.2) and pytest
+  libsndfile1-dev libsamplerate0-dev                 # audio controls (WAV, FLAC, OGG; resampling)
+  sox libsox-fmt-all                                 # tests: reference audio decoding
 )
 missing=()
 for p in "${packages[@]}"; do
