@@ -2,12 +2,14 @@
 # presets set Python3_EXECUTABLE and PYBIND11_FINDPYTHON). Import it with
 #   PYTHONPATH=<build>/python /usr/bin/python3 -c "import mamm"
 # Target mamm_python (the CLI owns the target name `mamm`); the file is mamm.<abi>.so.
-pybind11_add_module(mamm_python NO_EXTRAS mamm_module.cpp)  # NO_EXTRAS: no LTO (its linker notes)
-target_link_libraries(mamm_python PRIVATE mamm::ot mamm_flags)
+# NO_EXTRAS: no LTO (its linker notes). bind_pipeline.cpp: Motion, BVH I/O, controls, align, metrics.
+pybind11_add_module(mamm_python NO_EXTRAS mamm_module.cpp bind_pipeline.cpp)
+target_link_libraries(mamm_python PRIVATE mamm::ot mamm::io mamm::motion mamm::control mamm::patch
+                                          mamm::align mamm_flags)
 set_target_properties(mamm_python PROPERTIES OUTPUT_NAME mamm LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 if(MAMM_BUILD_TESTS)
-  # pytest: the module against POT (python3-pot) and its own contracts.
+  # pytest: the module against POT (python3-pot), its own contracts and the pipeline on data/.
   add_test(NAME python_pytest
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

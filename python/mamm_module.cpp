@@ -170,7 +170,10 @@ sinkhorn_iterations, brief_report. Raises ValueError on invalid input (the C++ m
       "mu = T 1, nu = T^T 1.");
 }
 
+void bind_pipeline(py::module_& m);  // bind_pipeline.cpp
+
 PYBIND11_MODULE(mamm, m) {
   m.doc() = "mamm: Metric-Aligning Motion Matching (C++ library bindings)";
   bind_ot(m);
+  bind_pipeline(m);
 }
