@@ -42,9 +42,10 @@ const std::string kAlignUsage =
 std::vector<FlagSpec> align_flags() {
   return {
       {"--motion", "M.bvh", "the original motion (any BVH skeleton)"},
-      {"--control", "FILE", "the control sequence: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv)"},
-      {"--control-type", "T", "wave, labels, motion or matrix (default: from the extension)"},
-      {"--control-fps", "F", "rate of a control stored as plain CSV or labels (default: the working rate)"},
+      {"--control", "FILE", "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch (.json, .svg, .csv)"},
+      {"--control-type", "T", "wave, labels, motion, matrix or sketch (default: from the extension)"},
+      {"--control-fps", "F", "rate of a control stored as plain CSV, labels or untimed sketch points (default: the working rate)"},
+      {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
       {"--out", "OUT.bvh", "the output motion (written atomically)"},
       {"--report", "R.json", "write a JSON report: options used, per-stage losses and seconds, quality"},
       {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
@@ -215,13 +216,15 @@ int run_align(const std::vector<std::string>& words) {
     const motion::FeatureLayout layout = motion::feature_layout(m);
     const Eigen::MatrixXd X = motion::encode(m, layout);
 
-    control::Sequence y = control::load(control_path, kind, control_fps.value_or(fps));
-    if (control_fps && y.fps != *control_fps) {
-      throw UsageError("--control-fps " + num(*control_fps) + " conflicts with the rate " + num(y.fps) + " that " +
+    control::LoadOptions lo;
+    lo.fps = control_fps.value_or(fps);
+    lo.sketch_fps = fps;
+    if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
+    control::Sequence y = control::load_for_alignment(control_path, kind, lo, fps, seconds);
+    if (control_fps && y.source_fps != *control_fps && kind != control::Kind::Sketch) {
+      throw UsageError("--control-fps " + num(*control_fps) + " conflicts with the rate " + num(y.source_fps) + " that " +
                        control_path + " states");
     }
-    y = control::resample(y, fps);
-    if (seconds) y = control::stretch(y, std::max(1, static_cast<int>(std::lround(*seconds * fps))));
     if (y.frames() < opt.patch) {
       throw io::IoError(control_path, 0, "too short: " + std::to_string(y.frames()) + " frames at " + num(fps) +
                                              " fps, need at least one patch of " + std::to_string(opt.patch));
@@ -230,6 +233,13 @@ int run_align(const std::vector<std::string>& words) {
     align::Constraints cons;
     if (auto k = args.get("--keyframes")) {
       cons = control::load_keyframes(*k, {fps, original.fps, trimmed});
+      // Soft keyframes given as raw control values (a canvas point) get the control's own
+      // normalisation (sketches are centred and scaled).
+      for (align::SoftKeyframe& s : cons.soft) {
+        if (s.control_frame < 0 && y.offset.size() == s.control_value.size()) {
+          s.control_value = ((s.control_value.transpose() - y.offset) * y.scale).transpose();
+        }
+      }
       if (const std::string msg = cons.validate(static_cast<int>(X.rows()), y.frames(), y.dims()); !msg.empty()) {
         throw io::IoError(*k, 0, msg);
       }

@@ -9,5 +9,7 @@ namespace mamm::cli {
 int run_inspect(const std::vector<std::string>& words);
 int run_convert(const std::vector<std::string>& words);
 int run_align(const std::vector<std::string>& words);
+int run_control(const std::vector<std::string>& words);
+int run_make_control(const std::vector<std::string>& words);
 
 }  // namespace mamm::cli

@@ -17,6 +17,8 @@ struct Command {
 const Command kCommands[] = {
     {"align", "re-time a motion so that it follows a control sequence (waveform, labels, motion, matrix)",
      mamm::cli::run_align},
+    {"control", "write a control file as the aligner sees it (CSV, optional PNG plot)", mamm::cli::run_control},
+    {"make-control", "generate a waveform (Fig. 6 of the paper) or a label strip", mamm::cli::run_make_control},
     {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",
      mamm::cli::run_inspect},
     {"convert", "re-write a BVH file in the safe subset, optionally resampled", mamm::cli::run_convert},

@@ -1,5 +1,7 @@
 #include "mamm/control/load.hpp"
 
+#include "mamm/control/sketch.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -204,7 +206,11 @@ Sequence load_wave(const std::string& path, double csv_fps) {
 
 Sequence load_labels(const std::string& path, double fps) {
   check_fps(path, fps, "the control rate (--control-fps)");
-  const std::string text = io::read_file(path);
+  return parse_labels(io::read_file(path), path, fps);
+}
+
+Sequence parse_labels(const std::string& text, const std::string& path, double fps) {
+  check_fps(path, fps, "the control rate (--control-fps)");
   const std::vector<std::string_view> lines = split_lines(text);
   std::vector<int> frames;  // label index per frame
   std::vector<std::string> names;
@@ -287,14 +293,25 @@ Kind parse_kind(const std::string& name) {
   if (name == "labels") return Kind::Labels;
   if (name == "matrix") return Kind::Matrix;
   if (name == "motion") return Kind::Motion;
-  throw std::invalid_argument("unknown control type '" + name + "' (expected wave, labels, matrix or motion)");
+  if (name == "sketch") return Kind::Sketch;
+  throw std::invalid_argument("unknown control type '" + name + "' (expected wave, labels, matrix, motion or sketch)");
 }
 
 Kind infer_kind(const std::string& path) {
   const std::string e = extension(path);
   if (e == ".bvh") return Kind::Motion;
   if (e == ".txt" || e == ".labels") return Kind::Labels;
-  if (e == ".json") return Kind::Wave;
+  if (e == ".svg") return Kind::Sketch;
+  if (e == ".json") {
+    std::string text;
+    try {
+      text = io::read_file(path);
+    } catch (const IoError&) {
+      return Kind::Wave;  // unreadable: the loader reports it with the path
+    }
+    return text.find("\"points\"") != std::string::npos || text.find("\"strokes\"") != std::string::npos ? Kind::Sketch
+                                                                                                   : Kind::Wave;
+  }
   if (e == ".csv" || e == ".tsv") {
     const std::string text = io::read_file(path);
     for (std::string_view line : split_lines(text)) {
@@ -307,15 +324,31 @@ Kind infer_kind(const std::string& path) {
     return Kind::Wave;
   }
   throw IoError(path, 0, "cannot tell the control type from the extension '" + e +
-                             "' (give --control-type wave, labels, matrix or motion)");
+                             "' (give --control-type wave, labels, matrix, motion or sketch)");
 }
 
-Sequence load(const std::string& path, Kind kind, double fps) {
+Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& o, double fps,
+                            std::optional<double> seconds) {
+  Sequence y = load(path, kind, o);
+  y.source_fps = y.fps;
+  y = resample(y, fps);
+  if (seconds) y = stretch(y, std::max(1, static_cast<int>(std::lround(*seconds * fps))));
+  return y;
+}
+
+Sequence load(const std::string& path, Kind kind, const LoadOptions& o) {
   switch (kind) {
-    case Kind::Wave: return load_wave(path, fps);
-    case Kind::Labels: return load_labels(path, fps);
-    case Kind::Matrix: return load_matrix(path, fps);
+    case Kind::Wave: return load_wave(path, o.fps);
+    case Kind::Labels: return load_labels(path, o.fps);
+    case Kind::Matrix: return load_matrix(path, o.fps);
     case Kind::Motion: return load_motion(path);
+    case Kind::Sketch: {
+      SketchOptions so;
+      so.fps = o.sketch_fps;
+      so.point_rate = o.fps;
+      so.sigma = o.sketch_sigma;
+      return load_sketch(path, so);
+    }
   }
   throw std::invalid_argument("unknown control kind");
 }

@@ -115,3 +115,28 @@ mamm_cli_test(convert_one_file RC 2 ARGS convert a.bvh
 mamm_cli_test(inspect_two_files RC 2 ARGS inspect a.bvh b.bvh
               STDERR "mamm inspect: expected one BVH file\nusage: mamm inspect FILE.bvh [--json]")
 include(${CMAKE_CURRENT_SOURCE_DIR}/align_cli.cmake)
+
+# mamm make-control and mamm control.
+set(MAKE_USAGE "usage: mamm make-control wave --out W.json [--shape sine|square|triangle] [--freq F[,F2...]] [--seconds S]
+                                 [--fps F] [--amplitude A] [--center-alternate A] [--center-period P]
+       mamm make-control labels --pattern \"walk:2s jump:1s walk:60\" --out L.txt [--fps F] [--repeat N]")
+file(WRITE ${FIX}/circle.json "{\"points\": [[1, 0, 0], [0, 1, 0.5], [-1, 0, 1], [0, -1, 1.5], [1, 0, 2]]}\n")
+mamm_cli_test(make_wave RC 0 ARGS make-control wave --freq 0.5,1.5 --seconds 4 --out ${OUT}/made_wave.json
+              STDOUT_HAS "wrote ${OUT}/made_wave.json: 121 samples at 30 fps")
+mamm_cli_test(make_labels RC 0 ARGS make-control labels --pattern "walk:2s jump:30" --repeat 2 --out ${OUT}/made.txt
+              STDOUT_HAS "wrote ${OUT}/made.txt: 180 frames, 2 labels at 30 fps")
+mamm_cli_test(control_sketch RC 0 ARGS control ${FIX}/circle.json --out ${OUT}/circle.csv --plot ${OUT}/circle.png
+              STDOUT_HAS "wrote ${OUT}/circle.csv: sketch control, 61 frames x 2 dims at 30 fps")
+file(WRITE ${FIX}/strip.txt "walk:60 jump:30 walk:60 jump:30\n")
+mamm_cli_test(control_labels_fps RC 0 ARGS control ${FIX}/strip.txt --control-fps 30 --fps 15 --out ${OUT}/strip15.csv
+              STDOUT_HAS "labels control, 90 frames x 2 dims at 15 fps")
+mamm_cli_test(make_bad_shape RC 2 ARGS make-control wave --shape saw --out ${OUT}/saw.json NO_FILE ${OUT}/saw.json
+              STDERR "mamm make-control: unknown wave shape 'saw' (expected sine, square or triangle)\n${MAKE_USAGE}")
+mamm_cli_test(make_bad_freq RC 2 ARGS make-control wave --freq 1,,2 --out ${OUT}/f.json NO_FILE ${OUT}/f.json
+              STDERR "mamm make-control: option '--freq' expects frequencies in Hz from 0 to 1000 separated by commas, got '1,,2'\n${MAKE_USAGE}")
+mamm_cli_test(make_conflict RC 2 ARGS make-control labels --pattern a:3 --freq 2 --out ${OUT}/c.txt NO_FILE ${OUT}/c.txt
+              STDERR "mamm make-control: --freq applies to waves, not labels\n${MAKE_USAGE}")
+mamm_cli_test(make_bad_pattern RC 1 ARGS make-control labels --pattern "walk:0" --out ${OUT}/p.txt NO_FILE ${OUT}/p.txt
+              STDERR "mamm make-control: --pattern:1: segment 'walk:0': the count must be a positive number of frames, or seconds with an 's' suffix")
+mamm_cli_test(control_no_out RC 2 ARGS control ${FIX}/circle.json
+              STDERR "mamm control: missing --out\nusage: mamm control FILE --out Y.csv [--control-type T] [--fps F] [--plot Y.png]")

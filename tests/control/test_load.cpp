@@ -382,7 +382,7 @@ TEST(ControlKind, ParseKind) {
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "unknown control type 'audio' (expected wave, labels, matrix or motion)");
+                 "unknown control type 'audio' (expected wave, labels, matrix, motion or sketch)");
   }
 }
 
@@ -408,11 +408,11 @@ TEST(ControlKind, InferErrors) {
   EXPECT_EQ(io_error_of([] { control::infer_kind("c.dat"); }),
             "c.dat: cannot tell the control type from the extension '.dat' (give --control-type "
             "wave, labels, "
-            "matrix or motion)");
+            "matrix, motion or sketch)");
   EXPECT_EQ(io_error_of([] { control::infer_kind("control"); }),
             "control: cannot tell the control type from the extension '' (give --control-type "
             "wave, labels, "
-            "matrix or motion)");
+            "matrix, motion or sketch)");
   const std::string missing = t.path("missing.csv");
   EXPECT_EQ(io_error_of([&] { control::infer_kind(missing); }),
             missing + ": cannot open: No such file or directory");

@@ -2,6 +2,7 @@
 // on bad input and returns the sequence at its own rate; resample it to the working rate.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -22,6 +23,9 @@ Sequence load_wave(const std::string& path, double csv_fps);
 /// line per frame). One-hot, one dimension per distinct label in order of first appearance.
 Sequence load_labels(const std::string& path, double fps);
 
+/// parse_labels: load_labels on text already in memory (`path` names it in errors).
+Sequence parse_labels(const std::string& text, const std::string& path, double fps);
+
 /// Generic matrix: CSV (commas, or whitespace), one frame per row, every row the same width.
 Sequence load_matrix(const std::string& path, double fps);
 
@@ -29,21 +33,44 @@ Sequence load_matrix(const std::string& path, double fps);
 /// (ALGORITHM.md §1) at the file's own rate.
 Sequence load_motion(const std::string& path);
 
-/// Control kinds by name: "wave", "labels", "matrix", "motion".
-enum class Kind { Wave, Labels, Matrix, Motion };
+/// Control kinds by name: "wave", "labels", "matrix", "motion", "sketch".
+enum class Kind { Wave, Labels, Matrix, Motion, Sketch };
 
-/// The kind named `name` ("wave", "labels", "matrix", "motion"); throws std::invalid_argument.
+/// The kind named `name` ("wave", "labels", "matrix", "motion", "sketch"); throws
+/// std::invalid_argument.
 Kind parse_kind(const std::string& name);
 
-/// The kind implied by a file's extension: .bvh motion, .txt/.labels labels, .json wave, .csv wave
-/// when every row has one value else matrix. Throws io::IoError when it cannot tell.
+/// The kind implied by a file: .bvh motion, .txt/.labels labels, .svg sketch, .json sketch when it
+/// has "points" or "strokes" else wave, .csv wave when every row has one value else matrix (a CSV
+/// sketch needs the explicit kind). Throws io::IoError when it cannot tell.
 Kind infer_kind(const std::string& path);
 
 /// The 1-based line holding byte offset `byte` of `text` (for JSON parse errors).
 int json_error_line(std::string_view text, size_t byte);
 
-/// Loads a control of the given kind (see the loaders above); `fps` is the rate of files that do not
-/// state one (CSV, labels).
-Sequence load(const std::string& path, Kind kind, double fps);
+/// How `load` treats files.
+struct LoadOptions {
+  /// Rate of files that do not state one (CSV, labels, untimed sketch points). Default: 30.
+  double fps = 30.0;
+  /// Sketches: output rate. Default: 30.
+  double sketch_fps = 30.0;
+  /// Sketches: Gaussian smoothing, in frames at sketch_fps. Default: 2.
+  double sketch_sigma = 2.0;
+};
+
+/// Loads a control of the given kind (see the loaders above and load_sketch).
+Sequence load(const std::string& path, Kind kind, const LoadOptions& options);
+
+/// What the aligner sees: load(), resampled to the working rate `fps` (linear; nearest for
+/// labels), then stretched to round(seconds · fps) frames when `seconds` is given.
+Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& options, double fps,
+                            std::optional<double> seconds = std::nullopt);
+
+/// load() with `fps` as the rate of files that do not state one, other options at their defaults.
+inline Sequence load(const std::string& path, Kind kind, double fps) {
+  LoadOptions o;
+  o.fps = fps;
+  return load(path, kind, o);
+}
 
 }  // namespace mamm::control

@@ -11,8 +11,14 @@ namespace mamm::control {
 struct Sequence {
   Eigen::MatrixXd values;           ///< #frames by #dims
   double fps = 30.0;                ///< frames per second
+  double source_fps = 0.0;          ///< the rate the file was read at (0 = not from a file)
   std::string kind;                 ///< "wave", "labels", "motion", "matrix", ...
   std::vector<std::string> labels;  ///< labels only: the name of each one-hot dimension
+  /// How raw control values map to `values` (sketches are centred and scaled): a raw sample v
+  /// becomes (v - offset) * scale. Empty offset = identity. Soft keyframes given as raw values
+  /// (a canvas point) go through the same map.
+  Eigen::RowVectorXd offset;
+  double scale = 1.0;
 
   int frames() const { return static_cast<int>(values.rows()); }
   int dims() const { return static_cast<int>(values.cols()); }
