@@ -1,3 +1,31 @@
 find_package(nlohmann_json 3 REQUIRED)
-mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp DEPS mamm::io mamm::motion)
+
+# Audio controls (WAV, FLAC, OGG) need libsndfile and libsamplerate, found through pkg-config; without
+# them the audio readers throw a clear error and the rest of the project builds as usual.
+option(MAMM_WITH_AUDIO "Read audio controls through libsndfile and libsamplerate" ON)
+set(mamm_audio OFF)
+if(MAMM_WITH_AUDIO)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(SNDFILE QUIET IMPORTED_TARGET sndfile)
+    pkg_check_modules(SAMPLERATE QUIET IMPORTED_TARGET samplerate)
+  endif()
+  if(SNDFILE_FOUND AND SAMPLERATE_FOUND)
+    set(mamm_audio ON)
+  else()
+    message(STATUS "mamm: audio controls off (install libsndfile1-dev and libsamplerate0-dev to read WAV/FLAC/OGG)")
+  endif()
+else()
+  message(STATUS "mamm: audio controls off (MAMM_WITH_AUDIO=OFF)")
+endif()
+set(MAMM_AUDIO_ENABLED ${mamm_audio} CACHE INTERNAL "Whether audio controls are built")
+
+mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp audio.cpp mfcc.cpp
+               DEPS mamm::io mamm::motion)
 target_link_libraries(mamm_control PRIVATE nlohmann_json::nlohmann_json)
+if(mamm_audio)
+  target_link_libraries(mamm_control PRIVATE PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
+  target_compile_definitions(mamm_control PUBLIC MAMM_WITH_AUDIO=1)
+else()
+  target_compile_definitions(mamm_control PUBLIC MAMM_WITH_AUDIO=0)
+endif()

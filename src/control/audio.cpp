@@ -1,0 +1,259 @@
+#include "mamm/control/audio.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+
+#include "mamm/control/load.hpp"
+#include "mamm/io/error.hpp"
+
+#if MAMM_WITH_AUDIO
+#include <samplerate.h>
+#include <sndfile.h>
+#endif
+
+namespace mamm::control {
+namespace {
+
+using io::IoError;
+
+#if MAMM_WITH_AUDIO
+
+// "3600 s" style figures without trailing noise.
+std::string fmt_seconds(double s) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f s", s);
+  return buf;
+}
+
+uint32_t le32(const unsigned char* p) {
+  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
+         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
+}
+
+// libsndfile silently shortens a RIFF/WAVE file whose 'data' chunk claims more bytes than the file
+// holds; we refuse it instead (a truncated download, or a corrupt or hostile header). The size
+// 0xFFFFFFFF is the streaming convention for "unknown" and is left to libsndfile.
+void check_wave_data_chunk(const std::string& path, long long file_size) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char head[12];
+  if (!in.read(reinterpret_cast<char*>(head), 12)) return;
+  if (std::memcmp(head, "RIFF", 4) != 0 || std::memcmp(head + 8, "WAVE", 4) != 0) return;
+  long long offset = 12;
+  for (int guard = 0; guard < 10000 && offset + 8 <= file_size; ++guard) {
+    unsigned char chunk[8];
+    in.seekg(offset);
+    if (!in.read(reinterpret_cast<char*>(chunk), 8)) return;
+    const long long size = le32(chunk + 4);
+    if (std::memcmp(chunk, "data", 4) == 0) {
+      const long long avail = file_size - offset - 8;
+      if (size != 0xFFFFFFFFLL && size > avail) {
+        throw IoError(path, 0,
+                      "truncated or corrupt: the WAV header declares " + std::to_string(size) +
+                          " bytes of sample data, but only " + std::to_string(avail) +
+                          " follow it");
+      }
+      return;
+    }
+    offset += 8 + size + (size & 1);
+  }
+}
+
+// libsndfile's message without its "Error : " prefix and final full stop.
+std::string plain_message(const char* text) {
+  std::string m = text ? text : "unknown error";
+  if (m.rfind("Error : ", 0) == 0) m.erase(0, 8);
+  if (!m.empty() && m.back() == '.') m.pop_back();
+  return m;
+}
+
+struct SndfileCloser {
+  void operator()(SNDFILE* f) const { sf_close(f); }
+};
+
+#endif  // MAMM_WITH_AUDIO
+
+}  // namespace
+
+#if MAMM_WITH_AUDIO
+
+bool audio_supported() { return true; }
+
+AudioClip read_audio(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0)
+    throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw IoError(path, 0, "cannot open: not a regular file");
+  const long long file_size = static_cast<long long>(st.st_size);
+  if (file_size == 0)
+    throw IoError(path, 0, "empty file (0 bytes; expected WAV, FLAC or OGG audio)");
+  check_wave_data_chunk(path, file_size);
+
+  SF_INFO info{};
+  std::unique_ptr<SNDFILE, SndfileCloser> file(sf_open(path.c_str(), SFM_READ, &info));
+  if (!file) {
+    const int code = sf_error(nullptr);
+    if (code == SF_ERR_UNRECOGNISED_FORMAT) {
+      throw IoError(path, 0,
+                    "not an audio file that can be read (expected WAV, FLAC or OGG/Vorbis)");
+    }
+    throw IoError(path, 0, std::string("cannot decode audio: ") + sf_error_number(code));
+  }
+  const double rate = info.samplerate;
+  if (rate < kMinAudioRate || rate > kMaxAudioRate) {
+    throw IoError(path, 0,
+                  "sample rate " + std::to_string(info.samplerate) +
+                      " Hz is outside the supported " +
+                      std::to_string(static_cast<int>(kMinAudioRate)) + " to " +
+                      std::to_string(static_cast<int>(kMaxAudioRate)) + " Hz");
+  }
+  const int channels = info.channels;
+  if (channels < 1) throw IoError(path, 0, "the header declares no channels");
+  const long long max_frames = static_cast<long long>(kMaxAudioSeconds * rate);
+  // libsndfile reports SF_COUNT_MAX when a file does not record its length: an Ogg stream cut
+  // short (its final page, which holds the length, is missing).
+  if (info.frames == SF_COUNT_MAX) {
+    throw IoError(path, 0,
+                  "truncated or corrupt: the file does not record its length (an Ogg stream "
+                  "missing its final page?)");
+  }
+  if (info.frames > max_frames) {
+    throw IoError(path, 0,
+                  "too long: " + fmt_seconds(static_cast<double>(info.frames) / rate) +
+                      " of audio (" + std::to_string(info.frames) + " frames at " +
+                      std::to_string(info.samplerate) + " Hz), the limit is " +
+                      fmt_seconds(kMaxAudioSeconds));
+  }
+  if (info.frames > kMaxAudioFrames) {
+    throw IoError(path, 0,
+                  "too long: " + std::to_string(info.frames) + " frames (" +
+                      fmt_seconds(static_cast<double>(info.frames) / rate) + " at " +
+                      std::to_string(info.samplerate) + " Hz), the limit is " +
+                      std::to_string(kMaxAudioFrames) + " frames (one hour at 48 kHz)");
+  }
+  if (info.frames <= 0) throw IoError(path, 0, "no audio samples (the header declares 0 frames)");
+
+  AudioClip clip;
+  clip.sample_rate = rate;
+  clip.channels = channels;
+  clip.samples.reserve(static_cast<size_t>(info.frames));
+  constexpr sf_count_t kBlock = 65536;
+  std::vector<float> block(static_cast<size_t>(kBlock) * static_cast<size_t>(channels));
+  const double inv = 1.0 / channels;
+  for (;;) {
+    const sf_count_t got = sf_readf_float(
+        file.get(), block.data(), std::min<sf_count_t>(kBlock, info.frames - clip.frames()));
+    if (sf_error(file.get()) != SF_ERR_NO_ERROR) {
+      throw IoError(path, 0,
+                    "truncated or corrupt: decoding failed after " + std::to_string(clip.frames()) +
+                        " of the " + std::to_string(info.frames) + " frames the header declares (" +
+                        plain_message(sf_strerror(file.get())) + ")");
+    }
+    if (got <= 0) break;
+    for (sf_count_t i = 0; i < got; ++i) {
+      double sum = 0.0;
+      for (int c = 0; c < channels; ++c) sum += block[static_cast<size_t>(i * channels + c)];
+      clip.samples.push_back(static_cast<float>(channels == 1 ? sum : sum * inv));
+    }
+    if (clip.frames() >= info.frames) break;
+  }
+  if (clip.samples.empty()) throw IoError(path, 0, "no audio samples could be decoded");
+  if (clip.frames() < info.frames) {
+    throw IoError(path, 0,
+                  "truncated: decoded " + std::to_string(clip.frames()) + " of the " +
+                      std::to_string(info.frames) + " frames the header declares");
+  }
+  return clip;
+}
+
+std::vector<double> resample_audio(const std::vector<float>& samples, double from_rate,
+                                   double to_rate) {
+  if (!(from_rate > 0 && to_rate > 0) || !std::isfinite(from_rate) || !std::isfinite(to_rate)) {
+    throw std::invalid_argument("resample_audio: rates must be positive numbers of Hz");
+  }
+  if (from_rate == to_rate || samples.empty())
+    return std::vector<double>(samples.begin(), samples.end());
+  const double ratio = to_rate / from_rate;
+  if (!src_is_valid_ratio(ratio)) {
+    throw std::invalid_argument("resample_audio: the ratio " + std::to_string(ratio) +
+                                " lies outside [1/256, 256]");
+  }
+  const size_t want = static_cast<size_t>(std::ceil(static_cast<double>(samples.size()) * ratio));
+  int err = 0;
+  std::unique_ptr<SRC_STATE, SRC_STATE* (*)(SRC_STATE*)> state(
+      src_new(SRC_SINC_BEST_QUALITY, 1, &err), src_delete);
+  if (!state) throw std::runtime_error(std::string("resample_audio: ") + src_strerror(err));
+  std::vector<double> out;
+  out.reserve(want);
+  std::vector<float> chunk(65536);
+  SRC_DATA d{};
+  d.src_ratio = ratio;
+  d.end_of_input = 1;  // all the input is given at once; the converter flushes its tail at the end
+  size_t used = 0;
+  while (out.size() < want) {
+    d.data_in = samples.data() + used;
+    d.input_frames = static_cast<long>(samples.size() - used);
+    d.data_out = chunk.data();
+    d.output_frames = static_cast<long>(std::min(chunk.size(), want - out.size()));
+    err = src_process(state.get(), &d);
+    if (err != 0) throw std::runtime_error(std::string("resample_audio: ") + src_strerror(err));
+    used += static_cast<size_t>(d.input_frames_used);
+    out.insert(out.end(), chunk.begin(), chunk.begin() + d.output_frames_gen);
+    if (d.output_frames_gen == 0) break;
+  }
+  out.resize(want, 0.0);  // zero-pads should the converter give fewer
+  return out;
+}
+
+#else  // !MAMM_WITH_AUDIO
+
+bool audio_supported() { return false; }
+
+AudioClip read_audio(const std::string& path) {
+  throw IoError(path, 0,
+                "cannot read audio: this build has no audio support (install libsndfile1-dev and "
+                "libsamplerate0-dev, then reconfigure)");
+}
+
+std::vector<double> resample_audio(const std::vector<float>&, double, double) {
+  throw std::runtime_error(
+      "resample_audio: this build has no audio support (install libsamplerate0-dev, then "
+      "reconfigure)");
+}
+
+#endif  // MAMM_WITH_AUDIO
+
+Sequence load_audio(const std::string& path, const MfccOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw std::invalid_argument("MFCC options: " + why);
+  const AudioClip clip = read_audio(path);
+  const std::vector<double> mono =
+      resample_audio(clip.samples, clip.sample_rate, options.sample_rate);
+  const long long frames = 1 + static_cast<long long>(mono.size()) / options.hop();
+  if (frames > kMaxControlFrames) {
+    throw IoError(
+        path, 0,
+        "more than " + std::to_string(kMaxControlFrames) + " MFCC frames (the control limit)");
+  }
+  Sequence s;
+  s.values = mfcc(mono, options);
+  s.fps = options.fps;
+  s.kind = "audio";
+  return s;
+}
+
+Sequence load_audio(const std::string& path, double fps, bool standardize) {
+  MfccOptions o;
+  o.fps = fps;
+  o.standardize = standardize;
+  return load_audio(path, o);
+}
+
+}  // namespace mamm::control
