@@ -1,0 +1,210 @@
+#include "jobs.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <exception>
+
+namespace mamm::studio {
+
+const char* to_string(JobState s) {
+  switch (s) {
+    case JobState::Queued: return "queued";
+    case JobState::Running: return "running";
+    case JobState::Done: return "done";
+    case JobState::Failed: return "failed";
+    case JobState::Cancelled: return "cancelled";
+  }
+  return "?";
+}
+
+JobQueue::JobQueue() : worker_([this] { run(); }) {}
+
+JobQueue::~JobQueue() {
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+    for (auto& j : jobs_) j->cancel = true;
+  }
+  cv_.notify_all();
+  worker_.join();
+}
+
+std::string JobQueue::submit(std::shared_ptr<const Original> original, AlignRequest request) {
+  auto job = std::make_shared<Job>();
+  job->original = std::move(original);
+  job->request = std::move(request);
+  std::string id;
+  {
+    std::lock_guard lock(mu_);
+    for (auto& j : jobs_) {
+      if (j->state == JobState::Queued) {
+        j->state = JobState::Cancelled;
+        j->error = "replaced by job " + std::to_string(next_id_);
+      } else if (j->state == JobState::Running) {
+        j->cancel = true;
+      }
+    }
+    id = std::to_string(next_id_++);
+    job->id = id;
+    jobs_.push_back(job);
+    trim_locked();
+  }
+  cv_.notify_all();
+  return id;
+}
+
+void JobQueue::cancel_all() {
+  std::lock_guard lock(mu_);
+  for (auto& j : jobs_) {
+    if (j->state == JobState::Queued) {
+      j->state = JobState::Cancelled;
+      j->error = "cancelled";
+    } else if (j->state == JobState::Running) {
+      j->cancel = true;
+    }
+  }
+}
+
+std::shared_ptr<JobQueue::Job> JobQueue::find_locked(const std::string& id) const {
+  for (const auto& j : jobs_) {
+    if (j->id == id) return j;
+  }
+  return nullptr;
+}
+
+std::optional<JobStatus> JobQueue::status(const std::string& id) const {
+  std::lock_guard lock(mu_);
+  const auto j = find_locked(id);
+  if (!j) return std::nullopt;
+  JobStatus s;
+  s.id = j->id;
+  s.state = j->state;
+  s.progress = j->progress;
+  s.phase = j->state == JobState::Running ? j->phase : "";
+  s.preview_ready = j->preview != nullptr;
+  s.error = j->error;
+  if (j->state == JobState::Running) {
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - j->started).count();
+  } else if (j->state != JobState::Queued && j->finished > j->started) {
+    s.seconds = std::chrono::duration<double>(j->finished - j->started).count();
+  }
+  return s;
+}
+
+std::shared_ptr<const AlignOutput> JobQueue::result(const std::string& id) const {
+  std::lock_guard lock(mu_);
+  const auto j = find_locked(id);
+  if (!j) return nullptr;
+  return j->final ? j->final : j->preview;
+}
+
+void JobQueue::wait_idle() const {
+  std::unique_lock lock(mu_);
+  idle_cv_.wait(lock, [&] {
+    return !busy_ && std::none_of(jobs_.begin(), jobs_.end(), [](const auto& j) { return j->state == JobState::Queued; });
+  });
+}
+
+// Forgets the oldest finished jobs beyond kKeepFinished; queued and running ones always stay.
+void JobQueue::trim_locked() {
+  size_t finished = 0;
+  for (const auto& j : jobs_) finished += j->state != JobState::Queued && j->state != JobState::Running;
+  for (auto it = jobs_.begin(); it != jobs_.end() && finished > kKeepFinished;) {
+    if ((*it)->state != JobState::Queued && (*it)->state != JobState::Running) {
+      it = jobs_.erase(it);
+      --finished;
+    } else {
+      ++it;
+    }
+  }
+}
+
+void JobQueue::run() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait(lock, [&] {
+        return stop_ || std::any_of(jobs_.begin(), jobs_.end(), [](const auto& j) { return j->state == JobState::Queued; });
+      });
+      if (stop_) return;
+      for (auto& j : jobs_) {
+        if (j->state == JobState::Queued) {
+          job = j;
+          break;
+        }
+      }
+      job->state = JobState::Running;
+      job->started = std::chrono::steady_clock::now();
+      busy_ = true;
+    }
+    execute(job);
+    {
+      std::lock_guard lock(mu_);
+      busy_ = false;
+      trim_locked();
+    }
+    idle_cv_.notify_all();
+  }
+}
+
+void JobQueue::execute(const std::shared_ptr<Job>& job) {
+  const AlignRequest& req = job->request;
+  // With refine, the preview takes the first 25 % of the progress bar.
+  const double split = req.refine ? 0.25 : 0.0;
+  auto progress_from = [&](double lo, double hi) {
+    return [this, job, lo, hi](const align::Progress& p) {
+      std::lock_guard lock(mu_);
+      job->progress = lo + (hi - lo) * std::clamp(p.fraction, 0.0, 1.0);
+      return !job->cancel.load();
+    };
+  };
+  auto finish = [&](JobState s, const std::string& error) {
+    std::lock_guard lock(mu_);
+    job->state = s;
+    job->error = error;
+    job->finished = std::chrono::steady_clock::now();
+    if (s == JobState::Done) job->progress = 1.0;
+  };
+  try {
+    if (req.refine) {
+      {
+        std::lock_guard lock(mu_);
+        job->phase = "preview";
+      }
+      auto out = std::make_shared<AlignOutput>();
+      if (!run_alignment(*job->original, req, req.preview, false, progress_from(0.0, split), *out)) {
+        finish(JobState::Cancelled, "cancelled");
+        return;
+      }
+      std::lock_guard lock(mu_);
+      job->preview = std::move(out);
+    }
+    {
+      std::lock_guard lock(mu_);
+      job->phase = "full";
+      if (job->cancel) {
+        job->state = JobState::Cancelled;
+        job->finished = std::chrono::steady_clock::now();
+        job->error = "cancelled";
+        return;
+      }
+    }
+    auto out = std::make_shared<AlignOutput>();
+    if (!run_alignment(*job->original, req, req.options, true, progress_from(split, 1.0), *out)) {
+      finish(JobState::Cancelled, "cancelled");
+      return;
+    }
+    {
+      std::lock_guard lock(mu_);
+      job->final = std::move(out);
+    }
+    finish(JobState::Done, "");
+  } catch (const std::exception& e) {
+    finish(JobState::Failed, e.what());
+  } catch (...) {
+    finish(JobState::Failed, "unknown error");
+  }
+}
+
+}  // namespace mamm::studio

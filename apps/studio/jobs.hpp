@@ -1,0 +1,79 @@
+// Alignment jobs: one worker thread, the newest request wins (older ones are cancelled through the
+// progress callback), and a bounded number of finished jobs kept for their results.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "studio_core.hpp"
+
+namespace mamm::studio {
+
+enum class JobState { Queued, Running, Done, Failed, Cancelled };
+const char* to_string(JobState s);
+
+/// What GET /api/jobs/{id} reports.
+struct JobStatus {
+  std::string id;
+  JobState state = JobState::Queued;
+  double progress = 0.0;     ///< 0..1 over the whole job (preview then full schedule)
+  std::string phase;         ///< "preview" or "full" while running
+  bool preview_ready = false;
+  std::string error;
+  double seconds = 0.0;      ///< wall time since the job started running
+};
+
+class JobQueue {
+ public:
+  /// Finished (done, failed, cancelled) jobs kept; older ones are forgotten (404).
+  static constexpr size_t kKeepFinished = 16;
+
+  JobQueue();
+  ~JobQueue();  ///< cancels what runs and joins the worker
+  JobQueue(const JobQueue&) = delete;
+  JobQueue& operator=(const JobQueue&) = delete;
+
+  /// Queues an alignment and cancels every queued or running job. Returns the new job's id.
+  std::string submit(std::shared_ptr<const Original> original, AlignRequest request);
+  /// Cancels every queued or running job.
+  void cancel_all();
+  std::optional<JobStatus> status(const std::string& id) const;
+  /// The latest result of a job (the preview while the full schedule runs), or null.
+  std::shared_ptr<const AlignOutput> result(const std::string& id) const;
+  /// Blocks until no job is queued or running (tests and the benchmark).
+  void wait_idle() const;
+
+ private:
+  struct Job {
+    std::string id;
+    std::shared_ptr<const Original> original;
+    AlignRequest request;
+    JobState state = JobState::Queued;
+    std::atomic<bool> cancel{false};
+    double progress = 0.0;
+    std::string phase;
+    std::string error;
+    std::shared_ptr<const AlignOutput> preview, final;
+    std::chrono::steady_clock::time_point started, finished;
+  };
+  void run();
+  void execute(const std::shared_ptr<Job>& job);
+  void trim_locked();
+  std::shared_ptr<Job> find_locked(const std::string& id) const;
+
+  mutable std::mutex mu_;
+  mutable std::condition_variable cv_, idle_cv_;
+  std::deque<std::shared_ptr<Job>> jobs_;  // oldest first
+  unsigned long long next_id_ = 1;
+  bool stop_ = false;
+  bool busy_ = false;
+  std::thread worker_;
+};
+
+}  // namespace mamm::studio

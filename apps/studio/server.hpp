@@ -1,0 +1,21 @@
+// The studio's HTTP layer: routes of docs/studio.md on cpp-httplib, bound to 127.0.0.1 only.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace mamm::studio {
+
+struct ServerConfig {
+  std::string web_dir;      ///< folder with app/ (the page) and node_modules/three
+  std::string motion_path;  ///< the original loaded at start
+  int port = 8080;          ///< 0: any free port
+};
+
+/// Loads the motion, binds 127.0.0.1:port, calls on_listening(port) and serves until SIGINT or
+/// SIGTERM. Returns the process exit code (0 after a clean stop, 1 when the motion or the port is
+/// unusable; the message goes to stderr).
+int serve(const ServerConfig& config, const std::function<void(int port)>& on_listening);
+
+}  // namespace mamm::studio

@@ -1,0 +1,31 @@
+# The studio's tests, through CTest: the HTTP API on loopback (node's test runner against the real
+# mamm-studio on a free port) and the browser end-to-end test (Debian chromium driven by
+# playwright-core from web/node_modules; skipped, exit 77, when either is missing).
+if(NOT TARGET mamm-studio)
+  message(STATUS "mamm: studio tests off (the studio is not built)")
+  return()
+endif()
+find_program(MAMM_NODE node)
+if(NOT MAMM_NODE)
+  message(STATUS "mamm: studio tests off (install nodejs, or run scripts/install-studio-deps.sh)")
+  return()
+endif()
+
+set(studio_env
+  "MAMM_STUDIO=$<TARGET_FILE:mamm-studio>"
+  "MAMM_WEB=${PROJECT_SOURCE_DIR}/web"
+  "MAMM_DATA=${PROJECT_SOURCE_DIR}/data")
+
+add_test(NAME studio_server
+         COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/server.test.mjs)
+set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 180)
+
+# Screenshots and the downloaded BVH land in <build>/tests/studio/e2e/.
+add_test(NAME studio_e2e
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+
+# The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
+add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
+set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)

@@ -1,0 +1,186 @@
+// End-to-end test of the studio in real headless Debian chromium, driven by playwright-core.
+//
+//   node tests/studio/e2e.mjs --server build/.../mamm-studio --web web --out build/.../studio_e2e
+//
+// Opens the page, draws a circle with mouse events, waits for the alignment, checks that the bones
+// move between two played frames, places a hard keyframe through the UI and checks the output pose
+// at that time against the keyed original pose, downloads the BVH and parses it, uploads a bad
+// file and the downloaded one through the page, paints a waveform, and saves screenshots into
+// --out. Exits 77 (CTest: skipped) when chromium or playwright-core is not installed.
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { startServer } from './server_process.mjs';
+
+const CHROMIUM = '/usr/bin/chromium';
+const FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
+
+function arg(name, fallback) {
+  const i = process.argv.indexOf(name);
+  return i > 0 && i + 1 < process.argv.length ? process.argv[i + 1] : fallback;
+}
+const bin = arg('--server');
+const webDir = path.resolve(arg('--web', 'web'));
+const outDir = path.resolve(arg('--out', 'studio_e2e_out'));
+const started = Date.now();
+const log = (m) => console.log(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${m}`);
+
+const pw = path.join(webDir, 'node_modules', 'playwright-core', 'index.mjs');
+if (!fs.existsSync(CHROMIUM) || !fs.existsSync(pw)) {
+  console.log(`SKIP: needs ${CHROMIUM} and ${pw} (run scripts/install-studio-deps.sh)`);
+  process.exit(77);
+}
+if (!bin) { console.error('usage: e2e.mjs --server MAMM_STUDIO --web WEB_DIR --out OUT_DIR'); process.exit(2); }
+fs.mkdirSync(outDir, { recursive: true });
+const { chromium } = await import(pw);
+
+let failures = 0, passes = 0;
+function check(cond, what) {
+  if (cond) { passes++; log(`ok: ${what}`); } else { failures++; log(`FAIL: ${what}`); }
+  return cond;
+}
+
+const srv = await startServer(bin, ['--web', webDir]);
+log(`server on ${srv.base}`);
+const userDir = fs.mkdtempSync(path.join(os.tmpdir(), 'mamm-e2e-chromium-'));
+let ctx;
+const pageErrors = [];
+let expectHttp400 = false;  // the broken upload's 400 is logged by the browser as an error
+try {
+  ctx = await chromium.launchPersistentContext(userDir, {
+    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 900 }, acceptDownloads: true,
+  });
+  const page = ctx.pages()[0] || await ctx.newPage();
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !(expectHttp400 && /status of 400/.test(m.text()))) pageErrors.push(m.text());
+  });
+  page.setDefaultTimeout(45000);
+
+  // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview.
+  await page.goto(`${srv.base}/?stages=2&rounds=3&refine=0`);
+  await page.waitForFunction(() => window.__mamm && window.__mamm.ready);
+  const motion = await page.evaluate(() => ({ n: window.__mamm.motion.frame_count, extent: window.__mamm.motion.extent }));
+  log(`page ready: original ${motion.n} frames`);
+  check(await page.evaluate(() => window.__mamm.viewer.webgl), 'three.js renders with WebGL');
+
+  const waitDone = async (prevJob) => {
+    await page.waitForFunction((prev) => {
+      const m = window.__mamm;
+      return (m.error && m.jobId !== prev) || (m.jobId && m.jobId !== prev && m.status && m.status.state === 'done' &&
+        m.resultJob === m.jobId && m.result && m.result.final);
+    }, prevJob);
+    return page.evaluate(() => ({ job: window.__mamm.jobId, error: window.__mamm.error, frames: window.__mamm.result && window.__mamm.result.frame_count }));
+  };
+
+  // 1. Draw a circle with mouse events (about 2.5 s of drawing: an 75-frame control).
+  const box = await page.locator('#sketch').boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2, r = Math.min(box.width, box.height) * 0.3;
+  const steps = 64;
+  await page.mouse.move(cx + r, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= steps; ++i) {
+    const a = (2 * Math.PI * i) / steps;
+    await page.mouse.move(cx + r * Math.cos(a), cy + r * Math.sin(a));
+    await page.waitForTimeout(35);
+  }
+  await page.mouse.up();
+  const drawn = await page.evaluate(() => ({ frames: window.__mamm.canvas.frames(), points: window.__mamm.canvas.sketchPoints().length }));
+  log(`drew a circle: ${drawn.points} points, ${drawn.frames} control frames`);
+  const first = await waitDone(null);
+  check(!first.error && first.frames === drawn.frames, `alignment done: ${first.frames} output frames (error: ${first.error})`);
+
+  // 2. The bones move between two played frames.
+  await page.evaluate(() => { document.getElementById('show-original').checked = false; document.getElementById('show-original').dispatchEvent(new Event('change')); });
+  if (!(await page.evaluate(() => window.__mamm.viewer.playing))) await page.click('#play');
+  const a = await page.evaluate(() => ({ f: window.__mamm.viewer.frame, p: window.__mamm.jointPositions() }));
+  await page.waitForTimeout(500);
+  const b = await page.evaluate(() => ({ f: window.__mamm.viewer.frame, p: window.__mamm.jointPositions() }));
+  const moved = Math.max(...a.p.map((v, i) => Math.abs(v - b.p[i])));
+  check(a.f !== b.f && moved > 0.01 * motion.extent, `playing: frame ${a.f} -> ${b.f}, bones moved up to ${moved.toFixed(3)} units`);
+  await page.click('#play');  // pause
+
+  // 3. A hard keyframe through the UI: pick a pose on the timeline, then click on the curve.
+  const tl = await page.locator('#timeline').boundingBox();
+  await page.mouse.click(tl.x + tl.width * 0.45, tl.y + tl.height / 2);
+  const picked = await page.evaluate(() => window.__mamm.state.picked);
+  await page.click('input[name=tool][value=hard]');
+  await page.mouse.click(cx - r, cy);  // the circle's far side: about half-way through the drawing
+  const key = await page.evaluate(() => window.__mamm.state.keys.hard[0]);
+  check(key && key.frame === picked, `hard keyframe placed: pose ${picked} at ${key && key.time.toFixed(2)} s`);
+  const keyed = await waitDone(first.job);
+  check(!keyed.error, `re-aligned with the hard keyframe (job ${keyed.job}, error: ${keyed.error})`);
+  const cmp = await page.evaluate((k) => {
+    const m = window.__mamm;
+    const cf = Math.round(k.time * 30);
+    const out = m.result.frames[cf], orig = m.motion.frames[k.frame];
+    let err = 0;
+    for (let i = 0; i < out.length; i += 3) {
+      for (let c = 0; c < 3; ++c) err = Math.max(err, Math.abs((out[i + c] - out[c]) - (orig[i + c] - orig[c])));
+    }
+    // the same measure against a frame far from the keyed one, for scale
+    const other = m.motion.frames[(k.frame + Math.floor(m.motion.frame_count / 3)) % m.motion.frame_count];
+    let far = 0;
+    for (let i = 0; i < out.length; i += 3) {
+      for (let c = 0; c < 3; ++c) far = Math.max(far, Math.abs((out[i + c] - out[c]) - (other[i + c] - other[c])));
+    }
+    return { cf, err, far };
+  }, key);
+  check(cmp.err < 0.01, `output frame ${cmp.cf} has the keyed pose ${key.frame} (root-relative error ${cmp.err.toFixed(5)}; an unrelated pose differs by ${cmp.far.toFixed(2)})`);
+  check(await page.evaluate(() => window.__mamm.result.suggestions.length > 0 && window.__mamm.result.suggestions.length <= 3),
+    'up to three keyframe suggestions offered');
+  await page.evaluate((cf) => { window.__mamm.setFrame(cf); }, cmp.cf);
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e.png') });
+  log(`screenshot ${path.join(outDir, 'studio_e2e.png')}`);
+
+  // 4. Download the result as BVH and parse it.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download')]);
+  const bvhPath = path.join(outDir, 'studio_e2e_result.bvh');
+  await download.saveAs(bvhPath);
+  const bvh = fs.readFileSync(bvhPath, 'utf8');
+  const frames = /MOTION\s+Frames:\s*(\d+)\s+Frame Time:\s*([\d.]+)/.exec(bvh);
+  check(bvh.startsWith('HIERARCHY') && frames && Number(frames[1]) === keyed.frames,
+    `downloaded BVH: HIERARCHY, MOTION, ${frames && frames[1]} frames at ${frames && (1 / Number(frames[2])).toFixed(1)} fps`);
+  const rows = bvh.slice(bvh.indexOf('Frame Time:')).trim().split('\n').slice(1).filter((l) => l.trim());
+  check(rows.length === keyed.frames, `downloaded BVH has ${rows.length} frame lines`);
+
+  // 5. Uploads through the page: a broken file is refused with the parser's message, the
+  //    downloaded result is accepted as the new original.
+  expectHttp400 = true;
+  await page.setInputFiles('#upload', { name: 'broken.bvh', mimeType: 'text/plain', buffer: Buffer.from('HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n') });
+  await page.waitForFunction(() => /broken\.bvh:\d+:/.test(document.getElementById('status-text').textContent));
+  const msg = await page.textContent('#status-text');
+  check(/broken\.bvh:4: /.test(msg), `bad upload refused: "${msg}"`);
+  expectHttp400 = false;
+  await page.setInputFiles('#upload', bvhPath);
+  await page.waitForFunction(() => /^loaded /.test(document.getElementById('status-text').textContent));
+  const up = await page.evaluate(() => window.__mamm.motion.frame_count);
+  check(Math.abs(up - keyed.frames) <= 10, `downloaded BVH uploaded as the new original: ${up} frames`);
+  const reuse = await waitDone(keyed.job);  // the sketch re-aligns on the new original
+  check(!reuse.error && reuse.frames === first.frames, `re-aligned on the uploaded original: ${reuse.frames} frames`);
+
+  // 6. Waveform mode: paint a zigzag, get a result as long as the strip.
+  const beforeWave = await page.evaluate(() => window.__mamm.jobId);
+  await page.click('input[name=mode][value=wave]');
+  await page.click('input[name=tool][value=draw]');
+  await page.mouse.move(box.x + 2, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= 24; ++i) await page.mouse.move(box.x + (box.width - 4) * i / 24, cy + (i % 2 ? -1 : 1) * r * 0.8);
+  await page.mouse.up();
+  const wave = await waitDone(beforeWave);
+  const type = await page.evaluate(() => window.__mamm.result.control.type);
+  check(!wave.error && type === 'wave' && wave.frames === 8 * 30 + 1, `waveform mode: a ${type} control, ${wave.frames} output frames (error: ${wave.error})`);
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e_wave.png') });
+} catch (e) {
+  failures++;
+  log(`FAIL: ${e.stack || e}`);
+} finally {
+  if (ctx) await ctx.close();
+  fs.rmSync(userDir, { recursive: true, force: true });
+  const stop = await srv.stop();
+  check(stop.code === 0 && /stopped/.test(srv.stderr), `server stopped cleanly (exit ${stop.code}, signal ${stop.signal})`);
+}
+check(pageErrors.length === 0, `no errors in the page${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+log(`${passes} passed, ${failures} failed`);
+process.exit(failures ? 1 : 0);

@@ -1,0 +1,330 @@
+// Server tests on loopback: the real mamm-studio on a free port, every endpoint's success and
+// error answers, the body cap, a bounded burst of concurrent requests, and a clean shutdown.
+//
+//   MAMM_STUDIO=build/.../mamm-studio MAMM_WEB=web MAMM_DATA=data node --test tests/studio/server.test.mjs
+import { after, before, describe, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { startServer } from './server_process.mjs';
+
+const BIN = process.env.MAMM_STUDIO;
+const WEB = process.env.MAMM_WEB || 'web';
+const DATA = process.env.MAMM_DATA || 'data';
+const SAMPLE = path.join(DATA, 'cmu_01_01_30fps.bvh');
+assert.ok(BIN, 'set MAMM_STUDIO to the mamm-studio binary');
+
+let srv;
+const url = (p) => `${srv.base}${p}`;
+async function get(p) {
+  const r = await fetch(url(p));
+  const text = await r.text();
+  let json = null;
+  try { json = JSON.parse(text); } catch { /* not JSON */ }
+  return { status: r.status, text, json, headers: r.headers };
+}
+async function post(p, body, type = 'application/json') {
+  const r = await fetch(url(p), { method: 'POST', body: typeof body === 'string' || Buffer.isBuffer(body) ? body : JSON.stringify(body), headers: { 'Content-Type': type } });
+  const text = await r.text();
+  let json = null;
+  try { json = JSON.parse(text); } catch { /* not JSON */ }
+  return { status: r.status, text, json };
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+async function waitJob(id, { until = ['done', 'failed', 'cancelled'], timeoutMs = 60000 } = {}) {
+  const t0 = Date.now();
+  for (;;) {
+    const s = await get(`/api/jobs/${id}`);
+    assert.equal(s.status, 200, s.text);
+    if (until.includes(s.json.state)) return s.json;
+    assert.ok(Date.now() - t0 < timeoutMs, `job ${id} still ${s.json.state} after ${timeoutMs} ms`);
+    await sleep(50);
+  }
+}
+
+// A quick alignment: a 2-second sine, 1 stage of 2 rounds.
+const sine = (n = 60, period = 30) => Array.from({ length: n }, (_, i) => Math.sin((2 * Math.PI * i) / period));
+const quick = (extra = {}) => ({ control: { type: 'wave', values: sine() }, options: { stages: 1, rounds: 2, ...extra } });
+
+before(async () => { srv = await startServer(BIN, ['--web', WEB, '--motion', SAMPLE]); });
+after(async () => {
+  if (!srv) return;
+  const r = await srv.stop();
+  assert.equal(r.code, 0, `exit ${r.code} signal ${r.signal}\n${srv.stderr}`);
+  assert.match(srv.stderr, /mamm-studio: stopped/);
+});
+
+describe('command line', () => {
+  test('bad usage exits 2 with a message', () => {
+    const r = spawnSync(BIN, ['--port', 'abc'], { encoding: 'utf8' });
+    assert.equal(r.status, 2);
+    assert.match(r.stderr, /option '--port' expects 0 to 65535, got 'abc'/);
+  });
+  test('an unreadable motion exits 1 naming the file', () => {
+    const r = spawnSync(BIN, ['--port', '0', '--web', WEB, '--motion', '/nonexistent/x.bvh'], { encoding: 'utf8' });
+    assert.equal(r.status, 1);
+    assert.match(r.stderr, /\/nonexistent\/x\.bvh/);
+  });
+  test('--help lists the options', () => {
+    const r = spawnSync(BIN, ['--help'], { encoding: 'utf8' });
+    assert.equal(r.status, 0);
+    assert.match(r.stdout, /--motion M\.bvh/);
+    assert.match(r.stdout, /127\.0\.0\.1/);
+  });
+});
+
+describe('static files and binding', () => {
+  test('serves the page and three.js from node_modules', async () => {
+    const page = await get('/');
+    assert.equal(page.status, 200);
+    assert.match(page.text, /<title>mamm studio<\/title>/);
+    const js = await get('/main.js');
+    assert.equal(js.status, 200);
+    assert.match(js.headers.get('content-type'), /javascript/);
+    if (fs.existsSync(path.join(WEB, 'node_modules', 'three'))) {
+      const three = await get('/vendor/three/build/three.module.js');
+      assert.equal(three.status, 200);
+    }
+  });
+  test('listens on 127.0.0.1 only', () => {
+    const hex = srv.port.toString(16).toUpperCase().padStart(4, '0');
+    const rows = fs.readFileSync('/proc/net/tcp', 'utf8').split('\n').map((l) => l.trim().split(/\s+/));
+    const listening = rows.filter((c) => c[1] && c[1].endsWith(`:${hex}`) && c[3] === '0A');
+    assert.ok(listening.length >= 1, 'a listening socket on the port');
+    for (const c of listening) assert.equal(c[1], `0100007F:${hex}`);
+  });
+  test('unknown API routes answer a JSON 404', async () => {
+    const r = await get('/api/nothing');
+    assert.equal(r.status, 404);
+    assert.match(r.json.error, /no route GET \/api\/nothing/);
+  });
+});
+
+describe('GET /api/defaults and /api/motion', () => {
+  test('defaults come from the library', async () => {
+    const r = await get('/api/defaults');
+    assert.equal(r.status, 200);
+    assert.deepEqual([r.json.options.alpha, r.json.options.lambda, r.json.options.epsilon, r.json.options.stages], [0.8, 0.05, 1, 6]);
+    assert.equal(r.json.max_body_bytes, 8 * 1024 * 1024);
+  });
+  test('the bundled motion: skeleton, joint positions per frame, fps', async () => {
+    const r = await get('/api/motion');
+    assert.equal(r.status, 200);
+    const m = r.json;
+    assert.equal(m.fps, 30);
+    assert.equal(m.joints.names.length, 31);
+    assert.equal(m.joints.names[0], 'Hips');
+    assert.equal(m.joints.parents[0], -1);
+    assert.ok(m.joints.parents.every((p, j) => p < j));
+    assert.equal(m.frame_count, m.frames.length);
+    assert.equal(m.source.frames, 688);
+    assert.equal(m.frame_count, 688 - m.source.trimmed);
+    const width = 3 * (m.joints.names.length + m.end_sites.parents.length);
+    assert.ok(m.frames.every((f) => f.length === width && f.every(Number.isFinite)));
+  });
+});
+
+describe('POST /api/motion', () => {
+  test('a malformed BVH: 400 with the parser\'s FILE:LINE: message', async () => {
+    const r = await post('/api/motion?name=broken.bvh', 'HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n', 'text/plain');
+    assert.equal(r.status, 400);
+    assert.equal(r.json.error, 'broken.bvh:4: OFFSET needs 3 numbers, found 2');
+    const unnamed = await post('/api/motion', 'not a bvh', 'text/plain');
+    assert.equal(unnamed.status, 400);
+    assert.match(unnamed.json.error, /^upload\.bvh:1: /);
+  });
+  test('an empty body and a motion too short to align are refused', async () => {
+    assert.match((await post('/api/motion', '', 'text/plain')).json.error, /body: expected the text of a BVH file/);
+    const text = fs.readFileSync(SAMPLE, 'utf8');
+    const head = text.slice(0, text.indexOf('MOTION'));
+    const line = text.slice(text.indexOf('Frame Time')).split('\n')[1];
+    const short = `${head}MOTION\nFrames: 3\nFrame Time: 0.0333333\n${line}\n${line}\n${line}\n`;
+    const r = await post('/api/motion?name=short.bvh', short, 'text/plain');
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^short\.bvh: too short/);
+  });
+  test('a valid BVH becomes the original', async () => {
+    const text = fs.readFileSync(SAMPLE, 'utf8');
+    const lines = text.split('\n');
+    const start = lines.findIndex((l) => l.startsWith('Frame Time'));
+    const cut = [...lines.slice(0, start - 1), 'Frames: 200', lines[start], ...lines.slice(start + 1, start + 201)].join('\n') + '\n';
+    const r = await post('/api/motion?name=cut.bvh', cut, 'text/plain');
+    assert.equal(r.status, 200, r.text);
+    assert.equal(r.json.name, 'cut.bvh');
+    assert.equal((await get('/api/motion')).json.frame_count, r.json.frame_count);
+    // back to the full sample for the other tests
+    assert.equal((await post('/api/motion?name=cmu_01_01_30fps.bvh', text, 'text/plain')).status, 200);
+  });
+});
+
+describe('POST /api/align: errors name the field', () => {
+  const cases = [
+    ['invalid JSON', '{"control": {"type": "wave",\n "values": [1, 2', /^body: invalid JSON at line 2/],
+    ['not an object', '[1, 2]', /^body: expected an object/],
+    ['no control', {}, /^control: missing$/],
+    ['unknown member', { control: { type: 'wave', values: sine() }, extra: 1 }, /^extra: unknown field$/],
+    ['unknown type', { control: { type: 'audio' } }, /^control\.type: expected "sketch", "wave" or "labels", got "audio"$/],
+    ['alpha out of range', quick({ alpha: 3 }), /^options\.alpha: expected a number from 0 to 1, got 3$/],
+    ['epsilon zero', quick({ epsilon: 0 }), /^options\.epsilon: expected a number above 0/],
+    ['lambda negative', quick({ lambda: -1 }), /^options\.lambda: expected a number from 0 to/],
+    ['loop not a bool', quick({ loop: 'yes' }), /^options\.loop: expected true or false, got "yes"$/],
+    ['even patch', quick({ patch: 4 }), /^options\.patch: expected an odd number, got 4$/],
+    ['stages too many', quick({ stages: 13 }), /^options\.stages: expected a whole number from 1 to 12, got 13$/],
+    ['fractional rounds', quick({ rounds: 2.5 }), /^options\.rounds: expected a whole number, got 2\.5$/],
+    ['unknown option', quick({ speed: 2 }), /^options\.speed: unknown field$/],
+    ['wave value not a number', { control: { type: 'wave', values: [0, 1, 'x'] } }, /^control\.values\[2\]: expected a number, got "x"$/],
+    ['control too short', { control: { type: 'wave', values: [0, 1, 0] } }, /^control: 3 frames at 30 fps .* need at least 12/],
+    ['sketch point malformed', { control: { type: 'sketch', points: [[0, 0, 0], [1]] } }, /^control\.points\[1\]: expected \[x, y\] or \[x, y, t\]/],
+    ['sketch time going back', { control: { type: 'sketch', points: [[0, 0, 0], [1, 1, 0.5], [2, 2, 0.2]] } }, /^control\.points\[2\]: time 0\.2 s goes back \(previous 0\.5 s\)$/],
+    ['sketch mixed timing', { control: { type: 'sketch', points: [[0, 0, 0], [1, 1]] } }, /^control\.points\[1\]: either every point has a time t or none does$/],
+    ['label not a string', { control: { type: 'labels', labels: ['a', {}, 'b'] } }, /^control\.labels\[1\]: expected a string or a whole number/],
+    ['hard keyframe past the original', { ...quick(), keyframes: { hard: [{ frame: 99999, control_frame: 10 }] } }, /^keyframes\.hard\[0\]\.frame: expected a whole number from 0 to 686, got 99999$/],
+    ['hard keyframe past the control', { ...quick(), keyframes: { hard: [{ frame: 10, control_frame: 60 }] } }, /^keyframes\.hard\[0\]\.control_frame: expected a whole number from 0 to 59, got 60$/],
+    ['two hard keyframes on one frame', { ...quick(), keyframes: { hard: [{ frame: 1, time: 1 }, { frame: 2, control_frame: 30 }] } }, /^keyframes\.hard\[1\]: control frame 30 is already keyed by keyframes\.hard\[0\]$/],
+    ['soft keyframe without a control side', { ...quick(), keyframes: { soft: [{ frame: 3 }] } }, /^keyframes\.soft\[0\]: needs exactly one of point, value, control_frame or time$/],
+    ['canvas point on a wave', { ...quick(), keyframes: { soft: [{ frame: 3, point: [1, 2] }] } }, /^keyframes\.soft\[0\]\.point: canvas points apply to sketch controls only$/],
+    ['soft value of the wrong size', { ...quick(), keyframes: { soft: [{ frame: 3, value: [1, 2] }] } }, /^keyframes\.soft\[0\]\.value: expected 1 numbers, got 2$/],
+    ['negative range backwards', { ...quick(), keyframes: { negative: [{ first: 50, last: 40 }] } }, /^keyframes\.negative\[0\]\.last: 40 is before first 50$/],
+    ['negative ranges covering everything', { ...quick(), keyframes: { negative: [{ first: 0, last: 686 }] } }, /^keyframes\.negative: the ranges leave no 13 consecutive original frames/],
+  ];
+  for (const [name, body, message] of cases) {
+    test(name, async () => {
+      const r = await post('/api/align', body);
+      assert.equal(r.status, 400, r.text);
+      assert.match(r.json.error, message);
+    });
+  }
+});
+
+describe('the body cap (8 MiB)', () => {
+  const cap = 8 * 1024 * 1024;
+  test('a body over the cap: 413 with a JSON message', async () => {
+    const big = `{"control": {"type": "wave", "values": [${'0,'.repeat(cap / 2)}0]}}`;
+    const r = await post('/api/align', big);
+    assert.equal(r.status, 413);
+    assert.match(r.json.error, /larger than the 8388608-byte limit/);
+    const m = await post('/api/motion', 'x'.repeat(cap + 1), 'text/plain');
+    assert.equal(m.status, 413);
+  });
+  test('a body just under the cap is read', async () => {
+    const body = JSON.stringify(quick());
+    const padded = body.slice(0, -1) + ' '.repeat(cap - body.length - 16) + '}';
+    assert.ok(padded.length < cap);
+    const r = await post('/api/align', padded);
+    assert.equal(r.status, 202, r.text);
+    await waitJob(r.json.id);
+  });
+});
+
+describe('jobs', () => {
+  test('GET /api/jobs/{id} of an unknown job: 404', async () => {
+    const r = await get('/api/jobs/424242');
+    assert.equal(r.status, 404);
+    assert.match(r.json.error, /no job 424242/);
+    assert.equal((await get('/api/jobs/424242/result.json')).status, 404);
+  });
+  test('a wave alignment: status, result.json and result.bvh', async () => {
+    const r = await post('/api/align', quick());
+    assert.equal(r.status, 202);
+    assert.match(r.json.id, /^\d+$/);
+    assert.equal(r.json.frames, 60);
+    const s = await waitJob(r.json.id);
+    assert.equal(s.state, 'done', s.error);
+    assert.equal(s.progress, 1);
+    const j = await get(`/api/jobs/${r.json.id}/result.json`);
+    assert.equal(j.status, 200);
+    assert.equal(j.json.final, true);
+    assert.equal(j.json.frame_count, 60);
+    assert.equal(j.json.frames.length, 60);
+    assert.equal(j.json.matches.length, 60);
+    assert.ok(j.json.suggestions.length >= 1 && j.json.suggestions.length <= 3);
+    for (const g of j.json.suggestions) assert.ok(g.control_frame >= 0 && g.control_frame < 60 && g.frame >= 0 && g.frame < 687 && g.entropy > 0);
+    assert.ok(Number.isFinite(j.json.quality.structure));
+    const b = await get(`/api/jobs/${r.json.id}/result.bvh`);
+    assert.equal(b.status, 200);
+    assert.match(b.headers.get('content-disposition'), /attachment; filename="mamm_job\d+\.bvh"/);
+    assert.ok(b.text.startsWith('HIERARCHY\nROOT Hips'));
+    assert.match(b.text, /MOTION\nFrames: 60\nFrame Time: 0\.0333333333/);
+  });
+  test('a sketch with a hard keyframe: the keyed output frame has the original pose', async () => {
+    const points = Array.from({ length: 90 }, (_, i) => [200 + 100 * Math.cos(i / 10), 200 + 100 * Math.sin(i / 10), i / 30]);
+    const r = await post('/api/align', { control: { type: 'sketch', points }, options: { stages: 2, rounds: 2 },
+      keyframes: { hard: [{ time: 1.5, frame: 300 }], soft: [{ point: [150, 150], frame: 100 }], negative: [{ first: 500, last: 600 }] } });
+    assert.equal(r.status, 202, r.text);
+    assert.equal((await waitJob(r.json.id)).state, 'done');
+    const out = (await get(`/api/jobs/${r.json.id}/result.json`)).json.frames[45];
+    const orig = (await get('/api/motion')).json.frames[300];
+    for (let i = 0; i < out.length; ++i) assert.ok(Math.abs((out[i] - out[i % 3]) - (orig[i] - orig[i % 3])) < 1e-3, `coordinate ${i}`);
+    const sugg = (await get(`/api/jobs/${r.json.id}/result.json`)).json.suggestions;
+    assert.ok(sugg.every((g) => Array.isArray(g.point) && g.point.length === 2), 'sketch suggestions carry a canvas point');
+  });
+  test('labels, a loop, a stretched control', async () => {
+    const labels = [...Array(30).fill('walk'), ...Array(30).fill('jump'), ...Array(30).fill('walk')];
+    const r = await post('/api/align', { control: { type: 'labels', labels }, options: { stages: 1, rounds: 2, loop: true, seconds: 4 } });
+    assert.equal(r.status, 202, r.text);
+    assert.equal(r.json.frames, 120);
+    assert.equal((await waitJob(r.json.id)).state, 'done');
+    assert.equal((await get(`/api/jobs/${r.json.id}/result.json`)).json.frame_count, 120);
+  });
+  test('refine: a preview first, then the full schedule', async () => {
+    const r = await post('/api/align', { control: { type: 'wave', values: sine(150, 40) }, options: { refine: true, stages: 3, rounds: 4 } });
+    assert.equal(r.status, 202);
+    const s = await waitJob(r.json.id);
+    assert.equal(s.state, 'done');
+    assert.equal(s.preview_ready, true);
+    const j = await get(`/api/jobs/${r.json.id}/result.json`);
+    assert.equal(j.json.final, true);
+    assert.equal(j.json.frame_count, 150);
+  });
+  test('a new request cancels the running job; a result not ready is a 409', async () => {
+    const slow = await post('/api/align', { control: { type: 'wave', values: sine(300, 45) } });  // full schedule: many seconds
+    assert.equal(slow.status, 202);
+    await waitJob(slow.json.id, { until: ['running'] });
+    const early = await get(`/api/jobs/${slow.json.id}/result.json`);
+    assert.equal(early.status, 409);
+    assert.match(early.json.error, /has no result \(state running\)/);
+    const t0 = Date.now();
+    const next = await post('/api/align', quick());
+    const s = await waitJob(slow.json.id);
+    assert.equal(s.state, 'cancelled');
+    assert.ok(Date.now() - t0 < 5000, `cancelled within ${Date.now() - t0} ms`);
+    assert.equal((await get(`/api/jobs/${slow.json.id}/result.bvh`)).status, 409);
+    assert.equal((await waitJob(next.json.id)).state, 'done');
+  });
+  test('a bounded number of finished jobs is kept', async () => {
+    const first = await post('/api/align', quick());
+    const ids = [first.json.id];
+    for (let i = 0; i < 18; ++i) ids.push((await post('/api/align', quick())).json.id);
+    await waitJob(ids[ids.length - 1]);
+    assert.equal((await get(`/api/jobs/${ids[0]}`)).status, 404, 'the oldest job is forgotten');
+    assert.equal((await get(`/api/jobs/${ids[ids.length - 1]}`)).json.state, 'done');
+    const states = await Promise.all(ids.slice(-10, -1).map(async (id) => (await get(`/api/jobs/${id}`)).json.state));
+    assert.ok(states.every((x) => x === 'cancelled' || x === 'done'), states.join(','));
+  });
+});
+
+describe('a burst of concurrent requests', () => {
+  test('20 parallel GET /api/motion and 5 parallel align posts, every answer correct', async () => {
+    const expected = (await get('/api/motion')).text;
+    const gets = Array.from({ length: 20 }, () => get('/api/motion'));
+    const posts = Array.from({ length: 5 }, (_, i) => post('/api/align', { control: { type: 'wave', values: sine(60 + i, 20 + i) }, options: { stages: 1, rounds: 2 } }));
+    const [g, p] = await Promise.all([Promise.all(gets), Promise.all(posts)]);
+    for (const r of g) {
+      assert.equal(r.status, 200);
+      assert.equal(r.text, expected);
+    }
+    const ids = p.map((r) => { assert.equal(r.status, 202, r.text); return r.json.id; });
+    assert.equal(new Set(ids).size, 5, 'distinct ids');
+    const finals = await Promise.all(ids.map((id) => waitJob(id)));
+    for (const s of finals) assert.ok(s.state === 'done' || s.state === 'cancelled', `${s.id}: ${s.state} ${s.error || ''}`);
+    const newest = ids.map(Number).reduce((a, b) => Math.max(a, b)).toString();
+    assert.equal(finals.find((s) => s.id === newest).state, 'done', 'the newest request wins');
+    // every finished job's result matches its own request's length
+    for (let i = 0; i < 5; ++i) {
+      if (finals[i].state !== 'done') continue;
+      const j = await get(`/api/jobs/${ids[i]}/result.json`);
+      assert.equal(j.json.frame_count, 60 + i);
+    }
+  });
+});

@@ -1,0 +1,382 @@
+// mamm studio: wires the control canvas, the 3D viewer, the original's timeline and the HTTP API
+// (docs/studio.md). Every edit re-aligns: the previous job is cancelled by the server, a light
+// preview is shown as soon as it is ready, then the full schedule's result replaces it.
+import { ControlCanvas, FPS, keyId } from './control_canvas.js';
+import { Timeline } from './timeline.js';
+import { Viewer } from './viewer.js';
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+
+const state = {
+  mode: 'sketch', tool: 'draw', brush: 'A', length: 8,
+  sketch: [],   // strokes of [x, y, t seconds]
+  wave: [],     // one value per frame (null: not painted)
+  labels: [],   // one label per frame
+  keys: { soft: [], hard: [], negative: [] },
+  suggestions: [],
+  picked: 0, negTool: false, showOriginal: false,
+  motion: null, result: null, resultJob: null, defaults: null,
+  jobId: null, status: null, error: null,
+};
+
+// ---- status line ----------------------------------------------------------------------------------
+
+function setStatus(text, { error = false, progress = null } = {}) {
+  $('status-text').textContent = text;
+  $('status').classList.toggle('error', error);
+  if (progress !== null) $('progress-bar').style.width = `${Math.round(progress * 100)}%`;
+  state.error = error ? text : null;
+}
+
+async function api(path, opts = {}) {
+  const res = await fetch(path, opts);
+  const type = res.headers.get('content-type') || '';
+  const body = type.includes('json') ? await res.json() : await res.text();
+  if (!res.ok) throw new Error((body && body.error) || `${res.status} ${res.statusText}`);
+  return body;
+}
+
+// ---- widgets ----------------------------------------------------------------------------------------
+
+const viewer = new Viewer($('view'));
+const canvas = new ControlCanvas($('sketch'), state, (what) => { if (what === 'keys') renderKeys(); schedule(); });
+const timeline = new Timeline($('timeline'), state, {
+  onPick: (f) => pick(f),
+  onChange: () => { renderKeys(); schedule(); },
+});
+
+function pick(f) {
+  state.picked = f;
+  $('picked').textContent = `picked frame ${f}`;
+  if (!state.showOriginal) { state.showOriginal = true; $('show-original').checked = true; showClip(); }
+  viewer.setFrame(f);
+  timeline.draw();
+}
+
+function showClip() {
+  const clip = state.showOriginal || !state.result ? state.motion : state.result;
+  if (!clip) return;
+  viewer.setClip(clip);
+  $('scrub').max = clip.frames.length - 1;
+  if (state.showOriginal) viewer.setFrame(state.picked);
+}
+
+viewer.onFrame = (f) => {
+  const clip = viewer.clip;
+  $('scrub').value = f;
+  $('frame-label').textContent = `${f} / ${clip ? clip.frames.length - 1 : 0}${state.showOriginal ? ' (original)' : ''}`;
+  const showingResult = !state.showOriginal && state.result;
+  if (showingResult && state.result.matches) timeline.playing = state.result.matches[f];
+  else timeline.playing = null;
+  // the playhead on the control, on the drawn clock
+  if (showingResult) {
+    const out = (state.result.frame_count - 1) / FPS;
+    const ratio = out > 0 ? canvas.duration() / out : 1;
+    canvas.playhead = f * ratio;
+  } else canvas.playhead = null;
+  canvas.draw();
+  timeline.draw();
+};
+
+// ---- modes, tools, sliders -------------------------------------------------------------------------
+
+function resetStrip() {
+  const n = Math.floor(state.length * FPS) + 1;
+  state.wave = new Array(n).fill(null);
+  state.labels = new Array(n).fill('A');
+}
+
+document.querySelectorAll('input[name=mode]').forEach((r) => r.addEventListener('change', () => {
+  state.mode = r.value;
+  state.keys.soft = [];  // keys live in the mode's own space
+  state.keys.hard = [];
+  state.suggestions = [];
+  $('brushes').hidden = state.mode !== 'labels';
+  $('length-wrap').hidden = state.mode === 'sketch';
+  $('hint').textContent = {
+    sketch: 'Draw a curve: the character moves as your pen moves. Drag a keyframe to move it; right-click (or long-press) it to delete it.',
+    wave: 'Paint a waveform from left to right (y is the value). Keyframes as in sketch mode.',
+    labels: 'Paint the label strip with a brush: frames with the same label get similar poses.',
+  }[state.mode];
+  renderKeys();
+  canvas.draw();
+  schedule();
+}));
+$('length-wrap').hidden = true;
+document.querySelectorAll('input[name=tool]').forEach((r) => r.addEventListener('change', () => { state.tool = r.value; }));
+document.querySelectorAll('.brush').forEach((b) => b.addEventListener('click', () => {
+  state.brush = b.dataset.label;
+  document.querySelectorAll('.brush').forEach((x) => x.classList.toggle('active', x === b));
+}));
+$('length').addEventListener('change', () => {
+  const v = Number($('length').value);
+  if (v >= 1 && v <= 120) { state.length = v; resetStrip(); canvas.draw(); schedule(); }
+});
+$('clear').addEventListener('click', () => {
+  state.sketch = []; resetStrip();
+  state.keys = { soft: [], hard: [], negative: [] };
+  state.suggestions = [];
+  renderKeys(); canvas.draw(); timeline.draw();
+});
+$('neg-tool').addEventListener('change', () => { state.negTool = $('neg-tool').checked; });
+$('show-original').addEventListener('change', () => { state.showOriginal = $('show-original').checked; showClip(); });
+$('follow').addEventListener('change', () => { viewer.follow = $('follow').checked; });
+$('play').addEventListener('click', () => togglePlay());
+$('scrub').addEventListener('input', () => { viewer.pause(); $('play').textContent = '▶'; viewer.setFrame(Number($('scrub').value)); });
+document.addEventListener('keydown', (e) => { if (e.code === 'Space' && e.target === document.body) { e.preventDefault(); togglePlay(); } });
+function togglePlay() {
+  if (viewer.playing) { viewer.pause(); $('play').textContent = '▶'; } else { viewer.play(); $('play').textContent = '❚❚'; }
+}
+
+function setupSliders(defaults) {
+  const fmt = { alpha: (v) => v.toFixed(2), lambda: (v) => v.toFixed(3), epsilon: (v) => v.toFixed(2) };
+  for (const k of ['alpha', 'lambda', 'epsilon']) {
+    const el = $(k), out = el.nextElementSibling;
+    el.value = defaults.options[k];
+    out.textContent = fmt[k](Number(el.value));
+    el.addEventListener('input', () => { out.textContent = fmt[k](Number(el.value)); });
+    el.addEventListener('change', () => schedule());
+  }
+  $('loop').checked = defaults.options.loop;
+  $('loop').addEventListener('change', () => schedule());
+  $('seconds').addEventListener('change', () => schedule());
+}
+
+// ---- keyframes and suggestions lists ----------------------------------------------------------------
+
+function renderKeys() {
+  const ul = $('keyframes');
+  ul.textContent = '';
+  const item = (kind, text, onDelete, key) => {
+    const li = document.createElement('li');
+    li.innerHTML = `<span class="kind ${kind}">${kind}</span><span class="what"></span>`;
+    li.querySelector('.what').textContent = text;
+    if (key && 'frame' in key) {
+      const use = document.createElement('button');
+      use.textContent = 'use picked pose';
+      use.title = 'set this keyframe\'s pose to the frame picked on the timeline';
+      use.addEventListener('click', () => { key.frame = state.picked; renderKeys(); canvas.draw(); timeline.draw(); schedule(); });
+      li.appendChild(use);
+    }
+    const del = document.createElement('button');
+    del.textContent = '×'; del.title = 'delete'; del.className = 'delete';
+    del.addEventListener('click', () => { onDelete(); renderKeys(); canvas.draw(); timeline.draw(); schedule(); });
+    li.appendChild(del);
+    ul.appendChild(li);
+  };
+  const drop = (list, k) => () => list.splice(list.indexOf(k), 1);
+  for (const k of state.keys.soft) {
+    const where = k.point ? `at (${k.point[0].toFixed(0)}, ${k.point[1].toFixed(0)})` : k.value ? `at value ${k.value[0].toFixed(2)}` : `at ${k.time.toFixed(2)} s`;
+    item('soft', `pose ${k.frame} ${where}`, drop(state.keys.soft, k), k);
+  }
+  for (const k of state.keys.hard) item('hard', `pose ${k.frame} at ${k.time.toFixed(2)} s`, drop(state.keys.hard, k), k);
+  for (const k of state.keys.negative) item('negative', `frames ${k.first}–${k.last}`, drop(state.keys.negative, k));
+  if (!ul.children.length) ul.innerHTML = '<li class="hint">none yet: pick a pose on the timeline, then use the soft or hard tool</li>';
+  timeline.draw();
+}
+
+function renderSuggestions() {
+  const ul = $('suggestions');
+  ul.textContent = '';
+  for (const g of state.suggestions) {
+    const li = document.createElement('li');
+    const b = document.createElement('button');
+    b.textContent = `+ pose ${g.frame} at ${g.time.toFixed(2)} s`;
+    b.className = 'suggestion';
+    b.addEventListener('click', () => acceptSuggestion(g));
+    li.appendChild(b);
+    ul.appendChild(li);
+  }
+  if (!ul.children.length) ul.innerHTML = '<li class="hint">after an alignment</li>';
+}
+
+function acceptSuggestion(g) {
+  const out = state.result ? (state.result.frame_count - 1) / FPS : 0;
+  const t = out > 0 ? g.time * canvas.duration() / out : g.time;  // output clock -> drawn clock
+  const key = { id: keyId(), frame: g.frame };
+  if (state.mode === 'sketch' && g.point) key.point = g.point;
+  else key.time = t;
+  state.keys.soft.push(key);
+  state.suggestions = state.suggestions.filter((x) => x !== g);
+  renderKeys(); renderSuggestions(); canvas.draw(); schedule();
+}
+
+// ---- the align request ------------------------------------------------------------------------------
+
+const r3 = (v) => Math.round(v * 1000) / 1000;
+
+function buildRequest() {
+  const dur = canvas.duration();
+  let control;
+  if (state.mode === 'sketch') {
+    const pts = canvas.sketchPoints();
+    if (pts.length < 2) return null;
+    let i = 0;
+    const strokes = state.sketch.map((s) => s.map(() => { const p = pts[i++]; return [r3(p[0]), r3(p[1]), r3(p[2])]; }));
+    control = strokes.length === 1 ? { type: 'sketch', points: strokes[0] } : { type: 'sketch', strokes };
+  } else if (state.mode === 'wave') {
+    if (!state.wave.some((v) => v !== null)) return null;
+    control = { type: 'wave', values: canvas.waveSamples().map(r3), fps: FPS };
+  } else {
+    control = { type: 'labels', labels: state.labels, fps: FPS };
+  }
+  const options = {
+    alpha: Number($('alpha').value), lambda: Number($('lambda').value), epsilon: Number($('epsilon').value),
+    loop: $('loop').checked, refine: params.get('refine') !== '0',
+  };
+  const seconds = Number($('seconds').value);
+  if ($('seconds').value !== '' && seconds >= 0.5) options.seconds = seconds;
+  for (const k of ['stages', 'rounds', 'iterations', 'patch']) if (params.has(k)) options[k] = Number(params.get(k));
+  const clampT = (t) => Math.min(Math.max(t, 0), dur);
+  const soft = state.keys.soft.map((k) => (k.point ? { point: k.point.map(r3), frame: k.frame }
+    : k.value ? { value: k.value.map(r3), frame: k.frame } : { time: r3(clampT(k.time)), frame: k.frame }));
+  const seen = new Set();
+  const hard = [];
+  for (const k of state.keys.hard) {
+    const f = Math.round(clampT(k.time) * FPS);
+    if (seen.has(f)) continue;  // one hard keyframe per control frame
+    seen.add(f);
+    hard.push({ time: r3(clampT(k.time)), frame: k.frame });
+  }
+  const negative = state.keys.negative.map((k) => ({ first: k.first, last: k.last }));
+  return { control, options, keyframes: { soft, hard, negative } };
+}
+
+let timer = null;
+function schedule() {
+  clearTimeout(timer);
+  timer = setTimeout(realign, 120);
+}
+
+async function realign() {
+  const body = buildRequest();
+  if (!body) return;
+  setStatus('aligning…', { progress: 0 });
+  state.requests = (state.requests || 0) + 1;
+  state.lastRequest = { type: body.control.type, at: performance.now() };
+  let job;
+  try {
+    job = await api('/api/align', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+  } catch (e) {
+    setStatus(e.message, { error: true, progress: 0 });
+    return;
+  }
+  state.jobId = job.id;
+  state.lastRequest.id = job.id;
+  state.status = { id: job.id, state: 'queued', progress: 0 };
+  $('download').classList.add('disabled');
+  poll(job.id, false);
+}
+
+async function poll(id, previewShown) {
+  while (state.jobId === id) {
+    let s;
+    try { s = await api(`/api/jobs/${id}`); } catch (e) { setStatus(e.message, { error: true }); return; }
+    if (state.jobId !== id) return;  // a newer edit took over
+    state.status = s;
+    if (s.state === 'queued' || s.state === 'running') {
+      setStatus(`${s.phase === 'preview' ? 'preview' : s.phase === 'full' ? 'refining' : s.state}… ${Math.round(s.progress * 100)}%`, { progress: s.progress });
+      if (s.preview_ready && !previewShown) {
+        previewShown = true;
+        await showResult(id);
+      }
+      await new Promise((r) => setTimeout(r, 80));
+      continue;
+    }
+    if (s.state === 'done') {
+      await showResult(id);
+      if (state.jobId !== id) return;
+      const q = state.result.quality;
+      setStatus(`done in ${s.seconds.toFixed(2)} s · ${state.result.frame_count} frames` +
+        (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
+      const a = $('download');
+      a.href = `/api/jobs/${id}/result.bvh`;
+      a.classList.remove('disabled');
+    } else if (s.state === 'failed') {
+      setStatus(s.error || 'alignment failed', { error: true, progress: 0 });
+    } else {
+      setStatus('cancelled', { progress: 0 });
+    }
+    return;
+  }
+}
+
+async function showResult(id) {
+  let r;
+  try { r = await api(`/api/jobs/${id}/result.json`); } catch (e) { setStatus(e.message, { error: true }); return; }
+  if (state.jobId !== id) return;
+  const first = !state.result || !state.resultJob;
+  state.result = r;
+  state.resultJob = id;
+  state.suggestions = r.suggestions || [];
+  renderSuggestions();
+  // a new result (an edit asked for it) is shown even when a picked pose was on view
+  if (state.showOriginal) { state.showOriginal = false; $('show-original').checked = false; }
+  const f = viewer.frame;
+  showClip();
+  if (!state.showOriginal) viewer.setFrame(Math.min(f, r.frames.length - 1));
+  if (first && !viewer.playing) togglePlay();
+}
+
+// ---- upload -----------------------------------------------------------------------------------------
+
+$('upload').addEventListener('change', async () => {
+  const file = $('upload').files[0];
+  if (!file) return;
+  setStatus(`uploading ${file.name}…`);
+  try {
+    const m = await api(`/api/motion?name=${encodeURIComponent(file.name)}`, { method: 'POST', body: await file.text() });
+    setMotion(m);
+    setStatus(`loaded ${file.name}: ${m.frame_count} frames at ${m.fps} fps`);
+    schedule();
+  } catch (e) {
+    setStatus(`${file.name} was not loaded: ${e.message}`, { error: true });
+  }
+  $('upload').value = '';
+});
+
+function setMotion(m) {
+  state.motion = m;
+  const n = m.frame_count;
+  state.picked = Math.min(state.picked, n - 1);
+  state.keys.soft = state.keys.soft.filter((k) => k.frame < n);
+  state.keys.hard = state.keys.hard.filter((k) => k.frame < n);
+  state.keys.negative = state.keys.negative.filter((k) => k.last < n);
+  state.result = null; state.resultJob = null; state.suggestions = [];
+  $('download').classList.add('disabled');
+  timeline.setMotion(m);
+  renderKeys(); renderSuggestions();
+  viewer.framed = false;
+  showClip();
+}
+
+// ---- start ------------------------------------------------------------------------------------------
+
+async function start() {
+  try {
+    state.defaults = await api('/api/defaults');
+    setupSliders(state.defaults);
+    resetStrip();
+    setMotion(await api('/api/motion'));
+    setStatus(`original: ${state.motion.name} (${state.motion.frame_count} frames at ${state.motion.fps} fps) · draw on the left`);
+    window.__mamm.ready = true;
+  } catch (e) {
+    setStatus(`could not start: ${e.message}`, { error: true });
+  }
+}
+
+// Hooks for tests and the console.
+window.__mamm = {
+  ready: false, state, viewer, canvas, timeline,
+  get jobId() { return state.jobId; },
+  get status() { return state.status; },
+  get result() { return state.result; },
+  get resultJob() { return state.resultJob; },
+  get motion() { return state.motion; },
+  get error() { return state.error; },
+  jointPositions: () => viewer.positions(),
+  setFrame: (f) => viewer.setFrame(f),
+  pick, realign, buildRequest,
+};
+start();
