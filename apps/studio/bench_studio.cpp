@@ -22,7 +22,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -64,14 +66,18 @@ int main(int argc, char** argv) {
   try {
     const auto original = mamm::studio::make_original(mamm::io::read_file(motion), motion);
     auto request = [&](double bump) {
-      json body = {{"control", {{"type", "sketch"}, {"points", sketch(bump)}}}, {"options", {{"refine", true}}}};
+      json body = {{"control", {{"type", "sketch"}, {"points", sketch(bump)}}},
+                   {"options", {{"refine", true}}}};
       return mamm::studio::parse_align_request(body, *original);
     };
     const auto first = request(0.0);
-    std::printf("bench_studio: original %d frames, sketch %d frames at %.0f fps; full schedule %d stages x %d rounds, "
-                "preview %d stages x %d rounds (%d iterations) on 3x shorter sequences\n",
-                static_cast<int>(original->X.rows()), first.control.frames(), mamm::studio::kFps, first.options.stages,
-                first.options.rounds, first.preview.stages, first.preview.rounds, first.preview.solver_iterations);
+    std::printf(
+        "bench_studio: original %d frames, sketch %d frames at %.0f fps; full schedule %d stages x "
+        "%d rounds, "
+        "preview %d stages x %d rounds (%d iterations) on 3x shorter sequences\n",
+        static_cast<int>(original->X.rows()), first.control.frames(), mamm::studio::kFps,
+        first.options.stages, first.options.rounds, first.preview.stages, first.preview.rounds,
+        first.preview.solver_iterations);
     std::fflush(stdout);
     mamm::studio::AlignOutput out;
     std::vector<double> full;
@@ -80,7 +86,9 @@ int main(int argc, char** argv) {
       mamm::studio::run_alignment(*original, first, first.options, true, {}, out);
       full.push_back(ms_since(t0));
     }
-    if (full_reps > 0) std::printf("first alignment (full schedule): median %.0f ms over %d run(s)\n", median(full), full_reps);
+    if (full_reps > 0)
+      std::printf("first alignment (full schedule): median %.0f ms over %d run(s)\n", median(full),
+                  full_reps);
     std::vector<double> preview, parse, align_only;
     for (int r = 0; r < reps; ++r) {
       const auto t0 = Clock::now();
@@ -90,8 +98,11 @@ int main(int argc, char** argv) {
       preview.push_back(ms_since(t0));
       align_only.push_back(1e3 * out.seconds);
     }
-    std::printf("re-alignment after an edit, live preview (parse + align + decode + encode): median %.1f ms over %d runs "
-                "(parse %.1f ms, align %.1f ms)\n", median(preview), reps, median(parse), median(align_only));
+    std::printf(
+        "re-alignment after an edit, live preview (parse + align + decode + encode): median %.1f "
+        "ms over %d runs "
+        "(parse %.1f ms, align %.1f ms)\n",
+        median(preview), reps, median(parse), median(align_only));
     std::vector<double> refine;
     for (int r = 0; r < full_reps; ++r) {
       const auto edited = request(15.0 + r);
@@ -99,7 +110,9 @@ int main(int argc, char** argv) {
       mamm::studio::run_alignment(*original, edited, edited.options, true, {}, out);
       refine.push_back(ms_since(t0));
     }
-    if (full_reps > 0) std::printf("re-alignment after an edit, full refine: median %.0f ms over %d run(s)\n", median(refine), full_reps);
+    if (full_reps > 0)
+      std::printf("re-alignment after an edit, full refine: median %.0f ms over %d run(s)\n",
+                  median(refine), full_reps);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_studio: %s\n", e.what());
     return 1;

@@ -8,11 +8,16 @@ namespace mamm::studio {
 
 const char* to_string(JobState s) {
   switch (s) {
-    case JobState::Queued: return "queued";
-    case JobState::Running: return "running";
-    case JobState::Done: return "done";
-    case JobState::Failed: return "failed";
-    case JobState::Cancelled: return "cancelled";
+    case JobState::Queued:
+      return "queued";
+    case JobState::Running:
+      return "running";
+    case JobState::Done:
+      return "done";
+    case JobState::Failed:
+      return "failed";
+    case JobState::Cancelled:
+      return "cancelled";
   }
   return "?";
 }
@@ -84,7 +89,8 @@ std::optional<JobStatus> JobQueue::status(const std::string& id) const {
   s.preview_ready = j->preview != nullptr;
   s.error = j->error;
   if (j->state == JobState::Running) {
-    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - j->started).count();
+    s.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - j->started).count();
   } else if (j->state != JobState::Queued && j->finished > j->started) {
     s.seconds = std::chrono::duration<double>(j->finished - j->started).count();
   }
@@ -101,14 +107,16 @@ std::shared_ptr<const AlignOutput> JobQueue::result(const std::string& id) const
 void JobQueue::wait_idle() const {
   std::unique_lock lock(mu_);
   idle_cv_.wait(lock, [&] {
-    return !busy_ && std::none_of(jobs_.begin(), jobs_.end(), [](const auto& j) { return j->state == JobState::Queued; });
+    return !busy_ && std::none_of(jobs_.begin(), jobs_.end(),
+                                  [](const auto& j) { return j->state == JobState::Queued; });
   });
 }
 
 // Forgets the oldest finished jobs beyond kKeepFinished; queued and running ones always stay.
 void JobQueue::trim_locked() {
   size_t finished = 0;
-  for (const auto& j : jobs_) finished += j->state != JobState::Queued && j->state != JobState::Running;
+  for (const auto& j : jobs_)
+    finished += j->state != JobState::Queued && j->state != JobState::Running;
   for (auto it = jobs_.begin(); it != jobs_.end() && finished > kKeepFinished;) {
     if ((*it)->state != JobState::Queued && (*it)->state != JobState::Running) {
       it = jobs_.erase(it);
@@ -125,7 +133,8 @@ void JobQueue::run() {
     {
       std::unique_lock lock(mu_);
       cv_.wait(lock, [&] {
-        return stop_ || std::any_of(jobs_.begin(), jobs_.end(), [](const auto& j) { return j->state == JobState::Queued; });
+        return stop_ || std::any_of(jobs_.begin(), jobs_.end(),
+                                    [](const auto& j) { return j->state == JobState::Queued; });
       });
       if (stop_) return;
       for (auto& j : jobs_) {
@@ -173,7 +182,8 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
         job->phase = "preview";
       }
       auto out = std::make_shared<AlignOutput>();
-      if (!run_alignment(*job->original, req, req.preview, false, progress_from(0.0, split), *out)) {
+      if (!run_alignment(*job->original, req, req.preview, false, progress_from(0.0, split),
+                         *out)) {
         finish(JobState::Cancelled, "cancelled");
         return;
       }

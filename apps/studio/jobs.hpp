@@ -22,11 +22,11 @@ const char* to_string(JobState s);
 struct JobStatus {
   std::string id;
   JobState state = JobState::Queued;
-  double progress = 0.0;     ///< 0..1 over the whole job (preview then full schedule)
-  std::string phase;         ///< "preview" or "full" while running
+  double progress = 0.0;  ///< 0..1 over the whole job (preview then full schedule)
+  std::string phase;      ///< "preview" or "full" while running
   bool preview_ready = false;
   std::string error;
-  double seconds = 0.0;      ///< wall time since the job started running
+  double seconds = 0.0;  ///< wall time since the job started running
 };
 
 class JobQueue {

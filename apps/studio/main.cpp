@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 const char* kUsage =
     "usage: mamm-studio [--motion M.bvh] [--port 8080] [--open] [--web DIR]\n"
     "\n"
-    "Serves the mamm studio (draw a curve, the character follows it) on http://127.0.0.1:PORT/ only.\n"
+    "Serves the mamm studio (draw a curve, the character follows it) on http://127.0.0.1:PORT/ "
+    "only.\n"
     "\n"
     "options:\n"
     "  --motion M.bvh  the original motion (default: the bundled data/cmu_01_01_30fps.bvh)\n"
@@ -56,7 +57,8 @@ int usage_error(const std::string& msg) {
 void open_browser(const std::string& url) {
   const char* argv[] = {"xdg-open", url.c_str(), nullptr};
   pid_t pid = 0;
-  if (posix_spawnp(&pid, "xdg-open", nullptr, nullptr, const_cast<char* const*>(argv), environ) != 0) {
+  if (posix_spawnp(&pid, "xdg-open", nullptr, nullptr, const_cast<char* const*>(argv), environ) !=
+      0) {
     std::fprintf(stderr, "mamm-studio: could not run xdg-open; open %s yourself\n", url.c_str());
   }
 }
@@ -107,26 +109,32 @@ int main(int argc, char** argv) {
   const fs::path here = exe_dir();
   // Installed layout (bin/ beside share/mamm/), the build tree (build/<preset>/apps/studio), and
   // the source paths compiled in.
-  config.web_dir = !web.empty() ? web
-                                : find_dir({here / "../share/mamm/web", here / "../../../../web", MAMM_STUDIO_WEB_DIR},
-                                           "app/index.html");
+  config.web_dir =
+      !web.empty()
+          ? web
+          : find_dir({here / "../share/mamm/web", here / "../../../../web", MAMM_STUDIO_WEB_DIR},
+                     "app/index.html");
   if (config.web_dir.empty()) {
-    std::fprintf(stderr, "mamm-studio: cannot find the page (web/app/index.html); pass --web DIR\n");
+    std::fprintf(stderr,
+                 "mamm-studio: cannot find the page (web/app/index.html); pass --web DIR\n");
     return 1;
   }
   if (config.motion_path.empty()) {
-    const std::string data = find_dir({here / "../share/mamm/data", here / "../../../../data", MAMM_STUDIO_DATA_DIR},
-                                      "cmu_01_01_30fps.bvh");
+    const std::string data =
+        find_dir({here / "../share/mamm/data", here / "../../../../data", MAMM_STUDIO_DATA_DIR},
+                 "cmu_01_01_30fps.bvh");
     if (data.empty()) {
-      std::fprintf(stderr, "mamm-studio: cannot find the bundled data/cmu_01_01_30fps.bvh; pass --motion M.bvh\n");
+      std::fprintf(
+          stderr,
+          "mamm-studio: cannot find the bundled data/cmu_01_01_30fps.bvh; pass --motion M.bvh\n");
       return 1;
     }
     config.motion_path = (fs::path(data) / "cmu_01_01_30fps.bvh").string();
   }
   return mamm::studio::serve(config, [&](int port) {
     const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/";
-    std::printf("mamm-studio: serving %s on %s (motion %s); Ctrl-C stops\n", config.web_dir.c_str(), url.c_str(),
-                config.motion_path.c_str());
+    std::printf("mamm-studio: serving %s on %s (motion %s); Ctrl-C stops\n", config.web_dir.c_str(),
+                url.c_str(), config.motion_path.c_str());
     std::fflush(stdout);
     if (open) open_browser(url);
   });

@@ -1,11 +1,13 @@
 #include "server.hpp"
 
+// clang-format off
 // Eigen before httplib.h: <resolv.h>, which httplib includes, defines a macro _res that breaks
 // Eigen's product kernels.
 #include "jobs.hpp"
 #include "studio_core.hpp"
-
 #include <httplib.h>
+// clang-format on
+
 #include <signal.h>
 #include <unistd.h>
 
@@ -74,7 +76,10 @@ class Studio {
 };
 
 json status_json(const JobStatus& s) {
-  json j = {{"id", s.id}, {"state", to_string(s.state)}, {"progress", s.progress}, {"preview_ready", s.preview_ready},
+  json j = {{"id", s.id},
+            {"state", to_string(s.state)},
+            {"progress", s.progress},
+            {"preview_ready", s.preview_ready},
             {"seconds", s.seconds}};
   if (!s.phase.empty()) j["phase"] = s.phase;
   if (!s.error.empty()) j["error"] = s.error;
@@ -87,9 +92,16 @@ json defaults_json() {
           {"max_body_bytes", kMaxBodyBytes},
           {"max_control_frames", kMaxControlFrames},
           {"kept_jobs", JobQueue::kKeepFinished},
-          {"options", {{"alpha", d.alpha}, {"lambda", d.lambda}, {"epsilon", d.epsilon}, {"loop", d.loop},
-                       {"stages", d.stages}, {"rounds", d.rounds}, {"patch", d.patch},
-                       {"iterations", d.solver_iterations}, {"normalize", align::to_string(d.normalize)}}}};
+          {"options",
+           {{"alpha", d.alpha},
+            {"lambda", d.lambda},
+            {"epsilon", d.epsilon},
+            {"loop", d.loop},
+            {"stages", d.stages},
+            {"rounds", d.rounds},
+            {"patch", d.patch},
+            {"iterations", d.solver_iterations},
+            {"normalize", align::to_string(d.normalize)}}}};
 }
 
 // Runs a handler and turns every exception into a JSON error answer: the server never crashes on
@@ -112,7 +124,9 @@ httplib::Server::Handler guarded(F f) {
 }
 
 void add_routes(httplib::Server& svr, Studio& studio) {
-  svr.Get("/api/defaults", guarded([](const httplib::Request&, httplib::Response& res) { send_json(res, 200, defaults_json()); }));
+  svr.Get("/api/defaults", guarded([](const httplib::Request&, httplib::Response& res) {
+            send_json(res, 200, defaults_json());
+          }));
 
   svr.Get("/api/motion", guarded([&studio](const httplib::Request&, httplib::Response& res) {
             res.status = 200;
@@ -132,7 +146,8 @@ void add_routes(httplib::Server& svr, Studio& studio) {
              try {
                body = json::parse(req.body);
              } catch (const json::parse_error& e) {
-               throw BadRequest("body: invalid JSON at line " + std::to_string(control::json_error_line(req.body, e.byte)) +
+               throw BadRequest("body: invalid JSON at line " +
+                                std::to_string(control::json_error_line(req.body, e.byte)) +
                                 " (byte " + std::to_string(e.byte) + ")");
              }
              auto original = studio.original();
@@ -142,28 +157,35 @@ void add_routes(httplib::Server& svr, Studio& studio) {
              send_json(res, 202, {{"id", id}, {"frames", frames}});
            }));
 
-  svr.Get(R"(/api/jobs/([^/]+))", guarded([&studio](const httplib::Request& req, httplib::Response& res) {
+  svr.Get(R"(/api/jobs/([^/]+))",
+          guarded([&studio](const httplib::Request& req, httplib::Response& res) {
             const std::string id = req.matches[1];
             const auto s = studio.jobs().status(id);
-            if (!s) return send_error(res, 404, "no job " + id + " (unknown, or forgotten: the server keeps the last " +
-                                                    std::to_string(JobQueue::kKeepFinished) + " finished jobs)");
+            if (!s)
+              return send_error(res, 404,
+                                "no job " + id +
+                                    " (unknown, or forgotten: the server keeps the last " +
+                                    std::to_string(JobQueue::kKeepFinished) + " finished jobs)");
             send_json(res, 200, status_json(*s));
           }));
 
-  svr.Get(R"(/api/jobs/([^/]+)/result\.(bvh|json))", guarded([&studio](const httplib::Request& req, httplib::Response& res) {
+  svr.Get(R"(/api/jobs/([^/]+)/result\.(bvh|json))",
+          guarded([&studio](const httplib::Request& req, httplib::Response& res) {
             const std::string id = req.matches[1];
             const bool bvh = req.matches[2] == "bvh";
             const auto s = studio.jobs().status(id);
             if (!s) return send_error(res, 404, "no job " + id);
             const auto out = studio.jobs().result(id);
             if (!out) {
-              return send_error(res, 409, "job " + id + " has no result (state " + to_string(s->state) +
-                                              (s->error.empty() ? "" : ": " + s->error) + ")");
+              return send_error(res, 409,
+                                "job " + id + " has no result (state " + to_string(s->state) +
+                                    (s->error.empty() ? "" : ": " + s->error) + ")");
             }
             res.status = 200;
             res.set_header("X-Mamm-Final", s->state == JobState::Done ? "true" : "false");
             if (bvh) {
-              res.set_header("Content-Disposition", "attachment; filename=\"mamm_job" + id + ".bvh\"");
+              res.set_header("Content-Disposition",
+                             "attachment; filename=\"mamm_job" + id + ".bvh\"");
               res.set_content(out->bvh, kBvh);
             } else {
               res.set_content(out->json, kJson);
@@ -181,18 +203,19 @@ void add_routes(httplib::Server& svr, Studio& studio) {
 
   // Errors httplib answers itself (413 body too large, 404 unknown file, 400 bad request line)
   // get a JSON body too.
-  svr.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request&, httplib::Response& res) {
+  svr.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request&,
+                                                                httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
     std::string msg = "HTTP " + std::to_string(res.status);
     if (res.status == 404) msg = "not found";
     if (res.status == 400) msg = "bad request";
-    if (res.status == 413) msg = "request body larger than the " + std::to_string(kMaxBodyBytes) + "-byte limit (8 MiB)";
+    if (res.status == 413)
+      msg = "request body larger than the " + std::to_string(kMaxBodyBytes) + "-byte limit (8 MiB)";
     send_error(res, res.status, msg);
     return httplib::Server::HandlerResponse::Handled;
   }));
-  svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-    send_error(res, 500, "internal error");
-  });
+  svr.set_exception_handler([](const httplib::Request&, httplib::Response& res,
+                               std::exception_ptr) { send_error(res, 500, "internal error"); });
 }
 
 }  // namespace
@@ -209,13 +232,18 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
   const fs::path app = fs::path(config.web_dir) / "app";
   const fs::path three = fs::path(config.web_dir) / "node_modules" / "three";
   if (!fs::exists(app / "index.html")) {
-    std::fprintf(stderr, "mamm-studio: %s has no app/index.html (pass --web DIR, the repository's web/ folder)\n",
-                 config.web_dir.c_str());
+    std::fprintf(
+        stderr,
+        "mamm-studio: %s has no app/index.html (pass --web DIR, the repository's web/ folder)\n",
+        config.web_dir.c_str());
     return 1;
   }
   if (!fs::exists(three / "build" / "three.module.js")) {
-    std::fprintf(stderr, "mamm-studio: warning: %s is missing; run scripts/install-studio-deps.sh (npm ci in web/) "
-                 "for the 3D view\n", three.string().c_str());
+    std::fprintf(
+        stderr,
+        "mamm-studio: warning: %s is missing; run scripts/install-studio-deps.sh (npm ci in web/) "
+        "for the 3D view\n",
+        three.string().c_str());
   }
 
   // SIGINT/SIGTERM are taken by a thread that stops the server (blocked here before any thread
@@ -233,8 +261,12 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
   svr.set_keep_alive_timeout(2);
   svr.set_read_timeout(15, 0);
   svr.set_write_timeout(15, 0);
-  for (const auto& [ext, mime] : {std::pair{"js", kJavaScript}, {"mjs", kJavaScript}, {"css", "text/css; charset=utf-8"},
-                                  {"html", "text/html; charset=utf-8"}, {"json", kJson}, {"svg", "image/svg+xml"},
+  for (const auto& [ext, mime] : {std::pair{"js", kJavaScript},
+                                  {"mjs", kJavaScript},
+                                  {"css", "text/css; charset=utf-8"},
+                                  {"html", "text/html; charset=utf-8"},
+                                  {"json", kJson},
+                                  {"svg", "image/svg+xml"},
                                   {"png", "image/png"}}) {
     svr.set_file_extension_and_mimetype_mapping(ext, mime);
   }
@@ -249,7 +281,10 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
     port = -1;
   }
   if (port <= 0) {
-    std::fprintf(stderr, "mamm-studio: cannot listen on 127.0.0.1:%d (in use? try --port 0 for any free port)\n", config.port);
+    std::fprintf(
+        stderr,
+        "mamm-studio: cannot listen on 127.0.0.1:%d (in use? try --port 0 for any free port)\n",
+        config.port);
     return 1;
   }
   std::atomic<bool> signalled{false};

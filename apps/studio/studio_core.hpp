@@ -35,14 +35,14 @@ class BadRequest : public std::runtime_error {
 /// The original motion, at the working rate without leading outlier frames (a T-pose), with its
 /// features and the JSON of GET /api/motion. Immutable once made; jobs keep a shared_ptr to it.
 struct Original {
-  std::string name;             ///< file name or "upload"
-  int source_frames = 0;        ///< frames of the file as read
-  double source_fps = 0.0;      ///< the file's own rate
-  int trimmed = 0;              ///< leading frames dropped at the working rate
-  motion::Motion motion;        ///< working motion (kFps, trimmed)
+  std::string name;         ///< file name or "upload"
+  int source_frames = 0;    ///< frames of the file as read
+  double source_fps = 0.0;  ///< the file's own rate
+  int trimmed = 0;          ///< leading frames dropped at the working rate
+  motion::Motion motion;    ///< working motion (kFps, trimmed)
   motion::FeatureLayout layout;
-  Eigen::MatrixXd X;            ///< #frames by C features of `motion`
-  std::string json;             ///< the body of GET /api/motion
+  Eigen::MatrixXd X;  ///< #frames by C features of `motion`
+  std::string json;   ///< the body of GET /api/motion
 };
 
 /// Parses BVH text (throws io::IoError "NAME:LINE: message"), resamples it to kFps, drops leading
@@ -56,13 +56,13 @@ nlohmann::json positions_json(const motion::Motion& m);
 
 /// Everything one POST /api/align asks for, checked against the original.
 struct AlignRequest {
-  std::string control_type;          ///< "sketch", "wave" or "labels"
-  control::Sequence control;         ///< at kFps, stretched when options.seconds is given
-  align::AlignOptions options;       ///< the full (refining) schedule
-  align::Constraints constraints;    ///< frames at the working rate
+  std::string control_type;        ///< "sketch", "wave" or "labels"
+  control::Sequence control;       ///< at kFps, stretched when options.seconds is given
+  align::AlignOptions options;     ///< the full (refining) schedule
+  align::Constraints constraints;  ///< frames at the working rate
   /// Run a light preview schedule first and publish its result, then the full schedule.
   bool refine = false;
-  align::AlignOptions preview;       ///< the preview's schedule (used when refine)
+  align::AlignOptions preview;  ///< the preview's schedule (used when refine)
 };
 
 /// Parses and validates the JSON body of POST /api/align (format in docs/studio.md). Throws
@@ -71,9 +71,9 @@ AlignRequest parse_align_request(const nlohmann::json& body, const Original& ori
 
 /// A candidate soft keyframe: where the plan is least certain.
 struct Suggestion {
-  int control_frame = 0;   ///< output frame
-  int frame = 0;           ///< original frame the plan row favours most
-  double entropy = 0.0;    ///< of the normalised plan row (nats)
+  int control_frame = 0;  ///< output frame
+  int frame = 0;          ///< original frame the plan row favours most
+  double entropy = 0.0;   ///< of the normalised plan row (nats)
 };
 
 /// Up to `count` output frames whose plan rows have the highest entropy, at least one patch
@@ -92,8 +92,9 @@ struct AlignOutput {
 /// Runs one alignment of `request.control` with `options` and encodes its result. Returns false
 /// when the progress callback cancelled it; throws std::runtime_error with the library's message
 /// when the alignment failed. `final` is written into the JSON (false for a preview).
-bool run_alignment(const Original& original, const AlignRequest& request, const align::AlignOptions& options,
-                   bool final, const align::ProgressCallback& progress, AlignOutput& out);
+bool run_alignment(const Original& original, const AlignRequest& request,
+                   const align::AlignOptions& options, bool final,
+                   const align::ProgressCallback& progress, AlignOutput& out);
 
 /// The preview's schedule for the full options: the same weights on sequences 3x shorter
 /// (the library's coarse stages), 2 stages of 4 rounds, then upsampled.

@@ -163,6 +163,8 @@ describe('POST /api/align: errors name the field', () => {
     ['invalid JSON', '{"control": {"type": "wave",\n "values": [1, 2', /^body: invalid JSON at line 2/],
     ['not an object', '[1, 2]', /^body: expected an object/],
     ['no control', {}, /^control: missing$/],
+    ['deeply nested arrays', '['.repeat(1000000) + ']'.repeat(1000000), /^body: expected an object, got an array of 1 items$/],
+    ['a deeply nested control', `{"control": ${'['.repeat(500000)}${']'.repeat(500000)}}`, /^control: expected an object, got an array of 1 items$/],
     ['unknown member', { control: { type: 'wave', values: sine() }, extra: 1 }, /^extra: unknown field$/],
     ['unknown type', { control: { type: 'audio' } }, /^control\.type: expected "sketch", "wave" or "labels", got "audio"$/],
     ['alpha out of range', quick({ alpha: 3 }), /^options\.alpha: expected a number from 0 to 1, got 3$/],
