@@ -340,6 +340,7 @@ function setMotion(m) {
   state.motion = m;
   const n = m.frame_count;
   state.picked = Math.min(state.picked, n - 1);
+  $('picked').textContent = `picked frame ${state.picked}`;
   state.keys.soft = state.keys.soft.filter((k) => k.frame < n);
   state.keys.hard = state.keys.hard.filter((k) => k.frame < n);
   state.keys.negative = state.keys.negative.filter((k) => k.last < n);
