@@ -16,7 +16,7 @@ option(MAMM_BUILD_BENCH "Build the benchmarks under bench/" ON)
 option(MAMM_BUILD_PYTHON "Build the pybind11 Python module (needs pybind11-dev, python3-dev)" ON)
 option(MAMM_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(MAMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(MAMM_NATIVE "Optimise for the building machine's CPU (-march=native)" OFF)
+option(MAMM_NATIVE "Optimise for the building machine's CPU (-march=native; the presets turn it on: builds run where they are used)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP COMPONENTS CXX)
@@ -35,13 +35,22 @@ if(MAMM_SANITIZE)
   target_link_options(mamm_flags INTERFACE -fsanitize=address,undefined)
 endif()
 if(MAMM_NATIVE)
-  target_compile_options(mamm_flags INTERFACE -march=native)
+  # AVX2/FMA where the CPU has them, but not AVX-512: GCC 12 reports false maybe-uninitialized
+  # warnings inside its AVX-512 headers through Eigen, and valgrind (callgrind) cannot run it.
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-march=native -mno-avx512f" MAMM_HAS_NATIVE_NO_AVX512)
+  if(MAMM_HAS_NATIVE_NO_AVX512)
+    target_compile_options(mamm_flags INTERFACE -march=native -mno-avx512f)
+  else()
+    target_compile_options(mamm_flags INTERFACE -march=native)
+  endif()
 endif()
 
 include(cmake/MammLibrary.cmake)
 
 add_subdirectory(src)
 add_subdirectory(apps/mamm)
+add_subdirectory(apps/studio)
 
 if(MAMM_BUILD_TESTS)
   enable_testing()

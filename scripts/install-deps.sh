@@ -2,6 +2,8 @@
 # Installs the Debian 12 packages mamm needs to build, test and run (only those missing).
 # Run as root or with sudo available. Used by scripts/demo.sh and scripts/test.sh.
 set -euo pipefail
+# The studio's packages first (cpp-httplib, chromium, node/npm, npm ci in web/): quick when present.
+bash "$(dirname "${BASH_SOURCE[0]}")/install-studio-deps.sh"
 packages=(
   build-essential cmake ninja-build pkg-config git   # toolchain
   libeigen3-dev                                      # linear algebra (Eigen 3.4)

@@ -7,5 +7,3 @@ add_subdirectory(control)
 add_subdirectory(patch)
 add_subdirectory(align)
 add_subdirectory(report)
-# The sketch loader of control/ (added here while control/CMakeLists.txt is being reworked for audio).
-target_sources(mamm_control PRIVATE control/sketch.cpp control/generate.cpp)

@@ -42,10 +42,11 @@ const std::string kAlignUsage =
 std::vector<FlagSpec> align_flags() {
   return {
       {"--motion", "M.bvh", "the original motion (any BVH skeleton)"},
-      {"--control", "FILE", "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch (.json, .svg, .csv)"},
-      {"--control-type", "T", "wave, labels, motion, matrix or sketch (default: from the extension)"},
+      {"--control", "FILE", "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch (.json, .svg, .csv), audio (.wav, .flac, .ogg)"},
+      {"--control-type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the extension)"},
       {"--control-fps", "F", "rate of a control stored as plain CSV, labels or untimed sketch points (default: the working rate)"},
       {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
+      {"--standardize", "", "audio: standardise each MFCC coefficient (zero mean, unit variance)"},
       {"--out", "OUT.bvh", "the output motion (written atomically)"},
       {"--report", "R.json", "write a JSON report: options used, per-stage losses and seconds, quality"},
       {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
@@ -59,6 +60,8 @@ std::vector<FlagSpec> align_flags() {
       {"--normalize", "max|mean", std::string("patch-distance normalisation (default ") + align::to_string(kDefaults.normalize) + ")"},
       {"--iterations", "K", "mirror-descent iterations per solve (default " + std::to_string(kDefaults.solver_iterations) + ")"},
       {"--loop", "", "make the output an infinite loop (circular patches, seamless root motion)"},
+      {"--schedule", "fast|exact", std::string("fast (low-rank GW, plan reuse; the default) or the paper's exact schedule (default ") +
+                                       align::to_string(kDefaults.schedule) + ")"},
       {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
       {"--range", "S0:S1", "use only seconds S0 to S1 of the original motion (default: all of it)"},
@@ -155,6 +158,15 @@ int run_align(const std::vector<std::string>& words) {
       }
     }
     opt.loop = args.has("--loop");
+    if (auto sc = args.get("--schedule")) {
+      if (*sc == "fast") {
+        opt.schedule = align::Schedule::Fast;
+      } else if (*sc == "exact") {
+        opt.schedule = align::Schedule::Exact;
+      } else {
+        throw UsageError("option '--schedule' expects fast or exact, got '" + *sc + "'");
+      }
+    }
     if (const std::string m = opt.validate(); !m.empty()) throw UsageError(m);
     const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
     const std::optional<double> seconds = args.number("--seconds", 0.1, 36000.0);
@@ -219,6 +231,8 @@ int run_align(const std::vector<std::string>& words) {
     control::LoadOptions lo;
     lo.fps = control_fps.value_or(fps);
     lo.sketch_fps = fps;
+    lo.audio_fps = fps;
+    lo.audio_standardize = args.has("--standardize");
     if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
     control::Sequence y = control::load_for_alignment(control_path, kind, lo, fps, seconds);
     if (control_fps && y.source_fps != *control_fps && kind != control::Kind::Sketch) {
@@ -274,7 +288,8 @@ int run_align(const std::vector<std::string>& words) {
       j["options"] = {{"alpha", opt.alpha}, {"lambda", std::isinf(opt.lambda) ? nlohmann::json("inf") : nlohmann::json(opt.lambda)},
                       {"epsilon", opt.epsilon}, {"stages", opt.stages}, {"rounds", opt.rounds}, {"patch", opt.patch},
                       {"normalize", align::to_string(opt.normalize)}, {"solver_iterations", opt.solver_iterations},
-                      {"loop", opt.loop}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
+                      {"loop", opt.loop}, {"schedule", align::to_string(opt.schedule)}, {"rank_x", opt.rank_x},
+                      {"rank_y", opt.rank_y}, {"pca_dims", opt.pca_dims}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
                       {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim},
                       {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)}};
       j["keyframes"] = {{"soft", cons.soft.size()}, {"hard", cons.hard.size()}, {"negative", cons.negative.size()}};

@@ -24,11 +24,12 @@ std::string shortest(double v) {
 const std::string kControlUsage = "usage: mamm control FILE --out Y.csv [--control-type T] [--fps F] [--plot Y.png]\n";
 const std::vector<FlagSpec> kControlFlags = {
     {"--out", "Y.csv", "write the control as CSV: one frame per row, one column per dimension"},
-    {"--control-type", "T", "wave, labels, motion, matrix or sketch (default: from the file)"},
+    {"--control-type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the file)"},
     {"--fps", "F", "working rate, as mamm align --fps (default 30)"},
     {"--control-fps", "F", "rate of plain CSV, labels or untimed sketch points (default: the working rate)"},
     {"--seconds", "S", "stretch to S seconds, as mamm align --seconds"},
     {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
+      {"--standardize", "", "audio: standardise each MFCC coefficient (zero mean, unit variance)"},
     {"--plot", "Y.png", "also draw the control as a PNG line plot"},
 };
 
@@ -81,6 +82,8 @@ int run_control(const std::vector<std::string>& words) {
     control::LoadOptions lo;
     lo.fps = args.number("--control-fps", 0.001, 10000.0).value_or(fps);
     lo.sketch_fps = fps;
+    lo.audio_fps = fps;
+    lo.audio_standardize = args.has("--standardize");
     if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
     const control::Sequence y = control::load_for_alignment(path, kind, lo, fps, args.number("--seconds", 0.1, 36000.0));
     std::string csv;

@@ -1,10 +1,14 @@
 #include "mamm/align/align.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 
+#include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
 
@@ -150,6 +154,37 @@ Eigen::MatrixXd blend_stage(const StageProblem& s, const Eigen::MatrixXd& plan, 
   return out;
 }
 
+// Rows of X in its first `dims` principal coordinates (centred). When X has no more than `dims`
+// columns, X centred (the distances are exactly X's). Found by a randomized range finder on the
+// centred frames (dims + 8 probes from a fixed seed, two power iterations): Z = Q U S where
+// B = Q^T Xc = U S V^T, so Z = Xc V on the captured subspace. O(T C dims) instead of a C x C
+// eigenproblem.
+Eigen::MatrixXd principal_coordinates(const Eigen::MatrixXd& X, int dims) {
+  const Eigen::MatrixXd centred = X.rowwise() - X.colwise().mean();
+  if (X.cols() <= dims) return centred;
+  const Eigen::Index probes = std::min<Eigen::Index>(dims + 8, std::min(X.rows(), X.cols()));
+  std::mt19937_64 rng(2025);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd omega(X.cols(), probes);
+  for (Eigen::Index j = 0; j < probes; ++j) {
+    for (Eigen::Index i = 0; i < X.cols(); ++i) omega(i, j) = g(rng);
+  }
+  auto orthonormal = [&](const Eigen::MatrixXd& Y) {
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(Y);
+    Eigen::MatrixXd q = Eigen::MatrixXd::Identity(Y.rows(), Y.cols());
+    qr.householderQ().applyThisOnTheLeft(q);
+    return q;
+  };
+  Eigen::MatrixXd Q = orthonormal(centred * omega);
+  for (int it = 0; it < 2; ++it) Q = orthonormal(centred * (centred.transpose() * Q));
+  const Eigen::MatrixXd B = Q.transpose() * centred;  // probes x C
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(B * B.transpose());  // U S^2 U^T, ascending
+  const Eigen::Index d = std::min<Eigen::Index>(dims, probes);
+  const Eigen::MatrixXd U = eig.eigenvectors().rightCols(d).rowwise().reverse();
+  const Eigen::VectorXd sigma = eig.eigenvalues().tail(d).reverse().cwiseMax(0.0).cwiseSqrt();
+  return Q * U * sigma.asDiagonal();
+}
+
 }  // namespace
 
 std::vector<int> pyramid(int length, int stages, int min_length) {
@@ -227,20 +262,51 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
   so.lambda = opt.lambda;
   so.epsilon = opt.epsilon;
   so.iterations = opt.solver_iterations;
+  so.record_trace = false;  // only each solve's final terms are reported
 
   Eigen::MatrixXd Xp;  // current output frames
+  // Fast schedule: the original's frames in their first pca_dims principal coordinates. Only
+  // distances between frames enter the solver, and they barely change (ALGORITHM.md §8); the
+  // output is blended from the full frames with the final plan.
+  const bool fast = opt.schedule == Schedule::Fast;
+  const Eigen::MatrixXd Xw = fast ? principal_coordinates(X, opt.pca_dims) : X;
+  const StageProblem* last_stage = nullptr;
+  StageProblem final_stage;
   for (int k = 0; k < stages; ++k) {
     const auto t_stage = Clock::now();
     StageReport rep;
-    const StageProblem s = make_stage(X, Y, lxs[k], lys[k], opt, cons);
+    StageProblem s = make_stage(Xw, Y, lxs[k], lys[k], opt, cons);
     rep.frames_x = lxs[k];
     rep.frames_y = lys[k];
     rep.patches_x = s.lx;
     rep.patches_y = s.ly;
     const ot::PlanMask* mask = s.mask.size() > 0 ? &s.mask : nullptr;
 
+    ot::LowRankFactors<double> factors;
+    if (fast) {
+      ot::low_rank_symmetric<double>(s.D_Y, opt.rank_y, factors.U_Y, factors.W_Y);
+      ot::low_rank_symmetric<double>(s.D_X, opt.rank_x, factors.U_X, factors.W_X);
+    }
+    // The last full solve, for the fast schedule's reuse rounds.
+    Eigen::MatrixXd full_plan, full_C;
+    double reuse_gain = 0.0;  // gamma: d(log T_n) / dC = -gamma
+
+    // Publishes a plan: blend it into the output, report progress.
+    auto publish = [&](const Eigen::MatrixXd& plan, int round) -> bool {
+      Xp = blend_stage(s, plan, lys[k]);
+      res.plan = plan.topLeftCorner(s.ly, s.lx);
+      ++solves_done;
+      if (progress && !progress({k, stages, round, opt.rounds, static_cast<double>(solves_done) / total_solves})) {
+        res.status = AlignStatus::Cancelled;
+        res.message = "cancelled";
+        return false;
+      }
+      return true;
+    };
+
     auto solve = [&](const ot::FsugwOptions& o, const Eigen::MatrixXd& C, int round) -> bool {
-      ot::FsugwResult<double> r = ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, nullptr, mask, s.fixed);
+      ot::FsugwResult<double> r =
+          ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, nullptr, mask, s.fixed, fast ? &factors : nullptr);
       res.gw_evaluations += r.iterations;
       ++rep.solves;
       if (r.status == ot::FsugwStatus::InvalidInput || r.status == ot::FsugwStatus::NumericalIssue || r.plan.size() == 0) {
@@ -249,15 +315,43 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
         return false;
       }
       rep.terms = r.final;
-      Xp = blend_stage(s, r.plan, lys[k]);
-      res.plan = r.plan.topLeftCorner(s.ly, s.lx);
-      ++solves_done;
-      if (progress && !progress({k, stages, round, opt.rounds, static_cast<double>(solves_done) / total_solves})) {
-        res.status = AlignStatus::Cancelled;
-        res.message = "cancelled";
-        return false;
+      if (fast && o.alpha < 1.0) {
+        // log T_n = (1 - s eps)^n log T_0 - s sum_t (1 - s eps)^(n-1-t) smooth_t + row shifts, and
+        // the W cost enters every smooth_t as kappa (1 - alpha) C: a change dC of the cost moves
+        // log T_n by -gamma dC with gamma = s kappa (1 - alpha) sum_{t<n} (1 - s eps)^t.
+        const double keep = 1.0 - r.step * opt.epsilon;
+        double geometric = 0.0, power = 1.0;
+        for (int t = 0; t < r.iterations; ++t) {
+          geometric += power;
+          power *= keep;
+        }
+        reuse_gain = r.step * r.kappa * (1.0 - o.alpha) * geometric;
+        full_plan = r.plan;
+        full_C = C;
       }
-      return true;
+      return publish(r.plan, round);
+    };
+
+    // A reuse round: the last full plan corrected for the new W cost, projected onto the rows.
+    auto reuse = [&](const Eigen::MatrixXd& C, int round) -> bool {
+      Eigen::MatrixXd logT = full_plan.array().log().matrix() - reuse_gain * (C - full_C);
+      const Eigen::VectorXd row_max = logT.rowwise().maxCoeff();
+      if (!row_max.allFinite()) return publish(full_plan, round);
+      Eigen::MatrixXd plan(logT.rows(), logT.cols());
+      Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(logT.rows());
+      for (Eigen::Index c = 0; c < logT.cols(); ++c) {  // column by column: vectorised exp
+        // Entries the last full plan had at exactly zero (masked) stay exactly zero: the
+        // vectorised exp returns a denormal, not 0, for -infinity.
+        plan.col(c) = (full_plan.col(c).array() > 0.0).select((logT.col(c) - row_max).array().exp(), 0.0).matrix();
+        row_sum += plan.col(c);
+      }
+      plan = s.a.cwiseQuotient(row_sum).asDiagonal() * plan;
+      for (const ot::FixedRow& f : s.fixed) {
+        plan.row(f.row).setZero();
+        plan(f.row, f.column) = s.a[f.row];
+      }
+      ++rep.solves;
+      return publish(plan, round);
     };
 
     if (k == 0) {
@@ -272,10 +366,23 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
       Eigen::MatrixXd C = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
       C.topLeftCorner(s.ly, s.lx) = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
       C.bottomRightCorner(s.ne, s.ne) = s.C_examples;
-      if (!solve(so, C, r)) return res;
+      const bool full = !fast || k < 2 || r % 3 == 0 || full_plan.size() == 0;
+      if (!(full ? solve(so, C, r) : reuse(C, r))) return res;
     }
     rep.seconds = seconds_since(t_stage);
     res.stages.push_back(rep);
+    if (k == stages - 1) {
+      final_stage = std::move(s);
+      last_stage = &final_stage;
+    }
+  }
+  if (fast && last_stage != nullptr) {
+    // The output from the full original frames (the last stage is at the original's length).
+    StageProblem full = *last_stage;
+    full.Xk = resample_frames(X, lxs.back(), false);
+    Eigen::MatrixXd plan = Eigen::MatrixXd::Zero(full.ly + full.ne, full.lx + full.ne);
+    plan.topLeftCorner(full.ly, full.lx) = res.plan;
+    Xp = blend_stage(full, plan, lys.back());
   }
   res.output = Xp;
   res.seconds = seconds_since(t_start);

@@ -7,6 +7,8 @@ namespace mamm::align {
 
 const char* to_string(Normalization n) { return n == Normalization::Max ? "max" : "mean"; }
 
+const char* to_string(Schedule s) { return s == Schedule::Exact ? "exact" : "fast"; }
+
 const char* to_string(AlignStatus s) {
   switch (s) {
     case AlignStatus::Success: return "success";
@@ -29,6 +31,9 @@ std::string AlignOptions::validate() const {
   if (solver_iterations < 1 || solver_iterations > 10000) {
     bad("solver_iterations must be from 1 to 10000 (got " + std::to_string(solver_iterations) + ")");
   }
+  if (rank_x < 1 || rank_x > 256) bad("rank_x must be from 1 to 256 (got " + std::to_string(rank_x) + ")");
+  if (rank_y < 1 || rank_y > 256) bad("rank_y must be from 1 to 256 (got " + std::to_string(rank_y) + ")");
+  if (pca_dims < 1 || pca_dims > 1024) bad("pca_dims must be from 1 to 1024 (got " + std::to_string(pca_dims) + ")");
   return msg.str();
 }
 

@@ -1,5 +1,6 @@
 #include "mamm/control/load.hpp"
 
+#include "mamm/control/audio.hpp"
 #include "mamm/control/sketch.hpp"
 
 #include <nlohmann/json.hpp>
@@ -294,7 +295,9 @@ Kind parse_kind(const std::string& name) {
   if (name == "matrix") return Kind::Matrix;
   if (name == "motion") return Kind::Motion;
   if (name == "sketch") return Kind::Sketch;
-  throw std::invalid_argument("unknown control type '" + name + "' (expected wave, labels, matrix, motion or sketch)");
+  if (name == "audio") return Kind::Audio;
+  throw std::invalid_argument("unknown control type '" + name +
+                              "' (expected wave, labels, matrix, motion, sketch or audio)");
 }
 
 Kind infer_kind(const std::string& path) {
@@ -302,6 +305,7 @@ Kind infer_kind(const std::string& path) {
   if (e == ".bvh") return Kind::Motion;
   if (e == ".txt" || e == ".labels") return Kind::Labels;
   if (e == ".svg") return Kind::Sketch;
+  if (e == ".wav" || e == ".flac" || e == ".ogg" || e == ".oga") return Kind::Audio;
   if (e == ".json") {
     std::string text;
     try {
@@ -324,7 +328,7 @@ Kind infer_kind(const std::string& path) {
     return Kind::Wave;
   }
   throw IoError(path, 0, "cannot tell the control type from the extension '" + e +
-                             "' (give --control-type wave, labels, matrix, motion or sketch)");
+                             "' (give --control-type wave, labels, matrix, motion, sketch or audio)");
 }
 
 Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& o, double fps,
@@ -349,6 +353,7 @@ Sequence load(const std::string& path, Kind kind, const LoadOptions& o) {
       so.sigma = o.sketch_sigma;
       return load_sketch(path, so);
     }
+    case Kind::Audio: return load_audio(path, o.audio_fps, o.audio_standardize);
   }
   throw std::invalid_argument("unknown control kind");
 }

@@ -255,13 +255,17 @@ void apply_mask(const Layout& layout, Mat<S>& logT) {
 // null, it receives ||T_new - T_old||_F^2 and `norm` ||T_old||_F^2.
 template <typename S>
 bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, double* change,
-                  double* norm) {
+                  double* norm, bool may_have_zeros = true) {
   const Index nx = logT.cols();
   const Vec<S> row_max = logT.rowwise().maxCoeff();
   if (!row_max.allFinite()) return false;
   Vec<S> row_sum = Vec<S>::Zero(logT.rows());
   for (Index k = 0; k < nx; ++k) {
-    scratch.col(k).array() = exp_or_zero((logT.col(k) - row_max).array());
+    if (may_have_zeros) {
+      scratch.col(k).array() = exp_or_zero((logT.col(k) - row_max).array());
+    } else {
+      scratch.col(k).array() = (logT.col(k) - row_max).array().exp();  // vectorised
+    }
     row_sum += scratch.col(k);
   }
   const Vec<S> scale = a.cwiseQuotient(row_sum);
@@ -397,7 +401,8 @@ template <typename Scalar>
 FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
                                 const Mat<Scalar>& C, const Vec<Scalar>& a, const Vec<Scalar>& b,
                                 const FsugwOptions& options, const Mat<Scalar>* initial_plan,
-                                const PlanMask* mask, std::span<const FixedRow> fixed_rows) {
+                                const PlanMask* mask, std::span<const FixedRow> fixed_rows,
+                                const LowRankFactors<Scalar>* factors) {
   using S = Scalar;
   FsugwResult<S> result;
   Layout layout;
@@ -427,6 +432,10 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     for (Index k = 0; k < nx; ++k) logT.col(k) = a.array().log() + log_b(k);
   }
   apply_mask<S>(layout, logT);
+  // Entries at log 0 = -infinity (masked, or zero in b or in the warm start) stay there; only then
+  // does the row projection need the exact-zero exp, otherwise the vectorised one is used.
+  const bool may_have_zeros = layout.masked || (b.array() == S(0)).any() ||
+                              (initial_plan != nullptr && (initial_plan->array() == S(0)).any());
   T.setZero();
   if (!project_rows<S>(a, logT, T, scratch, nullptr, nullptr)) {
     result.status = FsugwStatus::NumericalIssue;
@@ -450,11 +459,22 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   bool any_free = std::find(free_row.begin(), free_row.end(), 1) != free_row.end();
 
   // Evaluates G = D_Y T D_X and the column marginal of the current plan.
+  const bool low_rank = factors != nullptr && factors->U_Y.rows() == ny && factors->W_Y.cols() == ny &&
+                        factors->U_X.rows() == nx && factors->W_X.cols() == nx &&
+                        factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
+  Mat<S> wt, wtu, uwtu;  // low-rank intermediates: r_Y x L_X, r_Y x r_X, L_Y x r_X
   auto evaluate = [&]() {
     nu = T.colwise().sum().transpose();
     c_true.noalias() = DX2 * nu;
-    scratch.noalias() = D_Y * T;  // GEMM 1: 2 L_Y^2 L_X flops
-    G.noalias() = scratch * D_X;  // GEMM 2: 2 L_Y L_X^2 flops
+    if (low_rank) {
+      wt.noalias() = factors->W_Y * T;        // 2 r_Y L_Y L_X flops
+      wtu.noalias() = wt * factors->U_X;      // 2 r_Y L_X r_X
+      uwtu.noalias() = factors->U_Y * wtu;    // 2 L_Y r_Y r_X
+      G.noalias() = uwtu * factors->W_X;      // 2 L_Y r_X L_X
+    } else {
+      scratch.noalias() = D_Y * T;  // GEMM 1: 2 L_Y^2 L_X flops
+      G.noalias() = scratch * D_X;  // GEMM 2: 2 L_Y L_X^2 flops
+    }
   };
 
   S step = 0;
@@ -467,14 +487,15 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   Mat<S> last_good;
   for (int it = 0; it < options.iterations; ++it) {
     evaluate();
-    const FsugwTerms terms =
-        plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
-    if (it == 0) result.initial = terms;
-    result.trace.push_back(terms.objective);
-    if (!std::isfinite(terms.objective)) {
-      status = FsugwStatus::NumericalIssue;
-      message = "non-finite objective at iteration " + std::to_string(it);
-      break;
+    if (options.record_trace) {
+      const FsugwTerms terms = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
+      if (it == 0) result.initial = terms;
+      result.trace.push_back(terms.objective);
+      if (!std::isfinite(terms.objective)) {
+        status = FsugwStatus::NumericalIssue;
+        message = "non-finite objective at iteration " + std::to_string(it);
+        break;
+      }
     }
     // Column part of smooth: kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)].
     if (options.gradient_marginal == GradientMarginal::Target) {
@@ -532,7 +553,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     apply_mask<S>(layout, logT);
     double change = 0, norm = 0;
     if (!balanced) {
-      if (!project_rows<S>(a, logT, T, scratch, &change, &norm)) {
+      if (!project_rows<S>(a, logT, T, scratch, &change, &norm, may_have_zeros)) {
         status = FsugwStatus::NumericalIssue;
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
         break;
@@ -624,11 +645,13 @@ template FsugwResult<float> solve_fsugw<float>(const Mat<float>&, const Mat<floa
                                                const Mat<float>&, const Vec<float>&,
                                                const Vec<float>&, const FsugwOptions&,
                                                const Mat<float>*, const PlanMask*,
-                                               std::span<const FixedRow>);
+                                               std::span<const FixedRow>,
+                                               const LowRankFactors<float>*);
 template FsugwResult<double> solve_fsugw<double>(const Mat<double>&, const Mat<double>&,
                                                  const Mat<double>&, const Vec<double>&,
                                                  const Vec<double>&, const FsugwOptions&,
                                                  const Mat<double>*, const PlanMask*,
-                                                 std::span<const FixedRow>);
+                                                 std::span<const FixedRow>,
+                                                 const LowRankFactors<double>*);
 
 }  // namespace mamm::ot

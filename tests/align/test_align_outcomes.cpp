@@ -7,7 +7,19 @@
 
 using namespace mamm;
 
-TEST(AlignOutcomes, WalkFollowsASlowAndAFastSine) {
+// Every outcome holds for the paper's exact schedule and for the fast default.
+class AlignOutcomes : public ::testing::TestWithParam<align::Schedule> {
+ protected:
+  align::AlignOptions options() const {
+    align::AlignOptions o;
+    o.schedule = GetParam();
+    return o;
+  }
+};
+INSTANTIATE_TEST_SUITE_P(Schedules, AlignOutcomes, ::testing::Values(align::Schedule::Exact, align::Schedule::Fast),
+                         [](const auto& test_param) { return std::string(align::to_string(test_param.param)); });
+
+TEST_P(AlignOutcomes, WalkFollowsASlowAndAFastSine) {
   MAMM_REQUIRE_SHARED();
   const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
   const double own = align::dominant_period(X);
@@ -15,10 +27,12 @@ TEST(AlignOutcomes, WalkFollowsASlowAndAFastSine) {
   for (double period : {80.0, 22.0}) {
     SCOPED_TRACE(period);
     const Eigen::MatrixXd Y = test::sine(300, period);
-    const align::AlignResult r = align::align(X, Y);
+    const align::AlignResult r = align::align(X, Y, options());
     ASSERT_TRUE(r.ok()) << r.message;
     ASSERT_EQ(r.output.rows(), 300);
-    EXPECT_EQ(r.gw_evaluations, 3025);  // 6 stages x 20 rounds x 25 + 25 (ALGORITHM.md §8)
+    // Exact: 6 stages x 20 rounds x 25 + 25 (ALGORITHM.md §8). Fast: stages 3-6 solve every
+    // third round (7 of 20): (2 x 20 + 4 x 7) x 25 + 25.
+    EXPECT_EQ(r.gw_evaluations, GetParam() == align::Schedule::Exact ? 3025 : 1725);
     const double got = align::dominant_period(r.output);
     EXPECT_NEAR(got, period, 0.1 * period) << "output period " << got;
     const align::Quality q = align::quality(X, r.output, Y, 11, false);
@@ -27,7 +41,7 @@ TEST(AlignOutcomes, WalkFollowsASlowAndAFastSine) {
   }
 }
 
-TEST(AlignOutcomes, LabelsPickOneActionPerLabel) {
+TEST_P(AlignOutcomes, LabelsPickOneActionPerLabel) {
   MAMM_REQUIRE_SHARED();
   // Two different actions joined: a walk, then punches.
   const Eigen::MatrixXd walk = test::features(test::clip("cmu_cc/007_04.bvh"));
@@ -39,7 +53,7 @@ TEST(AlignOutcomes, LabelsPickOneActionPerLabel) {
   Y.block(0, 0, 100, 1).setOnes();
   Y.block(100, 1, 100, 1).setOnes();
   Y.block(200, 0, 100, 1).setOnes();
-  const align::AlignResult r = align::align(X, Y);
+  const align::AlignResult r = align::align(X, Y, options());
   ASSERT_TRUE(r.ok()) << r.message;
   const Eigen::VectorXi nearest = align::nearest_rows(r.output, X);
   // Per label: the share of its frames that come from its majority action.
@@ -61,7 +75,7 @@ TEST(AlignOutcomes, LabelsPickOneActionPerLabel) {
   EXPECT_NE(majority[0], majority[1]);
 }
 
-TEST(AlignOutcomes, MotionToMotionFollowsAKnownTimeWarp) {
+TEST_P(AlignOutcomes, MotionToMotionFollowsAKnownTimeWarp) {
   MAMM_REQUIRE_SHARED();
   // CMU 01_01 on the 31-joint skeleton, driven by the same take on the 100-joint skeleton played
   // through a smooth known warp w(t). Each output frame should come from original frame ~w(t).
@@ -85,7 +99,7 @@ TEST(AlignOutcomes, MotionToMotionFollowsAKnownTimeWarp) {
     const int f1 = std::min(f0 + 1, static_cast<int>(cc_feat.rows()) - 1);
     Y.row(t) = (1 - (src - f0)) * cc_feat.row(f0) + (src - f0) * cc_feat.row(f1);
   }
-  const align::AlignResult r = align::align(X, Y);
+  const align::AlignResult r = align::align(X, Y, options());
   ASSERT_TRUE(r.ok()) << r.message;
   const Eigen::VectorXi nearest = align::nearest_rows(r.output, X);
   std::vector<double> err(n);
@@ -94,11 +108,11 @@ TEST(AlignOutcomes, MotionToMotionFollowsAKnownTimeWarp) {
   EXPECT_LE(err[n / 2], 5.0) << "median frame error";
 }
 
-TEST(AlignOutcomes, PaperTrendsAlphaAndLambda) {
+TEST_P(AlignOutcomes, PaperTrendsAlphaAndLambda) {
   MAMM_REQUIRE_SHARED();
   const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
   const Eigen::MatrixXd Y = test::sine(200, 60.0);
-  align::AlignOptions base;
+  const align::AlignOptions base = options();
   align::AlignOptions gw_only = base;
   gw_only.alpha = 1.0;
   const align::AlignResult r08 = align::align(X, Y, base);

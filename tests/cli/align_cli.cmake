@@ -63,7 +63,7 @@ mamm_align_usage(stages_fraction "option '--stages' expects a whole number"
                  ${OK_IN} --out ${OUT}/align_stages_fraction.bvh --stages 2.5)
 mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
-mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix, motion or sketch)"
+mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix, motion, sketch or audio)"
                  ${OK_IN} --out ${OUT}/align_control_type.bvh --control-type foo)
 mamm_align_usage(trim "option '--trim' expects auto, none or a frame count from 0 to 1000000, got 'bad'"
                  ${OK_IN} --out ${OUT}/align_trim.bvh --trim bad)
@@ -117,7 +117,7 @@ mamm_align_bad(bad_json "${FIX}/align_bad_wave.json:3: invalid JSON (expected {\
 mamm_align_bad(json_no_values "${FIX}/align_no_values.json: field 'values' must be an array of numbers"
                --motion ${MOTION} --control ${FIX}/align_no_values.json)
 mamm_align_bad(unknown_extension
-               "${FIX}/align_control.dat: cannot tell the control type from the extension '.dat' (give --control-type wave, labels, matrix, motion or sketch)"
+               "${FIX}/align_control.dat: cannot tell the control type from the extension '.dat' (give --control-type wave, labels, matrix, motion, sketch or audio)"
                --motion ${MOTION} --control ${FIX}/align_control.dat)
 mamm_align_bad(missing_control "${FIX}/align_missing.csv: cannot open: No such file or directory"
                --motion ${MOTION} --control ${FIX}/align_missing.csv)

@@ -377,12 +377,13 @@ TEST(ControlKind, ParseKind) {
   EXPECT_EQ(control::parse_kind("labels"), Kind::Labels);
   EXPECT_EQ(control::parse_kind("matrix"), Kind::Matrix);
   EXPECT_EQ(control::parse_kind("motion"), Kind::Motion);
+  EXPECT_EQ(control::parse_kind("audio"), Kind::Audio);
   try {
-    control::parse_kind("audio");
+    control::parse_kind("video");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "unknown control type 'audio' (expected wave, labels, matrix, motion or sketch)");
+                 "unknown control type 'video' (expected wave, labels, matrix, motion, sketch or audio)");
   }
 }
 
@@ -408,11 +409,11 @@ TEST(ControlKind, InferErrors) {
   EXPECT_EQ(io_error_of([] { control::infer_kind("c.dat"); }),
             "c.dat: cannot tell the control type from the extension '.dat' (give --control-type "
             "wave, labels, "
-            "matrix, motion or sketch)");
+            "matrix, motion, sketch or audio)");
   EXPECT_EQ(io_error_of([] { control::infer_kind("control"); }),
             "control: cannot tell the control type from the extension '' (give --control-type "
             "wave, labels, "
-            "matrix, motion or sketch)");
+            "matrix, motion, sketch or audio)");
   const std::string missing = t.path("missing.csv");
   EXPECT_EQ(io_error_of([&] { control::infer_kind(missing); }),
             missing + ": cannot open: No such file or directory");

@@ -14,6 +14,19 @@ enum class Normalization {
 /// "max" or "mean".
 const char* to_string(Normalization n);
 
+/// How much work the alignment does (ALGORITHM.md §8).
+enum class Schedule {
+  /// The paper's schedule, every solve in full: the reference every faster mode is compared with.
+  Exact,
+  /// The default: GW products through low-rank factors of D_Y and D_X, and from the third stage
+  /// on a full solve every third round, the rounds between reusing its plan corrected exactly for
+  /// the change in the W cost (no GW gradient evaluated).
+  Fast,
+};
+
+/// "exact" or "fast".
+const char* to_string(Schedule s);
+
 /// Settings of align(). Every default here is the one the CLI's --help and the report print.
 struct AlignOptions {
   /// GW weight against the W (fidelity) term, in [0, 1]. Default: 0.8.
@@ -37,6 +50,14 @@ struct AlignOptions {
   int solver_iterations = 25;
   /// Infinite loop: circular patches for the output and the control, circular blend. Default: false.
   bool loop = false;
+  /// Work schedule. Default: Schedule::Fast.
+  Schedule schedule = Schedule::Fast;
+  /// Fast schedule: rank of the factors of D_X and of D_Y, 1 to 256. Defaults: 16, 32.
+  int rank_x = 16;
+  int rank_y = 32;
+  /// Fast schedule: principal coordinates of the original's frames used for distances, 1 to 1024.
+  /// Default: 32.
+  int pca_dims = 32;
 
   /// Empty when every member is in range, else one message per bad member joined by "; ".
   std::string validate() const;

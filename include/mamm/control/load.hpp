@@ -33,14 +33,15 @@ Sequence load_matrix(const std::string& path, double fps);
 /// (ALGORITHM.md §1) at the file's own rate.
 Sequence load_motion(const std::string& path);
 
-/// Control kinds by name: "wave", "labels", "matrix", "motion", "sketch".
-enum class Kind { Wave, Labels, Matrix, Motion, Sketch };
+/// Control kinds by name: "wave", "labels", "matrix", "motion", "sketch", "audio".
+enum class Kind { Wave, Labels, Matrix, Motion, Sketch, Audio };
 
-/// The kind named `name` ("wave", "labels", "matrix", "motion", "sketch"); throws
+/// The kind named `name` ("wave", "labels", "matrix", "motion", "sketch", "audio"); throws
 /// std::invalid_argument.
 Kind parse_kind(const std::string& name);
 
-/// The kind implied by a file: .bvh motion, .txt/.labels labels, .svg sketch, .json sketch when it
+/// The kind implied by a file: .bvh motion, .txt/.labels labels, .svg sketch, .wav/.flac/.ogg/.oga
+/// audio, .json sketch when it
 /// has "points" or "strokes" else wave, .csv wave when every row has one value else matrix (a CSV
 /// sketch needs the explicit kind). Throws io::IoError when it cannot tell.
 Kind infer_kind(const std::string& path);
@@ -56,6 +57,10 @@ struct LoadOptions {
   double sketch_fps = 30.0;
   /// Sketches: Gaussian smoothing, in frames at sketch_fps. Default: 2.
   double sketch_sigma = 2.0;
+  /// Audio: 40 MFCC per frame at this rate (the motion's working rate). Default: 30.
+  double audio_fps = 30.0;
+  /// Audio: standardise each MFCC coefficient to zero mean and unit variance. Default: false.
+  bool audio_standardize = false;
 };
 
 /// Loads a control of the given kind (see the loaders above and load_sketch).

@@ -62,6 +62,11 @@ struct FsugwOptions {
   /// default). Default: 1e-9.
   double sinkhorn_tolerance = 1e-9;
 
+  /// Evaluate the objective after every iteration (the per-iteration trace and `initial`). Off,
+  /// only the final terms are computed: the iterates are the same, with fewer passes over the
+  /// plan. Default: true.
+  bool record_trace = true;
+
   /// Checks every member. Returns an empty string when all are in range, else one message per
   /// out-of-range member, joined by "; " (e.g. "alpha must be in [0, 1] (got 1.5)").
   [[nodiscard]] std::string validate() const;

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <mamm/ot/fsugw_options.hpp>
 #include <mamm/ot/fsugw_result.hpp>
+#include <mamm/ot/low_rank.hpp>
 #include <mamm/ot/plan_constraints.hpp>
 #include <span>
 
@@ -36,6 +37,8 @@ namespace mamm::ot {
 ///   mask  optional #patches_y by #patches_x PlanMask; entries that are 0 are kept at zero.
 ///   fixed_rows  hard keyframes: each listed row is a[row] times one-hot(column) in every
 ///        iteration; rows must be distinct and the column not masked for that row.
+///   factors  optional low-rank factors of D_Y and D_X (LowRankFactors): the GW product D_Y T D_X
+///        is then computed from them, O((r_Y + r_X) L_Y L_X); everything else stays exact.
 /// Returns the #patches_y by #patches_x plan (rows = control/output patches) with its terms,
 /// trace, status and message.
 template <typename Scalar>
@@ -46,6 +49,7 @@ FsugwResult<Scalar> solve_fsugw(
     const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& a,
     const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& b, const FsugwOptions& options = {},
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* initial_plan = nullptr,
-    const PlanMask* mask = nullptr, std::span<const FixedRow> fixed_rows = {});
+    const PlanMask* mask = nullptr, std::span<const FixedRow> fixed_rows = {},
+    const LowRankFactors<Scalar>* factors = nullptr);
 
 }  // namespace mamm::ot
