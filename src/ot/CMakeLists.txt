@@ -1,3 +1,4 @@
 # ot: optimal transport (FSUGW). Pure numerics on Eigen matrices; depends on nothing but Eigen.
 mamm_add_stage(ot SOURCES fsugw_options.cpp fsugw_result.cpp gw_gradient.cpp gw_loss.cpp
                fsugw_objective.cpp solve_fsugw.cpp low_rank.cpp)
+

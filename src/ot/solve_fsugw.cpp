@@ -286,6 +286,60 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
   return true;
 }
 
+// One mirror step and the row projection in three passes over the plan (ALGORITHM.md §3, fused):
+//   logT <- keep logT - step (row_term + col_term + gemm_weight G + c_weight C), masked entries at
+//   -infinity; then logT <- logT - logsumexp_row(logT) + log a and T = exp(logT), computed as
+//   exp(x - rowmax) a / rowsum so that rows sum to a to rounding. Rows are processed in blocks of
+//   64 (cache-sized; each row's sums run over the columns in one fixed order). T is written only
+//   after every row sum is known to be finite: on failure (false) T still holds the previous plan.
+template <typename S>
+bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
+                const Mat<S>& G, const Mat<S>* C, S keep, S step, S gemm_weight, S c_weight, bool may_have_zeros,
+                Mat<S>& logT, Mat<S>& T, Mat<S>& scratch) {
+  const Index ny = logT.rows(), nx = logT.cols();
+  const S neg_inf = -std::numeric_limits<S>::infinity();
+  constexpr Index kBlock = 64;
+  const Index blocks = (ny + kBlock - 1) / kBlock;
+  Vec<S> shift(ny), scale(ny);
+  for (Index blk = 0; blk < blocks; ++blk) {
+    const Index r0 = blk * kBlock, n = std::min(kBlock, ny - r0);
+    Eigen::Array<S, Eigen::Dynamic, 1> mx = Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
+    const auto rt = row_term.segment(r0, n).array();
+    for (Index k = 0; k < nx; ++k) {  // pass 1: the mirror step, and each row's max
+      auto x = logT.col(k).segment(r0, n).array();
+      if (keep == S(0)) {
+        x = -step * (rt + col_term(k) + gemm_weight * G.col(k).segment(r0, n).array());
+      } else {
+        x = keep * x - step * (rt + col_term(k) + gemm_weight * G.col(k).segment(r0, n).array());
+      }
+      if (C != nullptr) x -= (step * c_weight) * C->col(k).segment(r0, n).array();
+      if (layout.masked) x = (layout.allow.col(k).segment(r0, n).array() != 0).select(x, neg_inf);
+      mx = mx.max(x);
+    }
+    if (!mx.isFinite().all()) return false;
+    Eigen::Array<S, Eigen::Dynamic, 1> sum = Eigen::Array<S, Eigen::Dynamic, 1>::Zero(n);
+    for (Index k = 0; k < nx; ++k) {  // pass 2: exp(x - max) into scratch, and the row sums
+      auto e = scratch.col(k).segment(r0, n).array();
+      const auto x = logT.col(k).segment(r0, n).array() - mx;
+      if (may_have_zeros) {
+        e = exp_or_zero(x);
+      } else {
+        e = x.exp();
+      }
+      sum += e;
+    }
+    const auto sh = a.segment(r0, n).array().log() - mx - sum.log();
+    if (!sh.isFinite().all()) return false;
+    shift.segment(r0, n) = sh.matrix();
+    scale.segment(r0, n) = (a.segment(r0, n).array() / sum).matrix();
+  }
+  for (Index k = 0; k < nx; ++k) {  // pass 3: T = exp(x - max) a / sum exactly on the rows
+    logT.col(k) += shift;
+    T.col(k) = scratch.col(k).cwiseProduct(scale);
+  }
+  return true;
+}
+
 // Balanced projection: log-domain Sinkhorn onto T 1 = a, T^T 1 = b of exp(logK). Overwrites logK
 // by log T and T by the plan. Returns the number of iterations, -1 on a numerical failure; sets
 // `converged` and `error` (||T^T 1 - b||_2 at the end).
@@ -538,8 +592,26 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       }
       result.step = static_cast<double>(step);
     }
-    last_good = T;
     const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
+    if (!balanced && options.tolerance == 0) {
+      // The fused path: no plan copy, three passes; T keeps the previous plan on failure.
+      if (!fused_step<S>(layout, a, row_term, col_term, G, use_c ? &C : nullptr, keep, step, gemm_weight, c_weight,
+                         may_have_zeros, logT, T, scratch)) {
+        last_good = T;
+        status = FsugwStatus::NumericalIssue;
+        message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
+        break;
+      }
+      for (const FixedRow& f : fixed_rows) {
+        T.row(f.row).setZero();
+        T(f.row, f.column) = a(f.row);
+        logT.row(f.row).setConstant(neg_inf);
+        logT(f.row, f.column) = std::log(a(f.row));
+      }
+      result.iterations = it + 1;
+      continue;
+    }
+    last_good = T;
     for (Index k = 0; k < nx; ++k) {
       auto x = logT.col(k).array();
       const S ck = col_term(k);
@@ -608,7 +680,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   if (!T.allFinite() || !std::isfinite(result.final.objective)) {
     result.status = FsugwStatus::NumericalIssue;
     result.message = "non-finite final plan or objective";
-    result.plan = std::move(last_good);
+    result.plan = last_good.size() > 0 ? std::move(last_good) : Mat<S>();
     return result;
   }
   result.plan = std::move(T);
