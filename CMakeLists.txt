@@ -49,8 +49,8 @@ endif()
 include(cmake/MammLibrary.cmake)
 
 add_subdirectory(src)
+add_subdirectory(apps/studio)  # before apps/mamm: `mamm studio` runs mamm-studio
 add_subdirectory(apps/mamm)
-add_subdirectory(apps/studio)
 
 if(MAMM_BUILD_TESTS)
   enable_testing()

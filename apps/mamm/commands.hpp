@@ -11,5 +11,6 @@ int run_convert(const std::vector<std::string>& words);
 int run_align(const std::vector<std::string>& words);
 int run_control(const std::vector<std::string>& words);
 int run_make_control(const std::vector<std::string>& words);
+int run_studio(const std::vector<std::string>& words);
 
 }  // namespace mamm::cli

@@ -15,10 +15,11 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    {"align", "re-time a motion so that it follows a control sequence (waveform, labels, motion, matrix)",
+    {"align", "re-time a motion so that it follows a control (sketch, waveform, labels, audio, motion, matrix)",
      mamm::cli::run_align},
     {"control", "write a control file as the aligner sees it (CSV, optional PNG plot)", mamm::cli::run_control},
     {"make-control", "generate a waveform (Fig. 6 of the paper) or a label strip", mamm::cli::run_make_control},
+    {"studio", "the local web studio (runs mamm-studio; mamm studio --help)", mamm::cli::run_studio},
     {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",
      mamm::cli::run_inspect},
     {"convert", "re-write a BVH file in the safe subset, optionally resampled", mamm::cli::run_convert},
@@ -30,7 +31,7 @@ void print_usage(std::FILE* to) {
                "usage: mamm <command> [options]   (mamm <command> --help for its options)\n\n"
                "commands:\n",
                MAMM_VERSION);
-  for (const Command& c : kCommands) std::fprintf(to, "  %-10s %s\n", c.name, c.summary);
+  for (const Command& c : kCommands) std::fprintf(to, "  %-13s %s\n", c.name, c.summary);
   std::fprintf(to, "\nexit codes: 0 success, 1 bad input, 2 bad usage\n");
 }
 
