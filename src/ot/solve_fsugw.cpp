@@ -286,31 +286,36 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
   return true;
 }
 
-// One mirror step and the row projection in three passes over the plan (ALGORITHM.md §3, fused):
+// One mirror step and the row projection, fused (ALGORITHM.md §3):
 //   logT <- keep logT - step (row_term + col_term + gemm_weight G + c_weight C), masked entries at
 //   -infinity; then logT <- logT - logsumexp_row(logT) + log a and T = exp(logT), computed as
-//   exp(x - rowmax) a / rowsum so that rows sum to a to rounding. Rows are processed in blocks of
-//   64 (cache-sized; each row's sums run over the columns in one fixed order). T is written only
-//   after every row sum is known to be finite: on failure (false) T still holds the previous plan.
+//   exp(x - rowmax) a / rowsum so that rows sum to a to rounding.
+// Rows are processed in blocks of 32 that stay in cache through all three passes. G is either the
+// full #patches_y by #patches_x matrix, or (low rank) computed block by block as UG W_X with UG =
+// U_Y (W_Y T U_X), so that it never travels through memory. Each row's sums run over the columns in
+// one fixed order. Returns false on a non-finite row; T is then partly updated and must not be used.
 template <typename S>
 bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
-                const Mat<S>& G, const Mat<S>* C, S keep, S step, S gemm_weight, S c_weight, bool may_have_zeros,
-                Mat<S>& logT, Mat<S>& T, Mat<S>& scratch) {
+                const Mat<S>* G, const Mat<S>* UG, const Mat<S>* W_X, const Mat<S>* C, S keep, S step,
+                S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T) {
   const Index ny = logT.rows(), nx = logT.cols();
   const S neg_inf = -std::numeric_limits<S>::infinity();
-  constexpr Index kBlock = 64;
-  const Index blocks = (ny + kBlock - 1) / kBlock;
-  Vec<S> shift(ny), scale(ny);
-  for (Index blk = 0; blk < blocks; ++blk) {
-    const Index r0 = blk * kBlock, n = std::min(kBlock, ny - r0);
+  constexpr Index kBlock = 32;
+  Mat<S> gblock, eblock;
+  for (Index r0 = 0; r0 < ny; r0 += kBlock) {
+    const Index n = std::min(kBlock, ny - r0);
+    if (G == nullptr) gblock.noalias() = UG->middleRows(r0, n) * (*W_X);  // n x nx, in cache
+    eblock.resize(n, nx);
     Eigen::Array<S, Eigen::Dynamic, 1> mx = Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
     const auto rt = row_term.segment(r0, n).array();
     for (Index k = 0; k < nx; ++k) {  // pass 1: the mirror step, and each row's max
       auto x = logT.col(k).segment(r0, n).array();
+      const Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, 1>> g(
+          G != nullptr ? G->col(k).data() + r0 : gblock.col(k).data(), n);
       if (keep == S(0)) {
-        x = -step * (rt + col_term(k) + gemm_weight * G.col(k).segment(r0, n).array());
+        x = -step * (rt + col_term(k) + gemm_weight * g);
       } else {
-        x = keep * x - step * (rt + col_term(k) + gemm_weight * G.col(k).segment(r0, n).array());
+        x = keep * x - step * (rt + col_term(k) + gemm_weight * g);
       }
       if (C != nullptr) x -= (step * c_weight) * C->col(k).segment(r0, n).array();
       if (layout.masked) x = (layout.allow.col(k).segment(r0, n).array() != 0).select(x, neg_inf);
@@ -318,8 +323,8 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
     }
     if (!mx.isFinite().all()) return false;
     Eigen::Array<S, Eigen::Dynamic, 1> sum = Eigen::Array<S, Eigen::Dynamic, 1>::Zero(n);
-    for (Index k = 0; k < nx; ++k) {  // pass 2: exp(x - max) into scratch, and the row sums
-      auto e = scratch.col(k).segment(r0, n).array();
+    for (Index k = 0; k < nx; ++k) {  // pass 2: exp(x - max), and the row sums
+      auto e = eblock.col(k).array();
       const auto x = logT.col(k).segment(r0, n).array() - mx;
       if (may_have_zeros) {
         e = exp_or_zero(x);
@@ -328,14 +333,13 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
       }
       sum += e;
     }
-    const auto sh = a.segment(r0, n).array().log() - mx - sum.log();
+    const Eigen::Array<S, Eigen::Dynamic, 1> sh = a.segment(r0, n).array().log() - mx - sum.log();
     if (!sh.isFinite().all()) return false;
-    shift.segment(r0, n) = sh.matrix();
-    scale.segment(r0, n) = (a.segment(r0, n).array() / sum).matrix();
-  }
-  for (Index k = 0; k < nx; ++k) {  // pass 3: T = exp(x - max) a / sum exactly on the rows
-    logT.col(k) += shift;
-    T.col(k) = scratch.col(k).cwiseProduct(scale);
+    const Eigen::Array<S, Eigen::Dynamic, 1> scale = a.segment(r0, n).array() / sum;
+    for (Index k = 0; k < nx; ++k) {  // pass 3: T = exp(x - max) a / sum; logT projected
+      logT.col(k).segment(r0, n).array() += sh;
+      T.col(k).segment(r0, n).array() = eblock.col(k).array() * scale;
+    }
   }
   return true;
 }
@@ -517,6 +521,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
                         factors->U_X.rows() == nx && factors->W_X.cols() == nx &&
                         factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
   Mat<S> wt, wtu, uwtu;  // low-rank intermediates: r_Y x L_X, r_Y x r_X, L_Y x r_X
+  bool need_full_g = true;  // the fused low-rank path forms G block by block instead
   auto evaluate = [&]() {
     nu = T.colwise().sum().transpose();
     c_true.noalias() = DX2 * nu;
@@ -524,7 +529,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       wt.noalias() = factors->W_Y * T;        // 2 r_Y L_Y L_X flops
       wtu.noalias() = wt * factors->U_X;      // 2 r_Y L_X r_X
       uwtu.noalias() = factors->U_Y * wtu;    // 2 L_Y r_Y r_X
-      G.noalias() = uwtu * factors->W_X;      // 2 L_Y r_X L_X
+      if (need_full_g) G.noalias() = uwtu * factors->W_X;  // 2 L_Y r_X L_X (else per row block)
     } else {
       scratch.noalias() = D_Y * T;  // GEMM 1: 2 L_Y^2 L_X flops
       G.noalias() = scratch * D_X;  // GEMM 2: 2 L_Y L_X^2 flops
@@ -539,7 +544,11 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   std::string message;
   bool converged = false;
   Mat<S> last_good;
+  const bool fused = !balanced && options.tolerance == 0;
   for (int it = 0; it < options.iterations; ++it) {
+    // G in full where something reads it whole: the trace's terms, the first step size, the
+    // unfused paths.
+    need_full_g = !low_rank || !fused || options.record_trace || it == 0;
     evaluate();
     if (options.record_trace) {
       const FsugwTerms terms = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
@@ -593,11 +602,12 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       result.step = static_cast<double>(step);
     }
     const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
-    if (!balanced && options.tolerance == 0) {
-      // The fused path: no plan copy, three passes; T keeps the previous plan on failure.
-      if (!fused_step<S>(layout, a, row_term, col_term, G, use_c ? &C : nullptr, keep, step, gemm_weight, c_weight,
-                         may_have_zeros, logT, T, scratch)) {
-        last_good = T;
+    if (fused) {
+      // The fused path: no plan copy; a failure leaves no usable plan (status NumericalIssue).
+      if (!fused_step<S>(layout, a, row_term, col_term, need_full_g ? &G : nullptr, &uwtu,
+                         low_rank ? &factors->W_X : nullptr, use_c ? &C : nullptr, keep, step, gemm_weight, c_weight,
+                         may_have_zeros, logT, T)) {
+        last_good.resize(0, 0);
         status = FsugwStatus::NumericalIssue;
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
         break;
@@ -674,6 +684,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     result.message = message;
     return result;
   }
+  need_full_g = true;
   evaluate();
   result.final = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
   result.trace.push_back(result.final.objective);
