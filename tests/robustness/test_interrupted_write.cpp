@@ -9,12 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -126,6 +127,17 @@ class OutputSafety : public ::testing::Test {
   const std::string motion_ = std::string(MAMM_REPO_DATA) + "/cmu_01_01_30fps.bvh";
 };
 
+// "out.bvh.tmp-XXXXXX" or "out.json.tmp-XXXXXX": a temporary file of write_file_atomically.
+bool is_temporary_name(const std::string& f) {
+  for (const std::string base : {"out.bvh.tmp-", "out.json.tmp-"}) {
+    if (f.size() == base.size() + 6 && f.compare(0, base.size(), base) == 0 &&
+        std::all_of(f.begin() + static_cast<long>(base.size()), f.end(), [](unsigned char c) { return std::isalnum(c); })) {
+      return true;
+    }
+  }
+  return false;
+}
+
 std::string joined(const std::vector<std::string>& v) {
   std::string s;
   for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
@@ -148,8 +160,7 @@ TEST_F(OutputSafety, KilledMidAlignmentLeavesThePreviousOutputsByteIdentical) {
   // lands inside write_file_atomically itself can leave one "out.bvh.tmp-XXXXXX" file, never a
   // damaged out.bvh; see docs/robustness.md.)
   const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
-  const std::regex tmp_name(R"(out\.(bvh|json)\.tmp-[A-Za-z0-9]{6})");
-  for (const std::string& f : left) EXPECT_TRUE(std::regex_match(f, tmp_name)) << "unexpected file " << f;
+  for (const std::string& f : left) EXPECT_TRUE(is_temporary_name(f)) << "unexpected file " << f;
   EXPECT_TRUE(left.empty()) << "left behind: " << joined(left);
 }
 
