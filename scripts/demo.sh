@@ -5,7 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake --preset release
-cmake --build --preset release
+# The CLI and the studio (the tests, benchmarks and Python module build with scripts/test.sh or
+# `cmake --build --preset release`).
+cmake --build --preset release --target mamm mamm-studio
 mkdir -p out
 ./build/release/apps/mamm/mamm inspect data/cmu_01_01_30fps.bvh
 # The first 8 s of CMU 01_01 (forward hops) re-timed to follow a sine whose period shrinks
