@@ -149,6 +149,8 @@ void add_routes(httplib::Server& svr, Studio& studio) {
                throw BadRequest("body: invalid JSON at line " +
                                 std::to_string(control::json_error_line(req.body, e.byte)) +
                                 " (byte " + std::to_string(e.byte) + ")");
+             } catch (const json::exception& e) {  // e.g. a number too large for a double
+               throw BadRequest(std::string("body: invalid JSON: ") + e.what());
              }
              auto original = studio.original();
              AlignRequest r = parse_align_request(body, *original);

@@ -57,7 +57,8 @@ class Reader {
 
   // Refuses fields this entry kind does not know (a typo would otherwise be ignored).
   void known_fields(const json& o, std::initializer_list<const char*> names, const std::string& field) const {
-    for (const auto& [key, value] : o.items()) {
+    for (const auto& item : o.items()) {
+      const std::string key = item.key();  // a plain variable: lambdas may capture it (clang 14)
       if (std::none_of(names.begin(), names.end(), [&](const char* n) { return key == n; })) {
         std::string list;
         for (const char* n : names) list += std::string(list.empty() ? "" : ", ") + "\"" + n + "\"";

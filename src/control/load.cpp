@@ -216,9 +216,13 @@ Sequence parse_labels(const std::string& text, const std::string& path, double f
   std::vector<int> frames;  // label index per frame
   std::vector<std::string> names;
   std::map<std::string, int> index;
+  int line_no = 0;
   auto label_id = [&](const std::string& name) {
     const auto it = index.find(name);
     if (it != index.end()) return it->second;
+    if (names.size() >= static_cast<size_t>(kMaxLabels)) {
+      throw IoError(path, line_no, "more than " + std::to_string(kMaxLabels) + " distinct labels (the labels limit)");
+    }
     names.push_back(name);
     return index[name] = static_cast<int>(names.size()) - 1;
   };
@@ -228,7 +232,7 @@ Sequence parse_labels(const std::string& text, const std::string& path, double f
   });
   for (size_t li = 0; li < lines.size(); ++li) {
     if (skip_line(lines[li])) continue;
-    const int line_no = static_cast<int>(li + 1);
+    line_no = static_cast<int>(li + 1);
     if (!segments) {
       const int id = label_id(std::string(trim(lines[li])));
       frames.push_back(id);

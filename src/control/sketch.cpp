@@ -422,8 +422,11 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
   }
   const double t0 = pts.front()[2];
   const double duration = pts.back()[2] - t0;
-  const int frames = static_cast<int>(std::floor(duration * opt.fps + 1e-6)) + 1;
-  if (frames > kMaxControlFrames) throw IoError(name, 0, "the sketch lasts more than the control limit of 1000000 frames");
+  const double span = std::floor(duration * opt.fps + 1e-6);  // checked before any cast
+  if (!(span < static_cast<double>(kMaxControlFrames))) {
+    throw IoError(name, 0, "the sketch lasts more than the control limit of 1000000 frames");
+  }
+  const int frames = static_cast<int>(span) + 1;
   Eigen::MatrixXd v(frames, 2);
   size_t seg = 0;
   for (int f = 0; f < frames; ++f) {

@@ -153,6 +153,9 @@ class Parser {
       brace = true;
     }
     if (rest.empty()) fail(std::string(keyword) + " without a name");
+    if (rest.find_first_of("{}") != std::string_view::npos) {
+      fail(std::string(keyword) + " name '" + std::string(rest) + "' contains a brace (expected the name, then '{')");
+    }
     Joint j;
     j.name = std::string(rest);
     j.parent = root ? -1 : stack_.back().joint;

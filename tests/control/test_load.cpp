@@ -454,3 +454,13 @@ TEST(ControlRegressions, FirstValueIsNeverDroppedSilently) {
   ASSERT_EQ(s.frames(), 3);
   EXPECT_EQ(s.values(0, 0), 1.0);
 }
+
+TEST(ControlRegressions, DistinctLabelsAreLimited) {
+  // Found by fuzzing: 7 KB of labels asked for 7.9 GB (frames x labels one-hot doubles).
+  TempDir t;
+  std::string text = "a:5";
+  for (int i = 0; i < 1000; ++i) text += " l" + std::to_string(i) + ":1";
+  const std::string path = t.write("many.txt", text + "\n");
+  EXPECT_EQ(io_error_of([&] { control::load_labels(path, 30.0); }),
+            path + ":1: more than 1000 distinct labels (the labels limit)");
+}

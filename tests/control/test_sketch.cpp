@@ -155,3 +155,10 @@ TEST(ControlSketch, KindIsInferredFromContent) {
   EXPECT_EQ(control::infer_kind(dir.write("c.svg", "<svg/>")), control::Kind::Sketch);
   EXPECT_EQ(control::parse_kind("sketch"), control::Kind::Sketch);
 }
+
+TEST(ControlSketch, HugeTimeSpansHitTheLimitNotACast) {
+  // Found by fuzzing: a time span beyond the int range was undefined behaviour before the check.
+  const TempDir dir;
+  const std::string p = dir.write("h.json", "{\"points\": [[0, 0, 0], [1, 1, 1e308]]}");
+  EXPECT_EQ(io_error_of([&] { control::load_sketch(p, {}); }), p + ": the sketch lasts more than the control limit of 1000000 frames");
+}

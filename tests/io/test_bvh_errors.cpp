@@ -83,3 +83,14 @@ TEST(BvhErrors, TruncatedAndMutatedRealFilesNeverCrash) {
   }
   EXPECT_GT(errors, 300);  // almost every mutation is caught, and none crashed
 }
+
+TEST(BvhErrors, BraceInAJointNameIsRefused) {
+  // Found by fuzzing: "ROOT Hips{ {" was read as a joint named "Hips{", which the writer then
+  // wrote back as an unreadable file.
+  std::string text = kSmall;
+  text.replace(text.find("ROOT r\n{"), 8, "ROOT r{ {");
+  EXPECT_EQ(error_of(text), "t.bvh:2: ROOT name 'r{' contains a brace (expected the name, then '{')");
+  std::string ok = kSmall;
+  ok.replace(ok.find("ROOT r\n{"), 8, "ROOT r {");
+  EXPECT_EQ(error_of(ok), "(no error)");
+}

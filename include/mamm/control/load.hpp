@@ -12,6 +12,8 @@ namespace mamm::control {
 
 /// Most frames a control may hold (about 9 hours at 30 fps); larger inputs are refused.
 inline constexpr long long kMaxControlFrames = 1000000;
+/// Most distinct labels a labels control may have (one one-hot dimension each).
+inline constexpr int kMaxLabels = 1000;
 
 /// Waveform: a CSV/text file of one number per line (blank lines and '#' comments skipped; an
 /// optional first line that is not a number is taken as a header), at `csv_fps`; or JSON
