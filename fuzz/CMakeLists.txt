@@ -42,7 +42,12 @@ if(MAMM_AUDIO_ENABLED)
 else()
   message(STATUS "mamm: fuzz_audio off (audio controls are off)")
 endif()
-# TODO(studio): fuzz_studio_request (studio::parse_align_request) once apps/studio is committed.
+if(TARGET mamm_studio_core)  # add_subdirectory(fuzz) comes after apps/studio
+  mamm_fuzz_target(studio_request DEPS mamm_studio_core)
+  target_compile_definitions(fuzz_studio_request PRIVATE MAMM_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
+else()
+  message(STATUS "mamm: fuzz_studio_request off (the studio is off)")
+endif()
 
 set(MAMM_FUZZ_TARGETS ${targets} CACHE INTERNAL "The fuzz targets (tests/robustness runs each)")
 list(TRANSFORM targets PREPEND fuzz_ OUTPUT_VARIABLE executables)

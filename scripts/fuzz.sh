@@ -51,7 +51,7 @@ fi
 
 mkdir -p "$build/artifacts" "$build/logs"
 status=0
-printf '%-10s %12s %10s %8s  %s\n' target executions exec/s seconds result
+printf '%-15s %12s %10s %8s  %s\n' target executions exec/s seconds result
 for t in "${targets[@]}"; do
   exe="$build/fuzz/fuzz_$t"
   if [[ ! -x "$exe" ]]; then
@@ -73,6 +73,6 @@ for t in "${targets[@]}"; do
   end=$(date +%s.%N)
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
-  printf '%-10s %12s %10s %8.0f  %s\n' "$t" "${runs:-?}" "${rate:-?}" "$(awk -v a="$start" -v b="$end" 'BEGIN{print b-a}')" "$result"
+  printf '%-15s %12s %10s %8.0f  %s\n' "$t" "${runs:-?}" "${rate:-?}" "$(awk -v a="$start" -v b="$end" 'BEGIN{print b-a}')" "$result"
 done
 exit $status

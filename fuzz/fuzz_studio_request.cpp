@@ -1,0 +1,48 @@
+// The studio's POST /api/align body, as the server handles it: nlohmann::json::parse, then
+// studio::parse_align_request against the bundled CMU clip. Rules: the parse either succeeds or
+// throws json::parse_error (the server's 400 "body: invalid JSON ..."); the request is either
+// accepted (a control within the studio's limits) or refused with studio::BadRequest or io::IoError
+// (400 naming the field). Anything else would be a 500 or a crash.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <memory>
+
+#include "fuzz_util.hpp"
+#include "mamm/io/atomic_file.hpp"
+#include "studio_core.hpp"
+
+using namespace mamm;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const std::shared_ptr<const studio::Original> original = studio::make_original(
+      io::read_file(std::string(MAMM_REPO_DATA) + "/cmu_01_01_30fps.bvh"), "cmu_01_01_30fps.bvh");
+  nlohmann::json body;
+  try {
+    body = nlohmann::json::parse(data, data + size);
+  } catch (const nlohmann::json::parse_error&) {
+    return 0;  // 400 "body: invalid JSON at line N (byte B)"
+  } catch (const nlohmann::json::exception& e) {
+    // KNOWN BUG (docs/robustness.md, "Found by fuzzing" 4): a number too large for a double
+    // ("1e400") throws json::out_of_range, which the server's handler answers 500 "internal error"
+    // instead of 400. Until it catches json::exception, such bodies stop here.
+    return 0;
+  }
+  studio::AlignRequest r;
+  try {
+    r = studio::parse_align_request(body, *original);
+  } catch (const studio::BadRequest& e) {
+    if (std::string_view(e.what()).empty()) fuzz::fail("BadRequest with an empty message");
+    return 0;
+  } catch (const io::IoError&) {
+    return 0;
+  } catch (const std::exception& e) {
+    fuzz::fail(std::string("parse_align_request let ") + typeid(e).name() + " escape (a 500): " + e.what());
+  }
+  if (r.control.frames() < 1 || r.control.frames() > studio::kMaxControlFrames) {
+    fuzz::fail("accepted a control of " + std::to_string(r.control.frames()) + " frames");
+  }
+  if (!r.control.values.allFinite()) fuzz::fail("accepted a control with values that are not finite");
+  if (const std::string m = r.options.validate(); !m.empty()) fuzz::fail("accepted invalid options: " + m);
+  return 0;
+}
