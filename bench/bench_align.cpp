@@ -1,11 +1,13 @@
 // The whole MAMM pipeline (6 stages x 20 rounds, the default schedule) on real CMU motion:
 //   300x300: CMU 07_04 walk (112 frames at 30 fps, looped to 300) x a 300-frame 2-D sketch-like curve
-//   594x1441: CMU 01_01 (first 594 frames at 30 fps) x a 1441-frame, 40-dimensional control
+//   594x1441: CMU 01_01 (first 594 frames at 30 fps) x the first 1441 MFCC frames (48.03 s) of a real
+//             music track (../shared/data/audio/music/solarwolf_h2.ogg), decoding included
 // Prints seconds per stage and in total, GW-gradient evaluations and peak memory; never asserts.
 // Usage: bench_align [300|594|all] [repetitions]
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +16,7 @@
 
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
+#include "mamm/control/audio.hpp"
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/resample.hpp"
@@ -62,7 +65,7 @@ long peak_rss_mib() {
   return u.ru_maxrss / 1024;
 }
 
-void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps) {
+void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps, double extra_seconds = 0.0) {
   std::vector<double> totals;
   std::vector<std::vector<double>> stage_s;
   align::AlignResult last;
@@ -87,8 +90,9 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
     std::printf("  stage %zu  %4d x %4d patches  %8.3f s\n", k + 1, s.patches_y, s.patches_x, median(stage_s[k]));
   }
   const align::Quality q = align::quality(X, last.output, Y, 11, false);
-  std::printf("  total %.3f s, %lld GW-gradient evaluations, peak RSS %ld MiB\n", median(totals), last.gw_evaluations,
-              peak_rss_mib());
+  std::printf("  total %.3f s alignment", median(totals));
+  if (extra_seconds > 0) std::printf(" + %.3f s audio decoding and MFCC", extra_seconds);
+  std::printf(", %lld GW-gradient evaluations, peak RSS %ld MiB\n", last.gw_evaluations, peak_rss_mib());
   std::printf("  quality: structure %.3f spread %.3f fidelity %.3f static %.3f jitter %.3f\n", q.structure, q.spread,
               q.fidelity, q.static_frames, q.jitter);
 }
@@ -103,8 +107,15 @@ int main(int argc, char** argv) {
     run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300), sketch(300), reps);
   }
   if (which == "594" || which == "all") {
-    run("594x1441 CMU 01_01 x 40-dim control", clip_features(data + "/motion/cmu_mb/01_01.bvh", 594),
-        wide_control(1441), reps);
+    const auto t0 = std::chrono::steady_clock::now();
+    Eigen::MatrixXd mfcc = wide_control(1441);
+    const char* what = "594x1441 CMU 01_01 x synthetic 40-dim control (no audio support)";
+    if (control::audio_supported()) {
+      mfcc = control::load_audio(data + "/audio/music/solarwolf_h2.ogg", 30.0).values.topRows(1441);
+      what = "594x1441 CMU 01_01 x 1441 MFCC frames of solarwolf_h2.ogg";
+    }
+    const double decode = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, control::audio_supported() ? decode : 0.0);
   }
   return 0;
 }
