@@ -51,6 +51,7 @@ include(cmake/MammLibrary.cmake)
 add_subdirectory(src)
 add_subdirectory(apps/studio)  # before apps/mamm: `mamm studio` runs mamm-studio
 add_subdirectory(apps/mamm)
+add_subdirectory(fuzz)  # libFuzzer targets, only with MAMM_FUZZ=ON and clang (docs/robustness.md)
 
 if(MAMM_BUILD_TESTS)
   enable_testing()
