@@ -22,12 +22,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // What the motion control loader (control::load_motion) does with a parsed file.
   fuzz::expect_success_or_io_error([&] { (void)motion::encode(m, motion::feature_layout(m)); },
                                    fuzz::Allow::IoErrorOrInvalidArgument);
-  // KNOWN BUG (docs/robustness.md, "Found by fuzzing" 1): the reader keeps a '{' or '}' that ends a
-  // joint's name ("JOINT Leg{ {"), the writer writes it back as is, and the file no longer reads.
-  // Until one of them refuses or escapes such names, the round trip is not checked for them.
-  for (const motion::Joint& j : m.skeleton.joints) {
-    if (j.name.find_first_of("{}") != std::string::npos) return 0;
-  }
   std::string written;
   fuzz::expect_success_or_io_error([&] { written = io::format_bvh(m); });
   if (written.empty()) return 0;

@@ -7,7 +7,8 @@
 #   scripts/fuzz.sh --seconds 300 sketch labels
 #   scripts/fuzz.sh --ctest              the bounded CTest runs (label "fuzz") that CI uses
 #
-# New inputs go to build/fuzz/corpus/TARGET (the seeds in fuzz/corpus/TARGET are only read), crash,
+# New inputs go to build/fuzz/corpus/TARGET (the seeds in fuzz/corpus/TARGET and the inputs of fixed
+# findings in fuzz/regressions/TARGET are only read), crash,
 # leak, timeout and out-of-memory inputs to build/fuzz/artifacts/TARGET-*, each log to
 # build/fuzz/logs/TARGET.log. Exits non-zero when any target failed. Reproduce an artifact with
 #   build/fuzz/fuzz/fuzz_TARGET build/fuzz/artifacts/TARGET-crash-...
@@ -64,7 +65,9 @@ for t in "${targets[@]}"; do
   if [[ $mode == runs ]]; then args+=("-runs=$amount"); else args+=("-max_total_time=$amount"); fi
   log="$build/logs/$t.log"
   start=$(date +%s.%N)
-  if "$exe" "${args[@]}" "$build/corpus/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
+  dirs=("$build/corpus/$t" "fuzz/corpus/$t")
+  [[ -d "fuzz/regressions/$t" ]] && dirs+=("fuzz/regressions/$t")
+  if "$exe" "${args[@]}" "${dirs[@]}" >"$log" 2>&1; then
     result=ok
   else
     result="FAILED (see $log)"

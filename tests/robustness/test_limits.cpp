@@ -169,6 +169,21 @@ TEST_F(Limits, LabelLines) {
             "l.txt:1000001: more than 1000000 frames (the control limit)");
 }
 
+TEST_F(Limits, DistinctLabels) {
+  // kMaxLabels = 1000 bounds the one-hot width (frames x labels doubles).
+  EXPECT_EQ(mamm::control::kMaxLabels, 1000);
+  std::string ok, over;
+  for (int i = 0; i < 1000; ++i) ok.append("l").append(std::to_string(i)).append(":1 ");
+  over = ok + "l1000:1\n";
+  EXPECT_EQ(mamm::control::parse_labels(ok, "l.txt", 30).values.cols(), 1000);
+  EXPECT_EQ(error_of([&] { mamm::control::parse_labels(over, "l.txt", 30); }),
+            "l.txt:1: more than 1000 distinct labels (the labels limit)");
+  std::string per_line;
+  for (int i = 0; i <= 1000; ++i) per_line.append("l").append(std::to_string(i)).append("\n");
+  EXPECT_EQ(error_of([&] { mamm::control::parse_labels(per_line, "l.txt", 30); }),
+            "l.txt:1001: more than 1000 distinct labels (the labels limit)");
+}
+
 // ---- sketches: 1,000,000 points, and at most kMaxControlFrames frames once timed -----------------------
 
 std::string json_points(long long n) {
