@@ -266,6 +266,11 @@ Sequence parse_labels(const std::string& text, const std::string& path, double f
     }
   }
   if (frames.empty()) throw IoError(path, 0, "no labels (expected segments like 'walk:60 jump:30' or one label per line)");
+  // The one-hot matrix holds frames x labels doubles: bound it before allocating (400 MB).
+  if (static_cast<double>(frames.size()) * static_cast<double>(names.size()) > static_cast<double>(kMaxLabelCells)) {
+    throw IoError(path, 0, std::to_string(frames.size()) + " frames x " + std::to_string(names.size()) +
+                               " labels is more than the " + std::to_string(kMaxLabelCells) + " one-hot cells allowed");
+  }
   Sequence s;
   s.kind = "labels";
   s.fps = fps;

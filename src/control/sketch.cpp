@@ -379,6 +379,9 @@ std::vector<Stroke> read_sketch(const std::string& path) {
   } else {
     strokes = read_csv(path, text);
   }
+  // Empty strokes carry nothing (a pen put down and lifted at once).
+  strokes.erase(std::remove_if(strokes.begin(), strokes.end(), [](const Stroke& st) { return st.rows() == 0; }),
+                strokes.end());
   long long total = 0;
   for (const Stroke& s : strokes) total += s.rows();
   if (total == 0) throw IoError(path, 0, "no points");

@@ -464,3 +464,13 @@ TEST(ControlRegressions, DistinctLabelsAreLimited) {
   EXPECT_EQ(io_error_of([&] { control::load_labels(path, 30.0); }),
             path + ":1: more than 1000 distinct labels (the labels limit)");
 }
+
+TEST(ControlRegressions, OneHotCellsAreBounded) {
+  // Found by fuzzing: 999 labels over 990,000 frames asked for 7.9 GB.
+  TempDir t;
+  std::string text = "a:990000";
+  for (int i = 0; i < 998; ++i) text.append(" l").append(std::to_string(i)).append(":1");
+  const std::string path = t.write("cells.txt", text + "\n");
+  EXPECT_EQ(io_error_of([&] { control::load_labels(path, 30.0); }),
+            path + ": 990998 frames x 999 labels is more than the 50000000 one-hot cells allowed");
+}

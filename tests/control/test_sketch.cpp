@@ -162,3 +162,13 @@ TEST(ControlSketch, HugeTimeSpansHitTheLimitNotACast) {
   const std::string p = dir.write("h.json", "{\"points\": [[0, 0, 0], [1, 1, 1e308]]}");
   EXPECT_EQ(io_error_of([&] { control::load_sketch(p, {}); }), p + ": the sketch lasts more than the control limit of 1000000 frames");
 }
+
+TEST(ControlSketch, EmptyStrokesAreSkipped) {
+  // Found by fuzzing: an empty first stroke was read out of bounds.
+  const TempDir dir;
+  const auto strokes = control::read_sketch(dir.write("e.json", R"({"strokes": [[], [[0,0,0],[1,1,1]]]})"));
+  ASSERT_EQ(strokes.size(), 1u);
+  EXPECT_EQ(strokes[0].rows(), 2);
+  const std::string only_empty = dir.write("o.json", R"({"strokes": [[], []]})");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(only_empty); }), only_empty + ": no points");
+}

@@ -14,6 +14,8 @@ namespace mamm::control {
 inline constexpr long long kMaxControlFrames = 1000000;
 /// Most distinct labels a labels control may have (one one-hot dimension each).
 inline constexpr int kMaxLabels = 1000;
+/// Most one-hot cells (frames x distinct labels) a labels control may have (400 MB of doubles).
+inline constexpr long long kMaxLabelCells = 50000000;
 
 /// Waveform: a CSV/text file of one number per line (blank lines and '#' comments skipped; an
 /// optional first line that is not a number is taken as a header), at `csv_fps`; or JSON
