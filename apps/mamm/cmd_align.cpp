@@ -11,6 +11,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
+#include "control_args.hpp"
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/control/keyframes.hpp"
@@ -171,16 +172,7 @@ int run_align(const std::vector<std::string>& words) {
     const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
     const std::optional<double> seconds = args.number("--seconds", 0.1, 36000.0);
     const std::optional<double> control_fps = args.number("--control-fps", 0.001, 10000.0);
-    control::Kind kind{};
-    if (auto t = args.get("--control-type")) {
-      try {
-        kind = control::parse_kind(*t);
-      } catch (const std::invalid_argument& e) {
-        throw UsageError(e.what());
-      }
-    } else {
-      kind = control::infer_kind(control_path);
-    }
+    const control::Kind kind = control_kind(args, control_path);
     if (control_fps && kind == control::Kind::Motion) {
       throw UsageError("--control-fps does not apply to a motion control (a BVH states its own rate)");
     }
@@ -228,12 +220,7 @@ int run_align(const std::vector<std::string>& words) {
     const motion::FeatureLayout layout = motion::feature_layout(m);
     const Eigen::MatrixXd X = motion::encode(m, layout);
 
-    control::LoadOptions lo;
-    lo.fps = control_fps.value_or(fps);
-    lo.sketch_fps = fps;
-    lo.audio_fps = fps;
-    lo.audio_standardize = args.has("--standardize");
-    if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
+    const control::LoadOptions lo = control_load_options(args, fps);
     control::Sequence y = control::load_for_alignment(control_path, kind, lo, fps, seconds);
     if (control_fps && y.source_fps != *control_fps && kind != control::Kind::Sketch) {
       throw UsageError("--control-fps " + num(*control_fps) + " conflicts with the rate " + num(y.source_fps) + " that " +

@@ -7,6 +7,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
+#include "control_args.hpp"
 #include "mamm/control/generate.hpp"
 #include "mamm/control/load.hpp"
 #include "mamm/io/atomic_file.hpp"
@@ -68,23 +69,9 @@ int run_control(const std::vector<std::string>& words) {
     if (args.positional().size() != 1) throw UsageError("expected one control file");
     if (!args.has("--out")) throw UsageError("missing --out");
     const std::string& path = args.positional()[0];
-    control::Kind kind{};
-    if (auto t = args.get("--control-type")) {
-      try {
-        kind = control::parse_kind(*t);
-      } catch (const std::invalid_argument& e) {
-        throw UsageError(e.what());
-      }
-    } else {
-      kind = control::infer_kind(path);
-    }
+    const control::Kind kind = control_kind(args, path);
     const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
-    control::LoadOptions lo;
-    lo.fps = args.number("--control-fps", 0.001, 10000.0).value_or(fps);
-    lo.sketch_fps = fps;
-    lo.audio_fps = fps;
-    lo.audio_standardize = args.has("--standardize");
-    if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
+    const control::LoadOptions lo = control_load_options(args, fps);
     const control::Sequence y = control::load_for_alignment(path, kind, lo, fps, args.number("--seconds", 0.1, 36000.0));
     std::string csv;
     if (!y.labels.empty()) {
