@@ -544,6 +544,16 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   std::string message;
   bool converged = false;
   Mat<S> last_good;
+  // Fixed rows are one-hot through the mask already; make them exactly a_i (exp of the
+  // projected logs is exact only up to rounding).
+  auto pin_fixed_rows = [&]() {
+    for (const FixedRow& f : fixed_rows) {
+      T.row(f.row).setZero();
+      T(f.row, f.column) = a(f.row);
+      logT.row(f.row).setConstant(neg_inf);
+      logT(f.row, f.column) = std::log(a(f.row));
+    }
+  };
   const bool fused = !balanced && options.tolerance == 0;
   for (int it = 0; it < options.iterations; ++it) {
     // G in full where something reads it whole: the trace's terms, the first step size, the
@@ -612,12 +622,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
         break;
       }
-      for (const FixedRow& f : fixed_rows) {
-        T.row(f.row).setZero();
-        T(f.row, f.column) = a(f.row);
-        logT.row(f.row).setConstant(neg_inf);
-        logT(f.row, f.column) = std::log(a(f.row));
-      }
+      pin_fixed_rows();
       result.iterations = it + 1;
       continue;
     }
@@ -660,12 +665,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     }
     // Fixed rows are one-hot through the mask already; make them exactly a_i (the balanced
     // path's exp(log K + f + g) is exact only up to rounding).
-    for (const FixedRow& f : fixed_rows) {
-      T.row(f.row).setZero();
-      T(f.row, f.column) = a(f.row);
-      logT.row(f.row).setConstant(neg_inf);
-      logT(f.row, f.column) = std::log(a(f.row));
-    }
+    pin_fixed_rows();
     result.iterations = it + 1;
     result.last_change = norm > 0 ? std::sqrt(change / norm) : 0.0;
     if (options.tolerance > 0 && result.last_change <= options.tolerance) {
