@@ -1,6 +1,7 @@
 // The pipeline in Python: mamm.Motion, BVH reading and writing, control loading, mamm.align and the
 // quality figures. Thin: numpy <-> Eigen and the same chain as `mamm align`
 // (apps/mamm/cmd_align.cpp); no algorithm lives here.
+#include "py_terms.hpp"
 #include <Python.h>
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -90,15 +91,7 @@ void check_fps(double fps, const char* what) {
     throw py::value_error(std::string(what) + " must be > 0 (got " + num(fps) + ")");
 }
 
-py::dict terms_dict(const mamm::ot::FsugwTerms& t) {
-  py::dict d;
-  d["gw"] = t.gw;
-  d["w"] = t.w;
-  d["kl"] = t.kl;
-  d["entropy"] = t.entropy;
-  d["objective"] = t.objective;
-  return d;
-}
+using mamm::python::terms_dict;
 
 py::dict quality_dict(const al::Quality& q) {
   py::dict d;

@@ -1,5 +1,6 @@
 // The Python module `mamm`: thin numpy <-> Eigen bindings of the library. Each stage's bindings
 // live in their own bind_<stage>() function, called from the module definition at the bottom.
+#include "py_terms.hpp"
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -18,15 +19,7 @@ namespace py = pybind11;
 
 namespace {
 
-py::dict terms_dict(const mamm::ot::FsugwTerms& t) {
-  py::dict d;
-  d["gw"] = t.gw;
-  d["w"] = t.w;
-  d["kl"] = t.kl;
-  d["entropy"] = t.entropy;
-  d["objective"] = t.objective;
-  return d;
-}
+using mamm::python::terms_dict;
 
 mamm::ot::StepRule parse_step(const std::string& s) {
   if (s == mamm::ot::to_string(mamm::ot::StepRule::Capped)) return mamm::ot::StepRule::Capped;
