@@ -223,8 +223,12 @@ Eigen::MatrixXd resample_frames(const Eigen::MatrixXd& X, int length, bool circu
   return out;
 }
 
-AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignOptions& opt,
-                  const Constraints& cons, const ProgressCallback& progress) {
+namespace {
+
+// align() and realign(): `warm` null runs the whole pyramid; otherwise only the final stage, from
+// warm->plan (already checked to have the final stage's column count), for warm->rounds rounds.
+AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignOptions& opt,
+                const Constraints& cons, const ProgressCallback& progress, const WarmStart* warm) {
   const auto t_start = Clock::now();
   AlignResult res;
   auto invalid = [&](const std::string& m) {
@@ -254,14 +258,16 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
   const int stages = static_cast<int>(std::min(lx.size(), ly_all.size()));
   const std::vector<int> lxs(lx.end() - stages, lx.end());
   const std::vector<int> lys(ly_all.end() - stages, ly_all.end());
-  const int total_solves = stages * opt.rounds + 1;
+  const int rounds = warm ? warm->rounds : opt.rounds;
+  const int first_stage = warm ? stages - 1 : 0;
+  const int total_solves = warm ? rounds : stages * opt.rounds + 1;
   int solves_done = 0;
 
   ot::FsugwOptions so;
   so.alpha = opt.alpha;
   so.lambda = opt.lambda;
   so.epsilon = opt.epsilon;
-  so.iterations = opt.solver_iterations;
+  so.iterations = warm ? warm->iterations : opt.solver_iterations;
   so.record_trace = false;  // only each solve's final terms are reported
 
   Eigen::MatrixXd Xp;  // current output frames
@@ -272,7 +278,7 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
   const Eigen::MatrixXd Xw = fast ? principal_coordinates(X, opt.pca_dims) : X;
   const StageProblem* last_stage = nullptr;
   StageProblem final_stage;
-  for (int k = 0; k < stages; ++k) {
+  for (int k = first_stage; k < stages; ++k) {
     const auto t_stage = Clock::now();
     StageReport rep;
     StageProblem s = make_stage(Xw, Y, lxs[k], lys[k], opt, cons);
@@ -293,10 +299,11 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
 
     // Publishes a plan: blend it into the output, report progress.
     auto publish = [&](const Eigen::MatrixXd& plan, int round) -> bool {
-      Xp = blend_stage(s, plan, lys[k]);
+      // The fast schedule blends the final output from the full frames after the last round.
+      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage(s, plan, lys[k]);
       res.plan = plan.topLeftCorner(s.ly, s.lx);
       ++solves_done;
-      if (progress && !progress({k, stages, round, opt.rounds, static_cast<double>(solves_done) / total_solves})) {
+      if (progress && !progress({k, stages, round, rounds, static_cast<double>(solves_done) / total_solves})) {
         res.status = AlignStatus::Cancelled;
         res.message = "cancelled";
         return false;
@@ -304,9 +311,13 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
       return true;
     };
 
+    // The warm start's plan with the examples' block, once the stage is built (realign only).
+    Eigen::MatrixXd warm_plan;
     auto solve = [&](const ot::FsugwOptions& o, const Eigen::MatrixXd& C, int round) -> bool {
+      const Eigen::MatrixXd* init = warm_plan.size() > 0 ? &warm_plan : nullptr;
       ot::FsugwResult<double> r =
-          ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, nullptr, mask, s.fixed, fast ? &factors : nullptr);
+          ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
+      warm_plan.resize(0, 0);  // only the first solve starts from it
       res.gw_evaluations += r.iterations;
       ++rep.solves;
       if (r.status == ot::FsugwStatus::InvalidInput || r.status == ot::FsugwStatus::NumericalIssue || r.plan.size() == 0) {
@@ -354,7 +365,43 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
       return publish(plan, round);
     };
 
-    if (k == 0) {
+    if (warm) {
+      // The previous plan's rows resampled to this control's patches (rows are output patches in
+      // time order, so they resample like frames), each row scaled to its marginal a_i.
+      Eigen::MatrixXd p;
+      const Eigen::MatrixXd& prev_y = warm->control;
+      const int prev_ly = prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
+      if (prev_y.cols() == Y.cols() && prev_ly == warm->plan.rows() && prev_y.allFinite()) {
+        // Each new control patch takes the row of the nearest previous control patch.
+        const Eigen::MatrixXd d = patch::distances(s.Yk, s.spec_y, prev_y, s.spec_y);  // ly x prev_ly
+        p.resize(s.ly, warm->plan.cols());
+        for (int i = 0; i < s.ly; ++i) {
+          Eigen::Index best = 0;
+          d.row(i).minCoeff(&best);
+          if (i < prev_ly && d(i, i) <= d(i, best)) best = i;
+          p.row(i) = warm->plan.row(best);
+        }
+      } else {
+        p = warm->plan.rows() == s.ly ? warm->plan : resample_frames(warm->plan, s.ly, opt.loop);
+      }
+      p = p.cwiseMax(0.0);
+      for (Eigen::Index i = 0; i < p.rows(); ++i) {
+        const double sum = p.row(i).sum();
+        if (sum > 0.0) {
+          p.row(i) *= s.a[i] / sum;
+        } else {
+          p.row(i).setConstant(s.a[i] / static_cast<double>(p.cols()));
+        }
+      }
+      warm_plan = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
+      warm_plan.topLeftCorner(s.ly, s.lx) = p;
+      for (int e = 0; e < s.ne; ++e) warm_plan(s.ly + e, s.lx + e) = s.a[s.ly + e];
+      for (const ot::FixedRow& f : s.fixed) {
+        warm_plan.row(f.row).setZero();
+        warm_plan(f.row, f.column) = s.a[f.row];
+      }
+      Xp = blend_stage(s, warm_plan, lys[k]);
+    } else if (k == 0) {
       // The GW-only start: structure first, no fidelity term (paper: "minimizing only L_GW").
       ot::FsugwOptions gw_only = so;
       gw_only.alpha = 1.0;
@@ -362,11 +409,11 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
     } else {
       Xp = resample_frames(Xp, lys[k], opt.loop);
     }
-    for (int r = 0; r < opt.rounds; ++r) {
+    for (int r = 0; r < rounds; ++r) {
       Eigen::MatrixXd C = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
       C.topLeftCorner(s.ly, s.lx) = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
       C.bottomRightCorner(s.ne, s.ne) = s.C_examples;
-      const bool full = !fast || k < 2 || r % 3 == 0 || full_plan.size() == 0;
+      const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || full_plan.size() == 0;
       if (!(full ? solve(so, C, r) : reuse(C, r))) return res;
     }
     rep.seconds = seconds_since(t_stage);
@@ -387,8 +434,47 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
   res.output = Xp;
   res.seconds = seconds_since(t_start);
   res.status = AlignStatus::Success;
+  res.warm_started = warm != nullptr;
   res.message = "aligned " + std::to_string(X.rows()) + " original frames to " + std::to_string(Y.rows()) +
-                " control frames in " + std::to_string(stages) + " stages";
+                " control frames in " +
+                (warm ? std::to_string(rounds) + " warm-started rounds at the final stage"
+                      : std::to_string(stages) + " stages");
+  return res;
+}
+
+}  // namespace
+
+AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignOptions& opt,
+                  const Constraints& cons, const ProgressCallback& progress) {
+  return run(X, Y, opt, cons, progress, nullptr);
+}
+
+AlignResult realign(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const WarmStart& warm,
+                    const AlignOptions& opt, const Constraints& cons, const ProgressCallback& progress) {
+  std::string why;
+  if (warm.rounds < 1 || warm.rounds > 1000) {
+    AlignResult res;
+    res.message = "warm start rounds must be from 1 to 1000 (got " + std::to_string(warm.rounds) + ")";
+    return res;
+  }
+  if (warm.iterations < 1 || warm.iterations > 10000) {
+    AlignResult res;
+    res.message = "warm start iterations must be from 1 to 10000 (got " + std::to_string(warm.iterations) + ")";
+    return res;
+  }
+  const int patches_x = opt.patch >= 1 && X.rows() >= opt.patch ? static_cast<int>(X.rows()) - opt.patch + 1 : 0;
+  if (warm.plan.size() == 0) {
+    why = "no previous plan";
+  } else if (warm.plan.cols() != patches_x) {
+    why = "the previous plan has " + std::to_string(warm.plan.cols()) + " columns, the original has " +
+          std::to_string(patches_x) + " patches";
+  } else if (!warm.plan.allFinite() || warm.plan.minCoeff() < 0.0) {
+    why = "the previous plan has negative or non-finite entries";
+  } else if (!(warm.plan.sum() > 0.0)) {
+    why = "the previous plan is all zero";
+  }
+  AlignResult res = run(X, Y, opt, cons, progress, why.empty() ? &warm : nullptr);
+  res.warm_message = why.empty() ? "started from the previous plan" : "full alignment: " + why;
   return res;
 }
 

@@ -56,32 +56,46 @@ double mean_second_difference(const Eigen::MatrixXd& X) {
 
 }  // namespace
 
-Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, int p, bool loop) {
-  Quality q;
-  const patch::PatchSpec sx{p, false};
-  const patch::PatchSpec sy{p, loop};
-  const Eigen::MatrixXd dx = patch::self_distances(X, sx);
-  const Eigen::MatrixXd dxp = patch::self_distances(Xp, sy);
-  const Eigen::MatrixXd dy = patch::self_distances(Y, sy);
-  const std::vector<double> ux = upper_triangle(dx), uxp = upper_triangle(dxp), uy = upper_triangle(dy);
-  q.structure = pearson(uxp, uy);
-  q.spread = mean(ux) > 0 ? mean(uxp) / mean(ux) : 0.0;
+QualityReference quality_reference(const Eigen::MatrixXd& X, int p) {
+  QualityReference r;
+  r.X = X;
+  r.patch = p;
+  const std::vector<double> ux = upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}));
+  r.mean_distance = mean(ux);
   std::vector<double> sorted = ux;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-  const double med = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
-  const Eigen::MatrixXd cross = patch::distances(Xp, sy, X, sx);
-  q.fidelity = med > 0 ? cross.rowwise().minCoeff().mean() / med : 0.0;
+  r.median_distance = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
   const Eigen::VectorXd so = speeds(X);
-  const Eigen::VectorXd sp = speeds(Xp);
-  if (so.size() > 0 && sp.size() > 0) {
+  if (so.size() > 0) {
     std::vector<double> v(so.data(), so.data() + so.size());
     std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-    const double thr = 0.1 * v[v.size() / 2];
-    q.static_frames = (sp.array() < thr).cast<double>().mean() - (so.array() < thr).cast<double>().mean();
+    r.still_threshold = 0.1 * v[v.size() / 2];
+    r.still_fraction = (so.array() < r.still_threshold).cast<double>().mean();
   }
-  const double j0 = mean_second_difference(X);
-  q.jitter = j0 > 0 ? mean_second_difference(Xp) / j0 : 0.0;
+  r.jitter = mean_second_difference(X);
+  return r;
+}
+
+Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, bool loop) {
+  Quality q;
+  const patch::PatchSpec sx{ref.patch, false};
+  const patch::PatchSpec sy{ref.patch, loop};
+  const std::vector<double> uxp = upper_triangle(patch::self_distances(Xp, sy));
+  const std::vector<double> uy = upper_triangle(patch::self_distances(Y, sy));
+  q.structure = pearson(uxp, uy);
+  q.spread = ref.mean_distance > 0 ? mean(uxp) / ref.mean_distance : 0.0;
+  const Eigen::MatrixXd cross = patch::distances(Xp, sy, ref.X, sx);
+  q.fidelity = ref.median_distance > 0 ? cross.rowwise().minCoeff().mean() / ref.median_distance : 0.0;
+  const Eigen::VectorXd sp = speeds(Xp);
+  if (ref.X.rows() >= 2 && sp.size() > 0) {
+    q.static_frames = (sp.array() < ref.still_threshold).cast<double>().mean() - ref.still_fraction;
+  }
+  q.jitter = ref.jitter > 0 ? mean_second_difference(Xp) / ref.jitter : 0.0;
   return q;
+}
+
+Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, int p, bool loop) {
+  return quality(quality_reference(X, p), Xp, Y, loop);
 }
 
 double dominant_period(const Eigen::MatrixXd& X) {

@@ -83,10 +83,16 @@ Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const Patc
     acc.block(t, t, lo, lx) += Wn;
     cover.segment(t, lo) += (rs.array() > 0.0).cast<double>().matrix();
   }
+  if (!spec_out.circular) {  // the unrolled rows are the output frames
+    for (int f = 0; f < frames_out; ++f) {
+      if (cover[f] > 0.0) acc.row(f) /= cover[f];
+    }
+    return acc;
+  }
   Eigen::MatrixXd F = Eigen::MatrixXd::Zero(frames_out, frames_x);
   Eigen::VectorXd n = Eigen::VectorXd::Zero(frames_out);
   for (int e = 0; e < unrolled_rows; ++e) {
-    const int f = spec_out.circular ? spec_out.frame(0, e, frames_out) : e;
+    const int f = spec_out.frame(0, e, frames_out);
     F.row(f) += acc.row(e);
     n[f] += cover[e];
   }

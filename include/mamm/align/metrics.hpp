@@ -19,6 +19,21 @@ struct Quality {
 Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, int patch,
                 bool loop);
 
+/// The original's side of quality(), computed once for many outputs of the same X and patch
+/// (the studio scores every re-alignment against the same original).
+struct QualityReference {
+  Eigen::MatrixXd X;  ///< #frames_x by C
+  int patch = 11;
+  double mean_distance = 0;    ///< mean of D_X's upper triangle
+  double median_distance = 0;  ///< median of it
+  double still_threshold = 0;  ///< 0.1 x the median frame speed of X
+  double still_fraction = 0;   ///< fraction of X's frames below it
+  double jitter = 0;           ///< mean squared 2nd difference of X
+};
+QualityReference quality_reference(const Eigen::MatrixXd& X, int patch);
+/// quality(X, Xp, Y, ref.patch, loop) with X's figures taken from `ref`; the same numbers.
+Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, bool loop);
+
 /// Dominant period in frames: the first autocorrelation peak of the mean-removed rows (summed over
 /// channels) that reaches 0.7 of the highest peak; 0 when there is none.
 double dominant_period(const Eigen::MatrixXd& X);
