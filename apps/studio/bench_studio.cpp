@@ -1,11 +1,15 @@
 // bench_studio: re-alignment latency of a 300-frame sketch in the studio's core, the path one edit
 // takes (parse the request, align, decode, BVH and JSON). Prints medians; never fails on time.
 //
-//   bench_studio [--motion M.bvh] [--reps N] [--full-reps N]
+//   bench_studio [--motion M.bvh] [--reps N] [--full-reps N] [--warm-only]
 //
-// Figures: the first full alignment (default schedule), then for an edited sketch (a few points
-// moved) the live preview (the schedule the studio shows first, preview_options()) and the full
-// refine that follows it.
+// --warm-only stops after the warm re-alignments (to profile them).
+//
+// Figures: the first full alignment (default schedule); then for an edited sketch (20 points
+// moved) the warm-started re-alignment the studio runs after an edit (align::realign from the
+// previous result's plan, each edit continuing from the one before), the live preview
+// (preview_options(), what a cold request with refine shows first) and a cold full alignment of
+// the edited sketch.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -50,16 +54,19 @@ json sketch(double bump) {
 int main(int argc, char** argv) {
   std::string motion = std::string(MAMM_STUDIO_DATA_DIR) + "/cmu_01_01_30fps.bvh";
   int reps = 7, full_reps = 1;
+  bool warm_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--motion" && i + 1 < argc) {
       motion = argv[++i];
     } else if (a == "--reps" && i + 1 < argc) {
       reps = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--warm-only") {
+      warm_only = true;
     } else if (a == "--full-reps" && i + 1 < argc) {
       full_reps = std::max(0, std::atoi(argv[++i]));
     } else {
-      std::fprintf(stderr, "usage: bench_studio [--motion M.bvh] [--reps N] [--full-reps N]\n");
+      std::fprintf(stderr, "usage: bench_studio [--motion M.bvh] [--reps N] [--full-reps N] [--warm-only]\n");
       return 2;
     }
   }
@@ -79,16 +86,37 @@ int main(int argc, char** argv) {
         first.options.stages, first.options.rounds, first.preview.stages, first.preview.rounds,
         first.preview.solver_iterations);
     std::fflush(stdout);
-    mamm::studio::AlignOutput out;
+    mamm::studio::AlignOutput out, first_out;
     std::vector<double> full;
-    for (int r = 0; r < full_reps; ++r) {
+    for (int r = 0; r < std::max(full_reps, 1); ++r) {
       const auto t0 = Clock::now();
-      mamm::studio::run_alignment(*original, first, first.options, true, {}, out);
+      mamm::studio::run_alignment(*original, first, first.options, true, {}, first_out);
       full.push_back(ms_since(t0));
     }
-    if (full_reps > 0)
-      std::printf("first alignment (full schedule): median %.0f ms over %d run(s)\n", median(full),
-                  full_reps);
+    std::printf("first alignment (full schedule): median %.0f ms over %d run(s)\n", median(full),
+                std::max(full_reps, 1));
+    std::vector<double> warm, warm_align;
+    mamm::align::WarmStart ws;
+    ws.plan = first_out.plan;
+    ws.control = first_out.control;
+    for (int r = 0; r < reps; ++r) {
+      const auto t0 = Clock::now();
+      const auto edited = request(10.0 + r);
+      mamm::studio::run_alignment(*original, edited, edited.options, true, {}, out, &ws);
+      warm.push_back(ms_since(t0));
+      warm_align.push_back(1e3 * out.seconds);
+      if (!out.warm_started) {
+        std::fprintf(stderr, "bench_studio: the re-alignment did not start warm\n");
+        return 1;
+      }
+      ws.plan = out.plan;
+      ws.control = out.control;
+    }
+    std::printf(
+        "re-alignment after an edit, warm start (parse + realign + decode + encode): median %.1f ms "
+        "over %d runs (realign %.1f ms)\n",
+        median(warm), reps, median(warm_align));
+    if (warm_only) return 0;
     std::vector<double> preview, parse, align_only;
     for (int r = 0; r < reps; ++r) {
       const auto t0 = Clock::now();
@@ -111,7 +139,7 @@ int main(int argc, char** argv) {
       refine.push_back(ms_since(t0));
     }
     if (full_reps > 0)
-      std::printf("re-alignment after an edit, full refine: median %.0f ms over %d run(s)\n",
+      std::printf("re-alignment after an edit, cold full schedule: median %.0f ms over %d run(s)\n",
                   median(refine), full_reps);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_studio: %s\n", e.what());

@@ -157,6 +157,22 @@ void JobQueue::run() {
   }
 }
 
+// A warm start from the last full-length result when the job asks for one and the plan fits:
+// the same original, control type and width, patch and loop (align::realign checks the plan's
+// shape again and falls back to the full schedule itself).
+std::optional<align::WarmStart> JobQueue::warm_start_for(const Job& job) const {
+  const AlignRequest& req = job.request;
+  const Last& l = last_;
+  if (!req.warm || !l.output || l.original != job.original || l.control_type != req.control_type ||
+      l.output->control.cols() != req.control.values.cols() || l.options.patch != req.options.patch ||
+      l.options.loop != req.options.loop || l.output->plan.size() == 0)
+    return std::nullopt;
+  align::WarmStart w;
+  w.plan = l.output->plan;
+  w.control = l.output->control;
+  return w;
+}
+
 void JobQueue::execute(const std::shared_ptr<Job>& job) {
   const AlignRequest& req = job->request;
   // With refine, the preview takes the first 25 % of the progress bar.
@@ -176,6 +192,25 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
     if (s == JobState::Done) job->progress = 1.0;
   };
   try {
+    if (const std::optional<align::WarmStart> warm = warm_start_for(*job)) {
+      {
+        std::lock_guard lock(mu_);
+        job->phase = "warm";
+      }
+      auto out = std::make_shared<AlignOutput>();
+      if (!run_alignment(*job->original, req, req.options, true, progress_from(0.0, 1.0), *out,
+                         &*warm)) {
+        finish(JobState::Cancelled, "cancelled");
+        return;
+      }
+      last_ = {job->original, req.control_type, req.options, out};
+      {
+        std::lock_guard lock(mu_);
+        job->final = std::move(out);
+      }
+      finish(JobState::Done, "");
+      return;
+    }
     if (req.refine) {
       {
         std::lock_guard lock(mu_);
@@ -205,6 +240,7 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
       finish(JobState::Cancelled, "cancelled");
       return;
     }
+    last_ = {job->original, req.control_type, req.options, out};
     {
       std::lock_guard lock(mu_);
       job->final = std::move(out);

@@ -23,7 +23,7 @@ struct JobStatus {
   std::string id;
   JobState state = JobState::Queued;
   double progress = 0.0;  ///< 0..1 over the whole job (preview then full schedule)
-  std::string phase;      ///< "preview" or "full" while running
+  std::string phase;      ///< "preview", "full" or "warm" while running
   bool preview_ready = false;
   std::string error;
   double seconds = 0.0;  ///< wall time since the job started running
@@ -67,7 +67,17 @@ class JobQueue {
   void trim_locked();
   std::shared_ptr<Job> find_locked(const std::string& id) const;
 
+  // The last full-length result, for the next request's warm start.
+  struct Last {
+    std::shared_ptr<const Original> original;
+    std::string control_type;
+    align::AlignOptions options;
+    std::shared_ptr<const AlignOutput> output;
+  };
+  std::optional<align::WarmStart> warm_start_for(const Job& job) const;
+
   mutable std::mutex mu_;
+  Last last_;  // written and read by the worker thread only
   mutable std::condition_variable cv_, idle_cv_;
   std::deque<std::shared_ptr<Job>> jobs_;  // oldest first
   unsigned long long next_id_ = 1;

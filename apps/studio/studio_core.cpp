@@ -219,7 +219,7 @@ control::Sequence parse_labels(const json& c) {
 void parse_options(const json& o, AlignRequest& r, std::optional<double>& seconds) {
   only_keys(o, "options",
             {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations",
-             "normalize", "seconds", "refine"});
+             "normalize", "seconds", "refine", "warm"});
   align::AlignOptions& a = r.options;
   if (o.contains("alpha")) a.alpha = get_number(o["alpha"], "options.alpha", 0.0, 1.0);
   if (o.contains("lambda")) {
@@ -254,6 +254,7 @@ void parse_options(const json& o, AlignRequest& r, std::optional<double>& second
   if (o.contains("seconds") && !o["seconds"].is_null())
     seconds = get_number(o["seconds"], "options.seconds", 0.5, kMaxControlFrames / kFps);
   if (o.contains("refine")) r.refine = get_bool(o["refine"], "options.refine");
+  if (o.contains("warm")) r.warm = get_bool(o["warm"], "options.warm");
   if (const std::string m = a.validate(); !m.empty()) throw BadRequest("options: " + m);
 }
 
@@ -446,6 +447,7 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   j["name"] = name;
   j["source"] = {{"frames", o->source_frames}, {"fps", o->source_fps}, {"trimmed", o->trimmed}};
   o->json = j.dump();
+  o->quality_ref = align::quality_reference(o->X, align::AlignOptions{}.patch);
   return o;
 }
 
@@ -547,7 +549,8 @@ std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frame
 
 bool run_alignment(const Original& orig, const AlignRequest& req,
                    const align::AlignOptions& options, bool final,
-                   const align::ProgressCallback& progress, AlignOutput& out) {
+                   const align::ProgressCallback& progress, AlignOutput& out,
+                   const align::WarmStart* warm) {
   const Eigen::MatrixXd& Y = req.control.values;
   const int fy = static_cast<int>(Y.rows());
   const int fx = static_cast<int>(orig.X.rows());
@@ -578,7 +581,9 @@ bool run_alignment(const Original& orig, const AlignRequest& req,
       n.last = map_frame(n.last, fx, gx);
     }
   }
-  const align::AlignResult r = align::align(Xa, Ya, options, cons, progress);
+  const align::AlignResult r = final && warm != nullptr
+                                   ? align::realign(Xa, Ya, *warm, options, cons, progress)
+                                   : align::align(Xa, Ya, options, cons, progress);
   if (r.status == align::AlignStatus::Cancelled) return false;
   if (!r.ok())
     throw std::runtime_error(std::string("alignment failed (") + align::to_string(r.status) +
@@ -592,12 +597,18 @@ bool run_alignment(const Original& orig, const AlignRequest& req,
   out.bvh = io::format_bvh(m);
   out.frames = m.frames();
   out.seconds = r.seconds;
+  out.warm_started = r.warm_started;
+  if (final) {
+    out.plan = r.plan;
+    out.control = Y;
+  }
 
   json j = positions_json(m);
   j["final"] = final;
   j["control"] = {{"type", req.control_type}, {"frames", fy}, {"dims", req.control.dims()}};
   j["align_seconds"] = r.seconds;
   j["stages"] = r.stages.size();
+  j["warm_started"] = r.warm_started;
   // Per output frame: the original frame its plan row weighs most.
   const patch::PatchSpec sy{options.patch, options.loop};
   const int gpy = static_cast<int>(r.plan.rows());
@@ -627,7 +638,10 @@ bool run_alignment(const Original& orig, const AlignRequest& req,
   }
   j["suggestions"] = std::move(sugg);
   if (final) {
-    const align::Quality q = align::quality(orig.X, r.output, Y, options.patch, options.loop);
+    const align::Quality q =
+        options.patch == orig.quality_ref.patch
+            ? align::quality(orig.quality_ref, r.output, Y, options.loop)
+            : align::quality(orig.X, r.output, Y, options.patch, options.loop);
     j["quality"] = {{"structure", q.structure},
                     {"spread", q.spread},
                     {"fidelity", q.fidelity},

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mamm/align/align.hpp"
+#include "mamm/align/metrics.hpp"
 #include "mamm/control/sequence.hpp"
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/motion.hpp"
@@ -43,6 +44,7 @@ struct Original {
   motion::FeatureLayout layout;
   Eigen::MatrixXd X;  ///< #frames by C features of `motion`
   std::string json;   ///< the body of GET /api/motion
+  align::QualityReference quality_ref;  ///< X's side of align::quality at the default patch
 };
 
 /// Parses BVH text (throws io::IoError "NAME:LINE: message"), resamples it to kFps, drops leading
@@ -62,6 +64,11 @@ struct AlignRequest {
   align::Constraints constraints;  ///< frames at the working rate
   /// Run a light preview schedule first and publish its result, then the full schedule.
   bool refine = false;
+  /// Start from the previous finished alignment's plan when it fits (same original, control type
+  /// and width, patch and loop): align::realign at full length instead of the whole schedule.
+  /// Off by default, so that a scripted client's result never depends on earlier requests; the
+  /// page asks for it on every edit.
+  bool warm = false;
   align::AlignOptions preview;  ///< the preview's schedule (used when refine)
 };
 
@@ -87,14 +94,20 @@ struct AlignOutput {
   std::string json;  ///< result.json (see docs/studio.md)
   int frames = 0;
   double seconds = 0.0;
+  bool warm_started = false;  ///< align::realign started from a previous plan
+  /// Full-length runs only: the final plan (#patches_y by #patches_x) and the control it was
+  /// aligned to (#frames_y by #dims), what the next edit's warm start needs.
+  Eigen::MatrixXd plan, control;
 };
 
 /// Runs one alignment of `request.control` with `options` and encodes its result. Returns false
 /// when the progress callback cancelled it; throws std::runtime_error with the library's message
-/// when the alignment failed. `final` is written into the JSON (false for a preview).
+/// when the alignment failed. `final` is written into the JSON (false for a preview). With `warm`
+/// (final runs only), align::realign continues from it instead of the whole schedule.
 bool run_alignment(const Original& original, const AlignRequest& request,
                    const align::AlignOptions& options, bool final,
-                   const align::ProgressCallback& progress, AlignOutput& out);
+                   const align::ProgressCallback& progress, AlignOutput& out,
+                   const align::WarmStart* warm = nullptr);
 
 /// The preview's schedule for the full options: the same weights on sequences 3x shorter
 /// (the library's coarse stages), 2 stages of 4 rounds, then upsampled.

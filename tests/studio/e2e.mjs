@@ -111,6 +111,8 @@ try {
   check(key && key.frame === picked, `hard keyframe placed: pose ${picked} at ${key && key.time.toFixed(2)} s`);
   const keyed = await waitDone(first.job);
   check(!keyed.error, `re-aligned with the hard keyframe (job ${keyed.job}, error: ${keyed.error})`);
+  check(await page.evaluate(() => window.__mamm.result.warm_started === true),
+    'the edit continued from the previous result (warm start)');
   const cmp = await page.evaluate((k) => {
     const m = window.__mamm;
     const cf = Math.round(k.time * 30);

@@ -1,6 +1,8 @@
-// Re-alignment latency through the HTTP API, as the page sees it: POST /api/align with an edited
-// 300-frame sketch and "refine": true, then poll until the preview is ready and fetch its
-// result.json; then the same until the full schedule is done. Prints medians; never fails on time.
+// Re-alignment latency through the HTTP API, as the page sees it: the first 300-frame sketch with
+// "refine": true (preview, then the full schedule); then edits with "warm": true, as the page sends
+// them (POST, poll until done, fetch result.json; each continues from the one before); then cold
+// edits with refine for comparison (until the preview's result.json is fetched). Prints medians;
+// never fails on time.
 //
 //   node tests/studio/http_latency.mjs --server build/.../mamm-studio [--web web] [--reps 7]
 import path from 'node:path';
@@ -28,9 +30,9 @@ function sketch(bump) {
 
 const srv = await startServer(bin, ['--web', path.resolve(arg('--web', 'web'))]);
 try {
-  const run = async (bump, waitFull) => {
+  const run = async (bump, waitFull, warm = false) => {
     const t0 = performance.now();
-    const r = await fetch(`${srv.base}/api/align`, { method: 'POST', body: JSON.stringify({ control: { type: 'sketch', points: sketch(bump) }, options: { refine: true } }) });
+    const r = await fetch(`${srv.base}/api/align`, { method: 'POST', body: JSON.stringify({ control: { type: 'sketch', points: sketch(bump) }, options: { refine: true, warm } }) });
     const { id } = await r.json();
     let preview = null;
     for (;;) {
@@ -41,8 +43,8 @@ try {
         if (!waitFull) return { preview };
       }
       if (s.state === 'done') {
-        await (await fetch(`${srv.base}/api/jobs/${id}/result.json`)).json();
-        return { preview, full: performance.now() - t0 };
+        const j = await (await fetch(`${srv.base}/api/jobs/${id}/result.json`)).json();
+        return { preview, full: performance.now() - t0, warm: j.warm_started };
       }
       if (s.state === 'failed' || s.state === 'cancelled') throw new Error(`job ${id} ${s.state}: ${s.error}`);
       await sleep(5);
@@ -50,6 +52,13 @@ try {
   };
   const first = await run(0, true);
   console.log(`first alignment over HTTP: preview shown after ${first.preview.toFixed(0)} ms, full result after ${first.full.toFixed(0)} ms`);
+  const warms = [];
+  for (let i = 0; i < reps; ++i) {
+    const w = await run(10 + i, true, true);
+    if (!w.warm) throw new Error('the edit did not start from the previous result');
+    warms.push(w.full);
+  }
+  console.log(`re-alignment after an edit over HTTP, warm start (POST -> result.json fetched): median ${median(warms).toFixed(1)} ms over ${reps} edits`);
   const previews = [];
   for (let i = 0; i < reps; ++i) previews.push((await run(10 + i, false)).preview);  // each edit cancels the last refine
   console.log(`re-alignment after an edit over HTTP (POST -> preview result.json fetched): median ${median(previews).toFixed(1)} ms over ${reps} edits`);

@@ -279,6 +279,40 @@ describe('jobs', () => {
     assert.equal(j.json.final, true);
     assert.equal(j.json.frame_count, 150);
   });
+  test('warm: an edit continues from the previous result when the shapes fit', async () => {
+    const curve = (bump) => Array.from({ length: 150 }, (_, i) => {
+      const t = i / 30, a = (2 * Math.PI * t) / 2.5;
+      return [300 + 100 * Math.cos(a), 200 + 100 * Math.sin(a) + (i >= 60 && i < 80 ? bump * Math.sin((Math.PI * (i - 60)) / 20) : 0), t];
+    });
+    const align = async (bump, options) => {
+      const r = await post('/api/align', { control: { type: 'sketch', points: curve(bump) }, options: { stages: 2, rounds: 3, ...options } });
+      assert.equal(r.status, 202, r.text);
+      const s = await waitJob(r.json.id);
+      assert.equal(s.state, 'done', s.error);
+      return (await get(`/api/jobs/${r.json.id}/result.json`)).json;
+    };
+    const first = await align(0, {});
+    assert.equal(first.warm_started, false);
+    assert.equal(first.stages, 2);
+    const edited = await align(25, { warm: true });
+    assert.equal(edited.warm_started, true);
+    assert.equal(edited.stages, 1);  // only the final stage runs
+    assert.equal(edited.frame_count, 150);
+    assert.ok(edited.quality.structure > 0.5, `structure ${edited.quality.structure}`);
+    let moved = 0;  // the edit changed the output
+    for (let f = 0; f < 150; ++f) moved = Math.max(moved, Math.abs(edited.frames[f][1] - first.frames[f][1]));
+    assert.ok(moved > 1e-3, `largest change ${moved}`);
+    // A loop changes the plan's shape: the full schedule runs instead.
+    const looped = await align(25, { warm: true, loop: true });
+    assert.equal(looped.warm_started, false);
+    assert.equal(looped.stages, 2);
+    // Without warm (the default) a request never depends on the ones before it.
+    const cold = await align(25, {});
+    assert.equal(cold.warm_started, false);
+    const bad = await post('/api/align', { control: { type: 'sketch', points: curve(0) }, options: { warm: 'yes' } });
+    assert.equal(bad.status, 400);
+    assert.equal(bad.json.error, 'options.warm: expected true or false, got "yes"');
+  });
   test('a new request cancels the running job; a result not ready is a 409', async () => {
     const slow = await post('/api/align', { control: { type: 'wave', values: sine(300, 45) } });  // full schedule: many seconds
     assert.equal(slow.status, 202);

@@ -10,6 +10,7 @@ const params = new URLSearchParams(location.search);
 
 const state = {
   mode: 'sketch', tool: 'draw', brush: 'A', length: 8,
+  fresh: true,  // no result to continue from yet (cleared, new mode): the next request asks warm: false
   sketch: [],   // strokes of [x, y, t seconds]
   wave: [],     // one value per frame (null: not painted)
   labels: [],   // one label per frame
@@ -89,6 +90,7 @@ function resetStrip() {
 
 document.querySelectorAll('input[name=mode]').forEach((r) => r.addEventListener('change', () => {
   state.mode = r.value;
+  state.fresh = true;
   state.keys.soft = [];  // keys live in the mode's own space
   state.keys.hard = [];
   state.suggestions = [];
@@ -114,6 +116,7 @@ $('length').addEventListener('change', () => {
   if (v >= 1 && v <= 120) { state.length = v; resetStrip(); canvas.draw(); schedule(); }
 });
 $('clear').addEventListener('click', () => {
+  state.fresh = true;  // a new drawing: the next alignment starts cold, not from the old plan
   state.sketch = []; resetStrip();
   state.keys = { soft: [], hard: [], negative: [] };
   state.suggestions = [];
@@ -224,6 +227,9 @@ function buildRequest() {
   const options = {
     alpha: Number($('alpha').value), lambda: Number($('lambda').value), epsilon: Number($('epsilon').value),
     loop: $('loop').checked, refine: params.get('refine') !== '0',
+    // An edit continues from the previous result (server-side warm start) unless the drawing was
+    // cleared or ?warm=0 is given.
+    warm: !state.fresh && params.get('warm') !== '0',
   };
   const seconds = Number($('seconds').value);
   if ($('seconds').value !== '' && seconds >= 0.5) options.seconds = seconds;
@@ -258,6 +264,7 @@ async function realign() {
   let job;
   try {
     job = await api('/api/align', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+    state.fresh = false;
   } catch (e) {
     setStatus(e.message, { error: true, progress: 0 });
     return;
@@ -276,7 +283,7 @@ async function poll(id, previewShown) {
     if (state.jobId !== id) return;  // a newer edit took over
     state.status = s;
     if (s.state === 'queued' || s.state === 'running') {
-      setStatus(`${s.phase === 'preview' ? 'preview' : s.phase === 'full' ? 'refining' : s.state}… ${Math.round(s.progress * 100)}%`, { progress: s.progress });
+      setStatus(`${s.phase === 'preview' ? 'preview' : s.phase === 'full' ? 'refining' : s.phase === 'warm' ? 're-aligning' : s.state}… ${Math.round(s.progress * 100)}%`, { progress: s.progress });
       if (s.preview_ready && !previewShown) {
         previewShown = true;
         await showResult(id);
@@ -288,7 +295,7 @@ async function poll(id, previewShown) {
       await showResult(id);
       if (state.jobId !== id) return;
       const q = state.result.quality;
-      setStatus(`done in ${s.seconds.toFixed(2)} s · ${state.result.frame_count} frames` +
+      setStatus(`done in ${s.seconds.toFixed(2)} s${state.result.warm_started ? ' (from the previous result)' : ''} · ${state.result.frame_count} frames` +
         (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
       const a = $('download');
       a.href = `/api/jobs/${id}/result.bvh`;
