@@ -31,11 +31,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     r = studio::parse_align_request(body, *original);
   } catch (const studio::BadRequest& e) {
-    // KNOWN BUG (docs/robustness.md, "Found by fuzzing" 6, open): an unknown field whose name
-    // starts with "\u0000" gives a message that what() cuts at the NUL: an empty error text.
-    if (std::string_view(e.what()).empty() &&
-        std::string_view(reinterpret_cast<const char*>(data), size).find("\\u0000") == std::string_view::npos) {
-      fuzz::fail("BadRequest with an empty message");
+    // Every refusal names what is wrong (field names with a NUL used to give an empty text).
+    const std::string_view m = e.what();
+    if (m.empty()) fuzz::fail("BadRequest with an empty message");
+    try {
+      (void)nlohmann::json(std::string(m)).dump();  // the server sends it inside a JSON answer
+    } catch (const nlohmann::json::exception&) {
+      fuzz::fail("a message that is not valid UTF-8: " + std::string(m));
     }
     return 0;
   } catch (const io::IoError&) {

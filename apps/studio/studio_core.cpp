@@ -32,12 +32,23 @@ double round4(double v) { return std::round(v * 1e4) / 1e4; }
 // A short, printable rendering of a JSON value for error messages.
 // Containers are described, never dumped (dump() recurses: a deeply nested body must not
 // exhaust the stack).
+// Values are written as JSON with every non-ASCII character escaped, so a cut at 40 characters
+// can never split a UTF-8 sequence (the message goes back inside a JSON answer).
 std::string show(const json& v) {
   if (v.is_array()) return "an array of " + std::to_string(v.size()) + " items";
   if (v.is_object()) return "an object";
-  std::string s = v.dump();
+  std::string s = v.dump(-1, ' ', true);
   if (s.size() > 40) s = s.substr(0, 37) + "...";
   return s;
+}
+
+// A member name in a message: as it is when it is plain printable ASCII of at most 40 characters,
+// else quoted and escaped like a value ("\u0000x" for a NUL, which would otherwise end what()).
+std::string show_key(const std::string& key) {
+  const bool plain = !key.empty() && key.size() <= 40 && std::all_of(key.begin(), key.end(), [](char c) {
+    return c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+  });
+  return plain ? key : show(json(key));
 }
 
 // ---- field readers: every error names the field ------------------------------------------------
@@ -83,7 +94,7 @@ void only_keys(const json& obj, const std::string& field, std::initializer_list<
                      show(obj));
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; })) {
-      throw BadRequest((field.empty() ? "" : field + ".") + it.key() + ": unknown field");
+      throw BadRequest((field.empty() ? "" : field + ".") + show_key(it.key()) + ": unknown field");
     }
   }
 }

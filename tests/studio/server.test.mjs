@@ -175,6 +175,8 @@ describe('POST /api/align: errors name the field', () => {
     ['stages too many', quick({ stages: 13 }), /^options\.stages: expected a whole number from 1 to 12, got 13$/],
     ['fractional rounds', quick({ rounds: 2.5 }), /^options\.rounds: expected a whole number, got 2\.5$/],
     ['unknown option', quick({ speed: 2 }), /^options\.speed: unknown field$/],
+    ['a field name with a NUL (fuzz finding 6)', '{"\\u0000contro\\u0000l": 1}', /^"\\u0000contro\\u0000l": unknown field$/],
+    ['a long non-ASCII field name', quick({ ['é'.repeat(50)]: 1 }), /^options\."(\\u00e9){6}\.\.\.: unknown field$/],
     ['wave value not a number', { control: { type: 'wave', values: [0, 1, 'x'] } }, /^control\.values\[2\]: expected a number, got "x"$/],
     ['control too short', { control: { type: 'wave', values: [0, 1, 0] } }, /^control: 3 frames at 30 fps .* need at least 12/],
     ['sketch point malformed', { control: { type: 'sketch', points: [[0, 0, 0], [1]] } }, /^control\.points\[1\]: expected \[x, y\] or \[x, y, t\]/],
