@@ -269,6 +269,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   so.epsilon = opt.epsilon;
   so.iterations = warm ? warm->iterations : opt.solver_iterations;
   so.record_trace = false;  // only each solve's final terms are reported
+  so.threads = opt.threads;
 
   Eigen::MatrixXd Xp;  // current output frames
   // Fast schedule: the original's frames in their first pca_dims principal coordinates. Only
@@ -319,6 +320,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
           ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
       warm_plan.resize(0, 0);  // only the first solve starts from it
       res.gw_evaluations += r.iterations;
+      rep.gw_evaluations += r.iterations;
       ++rep.solves;
       if (r.status == ot::FsugwStatus::InvalidInput || r.status == ot::FsugwStatus::NumericalIssue || r.plan.size() == 0) {
         res.status = r.status == ot::FsugwStatus::InvalidInput ? AlignStatus::InvalidInput : AlignStatus::NumericalIssue;

@@ -33,6 +33,7 @@ std::string AlignOptions::validate() const {
   }
   if (rank_x < 1 || rank_x > 256) bad("rank_x must be from 1 to 256 (got " + std::to_string(rank_x) + ")");
   if (rank_y < 1 || rank_y > 256) bad("rank_y must be from 1 to 256 (got " + std::to_string(rank_y) + ")");
+  if (threads < 1 || threads > 64) bad("threads must be from 1 to 64 (got " + std::to_string(threads) + ")");
   if (pca_dims < 1 || pca_dims > 1024) bad("pca_dims must be from 1 to 1024 (got " + std::to_string(pca_dims) + ")");
   return msg.str();
 }

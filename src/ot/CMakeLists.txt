@@ -1,4 +1,5 @@
-# ot: optimal transport (FSUGW). Pure numerics on Eigen matrices; depends on nothing but Eigen.
+# ot: optimal transport (FSUGW). Pure numerics on Eigen matrices; depends on Eigen and, for
+# FsugwOptions::threads, the C++ thread library.
+find_package(Threads REQUIRED)
 mamm_add_stage(ot SOURCES fsugw_options.cpp fsugw_result.cpp gw_gradient.cpp gw_loss.cpp
-               fsugw_objective.cpp solve_fsugw.cpp low_rank.cpp)
-
+               fsugw_objective.cpp solve_fsugw.cpp low_rank.cpp DEPS Threads::Threads)

@@ -28,6 +28,7 @@ std::string FsugwOptions::validate() const {
     add("gradient_marginal must be Current or Target", static_cast<int>(gradient_marginal));
   }
   if (sinkhorn_iterations < 1) add("sinkhorn_iterations must be >= 1", sinkhorn_iterations);
+  if (threads < 1 || threads > 64) add("threads must be from 1 to 64", threads);
   if (!(sinkhorn_tolerance > 0.0 && std::isfinite(sinkhorn_tolerance))) {
     add("sinkhorn_tolerance must be > 0 and finite", sinkhorn_tolerance);
   }

@@ -1,10 +1,13 @@
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <mamm/ot/solve_fsugw.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "workers.hpp"
 
 namespace mamm::ot {
 namespace {
@@ -286,24 +289,40 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
   return true;
 }
 
+// Per-thread scratch of the fused step: one row block's G and exp(x - max).
+template <typename S>
+struct BlockScratch {
+  Mat<S> gblock, eblock;
+};
+
+// Row blocks of the fused step (a fixed size: the result does not depend on the thread count).
+constexpr Index kRowBlock = 32;
+// Column chunks of the parallel GEMMs and column sums.
+constexpr Index kColumnChunk = 64;
+
 // One mirror step and the row projection, fused (ALGORITHM.md §3):
 //   logT <- keep logT - step (row_term + col_term + gemm_weight G + c_weight C), masked entries at
 //   -infinity; then logT <- logT - logsumexp_row(logT) + log a and T = exp(logT), computed as
 //   exp(x - rowmax) a / rowsum so that rows sum to a to rounding.
-// Rows are processed in blocks of 32 that stay in cache through all three passes. G is either the
+// Rows are processed in blocks of 32 that stay in cache through all three passes, spread over the
+// workers (each block is independent: row maxima and sums stay within it). G is either the
 // full #patches_y by #patches_x matrix, or (low rank) computed block by block as UG W_X with UG =
 // U_Y (W_Y T U_X), so that it never travels through memory. Each row's sums run over the columns in
 // one fixed order. Returns false on a non-finite row; T is then partly updated and must not be used.
 template <typename S>
 bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
                 const Mat<S>* G, const Mat<S>* UG, const Mat<S>* W_X, const Mat<S>* C, S keep, S step,
-                S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T) {
+                S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T,
+                detail::Workers& workers, std::vector<BlockScratch<S>>& scratch) {
   const Index ny = logT.rows(), nx = logT.cols();
   const S neg_inf = -std::numeric_limits<S>::infinity();
-  constexpr Index kBlock = 32;
-  Mat<S> gblock, eblock;
-  for (Index r0 = 0; r0 < ny; r0 += kBlock) {
-    const Index n = std::min(kBlock, ny - r0);
+  const int blocks = static_cast<int>((ny + kRowBlock - 1) / kRowBlock);
+  std::atomic<bool> ok{true};
+  workers.run(blocks, [&](int block, int thread) {
+    Mat<S>& gblock = scratch[static_cast<size_t>(thread)].gblock;
+    Mat<S>& eblock = scratch[static_cast<size_t>(thread)].eblock;
+    const Index r0 = block * kRowBlock;
+    const Index n = std::min(kRowBlock, ny - r0);
     if (G == nullptr) gblock.noalias() = UG->middleRows(r0, n) * (*W_X);  // n x nx, in cache
     eblock.resize(n, nx);
     Eigen::Array<S, Eigen::Dynamic, 1> mx = Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
@@ -321,7 +340,10 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
       if (layout.masked) x = (layout.allow.col(k).segment(r0, n).array() != 0).select(x, neg_inf);
       mx = mx.max(x);
     }
-    if (!mx.isFinite().all()) return false;
+    if (!mx.isFinite().all()) {
+      ok = false;
+      return;
+    }
     Eigen::Array<S, Eigen::Dynamic, 1> sum = Eigen::Array<S, Eigen::Dynamic, 1>::Zero(n);
     for (Index k = 0; k < nx; ++k) {  // pass 2: exp(x - max), and the row sums
       auto e = eblock.col(k).array();
@@ -334,14 +356,29 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
       sum += e;
     }
     const Eigen::Array<S, Eigen::Dynamic, 1> sh = a.segment(r0, n).array().log() - mx - sum.log();
-    if (!sh.isFinite().all()) return false;
+    if (!sh.isFinite().all()) {
+      ok = false;
+      return;
+    }
     const Eigen::Array<S, Eigen::Dynamic, 1> scale = a.segment(r0, n).array() / sum;
     for (Index k = 0; k < nx; ++k) {  // pass 3: T = exp(x - max) a / sum; logT projected
       logT.col(k).segment(r0, n).array() += sh;
       T.col(k).segment(r0, n).array() = eblock.col(k).array() * scale;
     }
-  }
-  return true;
+  });
+  return ok.load();
+}
+
+// out = A * B by chunks of kColumnChunk columns of B (and out), spread over the workers.
+template <typename S, typename A, typename B>
+void chunked_product(const A& lhs, const B& rhs, Mat<S>& out, detail::Workers& workers) {
+  out.resize(lhs.rows(), rhs.cols());
+  const Index n = rhs.cols();
+  const int chunks = static_cast<int>((n + kColumnChunk - 1) / kColumnChunk);
+  workers.run(chunks, [&](int c, int) {
+    const Index c0 = c * kColumnChunk, w = std::min(kColumnChunk, n - c0);
+    out.middleCols(c0, w).noalias() = lhs * rhs.middleCols(c0, w);
+  });
 }
 
 // Balanced projection: log-domain Sinkhorn onto T 1 = a, T^T 1 = b of exp(logK). Overwrites logK
@@ -522,17 +559,25 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
                         factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
   Mat<S> wt, wtu, uwtu;  // low-rank intermediates: r_Y x L_X, r_Y x r_X, L_Y x r_X
   bool need_full_g = true;  // the fused low-rank path forms G block by block instead
+  detail::Workers workers(options.threads);
+  std::vector<BlockScratch<S>> block_scratch(static_cast<size_t>(workers.threads()));
   auto evaluate = [&]() {
-    nu = T.colwise().sum().transpose();
+    {  // nu = T^T 1, column by column (each sum in one fixed order)
+      const int chunks = static_cast<int>((nx + kColumnChunk - 1) / kColumnChunk);
+      workers.run(chunks, [&](int c, int) {
+        const Index c0 = c * kColumnChunk, w = std::min(kColumnChunk, nx - c0);
+        nu.segment(c0, w) = T.middleCols(c0, w).colwise().sum().transpose();
+      });
+    }
     c_true.noalias() = DX2 * nu;
     if (low_rank) {
-      wt.noalias() = factors->W_Y * T;        // 2 r_Y L_Y L_X flops
-      wtu.noalias() = wt * factors->U_X;      // 2 r_Y L_X r_X
-      uwtu.noalias() = factors->U_Y * wtu;    // 2 L_Y r_Y r_X
-      if (need_full_g) G.noalias() = uwtu * factors->W_X;  // 2 L_Y r_X L_X (else per row block)
+      chunked_product<S>(factors->W_Y, T, wt, workers);  // 2 r_Y L_Y L_X flops
+      wtu.noalias() = wt * factors->U_X;                 // 2 r_Y L_X r_X
+      uwtu.noalias() = factors->U_Y * wtu;               // 2 L_Y r_Y r_X
+      if (need_full_g) chunked_product<S>(uwtu, factors->W_X, G, workers);  // 2 L_Y r_X L_X (else per row block)
     } else {
-      scratch.noalias() = D_Y * T;  // GEMM 1: 2 L_Y^2 L_X flops
-      G.noalias() = scratch * D_X;  // GEMM 2: 2 L_Y L_X^2 flops
+      chunked_product<S>(D_Y, T, scratch, workers);  // GEMM 1: 2 L_Y^2 L_X flops
+      chunked_product<S>(scratch, D_X, G, workers);  // GEMM 2: 2 L_Y L_X^2 flops
     }
   };
 
@@ -616,7 +661,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       // The fused path: no plan copy; a failure leaves no usable plan (status NumericalIssue).
       if (!fused_step<S>(layout, a, row_term, col_term, need_full_g ? &G : nullptr, &uwtu,
                          low_rank ? &factors->W_X : nullptr, use_c ? &C : nullptr, keep, step, gemm_weight, c_weight,
-                         may_have_zeros, logT, T)) {
+                         may_have_zeros, logT, T, workers, block_scratch)) {
         last_good.resize(0, 0);
         status = FsugwStatus::NumericalIssue;
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);

@@ -115,3 +115,25 @@ TEST(AlignConstraints, InvalidInputIsAStatusWithAMessage) {
   bad(3, 0) = std::nan("");
   EXPECT_EQ(align::align(X, bad).message, "the control contains NaN or infinity");
 }
+
+TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  for (const align::Schedule s : {align::Schedule::Fast, align::Schedule::Exact}) {
+    SCOPED_TRACE(align::to_string(s));
+    align::AlignOptions o;
+    o.schedule = s;
+    o.stages = 3;
+    o.rounds = 4;
+    const align::AlignResult one = align::align(X, Y, o);
+    o.threads = 2;
+    const align::AlignResult two = align::align(X, Y, o);
+    ASSERT_TRUE(one.ok() && two.ok()) << one.message << two.message;
+    EXPECT_TRUE(one.output == two.output) << (one.output - two.output).cwiseAbs().maxCoeff();
+    EXPECT_TRUE(one.plan == two.plan);
+  }
+  align::AlignOptions bad;
+  bad.threads = 65;
+  EXPECT_EQ(bad.validate(), "threads must be from 1 to 64 (got 65)");
+}

@@ -303,6 +303,44 @@ TEST(SolveFsugw, FloatAgreesWithDouble) {
   EXPECT_NEAR(f.final.objective, d.final.objective, 1e-4 * std::abs(d.final.objective));
 }
 
+TEST(SolveFsugw, ThreadCountDoesNotChangeThePlan) {
+  // Sizes that leave partial row blocks (32) and column chunks (64), a mask and a fixed row; the
+  // full GEMM path, the low-rank fused path and the trace path, each bit-identical for 1 to 3
+  // threads.
+  const Pair pr = random_pair(150, 180, 31);
+  const Index ny = pr.DY.rows(), nx = pr.DX.rows();
+  PlanMask mask = PlanMask::Ones(ny, nx);
+  mask.block(10, 20, 30, 40).setZero();
+  const std::vector<FixedRow> fixed = {{7, 3}};
+  LowRankFactors<double> lr;
+  low_rank_symmetric<double>(pr.DY, 12, lr.U_Y, lr.W_Y);
+  low_rank_symmetric<double>(pr.DX, 10, lr.U_X, lr.W_X);
+  for (const bool low_rank : {false, true}) {
+    for (const bool trace : {false, true}) {
+      SCOPED_TRACE(std::string(low_rank ? "low rank" : "full") + (trace ? ", trace" : ""));
+      FsugwOptions o;
+      o.iterations = 8;
+      o.record_trace = trace;
+      MatrixXd first;
+      for (int threads = 1; threads <= 3; ++threads) {
+        o.threads = threads;
+        const FsugwResult<double> r = solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr,
+                                                          &mask, fixed, low_rank ? &lr : nullptr);
+        ASSERT_TRUE(r.ok()) << r.brief_report();
+        if (threads == 1) {
+          first = r.plan;
+        } else {
+          EXPECT_TRUE(r.plan == first) << threads << " threads: max difference "
+                                       << (r.plan - first).cwiseAbs().maxCoeff();
+        }
+      }
+    }
+  }
+  FsugwOptions bad;
+  bad.threads = 0;
+  EXPECT_NE(bad.validate().find("threads must be from 1 to 64 (got 0)"), std::string::npos);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Invalid input: a status and a message naming the argument, never a crash.
 

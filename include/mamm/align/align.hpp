@@ -31,7 +31,8 @@ struct StageReport {
   int frames_x = 0, frames_y = 0;    ///< sequence lengths at this stage
   int patches_x = 0, patches_y = 0;  ///< plan columns / rows (without soft-keyframe examples)
   double seconds = 0.0;
-  int solves = 0;                    ///< solver calls (each solver_iterations GW gradients)
+  int solves = 0;                    ///< solves, reuse rounds included
+  long long gw_evaluations = 0;      ///< GW gradients evaluated in this stage
   ot::FsugwTerms terms;              ///< loss terms of the stage's last solve
 };
 

@@ -58,6 +58,9 @@ struct AlignOptions {
   /// Fast schedule: principal coordinates of the original's frames used for distances, 1 to 1024.
   /// Default: 32.
   int pca_dims = 32;
+  /// Threads for the solver's plan-sized work (FsugwOptions::threads), 1 to 64. The output is
+  /// bit-identical for every count. Default: 1.
+  int threads = 1;
 
   /// Empty when every member is in range, else one message per bad member joined by "; ".
   std::string validate() const;

@@ -67,6 +67,11 @@ struct FsugwOptions {
   /// plan. Default: true.
   bool record_trace = true;
 
+  /// Threads for the plan-sized work (the GW products by column chunks, the fused mirror step by
+  /// row blocks), the calling thread included, 1 to 64. The pieces are fixed (64 columns, 32 rows)
+  /// whatever the count, so the plan is bit-identical for every thread count. Default: 1.
+  int threads = 1;
+
   /// Checks every member. Returns an empty string when all are in range, else one message per
   /// out-of-range member, joined by "; " (e.g. "alpha must be in [0, 1] (got 1.5)").
   [[nodiscard]] std::string validate() const;

@@ -1,0 +1,99 @@
+// Worker threads for one solve (internal to ot/). run(tasks, f) calls f(task, thread) for every
+// task in 0..tasks-1, spread over the threads, and returns when all are done. Callers cut their
+// work into pieces whose size does not depend on the thread count (row blocks, column chunks), and
+// each piece's arithmetic is the same whichever thread runs it, so results are bit-identical for
+// any thread count.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace mamm::ot::detail {
+
+class Workers {
+ public:
+  /// `threads` >= 1 in all, the calling thread included (threads - 1 are started).
+  explicit Workers(int threads) {
+    for (int t = 1; t < threads; ++t) pool_.emplace_back([this, t] { loop(t); });
+  }
+  ~Workers() {
+    {
+      std::lock_guard lock(mu_);
+      stop_ = true;
+    }
+    start_.notify_all();
+    for (std::thread& t : pool_) t.join();
+  }
+  Workers(const Workers&) = delete;
+  Workers& operator=(const Workers&) = delete;
+
+  int threads() const { return static_cast<int>(pool_.size()) + 1; }
+
+  /// f(task, thread) with thread in 0..threads()-1 (0 is the caller); rethrows the first
+  /// exception a task threw once all have stopped.
+  void run(int tasks, const std::function<void(int, int)>& f) {
+    if (pool_.empty() || tasks <= 1) {
+      for (int i = 0; i < tasks; ++i) f(i, 0);
+      return;
+    }
+    {
+      std::lock_guard lock(mu_);
+      job_ = &f;
+      tasks_ = tasks;
+      next_.store(0);
+      busy_ = static_cast<int>(pool_.size());
+      error_ = nullptr;
+      ++generation_;
+    }
+    start_.notify_all();
+    work(0);
+    std::unique_lock lock(mu_);
+    done_.wait(lock, [&] { return busy_ == 0; });
+    job_ = nullptr;
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void work(int thread) {
+    for (int i = next_.fetch_add(1); i < tasks_; i = next_.fetch_add(1)) {
+      try {
+        (*job_)(i, thread);
+      } catch (...) {
+        std::lock_guard lock(mu_);
+        if (!error_) error_ = std::current_exception();
+      }
+    }
+  }
+  void loop(int thread) {
+    unsigned long long seen = 0;
+    for (;;) {
+      {
+        std::unique_lock lock(mu_);
+        start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+      }
+      work(thread);
+      std::lock_guard lock(mu_);
+      if (--busy_ == 0) done_.notify_one();
+    }
+  }
+
+  std::vector<std::thread> pool_;
+  std::mutex mu_;
+  std::condition_variable start_, done_;
+  const std::function<void(int, int)>* job_ = nullptr;
+  int tasks_ = 0;
+  std::atomic<int> next_{0};
+  int busy_ = 0;
+  unsigned long long generation_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+};
+
+}  // namespace mamm::ot::detail
