@@ -2,8 +2,12 @@
 //   300x300: CMU 07_04 walk (112 frames at 30 fps, looped to 300) x a 300-frame 2-D sketch-like curve
 //   594x1441: CMU 01_01 (first 594 frames at 30 fps) x the first 1441 MFCC frames (48.03 s) of a real
 //             music track (../shared/data/audio/music/solarwolf_h2.ogg), decoding included
-// Prints seconds per stage and in total, GW-gradient evaluations and peak memory; never asserts.
-// Usage: bench_align [300|594|all] [repetitions]
+//   1200x1200: CMU 01_01 (688 frames at 30 fps, played forwards then backwards to 1200) x a
+//              1200-frame sketch-like curve
+// Prints median seconds per stage and in total, GW-gradient evaluations and their FLOPs, GFLOP/s,
+// peak memory, the quality figures, and this run's GEMM rate (to compare machines as ratios);
+// never asserts.
+// Usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact]
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -26,13 +30,22 @@ using namespace mamm;
 
 namespace {
 
-Eigen::MatrixXd clip_features(const std::string& path, int frames) {
+int g_threads = 1;
+align::Schedule g_schedule = align::Schedule::Fast;
+
+// The clip's features at 30 fps, cut to `frames`, or extended to it by repeating the clip
+// (ping_pong: forwards, backwards, forwards... so that no seam jumps).
+Eigen::MatrixXd clip_features(const std::string& path, int frames, bool ping_pong = false) {
   motion::Motion m = motion::resample(io::read_bvh(path), 30.0);
   m = motion::drop_leading(m, motion::leading_outliers(m));
   Eigen::MatrixXd x = motion::encode(m, motion::feature_layout(m));
   if (frames > x.rows()) {  // repeat the clip (a walk cycles) to reach the length
     Eigen::MatrixXd r(frames, x.cols());
-    for (int f = 0; f < frames; ++f) r.row(f) = x.row(f % x.rows());
+    const int n = static_cast<int>(x.rows());
+    for (int f = 0; f < frames; ++f) {
+      const int c = f % (2 * n - 2);
+      r.row(f) = x.row(ping_pong ? (c < n ? c : 2 * n - 2 - c) : f % n);
+    }
     return r;
   }
   return x.topRows(frames);
@@ -65,12 +78,44 @@ long peak_rss_mib() {
   return u.ru_maxrss / 1024;
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+// This machine's double-precision Eigen GEMM rate in this run (single thread, as the solver's
+// GEMMs run on each thread): a 1024 x 1024 by 1024 x 1024 product, median of 5.
+double gemm_gflops() {
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(1024, 1024), B = Eigen::MatrixXd::Random(1024, 1024);
+  Eigen::MatrixXd C(1024, 1024);
+  std::vector<double> t;
+  for (int r = 0; r < 5; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    C.noalias() = A * B;
+    t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  volatile double sink = C(1, 2);
+  (void)sink;
+  return 2.0 * 1024 * 1024 * 1024 / median(t) / 1e9;
+}
+
+// FLOPs of one GW gradient at ly x lx plan entries: the exact schedule's two GEMMs D_Y T D_X, or
+// the fast schedule's low-rank chain (W_Y T, then U_X, U_Y, W_X; ot/solve_fsugw.cpp).
+double gw_flops(const align::AlignOptions& o, double ly, double lx) {
+  if (o.schedule == align::Schedule::Exact) return 2 * ly * ly * lx + 2 * ly * lx * lx;
+  const double ry = o.rank_y, rx = o.rank_x;
+  return 2 * ry * ly * lx + 2 * ry * lx * rx + 2 * ly * ry * rx + 2 * ly * rx * lx;
+}
+
 void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps, double extra_seconds = 0.0) {
   std::vector<double> totals;
   std::vector<std::vector<double>> stage_s;
   align::AlignResult last;
+  align::AlignOptions o;
+  o.threads = g_threads;
+  o.schedule = g_schedule;
   for (int r = 0; r < reps; ++r) {
-    last = align::align(X, Y);
+    last = align::align(X, Y, o);
     if (!last.ok()) {
       std::printf("%s: %s\n", name, last.message.c_str());
       return;
@@ -79,20 +124,22 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
     if (stage_s.empty()) stage_s.resize(last.stages.size());
     for (size_t k = 0; k < last.stages.size(); ++k) stage_s[k].push_back(last.stages[k].seconds);
   }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
-  std::printf("%s: %ld original frames x %ld control frames (%ld dims), median of %d\n", name, X.rows(), Y.rows(),
-              Y.cols(), reps);
+  std::printf("%s: %ld original frames x %ld control frames (%ld dims), %s schedule, %d thread(s), median of %d\n",
+              name, X.rows(), Y.rows(), Y.cols(), align::to_string(o.schedule), o.threads, reps);
+  double flops = 0;
   for (size_t k = 0; k < stage_s.size(); ++k) {
     const align::StageReport& s = last.stages[k];
-    std::printf("  stage %zu  %4d x %4d patches  %8.3f s\n", k + 1, s.patches_y, s.patches_x, median(stage_s[k]));
+    const double f = static_cast<double>(s.gw_evaluations) * gw_flops(o, s.patches_y, s.patches_x);
+    flops += f;
+    std::printf("  stage %zu  %4d x %4d patches  %8.3f s  %5lld GW gradients  %6.2f GFLOP in them\n", k + 1, s.patches_y,
+                s.patches_x, median(stage_s[k]), s.gw_evaluations, f / 1e9);
   }
+  const double total = median(totals);
   const align::Quality q = align::quality(X, last.output, Y, 11, false);
-  std::printf("  total %.3f s alignment", median(totals));
-  if (extra_seconds > 0) std::printf(" + %.3f s audio decoding and MFCC", extra_seconds);
-  std::printf(", %lld GW-gradient evaluations, peak RSS %ld MiB\n", last.gw_evaluations, peak_rss_mib());
+  std::printf("  total %.3f s alignment", total);
+  if (extra_seconds > 0) std::printf(" + %.3f s audio decoding and MFCC = %.3f s", extra_seconds, total + extra_seconds);
+  std::printf(", %lld GW-gradient evaluations, %.2f GFLOP in them (%.2f GFLOP/s of the total time), peak RSS %ld MiB\n",
+              last.gw_evaluations, flops / 1e9, flops / 1e9 / total, peak_rss_mib());
   std::printf("  quality: structure %.3f spread %.3f fidelity %.3f static %.3f jitter %.3f\n", q.structure, q.spread,
               q.fidelity, q.static_frames, q.jitter);
 }
@@ -100,9 +147,26 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string which = argc > 1 ? argv[1] : "300";
-  const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
+  std::string which = "300";
+  int reps = 3;
+  std::vector<std::string> pos;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--threads" && i + 1 < argc) {
+      g_threads = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--exact") {
+      g_schedule = align::Schedule::Exact;
+    } else if (a == "-h" || a == "--help") {
+      std::printf("usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact]\n");
+      return 0;
+    } else {
+      pos.push_back(a);
+    }
+  }
+  if (!pos.empty()) which = pos[0];
+  if (pos.size() > 1) reps = std::max(1, std::atoi(pos[1].c_str()));
   const std::string data = MAMM_SHARED_DATA;
+  std::printf("bench_align: Eigen double GEMM rate in this run %.1f GFLOP/s (1 thread, 1024^3)\n", gemm_gflops());
   if (which == "300" || which == "all") {
     run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300), sketch(300), reps);
   }
@@ -116,6 +180,10 @@ int main(int argc, char** argv) {
     }
     const double decode = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, control::audio_supported() ? decode : 0.0);
+  }
+  if (which == "1200" || which == "all") {
+    run("1200x1200 CMU 01_01 (688 frames, ping-pong) x sketch",
+        clip_features(data + "/motion/cmu_mb/01_01.bvh", 1200, true), sketch(1200), reps);
   }
   return 0;
 }
