@@ -294,6 +294,21 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       ot::low_rank_symmetric<double>(s.D_Y, opt.rank_y, factors.U_Y, factors.W_Y);
       ot::low_rank_symmetric<double>(s.D_X, opt.rank_x, factors.U_X, factors.W_X);
     }
+    // Single precision: the stage's solver inputs converted once (each round's cost per solve).
+    const bool f32 = opt.single_precision();
+    Eigen::MatrixXf D_Yf, D_Xf;
+    Eigen::VectorXf af, bf;
+    ot::LowRankFactors<float> factorsf;
+    if (f32) {
+      D_Yf = s.D_Y.cast<float>();
+      D_Xf = s.D_X.cast<float>();
+      af = s.a.cast<float>();
+      bf = s.b.cast<float>();
+      factorsf.U_Y = factors.U_Y.cast<float>();
+      factorsf.W_Y = factors.W_Y.cast<float>();
+      factorsf.U_X = factors.U_X.cast<float>();
+      factorsf.W_X = factors.W_X.cast<float>();
+    }
     // The last full solve, for the fast schedule's reuse rounds.
     Eigen::MatrixXd full_plan, full_C;
     double reuse_gain = 0.0;  // gamma: d(log T_n) / dC = -gamma
@@ -316,8 +331,24 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     Eigen::MatrixXd warm_plan;
     auto solve = [&](const ot::FsugwOptions& o, const Eigen::MatrixXd& C, int round) -> bool {
       const Eigen::MatrixXd* init = warm_plan.size() > 0 ? &warm_plan : nullptr;
-      ot::FsugwResult<double> r =
-          ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
+      ot::FsugwResult<double> r;
+      if (!f32) {
+        r = ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
+      } else {
+        const Eigen::MatrixXf Cf = C.cast<float>();
+        Eigen::MatrixXf initf;
+        if (init) initf = init->cast<float>();
+        ot::FsugwResult<float> rf = ot::solve_fsugw<float>(D_Yf, D_Xf, Cf, af, bf, o, init ? &initf : nullptr, mask,
+                                                           s.fixed, fast ? &factorsf : nullptr);
+        r.plan = rf.plan.cast<double>();
+        r.initial = rf.initial;
+        r.final = rf.final;
+        r.kappa = rf.kappa;
+        r.step = rf.step;
+        r.iterations = rf.iterations;
+        r.status = rf.status;
+        r.message = rf.message;
+      }
       warm_plan.resize(0, 0);  // only the first solve starts from it
       res.gw_evaluations += r.iterations;
       rep.gw_evaluations += r.iterations;

@@ -9,6 +9,15 @@ const char* to_string(Normalization n) { return n == Normalization::Max ? "max" 
 
 const char* to_string(Schedule s) { return s == Schedule::Exact ? "exact" : "fast"; }
 
+const char* to_string(Precision p) {
+  switch (p) {
+    case Precision::Single: return "single";
+    case Precision::Double: return "double";
+    case Precision::Auto: break;
+  }
+  return "auto";
+}
+
 const char* to_string(AlignStatus s) {
   switch (s) {
     case AlignStatus::Success: return "success";
@@ -33,6 +42,9 @@ std::string AlignOptions::validate() const {
   }
   if (rank_x < 1 || rank_x > 256) bad("rank_x must be from 1 to 256 (got " + std::to_string(rank_x) + ")");
   if (rank_y < 1 || rank_y > 256) bad("rank_y must be from 1 to 256 (got " + std::to_string(rank_y) + ")");
+  if (precision != Precision::Auto && precision != Precision::Single && precision != Precision::Double) {
+    bad("precision must be auto, single or double");
+  }
   if (threads < 1 || threads > 64) bad("threads must be from 1 to 64 (got " + std::to_string(threads) + ")");
   if (pca_dims < 1 || pca_dims > 1024) bad("pca_dims must be from 1 to 1024 (got " + std::to_string(pca_dims) + ")");
   return msg.str();

@@ -4,6 +4,7 @@
 #include "align_test_util.hpp"
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
+#include "mamm/motion/forward_kinematics.hpp"
 
 using namespace mamm;
 
@@ -136,4 +137,38 @@ TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
   align::AlignOptions bad;
   bad.threads = 65;
   EXPECT_EQ(bad.validate(), "threads must be from 1 to 64 (got 65)");
+}
+
+TEST(AlignPrecision, SingleKeepsJointPositionsWithin1e3OfDouble) {
+  // Single precision keeps the arithmetic (issue 7's first tolerance): the output motion's joint
+  // positions stay within 1e-3 of the skeleton height of the double-precision run, for both
+  // schedules, and Auto means single for fast, double for exact.
+  MAMM_REQUIRE_SHARED();
+  const motion::Motion m = test::clip("cmu_cc/007_04.bvh");
+  const motion::FeatureLayout layout = motion::feature_layout(m);
+  const Eigen::MatrixXd X = motion::encode(m, layout);
+  const Eigen::MatrixXd Y = test::sine(300, 60.0);
+  const double height = m.skeleton.rest_extent();
+  for (const align::Schedule s : {align::Schedule::Fast, align::Schedule::Exact}) {
+    SCOPED_TRACE(align::to_string(s));
+    align::AlignOptions o;
+    o.schedule = s;
+    if (s == align::Schedule::Exact) {
+      o.stages = 3;  // the exact schedule in full takes seconds; three stages show the same thing
+      EXPECT_FALSE(o.single_precision());
+    } else {
+      EXPECT_TRUE(o.single_precision());
+    }
+    o.precision = align::Precision::Double;
+    const align::AlignResult d = align::align(X, Y, o);
+    o.precision = align::Precision::Single;
+    const align::AlignResult f = align::align(X, Y, o);
+    ASSERT_TRUE(d.ok() && f.ok()) << d.message << f.message;
+    const Eigen::MatrixXd pd = motion::forward_kinematics(motion::decode(d.output, layout, m));
+    const Eigen::MatrixXd pf = motion::forward_kinematics(motion::decode(f.output, layout, m));
+    const double worst = (pd - pf).cwiseAbs().maxCoeff() / height;
+    EXPECT_LT(worst, 1e-3) << "largest joint-position difference " << worst << " of the skeleton height";
+    std::printf("%s: largest joint-position difference single vs double %.2e of the skeleton height\n", align::to_string(s), worst);
+    EXPECT_FALSE(pd == pf);  // it did run in single precision
+  }
 }

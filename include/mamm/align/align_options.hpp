@@ -27,6 +27,18 @@ enum class Schedule {
 /// "exact" or "fast".
 const char* to_string(Schedule s);
 
+/// The solver's floating-point type (distances, factors, costs and plans inside solve_fsugw; the
+/// patches, blends and output are always double).
+enum class Precision {
+  /// Single for Schedule::Fast, double for Schedule::Exact (the reference stays in double).
+  Auto,
+  Single,
+  Double,
+};
+
+/// "auto", "single" or "double".
+const char* to_string(Precision p);
+
 /// Settings of align(). Every default here is the one the CLI's --help and the report print.
 struct AlignOptions {
   /// GW weight against the W (fidelity) term, in [0, 1]. Default: 0.8.
@@ -58,6 +70,14 @@ struct AlignOptions {
   /// Fast schedule: principal coordinates of the original's frames used for distances, 1 to 1024.
   /// Default: 32.
   int pca_dims = 32;
+  /// Solver precision. Default: Precision::Auto (single with the fast schedule: half the memory
+  /// traffic and twice the SIMD width; the quality figures agree with double to 3 decimals,
+  /// bench_quality).
+  Precision precision = Precision::Auto;
+  /// Whether solves run in single precision under these options.
+  bool single_precision() const {
+    return precision == Precision::Single || (precision == Precision::Auto && schedule == Schedule::Fast);
+  }
   /// Threads for the solver's plan-sized work (FsugwOptions::threads), 1 to 64. The output is
   /// bit-identical for every count. Default: 1.
   int threads = 1;
