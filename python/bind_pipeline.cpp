@@ -382,8 +382,30 @@ py::tuple run_align(const py::object& motion, const py::object& control, double 
                     const py::iterable& negative, const std::optional<std::string>& keyframes,
                     const std::optional<std::string>& control_type,
                     std::optional<double> control_fps, std::optional<double> seconds,
-                    const py::object& progress) {
+                    const py::object& progress, const std::string& schedule,
+                    const std::string& precision, int threads, int rank_x, int rank_y,
+                    int pca_dims) {
   al::AlignOptions opt;
+  if (schedule == "fast") {
+    opt.schedule = al::Schedule::Fast;
+  } else if (schedule == "exact") {
+    opt.schedule = al::Schedule::Exact;
+  } else {
+    throw py::value_error("schedule must be 'fast' or 'exact' (got '" + schedule + "')");
+  }
+  if (precision == "auto") {
+    opt.precision = al::Precision::Auto;
+  } else if (precision == "single") {
+    opt.precision = al::Precision::Single;
+  } else if (precision == "double") {
+    opt.precision = al::Precision::Double;
+  } else {
+    throw py::value_error("precision must be 'auto', 'single' or 'double' (got '" + precision + "')");
+  }
+  opt.threads = threads;
+  opt.rank_x = rank_x;
+  opt.rank_y = rank_y;
+  opt.pca_dims = pca_dims;
   opt.alpha = alpha;
   opt.lambda = lam;
   opt.epsilon = epsilon;
@@ -508,6 +530,12 @@ py::tuple run_align(const py::object& motion, const py::object& control, double 
   options["normalize"] = al::to_string(opt.normalize);
   options["iterations"] = opt.solver_iterations;
   options["loop"] = opt.loop;
+  options["schedule"] = al::to_string(opt.schedule);
+  options["precision"] = opt.single_precision() ? "single" : "double";
+  options["threads"] = opt.threads;
+  options["rank_x"] = opt.rank_x;
+  options["rank_y"] = opt.rank_y;
+  options["pca_dims"] = opt.pca_dims;
   options["fps"] = fps;
   options["trim"] = trim_used;
   options["seconds"] = seconds ? py::cast(*seconds) : py::none();
@@ -528,6 +556,7 @@ py::tuple run_align(const py::object& motion, const py::object& control, double 
     d["patches_y"] = s.patches_y;
     d["seconds"] = s.seconds;
     d["solves"] = s.solves;
+    d["gw_evaluations"] = s.gw_evaluations;
     d["losses"] = terms_dict(s.terms);
     stage_list.append(d);
   }
@@ -622,6 +651,12 @@ void bind_pipeline(py::module_& m) {
   defaults["normalize"] = al::to_string(d.normalize);
   defaults["iterations"] = d.solver_iterations;
   defaults["loop"] = d.loop;
+  defaults["schedule"] = al::to_string(d.schedule);
+  defaults["precision"] = al::to_string(d.precision);
+  defaults["threads"] = d.threads;
+  defaults["rank_x"] = d.rank_x;
+  defaults["rank_y"] = d.rank_y;
+  defaults["pca_dims"] = d.pca_dims;
   m.attr("ALIGN_DEFAULTS") = defaults;
 
   py::class_<al::Progress>(m, "Progress",
@@ -649,7 +684,9 @@ void bind_pipeline(py::module_& m) {
       py::arg("hard") = py::tuple(), py::arg("negative") = py::tuple(),
       py::arg("keyframes") = py::none(), py::arg("control_type") = py::none(),
       py::arg("control_fps") = py::none(), py::arg("seconds") = py::none(),
-      py::arg("progress") = py::none(),
+      py::arg("progress") = py::none(), py::arg("schedule") = std::string(al::to_string(d.schedule)),
+      py::arg("precision") = std::string(al::to_string(d.precision)), py::arg("threads") = d.threads,
+      py::arg("rank_x") = d.rank_x, py::arg("rank_y") = d.rank_y, py::arg("pca_dims") = d.pca_dims,
       R"doc(Metric-Aligning Motion Matching: re-times and re-composes `motion` to follow `control`.
 
 The same chain as `mamm align`: the motion is resampled to `fps`, leading outlier frames are
@@ -665,8 +702,10 @@ fps: the working rate (frames per second) of the original, the control and the o
 trim: 'auto' (drop leading outlier frames such as a T-pose), 'none' or a frame count.
 seconds: stretch the control to this many seconds (default: its own length).
 alpha, lam (lambda; math.inf = balanced), epsilon, stages, rounds, patch, normalize ('max' or
-  'mean'), iterations (solver iterations per solve), loop: mamm::align::AlignOptions; defaults
-  in mamm.ALIGN_DEFAULTS (read from the C++ struct).
+  'mean'), iterations (solver iterations per solve), loop, schedule ('fast' or 'exact'),
+  precision ('auto': single for fast, double for exact; 'single'; 'double'), threads (solver
+  threads; the output is bit-identical for any count), rank_x, rank_y, pca_dims (fast schedule):
+  mamm::align::AlignOptions; defaults in mamm.ALIGN_DEFAULTS (read from the C++ struct).
 soft: (control, frame) or (control, frame, weight) soft keyframes; control is a control frame
   (int, at fps) or a (dims,) control value.
 hard: (control_frame, frame) hard keyframes: output frame control_frame (at fps) is the original's
@@ -682,7 +721,7 @@ skeleton; plan is the final (#patches_y, #patches_x) plan (rows = output patches
 original patches, each row summing to 1/#patches_y); report is a dict like `mamm align
 --report`'s JSON: status, message, inputs (leading_frames_dropped, frames_used, control_type,
 ...), options (every option used), keyframes (counts), stages (frames_x, frames_y, patches_x,
-patches_y, seconds, solves, losses {gw, w, kl, entropy, objective}), seconds, gw_evaluations,
+patches_y, seconds, solves, gw_evaluations, losses {gw, w, kl, entropy, objective}), seconds, gw_evaluations,
 quality (structure, spread, fidelity, static, jitter), output (frames, fps), and features
 {original: X, control: Y, output: X'} as arrays.
 Raises ValueError for invalid options or inputs (the C++ message), mamm.IoError for bad files,

@@ -170,7 +170,8 @@ def test_dominant_period_quality_and_patch_distances():
 def test_align_defaults_come_from_the_cpp_struct():
     d = mamm.ALIGN_DEFAULTS
     assert d == {"alpha": 0.8, "lam": 0.05, "epsilon": 1.0, "stages": 6, "rounds": 20, "patch": 11,
-                 "normalize": "max", "iterations": 25, "loop": False}
+                 "normalize": "max", "iterations": 25, "loop": False, "schedule": "fast",
+                 "precision": "auto", "threads": 1, "rank_x": 16, "rank_y": 32, "pca_dims": 32}
     signature = mamm.align.__doc__.splitlines()[0]
     for key, value in d.items():
         assert re.search(rf"\b{key}: \w+ = {re.escape(repr(value))}[,)]", signature), (key, signature)
@@ -192,7 +193,10 @@ def test_align_output_plan_and_report(clip, aligned):
     assert report["status"] == "success"
     options = report["options"]
     for key, value in mamm.ALIGN_DEFAULTS.items():
-        assert options[key] == (FAST[key] if key in FAST else value), key
+        expected = FAST[key] if key in FAST else value
+        if key == "precision":
+            expected = "single"  # what "auto" means for the fast schedule
+        assert options[key] == expected, key
     assert (options["fps"], options["trim"]) == (30.0, "auto")
     assert report["inputs"]["frames_used"] == 688 - trimmed
     assert report["inputs"]["control_type"] == "wave"
@@ -208,6 +212,7 @@ def test_align_output_plan_and_report(clip, aligned):
         assert stage["seconds"] > 0
     assert report["seconds"] >= sum(s["seconds"] for s in report["stages"]) * 0.99
     assert report["gw_evaluations"] == 9 * 25
+    assert [st["gw_evaluations"] for st in report["stages"]] == [5 * 25, 4 * 25]
     assert set(report["quality"]) == {"structure", "spread", "fidelity", "static", "jitter"}
     f = report["features"]
     assert f["original"].shape == (688 - trimmed, 282)
@@ -222,6 +227,26 @@ def test_align_is_deterministic_and_takes_paths(clip, aligned, tmp_path):
     np.testing.assert_array_equal(plan, aligned[1])
     np.testing.assert_array_equal(out.rotations, aligned[0].rotations)
     assert report["inputs"]["motion"] == str(CLIP) and report["inputs"]["control"] == str(wave)
+
+
+def test_schedule_precision_and_threads(clip, aligned):
+    # Any thread count gives the same bits; double precision differs only at rounding level.
+    out2, plan2, report2 = mamm.align(clip, sine(60, 20), threads=2, **FAST)
+    np.testing.assert_array_equal(plan2, aligned[1])
+    assert report2["options"]["threads"] == 2
+    outd, pland, reportd = mamm.align(clip, sine(60, 20), precision="double", **FAST)
+    assert reportd["options"]["precision"] == "double"
+    assert not np.array_equal(pland, aligned[1])
+    np.testing.assert_allclose(pland, aligned[1], rtol=0, atol=1e-3 * pland.max())
+    oute, plane, reporte = mamm.align(clip, sine(60, 20), schedule="exact", **FAST)
+    assert reporte["options"]["schedule"] == "exact" and reporte["options"]["precision"] == "double"
+    assert plane.shape == aligned[1].shape
+    with pytest.raises(ValueError, match="^schedule must be 'fast' or 'exact' \\(got 'quick'\\)$"):
+        mamm.align(clip, sine(60, 20), schedule="quick")
+    with pytest.raises(ValueError, match="^precision must be 'auto', 'single' or 'double'"):
+        mamm.align(clip, sine(60, 20), precision="half")
+    with pytest.raises(ValueError, match=r"^threads must be from 1 to 64 \(got 0\)$"):
+        mamm.align(clip, sine(60, 20), threads=0, **FAST)
 
 
 def test_hard_keyframe_holds(clip):

@@ -340,7 +340,12 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         if (init) initf = init->cast<float>();
         ot::FsugwResult<float> rf = ot::solve_fsugw<float>(D_Yf, D_Xf, Cf, af, bf, o, init ? &initf : nullptr, mask,
                                                            s.fixed, fast ? &factorsf : nullptr);
+        // Rows summed in float hold a to ~1e-6; rescaled in double they hold it to rounding.
         r.plan = rf.plan.cast<double>();
+        for (Eigen::Index i = 0; i < r.plan.rows(); ++i) {
+          const double sum = r.plan.row(i).sum();
+          if (sum > 0.0) r.plan.row(i) *= s.a[i] / sum;
+        }
         r.initial = rf.initial;
         r.final = rf.final;
         r.kappa = rf.kappa;
