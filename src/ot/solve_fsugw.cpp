@@ -559,7 +559,10 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
                         factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
   Mat<S> wt, wtu, uwtu;  // low-rank intermediates: r_Y x L_X, r_Y x r_X, L_Y x r_X
   bool need_full_g = true;  // the fused low-rank path forms G block by block instead
-  detail::Workers workers(options.threads);
+  // Below ~128k plan entries an iteration takes well under a millisecond and waking the workers
+  // three times per iteration costs more than it saves: one thread then (the pieces, hence the
+  // result, are the same either way).
+  detail::Workers workers(ny * nx >= (Index{1} << 17) ? options.threads : 1);
   std::vector<BlockScratch<S>> block_scratch(static_cast<size_t>(workers.threads()));
   auto evaluate = [&]() {
     {  // nu = T^T 1, column by column (each sum in one fixed order)

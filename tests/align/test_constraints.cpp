@@ -119,18 +119,21 @@ TEST(AlignConstraints, InvalidInputIsAStatusWithAMessage) {
 
 TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
   MAMM_REQUIRE_SHARED();
-  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
-  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  // 240 x 678 patches at the final stage: above the solver's threading threshold (2^17 entries).
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_mb/01_01.bvh"));
+  const Eigen::MatrixXd Y = test::sine(250, 50.0);
   for (const align::Schedule s : {align::Schedule::Fast, align::Schedule::Exact}) {
     SCOPED_TRACE(align::to_string(s));
     align::AlignOptions o;
     o.schedule = s;
-    o.stages = 3;
-    o.rounds = 4;
+    o.stages = 2;
+    o.rounds = 3;
+    if (s == align::Schedule::Exact) o.solver_iterations = 5;  // exact GEMMs at this size are slow
     const align::AlignResult one = align::align(X, Y, o);
     o.threads = 2;
     const align::AlignResult two = align::align(X, Y, o);
     ASSERT_TRUE(one.ok() && two.ok()) << one.message << two.message;
+    ASSERT_GE(one.plan.size(), 1 << 17);
     EXPECT_TRUE(one.output == two.output) << (one.output - two.output).cwiseAbs().maxCoeff();
     EXPECT_TRUE(one.plan == two.plan);
   }

@@ -307,7 +307,7 @@ TEST(SolveFsugw, ThreadCountDoesNotChangeThePlan) {
   // Sizes that leave partial row blocks (32) and column chunks (64), a mask and a fixed row; the
   // full GEMM path, the low-rank fused path and the trace path, each bit-identical for 1 to 3
   // threads.
-  const Pair pr = random_pair(150, 180, 31);
+  const Pair pr = random_pair(400, 380, 31);  // 390 x 370 patches: above the threading threshold
   const Index ny = pr.DY.rows(), nx = pr.DX.rows();
   PlanMask mask = PlanMask::Ones(ny, nx);
   mask.block(10, 20, 30, 40).setZero();
