@@ -1,10 +1,11 @@
 // mamm align: motion + control -> a new motion that follows the control.
 #include <nlohmann/json.hpp>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
-
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -70,6 +71,46 @@ std::vector<FlagSpec> align_flags() {
   };
 }
 
+// SIGINT and SIGTERM while aligning: the handler only records the signal; the progress callback
+// then cancels align::align, and run_align reports it and writes nothing.
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void record_signal(int sig) { g_signal = sig; }
+
+// Installs record_signal for SIGINT and SIGTERM for its lifetime (SA_RESETHAND: a second signal
+// of the same kind kills at once, as without the handler). A signal the caller ignores (SIG_IGN,
+// e.g. SIGINT for a background job of a script) stays ignored.
+class SignalsAsCancellation {
+ public:
+  SignalsAsCancellation() {
+    g_signal = 0;
+    for (int i = 0; i < 2; ++i) {
+      struct sigaction sa = {};
+      sa.sa_handler = record_signal;
+      sigemptyset(&sa.sa_mask);
+      sa.sa_flags = SA_RESETHAND;
+      installed_[i] = ::sigaction(kSignals[i], nullptr, &old_[i]) == 0 && old_[i].sa_handler != SIG_IGN &&
+                      ::sigaction(kSignals[i], &sa, nullptr) == 0;
+    }
+  }
+  ~SignalsAsCancellation() {
+    for (int i = 0; i < 2; ++i) {
+      if (installed_[i]) ::sigaction(kSignals[i], &old_[i], nullptr);
+    }
+  }
+  SignalsAsCancellation(const SignalsAsCancellation&) = delete;
+  SignalsAsCancellation& operator=(const SignalsAsCancellation&) = delete;
+
+  static int received() { return g_signal; }
+
+ private:
+  static constexpr int kSignals[2] = {SIGINT, SIGTERM};
+  struct sigaction old_[2] = {};
+  bool installed_[2] = {false, false};
+};
+
+const char* signal_name(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"; }
+
 // A progress bar on a terminal, plain lines otherwise.
 class ProgressPrinter {
  public:
@@ -107,7 +148,8 @@ int run_align(const std::vector<std::string>& words) {
       std::printf("%s\nRe-times and re-composes the motion so that it follows the control (Metric-Aligning\n"
                   "Motion Matching): the output has the control's length at the working rate, and each of\n"
                   "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
-                  "exit codes: 0 success, 1 bad input, 2 bad usage\n",
+                  "exit codes: 0 success, 1 bad input, 2 bad usage, 130 interrupted by\n"
+                  "SIGINT (Ctrl-C), 143 by SIGTERM: the run stops after the solve in progress and writes nothing\n",
                   kAlignUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
@@ -189,6 +231,13 @@ int run_align(const std::vector<std::string>& words) {
       }
       trim_count = static_cast<int>(n);
     }
+    // From here on SIGINT and SIGTERM cancel the run instead of killing it.
+    const SignalsAsCancellation signals;
+    auto interrupted = [&](const char* what) {
+      if (::isatty(2) == 1) std::fprintf(stderr, "\n");  // after a progress bar
+      std::fprintf(stderr, "mamm align: interrupted (%s)%s\n", signal_name(signals.received()), what);
+      return 128 + signals.received();
+    };
 
     // The original, at the working rate, without a leading T-pose.
     const motion::Motion original = io::read_bvh(motion_path);
@@ -248,13 +297,19 @@ int run_align(const std::vector<std::string>& words) {
 
     std::fprintf(stderr, "mamm align: %d original frames x %d control frames (%d dims) at %s fps\n",
                  static_cast<int>(X.rows()), y.frames(), y.dims(), num(fps).c_str());
+    if (signals.received()) return interrupted("; nothing written");
     ProgressPrinter printer;
-    const align::AlignResult r = align::align(X, y.values, opt, cons, [&](const align::Progress& p) { return printer(p); });
+    const align::AlignResult r = align::align(X, y.values, opt, cons, [&](const align::Progress& p) {
+      return printer(p) && !signals.received();
+    });
+    if (r.status == align::AlignStatus::Cancelled && signals.received()) return interrupted("; nothing written");
     if (!r.ok()) throw io::IoError(control_path, 0, std::string("alignment failed: ") + r.message);
 
     motion::Motion out = motion::decode(r.output, layout, m);
-    io::write_bvh(out_path, out);
     const align::Quality q = align::quality(X, r.output, y.values, opt.patch, opt.loop);
+    // Past this point the outputs are written in full (BVH, plots, report), even if a signal comes.
+    if (signals.received()) return interrupted("; nothing written");
+    io::write_bvh(out_path, out);
 
     if (auto dir = args.get("--plots")) {
       std::error_code ec;
@@ -296,6 +351,7 @@ int run_align(const std::vector<std::string>& words) {
     }
     std::printf("wrote %s: %d frames at %s fps (%.2f s of alignment; structure %.3f, fidelity %.3f, static %.3f)\n",
                 out_path.c_str(), out.frames(), num(fps).c_str(), r.seconds, q.structure, q.fidelity, q.static_frames);
+    if (signals.received()) return interrupted(" while writing; the outputs were written in full");
     return kExitOk;
   });
 }

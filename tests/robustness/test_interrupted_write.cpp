@@ -1,6 +1,7 @@
 // Output safety of `mamm align` (issue 8, item 4): every output goes through a temporary file and a
 // rename (io::write_file_atomically), so a run that is killed, or that fails, leaves the previous
-// output byte-identical. Runs the real CLI (MAMM_CLI) on the bundled CMU clip.
+// output byte-identical; SIGINT and SIGTERM cancel the run, which then writes nothing. Runs the
+// real CLI (MAMM_CLI) on the bundled CMU clip.
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -51,8 +52,8 @@ const std::string kOldReport = "{\"previous\": \"report\"}\n";
 
 struct ChildRun {
   int status = 0;          // waitpid status
-  std::string err;         // stderr up to the kill (or the end)
-  bool killed = false;     // we sent SIGKILL
+  std::string err;         // stderr up to a SIGKILL, else to the end
+  bool killed = false;     // we sent the signal
 };
 
 // A scratch folder per test holding the control and the outputs, removed at the end.
@@ -72,9 +73,10 @@ class OutputSafety : public ::testing::Test {
     fs::remove_all(dir_, ec);
   }
 
-  // Starts `mamm align ARGS`; when `kill_after` is non-empty, SIGKILLs it as soon as a line of its
-  // stderr contains that text, else waits for it to end.
-  ChildRun spawn(const std::vector<std::string>& args, const std::string& kill_after = "") {
+  // Starts `mamm align ARGS`; when `kill_after` is non-empty, sends it `sig` as soon as its stderr
+  // contains that text (after SIGKILL stops reading, after any other signal reads stderr to the
+  // end), and waits for it to end.
+  ChildRun spawn(const std::vector<std::string>& args, const std::string& kill_after = "", int sig = SIGKILL) {
     std::vector<std::string> argv_s = {MAMM_CLI, "align"};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -102,10 +104,10 @@ class OutputSafety : public ::testing::Test {
     ssize_t n = 0;
     while ((n = ::read(fds[0], buf, sizeof buf)) > 0) {
       r.err.append(buf, static_cast<size_t>(n));
-      if (!kill_after.empty() && r.err.find(kill_after) != std::string::npos) {
-        ::kill(pid, SIGKILL);
+      if (!r.killed && !kill_after.empty() && r.err.find(kill_after) != std::string::npos) {
+        ::kill(pid, sig);
         r.killed = true;
-        break;
+        if (sig == SIGKILL) break;
       }
     }
     ::close(fds[0]);
@@ -161,6 +163,43 @@ TEST_F(OutputSafety, KilledMidAlignmentLeavesThePreviousOutputsByteIdentical) {
   // damaged out.bvh; see docs/robustness.md.)
   const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
   for (const std::string& f : left) EXPECT_TRUE(is_temporary_name(f)) << "unexpected file " << f;
+  EXPECT_TRUE(left.empty()) << "left behind: " << joined(left);
+}
+
+// SIGINT (Ctrl-C) and SIGTERM part-way: the run is cancelled after the solve in progress, says so,
+// exits 128 + the signal, and writes nothing: not the BVH, the report, the plots folder, nor a
+// temporary file.
+void expect_cancelled_by(const ChildRun& r, int code, const std::string& name) {
+  ASSERT_TRUE(r.killed) << "the run ended before stage 1 reported; stderr:\n" << r.err;
+  ASSERT_TRUE(WIFEXITED(r.status)) << "ended by signal " << (WIFSIGNALED(r.status) ? WTERMSIG(r.status) : 0)
+                                   << " instead of exiting; stderr:\n" << r.err;
+  EXPECT_EQ(WEXITSTATUS(r.status), code) << r.err;
+  const std::string message = "mamm align: interrupted (" + name + "); nothing written\n";
+  EXPECT_TRUE(r.err.size() >= message.size() && r.err.compare(r.err.size() - message.size(), message.size(), message) == 0)
+      << "stderr does not end with the message; stderr:\n" << r.err;
+}
+
+TEST_F(OutputSafety, SigintMidAlignmentCancelsAndWritesNothing) {
+  spit(dir_ / "control.csv", sine_csv(600));
+  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
+                            "--report", report_.string(), "--plots", (dir_ / "plots").string()},
+                           "stage 1/6 done", SIGINT);
+  expect_cancelled_by(r, 130, "SIGINT");
+  EXPECT_EQ(slurp(out_), kOldBvh);
+  EXPECT_EQ(slurp(report_), kOldReport);
+  const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
+  EXPECT_TRUE(left.empty()) << "left behind: " << joined(left);
+}
+
+TEST_F(OutputSafety, SigtermMidAlignmentCancelsAndWritesNothing) {
+  spit(dir_ / "control.csv", sine_csv(600));
+  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
+                            "--report", report_.string(), "--plots", (dir_ / "plots").string()},
+                           "stage 1/6 done", SIGTERM);
+  expect_cancelled_by(r, 143, "SIGTERM");
+  EXPECT_EQ(slurp(out_), kOldBvh);
+  EXPECT_EQ(slurp(report_), kOldReport);
+  const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
   EXPECT_TRUE(left.empty()) << "left behind: " << joined(left);
 }
 
