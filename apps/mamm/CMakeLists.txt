@@ -1,6 +1,10 @@
 find_package(nlohmann_json 3 REQUIRED)
+# The peak-memory estimate and --max-memory sizes: a library of their own so tests/cli can unit-test them.
+add_library(mamm_cli_memory STATIC memory_estimate.cpp)
+target_include_directories(mamm_cli_memory PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mamm_cli_memory PRIVATE mamm_flags)
 add_executable(mamm main.cpp cli.cpp control_args.cpp cmd_bvh.cpp cmd_align.cpp cmd_control.cpp cmd_studio.cpp)
-target_link_libraries(mamm PRIVATE mamm::io mamm::motion mamm::control mamm::align mamm::report nlohmann_json::nlohmann_json mamm_flags)
+target_link_libraries(mamm PRIVATE mamm::io mamm::motion mamm::control mamm::align mamm::report mamm_cli_memory nlohmann_json::nlohmann_json mamm_flags)
 target_compile_definitions(mamm PRIVATE MAMM_VERSION="${PROJECT_VERSION}")
 if(TARGET mamm-studio)
   target_compile_definitions(mamm PRIVATE MAMM_STUDIO_EXE="$<TARGET_FILE:mamm-studio>")

@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "control_args.hpp"
+#include "memory_estimate.hpp"
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/control/keyframes.hpp"
@@ -34,6 +35,13 @@ std::string num(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
+}
+
+// "4096" for whole MB, "0.5" otherwise.
+std::string mb_text(double mb) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, mb == std::floor(mb) ? "%.0f" : "%.1f", mb);
+  return buf;
 }
 
 const align::AlignOptions kDefaults;
@@ -68,6 +76,8 @@ std::vector<FlagSpec> align_flags() {
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
       {"--range", "S0:S1", "use only seconds S0 to S1 of the original motion (default: all of it)"},
       {"--trim", "auto|none|N", "drop leading outlier frames of the motion (T-pose): auto, none or a count (default auto)"},
+      {"--max-memory", "SIZE", "refuse a run whose estimated peak memory is larger: MB, or with a unit (512M, 2G) (default: half of the physical memory, here " +
+                                   mb_text(default_max_memory_mb()) + " MB)"},
   };
 }
 
@@ -148,7 +158,7 @@ int run_align(const std::vector<std::string>& words) {
       std::printf("%s\nRe-times and re-composes the motion so that it follows the control (Metric-Aligning\n"
                   "Motion Matching): the output has the control's length at the working rate, and each of\n"
                   "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
-                  "exit codes: 0 success, 1 bad input, 2 bad usage, 130 interrupted by\n"
+                  "exit codes: 0 success, 1 bad input (or over --max-memory), 2 bad usage, 130 interrupted by\n"
                   "SIGINT (Ctrl-C), 143 by SIGTERM: the run stops after the solve in progress and writes nothing\n",
                   kAlignUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
@@ -231,6 +241,14 @@ int run_align(const std::vector<std::string>& words) {
       }
       trim_count = static_cast<int>(n);
     }
+    double max_memory_mb = default_max_memory_mb();
+    if (auto s = args.get("--max-memory")) {
+      const std::optional<double> v = parse_megabytes(*s);
+      if (!v) throw UsageError("option '--max-memory' expects a size in MB (512) or with a unit (512M, 2G), got '" + *s + "'");
+      if (!(*v > 0)) throw UsageError("option '--max-memory' must be more than 0 MB, got '" + *s + "'");
+      max_memory_mb = *v;
+    }
+
     // From here on SIGINT and SIGTERM cancel the run instead of killing it.
     const SignalsAsCancellation signals;
     auto interrupted = [&](const char* what) {
@@ -297,6 +315,19 @@ int run_align(const std::vector<std::string>& words) {
 
     std::fprintf(stderr, "mamm align: %d original frames x %d control frames (%d dims) at %s fps\n",
                  static_cast<int>(X.rows()), y.frames(), y.dims(), num(fps).c_str());
+    const MemoryEstimate memory = estimate_peak_memory({static_cast<int>(X.rows()), y.frames(), opt.patch,
+                                                        static_cast<int>(cons.soft.size()), opt.loop,
+                                                        opt.schedule == align::Schedule::Exact});
+    const double need_mb = std::ceil(memory.peak_bytes / kBytesPerMB);
+    if (memory.peak_bytes / kBytesPerMB > max_memory_mb) {
+      std::fprintf(stderr,
+                   "mamm align: the alignment needs about %.0f MB, more than --max-memory %s MB; use fewer frames "
+                   "(--range, --fps) or raise --max-memory\n",
+                   need_mb, mb_text(max_memory_mb).c_str());
+      return kExitBadInput;
+    }
+    std::fprintf(stderr, "mamm align: estimated peak memory %.0f MB (--max-memory %s MB)\n", need_mb,
+                 mb_text(max_memory_mb).c_str());
     if (signals.received()) return interrupted("; nothing written");
     ProgressPrinter printer;
     const align::AlignResult r = align::align(X, y.values, opt, cons, [&](const align::Progress& p) {

@@ -4,13 +4,17 @@ set(FIX ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
 set(OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
 file(MAKE_DIRECTORY ${FIX} ${OUT})
 
-# mamm_cli_test(<name> RC <code> ARGS <args...> [STDERR <exact>] [STDOUT_HAS <text>] [NO_FILE <path>])
+# mamm_cli_test(<name> RC <code> ARGS <args...> [STDERR <exact>] [STDERR_HAS <text>] [STDOUT_HAS <text>]
+#               [NO_FILE <path>])   (a ';' in the texts is written <semicolon>)
 function(mamm_cli_test name)
-  cmake_parse_arguments(T "" "RC;STDERR;STDOUT_HAS;NO_FILE" "ARGS" ${ARGN})
+  cmake_parse_arguments(T "" "RC;STDERR;STDERR_HAS;STDOUT_HAS;NO_FILE" "ARGS" ${ARGN})
   string(REPLACE ";" "|" joined "${T_ARGS}")
   set(defs -DMAMM=$<TARGET_FILE:mamm> "-DARGS=${joined}" -DRC=${T_RC} -DWORKDIR=${PROJECT_SOURCE_DIR})
   if(DEFINED T_STDERR)
     list(APPEND defs "-DSTDERR=${T_STDERR}")
+  endif()
+  if(DEFINED T_STDERR_HAS)
+    list(APPEND defs "-DSTDERR_HAS=${T_STDERR_HAS}")
   endif()
   if(DEFINED T_STDOUT_HAS)
     list(APPEND defs "-DSTDOUT_HAS=${T_STDOUT_HAS}")
@@ -115,6 +119,9 @@ mamm_cli_test(convert_one_file RC 2 ARGS convert a.bvh
 mamm_cli_test(inspect_two_files RC 2 ARGS inspect a.bvh b.bvh
               STDERR "mamm inspect: expected one BVH file\nusage: mamm inspect FILE.bvh [--json]")
 include(${CMAKE_CURRENT_SOURCE_DIR}/align_cli.cmake)
+
+# The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).
+mamm_add_test(test_cli_memory SOURCES test_memory_estimate.cpp DEPS mamm_cli_memory)
 
 # mamm make-control and mamm control.
 set(MAKE_USAGE "usage: mamm make-control wave --out W.json [--shape sine|square|triangle] [--freq F[,F2...]] [--seconds S]

@@ -170,3 +170,27 @@ mamm_align_usage(report_is_motion "--report ${MOTION} would overwrite an input"
                  ${OK_IN} --out ${OUT}/align_report_is_motion.bvh --report ${MOTION})
 mamm_align_usage(control_fps_json "--control-fps 10 conflicts with the rate 60 that ${FIX}/align_wave60.json states"
                  --motion ${MOTION} --control ${FIX}/align_wave60.json --control-fps 10 --out ${OUT}/align_control_fps_json.bvh)
+
+# --max-memory (issue 8): the estimate printed before a run, the refusal of a run over the bound
+# (exit 1, nothing written), and bad values (usage, exit 2). 687 x 40 frames: the estimate is 34 MB.
+mamm_cli_test(align_memory_estimate RC 0 ARGS align ${OK_IN} --out ${OUT}/align_memory_estimate.bvh --stages 1 --rounds 1
+              --max-memory 2G STDERR_HAS "\nmamm align: estimated peak memory 34 MB (--max-memory 2048 MB)\n")
+mamm_cli_test(align_memory_estimate_default RC 0 ARGS align ${OK_IN} --out ${OUT}/align_memory_estimate_default.bvh
+              --stages 1 --rounds 1 STDERR_HAS "\nmamm align: estimated peak memory 34 MB (--max-memory ")
+mamm_cli_test(align_memory_refused RC 1 ARGS align ${OK_IN} --out ${OUT}/align_memory_refused.bvh --max-memory 33
+              STDERR "mamm align: 687 original frames x 40 control frames (1 dims) at 30 fps\nmamm align: the alignment needs about 34 MB, more than --max-memory 33 MB<semicolon> use fewer frames (--range, --fps) or raise --max-memory"
+              NO_FILE ${OUT}/align_memory_refused.bvh)
+mamm_cli_test(align_memory_refused_fraction RC 1 ARGS align ${OK_IN} --out ${OUT}/align_memory_refused_fraction.bvh
+              --max-memory 0.02g
+              STDERR "mamm align: 687 original frames x 40 control frames (1 dims) at 30 fps\nmamm align: the alignment needs about 34 MB, more than --max-memory 20.5 MB<semicolon> use fewer frames (--range, --fps) or raise --max-memory"
+              NO_FILE ${OUT}/align_memory_refused_fraction.bvh)
+mamm_align_usage(max_memory_word "option '--max-memory' expects a size in MB (512) or with a unit (512M, 2G), got 'lots'"
+                 ${OK_IN} --out ${OUT}/align_max_memory_word.bvh --max-memory lots)
+mamm_align_usage(max_memory_unit "option '--max-memory' expects a size in MB (512) or with a unit (512M, 2G), got '2KB'"
+                 ${OK_IN} --out ${OUT}/align_max_memory_unit.bvh --max-memory 2KB)
+mamm_align_usage(max_memory_zero "option '--max-memory' must be more than 0 MB, got '0'"
+                 ${OK_IN} --out ${OUT}/align_max_memory_zero.bvh --max-memory 0)
+mamm_align_usage(max_memory_negative "option '--max-memory' must be more than 0 MB, got '-1G'"
+                 ${OK_IN} --out ${OUT}/align_max_memory_negative.bvh --max-memory=-1G)
+mamm_cli_test(align_help_max_memory RC 0 ARGS align --help
+              STDOUT_HAS "  --max-memory SIZE     refuse a run whose estimated peak memory is larger")

@@ -1,8 +1,10 @@
 # Runs one mamm command and checks what a user sees: the exit code, the exact stderr text (or a
 # stdout fragment), and that a named output file does not exist afterwards.
 #   -DMAMM=<binary> -DARGS=<args joined by '|'> -DRC=<expected exit code>
-#   [-DSTDERR=<exact stderr, without the final newline>] [-DSTDOUT_HAS=<fragment>] [-DNO_FILE=<path>]
+#   [-DSTDERR=<exact stderr, without the final newline>] [-DSTDERR_HAS=<fragment>]
+#   [-DSTDOUT_HAS=<fragment>] [-DNO_FILE=<path>]
 #   [-DWORKDIR=<dir>]
+# A ';' would split the texts as a CMake list on the way here: write it as <semicolon>.
 string(REPLACE "|" ";" args "${ARGS}")
 if(NO_FILE)
   file(REMOVE "${NO_FILE}")
@@ -16,9 +18,17 @@ if(NOT rc STREQUAL RC)
   message(FATAL_ERROR "exit code ${rc}, expected ${RC}\nstdout: ${out}\nstderr: ${err}")
 endif()
 if(DEFINED STDERR)
+  string(REPLACE "<semicolon>" ";" STDERR "${STDERR}")
   string(REGEX REPLACE "\n$" "" err_line "${err}")
   if(NOT err_line STREQUAL STDERR)
     message(FATAL_ERROR "stderr differs\n  got:      [${err_line}]\n  expected: [${STDERR}]")
+  endif()
+endif()
+if(DEFINED STDERR_HAS)
+  string(REPLACE "<semicolon>" ";" STDERR_HAS "${STDERR_HAS}")
+  string(FIND "${err}" "${STDERR_HAS}" pos)
+  if(pos EQUAL -1)
+    message(FATAL_ERROR "stderr lacks [${STDERR_HAS}]\nstdout: ${out}\nstderr: ${err}")
   endif()
 endif()
 if(DEFINED STDOUT_HAS)
