@@ -72,6 +72,9 @@ std::vector<FlagSpec> align_flags() {
       {"--loop", "", "make the output an infinite loop (circular patches, seamless root motion)"},
       {"--schedule", "fast|exact", std::string("fast (low-rank GW, plan reuse; the default) or the paper's exact schedule (default ") +
                                        align::to_string(kDefaults.schedule) + ")"},
+      {"--precision", "P", std::string("auto, single or double: the solver's floating point: auto is single with the fast schedule, double with the exact one (default ") +
+                                                align::to_string(kDefaults.precision) + ")"},
+      {"--threads", "N", "solver threads, 1 to 64; the output is bit-identical for any count (default " + std::to_string(kDefaults.threads) + ")"},
       {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
       {"--range", "S0:S1", "use only seconds S0 to S1 of the original motion (default: all of it)"},
@@ -220,6 +223,21 @@ int run_align(const std::vector<std::string>& words) {
         throw UsageError("option '--schedule' expects fast or exact, got '" + *sc + "'");
       }
     }
+    if (auto pr = args.get("--precision")) {
+      if (*pr == "auto") {
+        opt.precision = align::Precision::Auto;
+      } else if (*pr == "single") {
+        opt.precision = align::Precision::Single;
+      } else if (*pr == "double") {
+        opt.precision = align::Precision::Double;
+      } else {
+        throw UsageError("option '--precision' expects auto, single or double, got '" + *pr + "'");
+      }
+    }
+    if (auto v = args.number("--threads", 1, 64)) {
+      if (*v != std::floor(*v)) throw UsageError("option '--threads' expects a whole number");
+      opt.threads = static_cast<int>(*v);
+    }
     if (const std::string m = opt.validate(); !m.empty()) throw UsageError(m);
     const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
     const std::optional<double> seconds = args.number("--seconds", 0.1, 36000.0);
@@ -361,7 +379,8 @@ int run_align(const std::vector<std::string>& words) {
       j["options"] = {{"alpha", opt.alpha}, {"lambda", std::isinf(opt.lambda) ? nlohmann::json("inf") : nlohmann::json(opt.lambda)},
                       {"epsilon", opt.epsilon}, {"stages", opt.stages}, {"rounds", opt.rounds}, {"patch", opt.patch},
                       {"normalize", align::to_string(opt.normalize)}, {"solver_iterations", opt.solver_iterations},
-                      {"loop", opt.loop}, {"schedule", align::to_string(opt.schedule)}, {"rank_x", opt.rank_x},
+                      {"loop", opt.loop}, {"schedule", align::to_string(opt.schedule)},
+                      {"precision", opt.single_precision() ? "single" : "double"}, {"threads", opt.threads}, {"rank_x", opt.rank_x},
                       {"rank_y", opt.rank_y}, {"pca_dims", opt.pca_dims}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
                       {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim},
                       {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)}};
@@ -370,7 +389,7 @@ int run_align(const std::vector<std::string>& words) {
       for (const align::StageReport& s : r.stages) {
         stages.push_back({{"frames_x", s.frames_x}, {"frames_y", s.frames_y}, {"patches_x", s.patches_x},
                           {"patches_y", s.patches_y}, {"seconds", s.seconds}, {"solves", s.solves},
-                          {"losses", terms_json(s.terms)}});
+                          {"gw_evaluations", s.gw_evaluations}, {"losses", terms_json(s.terms)}});
       }
       j["stages"] = stages;
       j["seconds"] = r.seconds;

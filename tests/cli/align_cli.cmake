@@ -61,6 +61,12 @@ mamm_align_usage(stages_range "option '--stages' must be between 1 and 12, got 1
                  ${OK_IN} --out ${OUT}/align_stages_range.bvh --stages 13)
 mamm_align_usage(stages_fraction "option '--stages' expects a whole number"
                  ${OK_IN} --out ${OUT}/align_stages_fraction.bvh --stages 2.5)
+mamm_align_usage(precision "option '--precision' expects auto, single or double, got 'half'"
+                 ${OK_IN} --out ${OUT}/align_precision.bvh --precision half)
+mamm_align_usage(threads_range "option '--threads' must be between 1 and 64, got 0"
+                 ${OK_IN} --out ${OUT}/align_threads_range.bvh --threads 0)
+mamm_align_usage(threads_fraction "option '--threads' expects a whole number"
+                 ${OK_IN} --out ${OUT}/align_threads_fraction.bvh --threads 1.5)
 mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
 mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix, motion, sketch or audio)"
@@ -148,6 +154,9 @@ set_tests_properties(cli.align_ok PROPERTIES FIXTURES_SETUP align_ok)
 add_test(NAME cli.align_ok_report COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.json)
 set_tests_properties(cli.align_ok_report PROPERTIES FIXTURES_REQUIRED align_ok
                      PASS_REGULAR_EXPRESSION "\"control_frames\": 40,.*\"stages\": 2,")
+add_test(NAME cli.align_ok_report_precision COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.json)
+set_tests_properties(cli.align_ok_report_precision PROPERTIES FIXTURES_REQUIRED align_ok
+                     PASS_REGULAR_EXPRESSION "\"precision\": \"single\",.*\"threads\": 1,.*\"gw_evaluations\": ")
 add_test(NAME cli.align_ok_bvh COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.bvh)
 set_tests_properties(cli.align_ok_bvh PROPERTIES FIXTURES_REQUIRED align_ok
                      PASS_REGULAR_EXPRESSION "^HIERARCHY.*MOTION\nFrames: 40\n")
