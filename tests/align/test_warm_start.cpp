@@ -145,3 +145,26 @@ TEST(WarmStart, AnUnusablePlanFallsBackToTheFullAlignment) {
   w.iterations = 0;
   EXPECT_EQ(align::realign(X, Y, w, {}).message, "warm start iterations must be from 1 to 10000 (got 0)");
 }
+
+TEST(WarmStart, LoopAndSoftKeyframesKeepTheirShape) {
+  MAMM_REQUIRE_SHARED();
+  const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  const Eigen::MatrixXd Y0 = test::sine(240, 60.0);
+  align::AlignOptions o;
+  o.loop = true;
+  align::Constraints c;
+  c.soft.push_back({60, Eigen::VectorXd(), 20, 1.0});  // original frame 20 around control frame 60
+  const align::AlignResult first = align::align(X, Y0, o, c);
+  ASSERT_TRUE(first.ok()) << first.message;
+  EXPECT_EQ(first.plan.rows(), 240);  // circular: one patch per frame
+  const Eigen::MatrixXd Y1 = test::sine(260, 60.0);
+  const align::AlignResult warm = align::realign(X, Y1, ws(first.plan, Y0), o, c);
+  ASSERT_TRUE(warm.ok() && warm.warm_started) << warm.message << " / " << warm.warm_message;
+  EXPECT_EQ(warm.plan.rows(), 260);
+  EXPECT_EQ(warm.output.rows(), 260);
+  // Still a loop: the last frame leads into the first as smoothly as any two neighbours.
+  double step = 0;
+  for (int t = 1; t < 260; ++t) step = std::max(step, (warm.output.row(t) - warm.output.row(t - 1)).norm());
+  EXPECT_LE((warm.output.row(0) - warm.output.row(259)).norm(), 1.5 * step);
+  EXPECT_NEAR(align::dominant_period(warm.output), 60.0, 6.0);
+}
