@@ -191,24 +191,29 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
     job->finished = std::chrono::steady_clock::now();
     if (s == JobState::Done) job->progress = 1.0;
   };
+  // The full-length run (warm or the full schedule): it becomes the job's result and the next
+  // warm start's source. False when cancelled.
+  auto run_final = [&](double lo, const align::WarmStart* warm) {
+    auto out = std::make_shared<AlignOutput>();
+    if (!run_alignment(*job->original, req, req.options, true, progress_from(lo, 1.0), *out, warm)) {
+      finish(JobState::Cancelled, "cancelled");
+      return false;
+    }
+    last_ = {job->original, req.control_type, req.options, out};
+    {
+      std::lock_guard lock(mu_);
+      job->final = std::move(out);
+    }
+    finish(JobState::Done, "");
+    return true;
+  };
   try {
     if (const std::optional<align::WarmStart> warm = warm_start_for(*job)) {
       {
         std::lock_guard lock(mu_);
         job->phase = "warm";
       }
-      auto out = std::make_shared<AlignOutput>();
-      if (!run_alignment(*job->original, req, req.options, true, progress_from(0.0, 1.0), *out,
-                         &*warm)) {
-        finish(JobState::Cancelled, "cancelled");
-        return;
-      }
-      last_ = {job->original, req.control_type, req.options, out};
-      {
-        std::lock_guard lock(mu_);
-        job->final = std::move(out);
-      }
-      finish(JobState::Done, "");
+      run_final(0.0, &*warm);
       return;
     }
     if (req.refine) {
@@ -235,17 +240,7 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
         return;
       }
     }
-    auto out = std::make_shared<AlignOutput>();
-    if (!run_alignment(*job->original, req, req.options, true, progress_from(split, 1.0), *out)) {
-      finish(JobState::Cancelled, "cancelled");
-      return;
-    }
-    last_ = {job->original, req.control_type, req.options, out};
-    {
-      std::lock_guard lock(mu_);
-      job->final = std::move(out);
-    }
-    finish(JobState::Done, "");
+    run_final(split, nullptr);
   } catch (const std::exception& e) {
     finish(JobState::Failed, e.what());
   } catch (...) {
