@@ -31,7 +31,7 @@ while [[ $# -gt 0 ]]; do
 done
 
 if ! command -v clang++ >/dev/null; then
-  echo "fuzz.sh: clang++ not found (apt-get install clang libclang-rt-dev)" >&2
+  echo "fuzz.sh: clang++ not found (bash scripts/install-deps.sh installs clang and libclang-rt-14-dev)" >&2
   exit 2
 fi
 
@@ -41,7 +41,7 @@ build=build/fuzz
 
 if [[ $ctest_only -eq 1 ]]; then
   cmake --build --preset fuzz --target mamm  # the always-on robustness tests run the CLI
-  exec ctest --preset fuzz -L fuzz
+  exec ctest --preset fuzz -L fuzz -j "$(nproc)"  # one core per target: each runs for a fixed time
 fi
 
 if [[ ${#targets[@]} -eq 0 ]]; then

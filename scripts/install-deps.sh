@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages mamm needs to build, test and run (only those missing).
-# Run as root or with sudo available. Used by scripts/demo.sh and scripts/test.sh.
+# Run as root or with sudo available. Used by scripts/demo.sh, scripts/test.sh and
+# scripts/test-sanitize.sh.
 set -euo pipefail
+here="$(dirname "${BASH_SOURCE[0]}")"
+source "$here/lib-apt.sh"
 # The studio's packages first (cpp-httplib, chromium, node/npm, npm ci in web/): quick when present.
-bash "$(dirname "${BASH_SOURCE[0]}")/install-studio-deps.sh"
+bash "$here/install-studio-deps.sh"
 packages=(
   build-essential cmake ninja-build pkg-config git   # toolchain
   libeigen3-dev                                      # linear algebra (Eigen 3.4)
@@ -14,21 +17,6 @@ packages=(
   python3-pot python3-pytest                         # reference solver (POT 0.8.2) and pytest
   libsndfile1-dev libsamplerate0-dev                 # audio controls (WAV, FLAC, OGG; resampling)
   sox libsox-fmt-all                                 # tests: reference audio decoding
+  clang libclang-rt-14-dev                           # the fuzz targets (libFuzzer, clang's ASan/UBSan)
 )
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]} == 0)); then
-  echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
-fi
-SUDO=""
-if [[ $(id -u) -ne 0 ]]; then
-  command -v sudo >/dev/null || { echo "install-deps: run as root (missing: ${missing[*]})" >&2; exit 1; }
-  SUDO=sudo
-fi
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+apt_install_missing install-deps "${packages[@]}"

@@ -6,24 +6,11 @@
 # browser of its own: playwright-core drives /usr/bin/chromium.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/scripts/lib-apt.sh"
 packages=(libcpp-httplib-dev nlohmann-json3-dev chromium)
 command -v node >/dev/null || packages+=(nodejs)
 command -v npm >/dev/null || packages+=(npm)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]} > 0)); then
-  SUDO=""
-  if [[ $(id -u) -ne 0 ]]; then
-    command -v sudo >/dev/null || { echo "install-studio-deps: run as root (missing: ${missing[*]})" >&2; exit 1; }
-    SUDO=sudo
-  fi
-  echo "install-studio-deps: installing ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+apt_install_missing install-studio-deps "${packages[@]}"
 
 # web/node_modules: npm ci when it is missing or older than the lock file.
 web="$root/web"
@@ -33,5 +20,5 @@ if [[ ! -f "$stamp" || "$web/package-lock.json" -nt "$stamp" || ! -f "$web/node_
   echo "install-studio-deps: npm ci in web/"
   (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 else
-  echo "install-studio-deps: all present (${packages[*]}, web/node_modules)"
+  echo "install-studio-deps: web/node_modules present"
 fi

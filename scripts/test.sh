@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # The README's second command (and CI's): install what is missing, build with warnings as
-# errors, and run every test (GoogleTest, CLI and pytest cases, all through CTest).
+# errors, and run every test (GoogleTest, CLI and pytest cases, all through CTest); then the same
+# suite built with ASan + UBSan (scripts/test-sanitize.sh, build/asan) and each libFuzzer target
+# for 20 s on its seeds and regression inputs (scripts/fuzz.sh --ctest, build/fuzz).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake --preset ci
 cmake --build --preset ci
 ctest --preset ci -j2
+bash scripts/test-sanitize.sh
+bash scripts/fuzz.sh --ctest
