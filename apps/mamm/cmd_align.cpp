@@ -161,8 +161,9 @@ int run_align(const std::vector<std::string>& words) {
       std::printf("%s\nRe-times and re-composes the motion so that it follows the control (Metric-Aligning\n"
                   "Motion Matching): the output has the control's length at the working rate, and each of\n"
                   "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
-                  "exit codes: 0 success, 1 bad input (or over --max-memory), 2 bad usage, 130 interrupted by\n"
-                  "SIGINT (Ctrl-C), 143 by SIGTERM: the run stops after the solve in progress and writes nothing\n",
+                  "exit codes: 0 success, 1 bad input (or over --max-memory), 2 bad usage; SIGINT (Ctrl-C) or\n"
+                  "SIGTERM: the run stops after the solve in progress, writes nothing and ends by that signal\n"
+                  "(a shell shows 130 or 143)\n",
                   kAlignUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
@@ -271,8 +272,15 @@ int run_align(const std::vector<std::string>& words) {
     const SignalsAsCancellation signals;
     auto interrupted = [&](const char* what) {
       if (::isatty(2) == 1) std::fprintf(stderr, "\n");  // after a progress bar
-      std::fprintf(stderr, "mamm align: interrupted (%s)%s\n", signal_name(signals.received()), what);
-      return 128 + signals.received();
+      const int sig = signals.received();
+      std::fprintf(stderr, "mamm align: interrupted (%s)%s\n", signal_name(sig), what);
+      std::fflush(stderr);
+      // End by the signal itself (its default action), so a parent sees death by SIGINT or
+      // SIGTERM: a shell shows $? 130 / 143 and a shell loop stops ("wait and cooperative exit").
+      // Nothing is left to clean up here: no output is open. 128 + the signal if it survives.
+      ::signal(sig, SIG_DFL);
+      ::raise(sig);
+      return 128 + sig;
     };
 
     // The original, at the working rate, without a leading T-pose.

@@ -167,13 +167,13 @@ TEST_F(OutputSafety, KilledMidAlignmentLeavesThePreviousOutputsByteIdentical) {
 }
 
 // SIGINT (Ctrl-C) and SIGTERM part-way: the run is cancelled after the solve in progress, says so,
-// exits 128 + the signal, and writes nothing: not the BVH, the report, the plots folder, nor a
-// temporary file.
-void expect_cancelled_by(const ChildRun& r, int code, const std::string& name) {
+// writes nothing (not the BVH, the report, the plots folder, nor a temporary file), and then ends
+// by the same signal, so that a parent (a shell loop) sees the interruption as such.
+void expect_cancelled_by(const ChildRun& r, int sig, const std::string& name) {
   ASSERT_TRUE(r.killed) << "the run ended before stage 1 reported; stderr:\n" << r.err;
-  ASSERT_TRUE(WIFEXITED(r.status)) << "ended by signal " << (WIFSIGNALED(r.status) ? WTERMSIG(r.status) : 0)
-                                   << " instead of exiting; stderr:\n" << r.err;
-  EXPECT_EQ(WEXITSTATUS(r.status), code) << r.err;
+  ASSERT_TRUE(WIFSIGNALED(r.status) && WTERMSIG(r.status) == sig)
+      << "expected death by " << name << ", got " << (WIFEXITED(r.status) ? "exit " : "signal ")
+      << (WIFEXITED(r.status) ? WEXITSTATUS(r.status) : WTERMSIG(r.status)) << "; stderr:\n" << r.err;
   const std::string message = "mamm align: interrupted (" + name + "); nothing written\n";
   EXPECT_TRUE(r.err.size() >= message.size() && r.err.compare(r.err.size() - message.size(), message.size(), message) == 0)
       << "stderr does not end with the message; stderr:\n" << r.err;
@@ -184,7 +184,7 @@ TEST_F(OutputSafety, SigintMidAlignmentCancelsAndWritesNothing) {
   const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
                             "--report", report_.string(), "--plots", (dir_ / "plots").string()},
                            "stage 1/6 done", SIGINT);
-  expect_cancelled_by(r, 130, "SIGINT");
+  expect_cancelled_by(r, SIGINT, "SIGINT");
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
   const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
@@ -196,7 +196,7 @@ TEST_F(OutputSafety, SigtermMidAlignmentCancelsAndWritesNothing) {
   const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
                             "--report", report_.string(), "--plots", (dir_ / "plots").string()},
                            "stage 1/6 done", SIGTERM);
-  expect_cancelled_by(r, 143, "SIGTERM");
+  expect_cancelled_by(r, SIGTERM, "SIGTERM");
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
   const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json"});
