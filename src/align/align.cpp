@@ -154,6 +154,14 @@ Eigen::MatrixXd blend_stage(const StageProblem& s, const Eigen::MatrixXd& plan, 
   return out;
 }
 
+// Hard keyframes' rows of a plan made exactly a_row at their original patch (as the solver pins them).
+void pin_fixed_rows(const StageProblem& s, Eigen::MatrixXd& plan) {
+  for (const ot::FixedRow& f : s.fixed) {
+    plan.row(f.row).setZero();
+    plan(f.row, f.column) = s.a[f.row];
+  }
+}
+
 // Rows of X in its first `dims` principal coordinates (centred). When X has no more than `dims`
 // columns, X centred (the distances are exactly X's). Found by a randomized range finder on the
 // centred frames (dims + 8 probes from a fixed seed, two power iterations): Z = Q U S where
@@ -395,17 +403,15 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         row_sum += plan.col(c);
       }
       plan = s.a.cwiseQuotient(row_sum).asDiagonal() * plan;
-      for (const ot::FixedRow& f : s.fixed) {
-        plan.row(f.row).setZero();
-        plan(f.row, f.column) = s.a[f.row];
-      }
+      pin_fixed_rows(s, plan);
       ++rep.solves;
       return publish(plan, round);
     };
 
     if (warm) {
-      // The previous plan's rows resampled to this control's patches (rows are output patches in
-      // time order, so they resample like frames), each row scaled to its marginal a_i.
+      // The previous plan's rows mapped to this control's patches (nearest previous control patch
+      // when the previous control is given, else resampled in time like frames), each row scaled
+      // to its marginal a_i.
       Eigen::MatrixXd p;
       const Eigen::MatrixXd& prev_y = warm->control;
       const int prev_ly = prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
@@ -434,10 +440,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       warm_plan = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
       warm_plan.topLeftCorner(s.ly, s.lx) = p;
       for (int e = 0; e < s.ne; ++e) warm_plan(s.ly + e, s.lx + e) = s.a[s.ly + e];
-      for (const ot::FixedRow& f : s.fixed) {
-        warm_plan.row(f.row).setZero();
-        warm_plan(f.row, f.column) = s.a[f.row];
-      }
+      pin_fixed_rows(s, warm_plan);
       Xp = blend_stage(s, warm_plan, lys[k]);
     } else if (k == 0) {
       // The GW-only start: structure first, no fidelity term (paper: "minimizing only L_GW").
@@ -500,7 +503,7 @@ AlignResult realign(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Wa
     res.message = "warm start iterations must be from 1 to 10000 (got " + std::to_string(warm.iterations) + ")";
     return res;
   }
-  const int patches_x = opt.patch >= 1 && X.rows() >= opt.patch ? static_cast<int>(X.rows()) - opt.patch + 1 : 0;
+  const int patches_x = PatchSpec{opt.patch, false}.count(static_cast<int>(X.rows()));
   if (warm.plan.size() == 0) {
     why = "no previous plan";
   } else if (warm.plan.cols() != patches_x) {
