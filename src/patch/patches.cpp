@@ -53,9 +53,15 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
   const Eigen::MatrixXd ua = unrolled(A, spec_a);
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
   const Eigen::MatrixXd d2 = squared_frame_distances(ua, ub);
-  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(la, lb);
-  for (int t = 0; t < spec_a.size; ++t) sum += d2.block(t, t, la, lb);
-  Eigen::MatrixXd d = sum.cwiseSqrt();
+  // Column by column: output column k reads the p frame columns k .. k+p-1, which stay in cache
+  // for the next output columns (one pass over d2 instead of p). The sum runs over t in order.
+  Eigen::MatrixXd d(la, lb);
+  for (int k = 0; k < lb; ++k) {
+    auto col = d.col(k);
+    col = d2.col(k).head(la);
+    for (int t = 1; t < spec_a.size; ++t) col += d2.col(k + t).segment(t, la);
+    col = col.cwiseSqrt();
+  }
   if (same) {
     d = 0.5 * (d + d.transpose()).eval();
     d.diagonal().setZero();
@@ -74,15 +80,20 @@ Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const Patc
   // Row-normalised plan: each output patch is a convex combination of original patches.
   Eigen::VectorXd rs = W.rowwise().sum();
   for (Eigen::Index i = 0; i < lo; ++i) rs[i] = rs[i] > 0.0 ? 1.0 / rs[i] : 0.0;
-  const Eigen::MatrixXd Wn = rs.asDiagonal() * W;
-  // Accumulate on the unrolled output (row e = output patch start + t), then fold.
+  // Accumulate on the unrolled output (row e = output patch start + t), then fold:
+  // acc(i + t, k + t) += rs_i W(i, k) for t = 0 .. p-1, column by column of acc (frame c gets
+  // plan columns c - t, which stay in cache), the additions to each entry in order of t.
   const int unrolled_rows = spec_out.circular ? frames_out + p - 1 : frames_out;
   Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(unrolled_rows, frames_x);
   Eigen::VectorXd cover = Eigen::VectorXd::Zero(unrolled_rows);
-  for (int t = 0; t < p; ++t) {
-    acc.block(t, t, lo, lx) += Wn;
-    cover.segment(t, lo) += (rs.array() > 0.0).cast<double>().matrix();
+  for (Eigen::Index c = 0; c < frames_x; ++c) {
+    for (int t = 0; t < p; ++t) {
+      const Eigen::Index k = c - t;
+      if (k < 0 || k >= lx) continue;
+      acc.col(c).segment(t, lo) += rs.cwiseProduct(W.col(k));
+    }
   }
+  for (int t = 0; t < p; ++t) cover.segment(t, lo) += (rs.array() > 0.0).cast<double>().matrix();
   if (!spec_out.circular) {  // the unrolled rows are the output frames
     for (int f = 0; f < frames_out; ++f) {
       if (cover[f] > 0.0) acc.row(f) /= cover[f];
