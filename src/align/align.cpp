@@ -317,9 +317,13 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       factorsf.U_X = factors.U_X.cast<float>();
       factorsf.W_X = factors.W_X.cast<float>();
     }
-    // The last full solve, for the fast schedule's reuse rounds.
-    Eigen::MatrixXd full_plan, full_C;
-    double reuse_gain = 0.0;  // gamma: d(log T_n) / dC = -gamma
+    // The last full solve's plan in factored form (ot/factored_plan.hpp) and its warm start, for
+    // the fast schedule's reuse rounds; float or double as the solver ran.
+    ot::FactoredPlan<float> reuse_f;
+    ot::FactoredPlan<double> reuse_d;
+    Eigen::MatrixXf reuse_init_f;
+    Eigen::MatrixXd reuse_init_d;
+    bool can_reuse = false;
 
     // Publishes a plan: blend it into the output, report progress.
     auto publish = [&](const Eigen::MatrixXd& plan, int round) -> bool {
@@ -334,26 +338,36 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       }
       return true;
     };
+    // A float plan in double, each row rescaled to its marginal (rows summed in float hold a to
+    // ~1e-6; rescaled in double they hold it to rounding).
+    auto to_double = [&](const Eigen::MatrixXf& pf) {
+      Eigen::MatrixXd p = pf.cast<double>();
+      const Eigen::VectorXd sums = p.rowwise().sum();
+      Eigen::VectorXd scale(p.rows());
+      for (Eigen::Index i = 0; i < p.rows(); ++i) scale[i] = sums[i] > 0.0 ? s.a[i] / sums[i] : 1.0;
+      p = scale.asDiagonal() * p;
+      return p;
+    };
 
     // The warm start's plan with the examples' block, once the stage is built (realign only).
     Eigen::MatrixXd warm_plan;
     auto solve = [&](const ot::FsugwOptions& o, const Eigen::MatrixXd& C, int round) -> bool {
       const Eigen::MatrixXd* init = warm_plan.size() > 0 ? &warm_plan : nullptr;
       ot::FsugwResult<double> r;
+      const bool keep_for_reuse = fast && o.alpha < 1.0;
       if (!f32) {
         r = ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
+        if (keep_for_reuse) {
+          reuse_d = r.factored;
+          reuse_init_d = init ? *init : Eigen::MatrixXd();
+        }
       } else {
         const Eigen::MatrixXf Cf = C.cast<float>();
         Eigen::MatrixXf initf;
         if (init) initf = init->cast<float>();
         ot::FsugwResult<float> rf = ot::solve_fsugw<float>(D_Yf, D_Xf, Cf, af, bf, o, init ? &initf : nullptr, mask,
                                                            s.fixed, fast ? &factorsf : nullptr);
-        // Rows summed in float hold a to ~1e-6; rescaled in double they hold it to rounding.
-        r.plan = rf.plan.cast<double>();
-        for (Eigen::Index i = 0; i < r.plan.rows(); ++i) {
-          const double sum = r.plan.row(i).sum();
-          if (sum > 0.0) r.plan.row(i) *= s.a[i] / sum;
-        }
+        r.plan = to_double(rf.plan);
         r.initial = rf.initial;
         r.final = rf.final;
         r.kappa = rf.kappa;
@@ -361,6 +375,10 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         r.iterations = rf.iterations;
         r.status = rf.status;
         r.message = rf.message;
+        if (keep_for_reuse) {
+          reuse_f = std::move(rf.factored);
+          reuse_init_f = std::move(initf);
+        }
       }
       warm_plan.resize(0, 0);  // only the first solve starts from it
       res.gw_evaluations += r.iterations;
@@ -372,37 +390,31 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         return false;
       }
       rep.terms = r.final;
-      if (fast && o.alpha < 1.0) {
-        // log T_n = (1 - s eps)^n log T_0 - s sum_t (1 - s eps)^(n-1-t) smooth_t + row shifts, and
-        // the W cost enters every smooth_t as kappa (1 - alpha) C: a change dC of the cost moves
-        // log T_n by -gamma dC with gamma = s kappa (1 - alpha) sum_{t<n} (1 - s eps)^t.
-        const double keep = 1.0 - r.step * opt.epsilon;
-        double geometric = 0.0, power = 1.0;
-        for (int t = 0; t < r.iterations; ++t) {
-          geometric += power;
-          power *= keep;
-        }
-        reuse_gain = r.step * r.kappa * (1.0 - o.alpha) * geometric;
-        full_plan = r.plan;
-        full_C = C;
-      }
+      can_reuse = keep_for_reuse && (f32 ? !reuse_f.empty() : !reuse_d.empty());
       return publish(r.plan, round);
     };
 
-    // A reuse round: the last full plan corrected for the new W cost, projected onto the rows.
+    // A reuse round: the last full solve's plan for the new W cost. log T_n is linear in the cost
+    // (ALGORITHM.md §3: the cost enters every step's smooth term as kappa (1 - alpha) C), so the
+    // factored plan with C replaced is log T_n - gamma (C - C_n), gamma = s kappa (1 - alpha)
+    // sum_t (1 - s eps)^t, projected onto the rows: the plan corrected exactly for the change of
+    // the cost, with no GW evaluation.
     auto reuse = [&](const Eigen::MatrixXd& C, int round) -> bool {
-      Eigen::MatrixXd logT = full_plan.array().log().matrix() - reuse_gain * (C - full_C);
-      const Eigen::VectorXd row_max = logT.rowwise().maxCoeff();
-      if (!row_max.allFinite()) return publish(full_plan, round);
-      Eigen::MatrixXd plan(logT.rows(), logT.cols());
-      Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(logT.rows());
-      for (Eigen::Index c = 0; c < logT.cols(); ++c) {  // column by column: vectorised exp
-        // Entries the last full plan had at exactly zero (masked) stay exactly zero: the
-        // vectorised exp returns a denormal, not 0, for -infinity.
-        plan.col(c) = (full_plan.col(c).array() > 0.0).select((logT.col(c) - row_max).array().exp(), 0.0).matrix();
-        row_sum += plan.col(c);
+      Eigen::MatrixXd plan;
+      if (f32) {
+        const Eigen::MatrixXf Cf = C.cast<float>();
+        const Eigen::MatrixXf pf = ot::plan_from_factors<float>(
+            reuse_f, factorsf.W_X, Cf, af, reuse_init_f.size() > 0 ? &reuse_init_f : nullptr, mask, s.fixed);
+        if (pf.size() > 0) plan = to_double(pf);
+      } else {
+        plan = ot::plan_from_factors<double>(reuse_d, factors.W_X, C, s.a,
+                                             reuse_init_d.size() > 0 ? &reuse_init_d : nullptr, mask, s.fixed);
       }
-      plan = s.a.cwiseQuotient(row_sum).asDiagonal() * plan;
+      if (plan.size() == 0 || !plan.allFinite()) {
+        res.status = AlignStatus::NumericalIssue;
+        res.message = "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";
+        return false;
+      }
       pin_fixed_rows(s, plan);
       ++rep.solves;
       return publish(plan, round);
@@ -454,7 +466,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       Eigen::MatrixXd C = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
       C.topLeftCorner(s.ly, s.lx) = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
       C.bottomRightCorner(s.ne, s.ne) = s.C_examples;
-      const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || full_plan.size() == 0;
+      const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || !can_reuse;
       if (!(full ? solve(so, C, r) : reuse(C, r))) return res;
     }
     rep.seconds = seconds_since(t_stage);

@@ -2,4 +2,4 @@
 # FsugwOptions::threads, the C++ thread library.
 find_package(Threads REQUIRED)
 mamm_add_stage(ot SOURCES fsugw_options.cpp fsugw_result.cpp gw_gradient.cpp gw_loss.cpp
-               fsugw_objective.cpp solve_fsugw.cpp low_rank.cpp DEPS Threads::Threads)
+               fsugw_objective.cpp solve_fsugw.cpp solve_factored.cpp low_rank.cpp DEPS Threads::Threads)

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "fsugw_internal.hpp"
 #include "workers.hpp"
 
 namespace mamm::ot {
@@ -37,7 +38,17 @@ void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>
   }
   if (D.minCoeff() < S(0)) problems.push_back(std::string(name) + " has a negative entry");
   const S scale = D.cwiseAbs().maxCoeff();
-  const S asymmetry = (D - D.transpose()).cwiseAbs().maxCoeff();
+  // max |D - D^T| over 64 x 64 tiles of the upper triangle and their mirrors (no temporary).
+  S asymmetry = 0;
+  constexpr Index kTile = 64;
+  const Index n = D.rows();
+  for (Index j0 = 0; j0 < n; j0 += kTile) {
+    const Index nj = std::min(kTile, n - j0);
+    for (Index i0 = 0; i0 <= j0; i0 += kTile) {
+      const Index ni = std::min(kTile, n - i0);
+      asymmetry = std::max(asymmetry, (D.block(i0, j0, ni, nj) - D.block(j0, i0, nj, ni).transpose()).cwiseAbs().maxCoeff());
+    }
+  }
   if (asymmetry > std::sqrt(std::numeric_limits<S>::epsilon()) * scale) {
     std::ostringstream out;
     out << name << " must be symmetric (max |D - D^T| = " << asymmetry << ")";
@@ -45,13 +56,7 @@ void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>
   }
 }
 
-struct Layout {
-  Index ny = 0, nx = 0;
-  bool masked = false;          // an effective mask (user mask and/or fixed rows) exists
-  PlanMask allow;               // effective mask: user mask, fixed rows made one-hot
-  std::vector<char> fixed;      // per row: 1 if fixed
-  std::vector<char> reachable;  // per column: 1 if some free or fixed entry may be nonzero
-};
+using detail::Layout;
 
 template <typename S>
 std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a,
@@ -234,14 +239,7 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
   return joined;
 }
 
-// exp with exp(-inf) = 0 exactly: Eigen's vectorised exp clamps its argument (to about -709 in
-// double, -88 in float) and so returns a tiny denormal for -infinity, which would put mass on a
-// masked entry.
-template <typename Derived>
-auto exp_or_zero(const Eigen::ArrayBase<Derived>& x) {
-  using S = typename Derived::Scalar;
-  return (x == -std::numeric_limits<S>::infinity()).select(S(0), x.exp());
-}
+using detail::exp_or_zero;
 
 // Sets entries the effective mask forbids to -infinity.
 template <typename S>
@@ -289,10 +287,10 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
   return true;
 }
 
-// Per-thread scratch of the fused step: one row block's G and exp(x - max).
+// Per-thread scratch of the fused step: one row block's exp(x - max).
 template <typename S>
 struct BlockScratch {
-  Mat<S> gblock, eblock;
+  Mat<S> eblock;
 };
 
 // Row blocks of the fused step (a fixed size: the result does not depend on the thread count).
@@ -305,13 +303,12 @@ constexpr Index kColumnChunk = 64;
 //   -infinity; then logT <- logT - logsumexp_row(logT) + log a and T = exp(logT), computed as
 //   exp(x - rowmax) a / rowsum so that rows sum to a to rounding.
 // Rows are processed in blocks of 32 that stay in cache through all three passes, spread over the
-// workers (each block is independent: row maxima and sums stay within it). G is either the
-// full #patches_y by #patches_x matrix, or (low rank) computed block by block as UG W_X with UG =
-// U_Y (W_Y T U_X), so that it never travels through memory. Each row's sums run over the columns in
-// one fixed order. Returns false on a non-finite row; T is then partly updated and must not be used.
+// workers (each block is independent: row maxima and sums stay within it). G is the full
+// #patches_y by #patches_x matrix (the low-rank path without a trace, solve_factored.cpp, never
+// forms it). Each row's sums run over the columns in one fixed order. Returns false on a non-finite row; T is then partly updated and must not be used.
 template <typename S>
 bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
-                const Mat<S>* G, const Mat<S>* UG, const Mat<S>* W_X, const Mat<S>* C, S keep, S step,
+                const Mat<S>& G, const Mat<S>* C, S keep, S step,
                 S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T,
                 detail::Workers& workers, std::vector<BlockScratch<S>>& scratch) {
   const Index ny = logT.rows(), nx = logT.cols();
@@ -319,18 +316,15 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
   const int blocks = static_cast<int>((ny + kRowBlock - 1) / kRowBlock);
   std::atomic<bool> ok{true};
   workers.run(blocks, [&](int block, int thread) {
-    Mat<S>& gblock = scratch[static_cast<size_t>(thread)].gblock;
     Mat<S>& eblock = scratch[static_cast<size_t>(thread)].eblock;
     const Index r0 = block * kRowBlock;
     const Index n = std::min(kRowBlock, ny - r0);
-    if (G == nullptr) gblock.noalias() = UG->middleRows(r0, n) * (*W_X);  // n x nx, in cache
     eblock.resize(n, nx);
     Eigen::Array<S, Eigen::Dynamic, 1> mx = Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
     const auto rt = row_term.segment(r0, n).array();
     for (Index k = 0; k < nx; ++k) {  // pass 1: the mirror step, and each row's max
       auto x = logT.col(k).segment(r0, n).array();
-      const Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, 1>> g(
-          G != nullptr ? G->col(k).data() + r0 : gblock.col(k).data(), n);
+      const Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, 1>> g(G.col(k).data() + r0, n);
       if (keep == S(0)) {
         x = -step * (rt + col_term(k) + gemm_weight * g);
       } else {
@@ -509,6 +503,14 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   }
   const Index ny = layout.ny, nx = layout.nx;
   const bool balanced = std::isinf(options.lambda);
+  const bool low_rank = factors != nullptr && factors->U_Y.rows() == ny && factors->W_Y.cols() == ny &&
+                        factors->U_X.rows() == nx && factors->W_X.cols() == nx &&
+                        factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
+  if (low_rank && !balanced && options.tolerance == 0 && !options.record_trace) {
+    // The fast path: log T kept in factored form, one pass over the plan per iteration.
+    detail::solve_factored<S>(D_Y, D_X, C, a, b, options, initial_plan, *factors, layout, result);
+    return result;
+  }
   const bool has_c = C.size() > 0;
   const bool use_c = has_c && options.alpha < 1.0;
   const double kappa = options.scale_by_rows ? static_cast<double>(ny) : 1.0;
@@ -554,11 +556,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   bool any_free = std::find(free_row.begin(), free_row.end(), 1) != free_row.end();
 
   // Evaluates G = D_Y T D_X and the column marginal of the current plan.
-  const bool low_rank = factors != nullptr && factors->U_Y.rows() == ny && factors->W_Y.cols() == ny &&
-                        factors->U_X.rows() == nx && factors->W_X.cols() == nx &&
-                        factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
   Mat<S> wt, wtu, uwtu;  // low-rank intermediates: r_Y x L_X, r_Y x r_X, L_Y x r_X
-  bool need_full_g = true;  // the fused low-rank path forms G block by block instead
   // Below ~128k plan entries an iteration takes well under a millisecond and waking the workers
   // three times per iteration costs more than it saves: one thread then (the pieces, hence the
   // result, are the same either way).
@@ -577,7 +575,7 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
       chunked_product<S>(factors->W_Y, T, wt, workers);  // 2 r_Y L_Y L_X flops
       wtu.noalias() = wt * factors->U_X;                 // 2 r_Y L_X r_X
       uwtu.noalias() = factors->U_Y * wtu;               // 2 L_Y r_Y r_X
-      if (need_full_g) chunked_product<S>(uwtu, factors->W_X, G, workers);  // 2 L_Y r_X L_X (else per row block)
+      chunked_product<S>(uwtu, factors->W_X, G, workers);  // 2 L_Y r_X L_X
     } else {
       chunked_product<S>(D_Y, T, scratch, workers);  // GEMM 1: 2 L_Y^2 L_X flops
       chunked_product<S>(scratch, D_X, G, workers);  // GEMM 2: 2 L_Y L_X^2 flops
@@ -604,9 +602,6 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   };
   const bool fused = !balanced && options.tolerance == 0;
   for (int it = 0; it < options.iterations; ++it) {
-    // G in full where something reads it whole: the trace's terms, the first step size, the
-    // unfused paths.
-    need_full_g = !low_rank || !fused || options.record_trace || it == 0;
     evaluate();
     if (options.record_trace) {
       const FsugwTerms terms = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
@@ -662,9 +657,8 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
     if (fused) {
       // The fused path: no plan copy; a failure leaves no usable plan (status NumericalIssue).
-      if (!fused_step<S>(layout, a, row_term, col_term, need_full_g ? &G : nullptr, &uwtu,
-                         low_rank ? &factors->W_X : nullptr, use_c ? &C : nullptr, keep, step, gemm_weight, c_weight,
-                         may_have_zeros, logT, T, workers, block_scratch)) {
+      if (!fused_step<S>(layout, a, row_term, col_term, G, use_c ? &C : nullptr, keep, step, gemm_weight,
+                         c_weight, may_have_zeros, logT, T, workers, block_scratch)) {
         last_good.resize(0, 0);
         status = FsugwStatus::NumericalIssue;
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);
@@ -732,7 +726,6 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     result.message = message;
     return result;
   }
-  need_full_g = true;
   evaluate();
   result.final = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
   result.trace.push_back(result.final.objective);
@@ -763,15 +756,9 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   return result;
 }
 
-// Scalar for the hot path: double. Both are instantiated and tested (FloatAgreesWithDouble), but
-// the alignment pipeline calls double. bench_fsugw on this 2-core machine (Eigen 3.4, SSE2 build,
-// 1 thread) measures float 1.3-2.5x faster for the GW gradient and the solve (594x1441: 0.14 vs
-// 0.35 s per gradient, 4.5 vs 7.6 s for 25 iterations; GEMM is ~70-100% of a solve in both), so
-// float would be the faster choice; but ALGORITHM.md §8 measured a case (a fast sine driving a
-// walk) that float32 tipped into a different stable outcome, and with kappa = L_Y the exponents s *
-// smooth reach hundreds, where float's 24-bit mantissa leaves ~1e-5 relative error per plan entry.
-// Until float is judged on more real cases, double is the default; float is there for the studio's
-// warm re-alignment and for the benchmark.
+// Both scalars are instantiated and tested (FloatAgreesWithDouble, FactoredPlan.*). The alignment
+// pipeline calls float for the fast schedule (AlignOptions::precision auto) and double for the
+// exact one; float halves the memory traffic over the plan and doubles the SIMD width.
 template FsugwResult<float> solve_fsugw<float>(const Mat<float>&, const Mat<float>&,
                                                const Mat<float>&, const Vec<float>&,
                                                const Vec<float>&, const FsugwOptions&,

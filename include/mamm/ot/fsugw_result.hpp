@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <mamm/ot/factored_plan.hpp>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,9 @@ struct FsugwResult {
   std::vector<double> trace;
   double last_change = 0;       ///< ||T_new - T||_F / ||T||_F of the last iteration.
   int sinkhorn_iterations = 0;  ///< Balanced path: Sinkhorn iterations done, in total.
+  /// The returned plan in factored form (factored_plan.hpp), filled by the low-rank path (factors
+  /// given, lambda < infinity, tolerance 0, no trace); empty otherwise.
+  FactoredPlan<Scalar> factored;
   FsugwStatus status = FsugwStatus::InvalidInput;
   std::string message;  ///< Why the solve ended; names the argument on InvalidInput.
 

@@ -1,0 +1,392 @@
+// The low-rank mirror descent without a stored log T (factored_plan.hpp, ALGORITHM.md §3 and §8).
+//
+// Shapes: T, C, log(initial_plan) are L_Y x L_X (rows = control/output patches); U_Y L_Y x r_Y,
+// W_Y r_Y x L_Y, U_X L_X x r_X, W_X r_X x L_X with D_Y ~= U_Y W_Y, D_X ~= U_X W_X. The state is
+// g (L_X), A (L_Y x r_X), beta and gamma, with, on the entries the mask allows,
+//
+//   z = 1 g^T + A W_X + beta C + gamma log(initial_plan),   T = diag(a / rowsum(e)) e,  e = exp(z - rowmax z).
+//
+// One mirror step (ALGORITHM.md §3) on log T = z + (row terms) is, row terms dropped because the
+// row projection removes them:
+//
+//   g    <- (1 - s eps) g    - s kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)]
+//   A    <- (1 - s eps) A    + s 4 kappa alpha UG,   UG = U_Y (W_Y (T U_X))     (G = UG W_X)
+//   beta <- (1 - s eps) beta - s kappa (1 - alpha),   gamma <- (1 - s eps) gamma
+//
+// so an iteration needs only nu = T^T 1 and T U_X from the plan: one pass over 32-row blocks that
+// forms z in cache (one r_X-deep GEMM), takes the exp, and contracts it with U_X (another): 4 r_X
+// flops and one exp per plan entry, reading C once; log T and T never travel through memory. The
+// same arithmetic as the stored-log-T path up to rounding (tested against it).
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "fsugw_internal.hpp"
+#include "workers.hpp"
+
+namespace mamm::ot {
+namespace {
+using Eigen::Index;
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+}  // namespace
+
+namespace detail {
+namespace {
+
+// Row blocks of a pass: a fixed size, so the result does not depend on the thread count.
+constexpr Index kBlock = 32;
+
+template <typename S>
+struct PassScratch {
+  Mat<S> z;   // block rows x L_X: z, then exp(z - max)
+  Mat<S> pu;  // block rows x r_X
+};
+
+// What a pass reads besides the state.
+template <typename S>
+struct PassInputs {
+  const Layout* layout = nullptr;
+  const Vec<S>* a = nullptr;
+  const Mat<S>* W_X = nullptr;  // r_X x L_X
+  const Mat<S>* U_X = nullptr;  // L_X x r_X
+  const Mat<S>* C = nullptr;    // the cost in z (null: beta is not used)
+  const Mat<S>* L0 = nullptr;   // log(initial_plan) (null: gamma is not used)
+  bool may_have_zeros = true;   // an entry of z may be -infinity
+};
+
+// What a pass produces. With `marginals`, PU (L_Y x r_X) = T U_X and nu_part (L_X x blocks) =
+// each block's column sums; with `plan`, T itself; with `terms` (and `plan`), Q = T W_X^T
+// (L_Y x r_X) and per block (sum T C, sum T log T, sum T) in `sums` (3 x blocks), for the final
+// terms.
+template <typename S>
+struct PassOutputs {
+  bool marginals = true, terms = true;
+  Mat<S> PU, nu_part;
+  Mat<S>* plan = nullptr;
+  const Mat<S>* C_terms = nullptr;  // the cost of the terms' <C, T> (may differ from the z cost)
+  Mat<S> Q;
+  Eigen::MatrixXd sums;
+};
+
+int block_count(Index ny) { return static_cast<int>((ny + kBlock - 1) / kBlock); }
+
+// Forms z for rows r0 .. r0+n-1 into `z` (n x L_X), masked entries at -infinity.
+template <typename S>
+void form_z(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z) {
+  z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
+  z.rowwise() += st.g.transpose();
+  if (in.C != nullptr && st.beta != S(0)) z.noalias() += st.beta * in.C->middleRows(r0, n);
+  if (in.L0 != nullptr && st.gamma > S(0)) z.noalias() += st.gamma * in.L0->middleRows(r0, n);
+  if (in.layout->masked) {
+    z = (in.layout->allow.middleRows(r0, n).array() != 0).select(z, -std::numeric_limits<S>::infinity());
+  }
+}
+
+// One pass over the plan of state `st`. Returns false when a row has no finite entry or a sum
+// is not finite (the caller reports a NumericalIssue).
+template <typename S>
+bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S>& out, Workers& workers,
+               std::vector<PassScratch<S>>& scratch) {
+  const Index ny = in.layout->ny, nx = in.layout->nx, r = in.W_X->rows();
+  const int blocks = block_count(ny);
+  if (out.marginals) {
+    out.PU.resize(ny, r);
+    out.nu_part.resize(nx, blocks);
+  }
+  const bool final_pass = out.plan != nullptr, terms = final_pass && out.terms;
+  if (final_pass) out.plan->resize(ny, nx);
+  if (terms) {
+    out.Q.resize(ny, r);
+    out.sums.setZero(3, blocks);
+  }
+  std::atomic<bool> ok{true};
+  workers.run(blocks, [&](int block, int thread) {
+    PassScratch<S>& sc = scratch[static_cast<size_t>(thread)];
+    const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
+    Mat<S>& z = sc.z;
+    form_z(in, st, r0, n, z);
+    const Vec<S> mx = z.rowwise().maxCoeff();
+    if (!mx.allFinite()) {
+      ok = false;
+      return;
+    }
+    z.colwise() -= mx;
+    if (in.may_have_zeros) {
+      z = exp_or_zero(z.array());
+    } else {
+      z = z.array().exp();
+    }
+    const Vec<S> sum = z.rowwise().sum();
+    const Vec<S> w = in.a->segment(r0, n).cwiseQuotient(sum);
+    if (!w.allFinite()) {
+      ok = false;
+      return;
+    }
+    if (out.marginals) {
+      sc.pu.noalias() = z * (*in.U_X);
+      out.PU.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
+      out.nu_part.col(block).noalias() = z.transpose() * w;
+    }
+    if (!final_pass) return;
+    auto T = out.plan->middleRows(r0, n);
+    T.noalias() = w.asDiagonal() * z;
+    if (terms) {
+      sc.pu.noalias() = z * in.W_X->transpose();
+      out.Q.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
+      double tc = 0, tlogt = 0, mass = 0;
+      for (Index k = 0; k < nx; ++k) {
+        const auto t = T.col(k).array();
+        if (out.C_terms != nullptr) tc += static_cast<double>(t.matrix().dot(out.C_terms->col(k).segment(r0, n)));
+        tlogt += static_cast<double>((t > S(0)).select(t * t.log(), S(0)).sum());
+        mass += static_cast<double>(t.sum());
+      }
+      out.sums(0, block) = tc;
+      out.sums(1, block) = tlogt;
+      out.sums(2, block) = mass;
+    }
+  });
+  return ok.load();
+}
+
+// Range (max - min) of smooth = row_term 1^T + 1 col_term^T + gemm_weight UG W_X + c_weight C over
+// the free entries the mask allows (the first step's size, ALGORITHM.md §3). -1 when there is none.
+template <typename S>
+S smooth_range(const PassInputs<S>& in, const Mat<S>& UG, const Vec<S>& row_term, const Vec<S>& col_term,
+               S gemm_weight, S c_weight, const Mat<S>* C, Workers& workers, std::vector<PassScratch<S>>& scratch) {
+  const Layout& layout = *in.layout;
+  const Index ny = layout.ny;
+  const int blocks = block_count(ny);
+  std::vector<S> lo(static_cast<size_t>(blocks), std::numeric_limits<S>::infinity());
+  std::vector<S> hi(static_cast<size_t>(blocks), -std::numeric_limits<S>::infinity());
+  workers.run(blocks, [&](int block, int thread) {
+    Mat<S>& v = scratch[static_cast<size_t>(thread)].z;
+    const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
+    v.noalias() = gemm_weight * UG.middleRows(r0, n) * (*in.W_X);
+    v.colwise() += row_term.segment(r0, n);
+    v.rowwise() += col_term.transpose();
+    if (C != nullptr) v.noalias() += c_weight * C->middleRows(r0, n);
+    S l = lo[static_cast<size_t>(block)], h = hi[static_cast<size_t>(block)];
+    for (Index i = 0; i < n; ++i) {
+      if (layout.fixed[static_cast<size_t>(r0 + i)]) continue;
+      for (Index k = 0; k < v.cols(); ++k) {
+        if (layout.masked && layout.allow(r0 + i, k) == 0) continue;
+        l = std::min(l, v(i, k));
+        h = std::max(h, v(i, k));
+      }
+    }
+    lo[static_cast<size_t>(block)] = l;
+    hi[static_cast<size_t>(block)] = h;
+  });
+  const S l = *std::min_element(lo.begin(), lo.end()), h = *std::max_element(hi.begin(), hi.end());
+  return h >= l ? h - l : S(-1);
+}
+
+}  // namespace
+
+template <typename S>
+void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a, const Vec<S>& b,
+                    const FsugwOptions& options, const Mat<S>* initial_plan, const LowRankFactors<S>& factors,
+                    const Layout& layout, FsugwResult<S>& result) {
+  const Index ny = layout.ny, nx = layout.nx, rank_x = factors.U_X.cols();
+  const bool has_c = C.size() > 0;
+  const bool use_c = has_c && options.alpha < 1.0;
+  const double kappa = options.scale_by_rows ? static_cast<double>(ny) : 1.0;
+  result.kappa = kappa;
+  const S eps = static_cast<S>(options.epsilon);
+  const S alpha = static_cast<S>(options.alpha);
+  const S k_s = static_cast<S>(kappa);
+  const S lambda_k = k_s * static_cast<S>(options.lambda);
+  const S tiny = std::numeric_limits<S>::min();
+
+  const Mat<S> DX2 = D_X.cwiseAbs2();
+  const Vec<S> r = D_Y.cwiseAbs2() * a;  // (D_Y .* D_Y) mu with mu = T 1 = a
+  const Vec<S> row_term = (k_s * S(2) * alpha) * r;
+  const Vec<S> log_b = b.array().log();
+  const S gemm_weight = -S(4) * k_s * alpha;
+  const S c_weight = k_s * (S(1) - alpha);
+
+  Mat<S> L0;
+  if (initial_plan != nullptr) L0 = initial_plan->array().log();
+  PassInputs<S> in;
+  in.layout = &layout;
+  in.a = &a;
+  in.W_X = &factors.W_X;
+  in.U_X = &factors.U_X;
+  in.C = use_c ? &C : nullptr;
+  in.L0 = initial_plan != nullptr ? &L0 : nullptr;
+  in.may_have_zeros = layout.masked || (b.array() == S(0)).any() ||
+                      (initial_plan != nullptr && (initial_plan->array() == S(0)).any());
+
+  // The start: a b^T / sum(b), or the warm start, masked and projected onto the rows.
+  FactoredPlan<S> st;
+  st.A = Mat<S>::Zero(ny, rank_x);
+  if (initial_plan != nullptr) {
+    st.g = Vec<S>::Zero(nx);
+    st.gamma = S(1);
+  } else {
+    st.g = (b / b.sum()).array().log();
+  }
+
+  Workers workers(ny * nx >= (Index{1} << 17) ? options.threads : 1);
+  std::vector<PassScratch<S>> scratch(static_cast<size_t>(workers.threads()));
+  PassOutputs<S> out;
+  Mat<S> plan;
+  auto fail = [&](const std::string& m) {
+    result.status = FsugwStatus::NumericalIssue;
+    result.message = m;
+    result.plan.resize(0, 0);
+  };
+  const int n = options.iterations;
+  if (n == 0) out.plan = &plan, out.C_terms = has_c ? &C : nullptr;
+  if (!plan_pass(in, st, out, workers, scratch)) {
+    fail("the initial plan could not be projected onto the row marginal");
+    return;
+  }
+  Vec<S> nu(nx), c_grad(nx), col_term(nx);
+  Mat<S> UG;
+  auto marginal_terms = [&]() {
+    nu = out.nu_part.rowwise().sum();
+    UG.noalias() = factors.U_Y * (factors.W_Y * out.PU);  // L_Y x r_X: G ~= UG W_X
+  };
+  S step = 0;
+  for (int it = 0; it < n; ++it) {
+    marginal_terms();
+    // Column part of smooth: kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)].
+    if (options.gradient_marginal == GradientMarginal::Target) {
+      c_grad.noalias() = DX2 * b;
+    } else {
+      c_grad.noalias() = DX2 * nu;
+    }
+    for (Index k = 0; k < nx; ++k) {
+      col_term(k) = layout.reachable[static_cast<size_t>(k)]
+                        ? k_s * S(2) * alpha * c_grad(k) + lambda_k * (std::log(std::max(nu(k), tiny)) - log_b(k))
+                        : S(0);  // every entry of the column is masked: the value is never used
+    }
+    if (it == 0) {
+      if (options.step_rule == StepRule::InverseEpsilon) {
+        step = S(1) / eps;
+      } else {
+        const S range = smooth_range(in, UG, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
+                                     workers, scratch);
+        const S cap = S(1) / (eps + lambda_k);
+        step = range > S(0) ? std::min(S(4) / range, cap) : cap;
+      }
+      if (!(step > S(0)) || !std::isfinite(step)) {
+        fail("the step size is not positive and finite");
+        return;
+      }
+      result.step = static_cast<double>(step);
+    }
+    const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
+    if (keep == S(0)) {
+      st.g = -step * col_term;
+      st.A = (-step * gemm_weight) * UG;
+      st.beta = -step * c_weight;
+    } else {
+      st.g = keep * st.g - step * col_term;
+      st.A = keep * st.A - (step * gemm_weight) * UG;
+      st.beta = keep * st.beta - step * c_weight;
+    }
+    st.gamma *= keep;
+    if (it == n - 1) out.plan = &plan, out.C_terms = has_c ? &C : nullptr;
+    if (!plan_pass(in, st, out, workers, scratch)) {
+      fail("non-finite row log-sum-exp at iteration " + std::to_string(it));
+      return;
+    }
+    result.iterations = it + 1;
+  }
+
+  // Terms of the returned plan: G = UG W_X of this plan, so <T, G> = sum (UG .* (T W_X^T)).
+  marginal_terms();
+  FsugwTerms& terms = result.final;
+  const Vec<S> c_true = DX2 * nu;
+  const Eigen::VectorXd sums = out.sums.rowwise().sum();
+  const double cross = (UG.template cast<double>().array() * out.Q.template cast<double>().array()).sum();
+  terms.gw = static_cast<double>(a.dot(r)) + static_cast<double>(nu.dot(c_true)) - 2.0 * cross;
+  terms.w = sums(0);
+  for (Index k = 0; k < nx; ++k) {
+    const double nk = static_cast<double>(nu(k)), bk = static_cast<double>(b(k));
+    terms.kl += (nk > 0 ? nk * std::log(nk / bk) : 0.0) - nk + bk;
+  }
+  terms.entropy = sums(2) - sums(1);
+  terms.objective =
+      kappa * (options.alpha * terms.gw + (1.0 - options.alpha) * terms.w + options.lambda * terms.kl) -
+      options.epsilon * terms.entropy;
+  result.trace.push_back(terms.objective);
+  if (!plan.allFinite() || !std::isfinite(terms.objective)) {
+    fail("non-finite final plan or objective");
+    return;
+  }
+  result.plan = std::move(plan);
+  result.factored = std::move(st);
+  result.status = FsugwStatus::Success;
+  result.message = "ran every iteration";
+}
+
+template void solve_factored<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&, const Vec<float>&,
+                                    const Vec<float>&, const FsugwOptions&, const Mat<float>*,
+                                    const LowRankFactors<float>&, const Layout&, FsugwResult<float>&);
+template void solve_factored<double>(const Mat<double>&, const Mat<double>&, const Mat<double>&, const Vec<double>&,
+                                     const Vec<double>&, const FsugwOptions&, const Mat<double>*,
+                                     const LowRankFactors<double>&, const Layout&, FsugwResult<double>&);
+
+}  // namespace detail
+
+template <typename S>
+Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, const Mat<S>& C, const Vec<S>& a,
+                         const Mat<S>* initial_plan, const PlanMask* mask, std::span<const FixedRow> fixed_rows) {
+  using detail::Layout;
+  const Index ny = factored.A.rows(), nx = factored.g.size();
+  const bool shapes_ok = !factored.empty() && W_X.cols() == nx && W_X.rows() == factored.A.cols() && a.size() == ny &&
+                         (factored.beta == S(0) || (C.rows() == ny && C.cols() == nx)) &&
+                         (factored.gamma == S(0) ||
+                          (initial_plan != nullptr && initial_plan->rows() == ny && initial_plan->cols() == nx)) &&
+                         (mask == nullptr || (mask->rows() == ny && mask->cols() == nx));
+  if (!shapes_ok) return {};
+  Layout layout;
+  layout.ny = ny;
+  layout.nx = nx;
+  layout.fixed.assign(static_cast<size_t>(ny), 0);
+  layout.masked = mask != nullptr || !fixed_rows.empty();
+  if (layout.masked) {
+    layout.allow = mask != nullptr ? *mask : PlanMask::Ones(ny, nx);
+    for (const FixedRow& f : fixed_rows) {
+      if (f.row < 0 || f.row >= ny || f.column < 0 || f.column >= nx) return {};
+      layout.fixed[static_cast<size_t>(f.row)] = 1;
+      layout.allow.row(f.row).setZero();
+      layout.allow(f.row, f.column) = 1;
+    }
+  }
+  Mat<S> L0;
+  if (factored.gamma > S(0)) L0 = initial_plan->array().log();
+  detail::PassInputs<S> in;
+  in.layout = &layout;
+  in.a = &a;
+  in.W_X = &W_X;
+  in.C = factored.beta != S(0) ? &C : nullptr;
+  in.L0 = factored.gamma > S(0) ? &L0 : nullptr;
+  in.may_have_zeros = true;
+  detail::PassOutputs<S> out;
+  out.marginals = false;
+  out.terms = false;
+  Mat<S> plan;
+  out.plan = &plan;
+  detail::Workers workers(1);
+  std::vector<detail::PassScratch<S>> scratch(1);
+  if (!detail::plan_pass(in, factored, out, workers, scratch)) return {};
+  return plan;
+}
+
+template Mat<float> plan_from_factors<float>(const FactoredPlan<float>&, const Mat<float>&, const Mat<float>&,
+                                             const Vec<float>&, const Mat<float>*, const PlanMask*,
+                                             std::span<const FixedRow>);
+template Mat<double> plan_from_factors<double>(const FactoredPlan<double>&, const Mat<double>&, const Mat<double>&,
+                                               const Vec<double>&, const Mat<double>*, const PlanMask*,
+                                               std::span<const FixedRow>);
+
+}  // namespace mamm::ot
