@@ -15,7 +15,7 @@ packages=(
   libgtest-dev                                       # unit tests
   pybind11-dev python3-dev python3-numpy             # the Python module
   python3-pot python3-pytest                         # reference solver (POT 0.8.2) and pytest
-  libsndfile1-dev libsamplerate0-dev                 # audio controls (WAV, FLAC, OGG; resampling)
+  libsndfile1-dev libsoxr-dev                        # audio controls (WAV, FLAC, OGG; resampling)
   sox libsox-fmt-all                                 # tests: reference audio decoding
   clang libclang-rt-14-dev                           # the fuzz targets (libFuzzer, clang's ASan/UBSan)
 )

@@ -1,19 +1,19 @@
 find_package(nlohmann_json 3 REQUIRED)
 
-# Audio controls (WAV, FLAC, OGG) need libsndfile and libsamplerate, found through pkg-config; without
+# Audio controls (WAV, FLAC, OGG) need libsndfile and libsoxr, found through pkg-config; without
 # them the audio readers throw a clear error and the rest of the project builds as usual.
-option(MAMM_WITH_AUDIO "Read audio controls through libsndfile and libsamplerate" ON)
+option(MAMM_WITH_AUDIO "Read audio controls through libsndfile and libsoxr" ON)
 set(mamm_audio OFF)
 if(MAMM_WITH_AUDIO)
   find_package(PkgConfig QUIET)
   if(PkgConfig_FOUND)
     pkg_check_modules(SNDFILE QUIET IMPORTED_TARGET sndfile)
-    pkg_check_modules(SAMPLERATE QUIET IMPORTED_TARGET samplerate)
+    pkg_check_modules(SOXR QUIET IMPORTED_TARGET soxr)
   endif()
-  if(SNDFILE_FOUND AND SAMPLERATE_FOUND)
+  if(SNDFILE_FOUND AND SOXR_FOUND)
     set(mamm_audio ON)
   else()
-    message(STATUS "mamm: audio controls off (install libsndfile1-dev and libsamplerate0-dev to read WAV/FLAC/OGG)")
+    message(STATUS "mamm: audio controls off (install libsndfile1-dev and libsoxr-dev to read WAV/FLAC/OGG)")
   endif()
 else()
   message(STATUS "mamm: audio controls off (MAMM_WITH_AUDIO=OFF)")
@@ -24,7 +24,7 @@ mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp sketch.cpp ge
                DEPS mamm::io mamm::motion)
 target_link_libraries(mamm_control PRIVATE nlohmann_json::nlohmann_json)
 if(mamm_audio)
-  target_link_libraries(mamm_control PRIVATE PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
+  target_link_libraries(mamm_control PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR)
   target_compile_definitions(mamm_control PUBLIC MAMM_WITH_AUDIO=1)
 else()
   target_compile_definitions(mamm_control PUBLIC MAMM_WITH_AUDIO=0)

@@ -15,7 +15,7 @@
 #include "mamm/io/error.hpp"
 
 #if MAMM_WITH_AUDIO
-#include <samplerate.h>
+#include <soxr.h>
 #include <sndfile.h>
 #endif
 
@@ -181,34 +181,22 @@ std::vector<double> resample_audio(const std::vector<float>& samples, double fro
   if (from_rate == to_rate || samples.empty())
     return std::vector<double>(samples.begin(), samples.end());
   const double ratio = to_rate / from_rate;
-  if (!src_is_valid_ratio(ratio)) {
+  if (!(ratio >= 1.0 / 256.0 && ratio <= 256.0)) {
     throw std::invalid_argument("resample_audio: the ratio " + std::to_string(ratio) +
                                 " lies outside [1/256, 256]");
   }
   const size_t want = static_cast<size_t>(std::ceil(static_cast<double>(samples.size()) * ratio));
-  int err = 0;
-  std::unique_ptr<SRC_STATE, SRC_STATE* (*)(SRC_STATE*)> state(
-      src_new(SRC_SINC_BEST_QUALITY, 1, &err), src_delete);
-  if (!state) throw std::runtime_error(std::string("resample_audio: ") + src_strerror(err));
-  std::vector<double> out;
-  out.reserve(want);
-  std::vector<float> chunk(65536);
-  SRC_DATA d{};
-  d.src_ratio = ratio;
-  d.end_of_input = 1;  // all the input is given at once; the converter flushes its tail at the end
-  size_t used = 0;
-  while (out.size() < want) {
-    d.data_in = samples.data() + used;
-    d.input_frames = static_cast<long>(samples.size() - used);
-    d.data_out = chunk.data();
-    d.output_frames = static_cast<long>(std::min(chunk.size(), want - out.size()));
-    err = src_process(state.get(), &d);
-    if (err != 0) throw std::runtime_error(std::string("resample_audio: ") + src_strerror(err));
-    used += static_cast<size_t>(d.input_frames_used);
-    out.insert(out.end(), chunk.begin(), chunk.begin() + d.output_frames_gen);
-    if (d.output_frames_gen == 0) break;
-  }
-  out.resize(want, 0.0);  // zero-pads should the converter give fewer
+  // librosa's default resampler (res_type "soxr_hq"): libsoxr's high quality, linear phase, with
+  // the filter delay removed; one thread, so the output does not depend on the machine.
+  const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT64_I);
+  const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
+  const soxr_runtime_spec_t runtime = soxr_runtime_spec(1);
+  std::vector<double> out(want + 1, 0.0);
+  size_t done = 0;
+  const soxr_error_t err = soxr_oneshot(from_rate, to_rate, 1, samples.data(), samples.size(), nullptr,
+                                        out.data(), out.size(), &done, &io, &quality, &runtime);
+  if (err != nullptr) throw std::runtime_error(std::string("resample_audio: ") + err);
+  out.resize(want);  // zero-pads should the converter give fewer (soxr gives round(size * ratio))
   return out;
 }
 
@@ -219,12 +207,12 @@ bool audio_supported() { return false; }
 AudioClip read_audio(const std::string& path) {
   throw IoError(path, 0,
                 "cannot read audio: this build has no audio support (install libsndfile1-dev and "
-                "libsamplerate0-dev, then reconfigure)");
+                "libsoxr-dev, then reconfigure)");
 }
 
 std::vector<double> resample_audio(const std::vector<float>&, double, double) {
   throw std::runtime_error(
-      "resample_audio: this build has no audio support (install libsamplerate0-dev, then "
+      "resample_audio: this build has no audio support (install libsoxr-dev, then "
       "reconfigure)");
 }
 

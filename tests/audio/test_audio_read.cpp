@@ -1,4 +1,4 @@
-// Audio decoding (libsndfile) against sox, the mono mix, resampling (libsamplerate), and the
+// Audio decoding (libsndfile) against sox, the mono mix, resampling (libsoxr), and the
 // exact error texts for broken, empty, zero-length, truncated, too long and lying files.
 #include <gtest/gtest.h>
 
@@ -289,7 +289,7 @@ TEST(AudioRead, ThisBuildHasNoAudioSupport) {
   EXPECT_EQ(
       audio_error_of([] { control::read_audio("x.wav"); }),
       "x.wav: cannot read audio: this build has no audio support (install libsndfile1-dev and "
-      "libsamplerate0-dev, then reconfigure)");
+      "libsoxr-dev, then reconfigure)");
 }
 
 #endif

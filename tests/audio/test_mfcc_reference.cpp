@@ -119,7 +119,7 @@ TEST(MfccReference, RealClipsMusicAndSpeech) {
 }
 
 // The whole path against an independent one: sox decodes, mixes and resamples (`rate -v`, its own
-// resampler, not libsamplerate), numpy computes the MFCC. A 22050 Hz mono clip needs no
+// resampler, not libsoxr), numpy computes the MFCC. A 22050 Hz mono clip needs no
 // resampling, so the two agree to the MFCC tolerance. Resampled clips differ where the two
 // resamplers' anti-alias filters differ (the top mel bands, 9 kHz to Nyquist, whose dB values
 // spread into every DCT coefficient); with fmax 9 kHz, inside both passbands, they agree closely.
@@ -136,9 +136,9 @@ TEST(MfccReference, FullPathAgainstSoxAndNumpy) {
   };
   for (const Case& c :
        {Case{"music/chromium-bsu_music_game.wav", kTolerance, kTolerance, kTolerance, kTolerance},
-        Case{"music/loop_tabla.flac", 3, 1, 0.5, 0.01},
-        Case{"music/lmms_909beat01.ogg", 3, 1, 0.5, 0.01},
-        Case{"speech/a11wlk01.wav", 3, 1, 0.5, 0.01}}) {
+        Case{"music/loop_tabla.flac", 0.6, 0.15, 0.1, 0.01},
+        Case{"music/lmms_909beat01.ogg", 0.6, 0.15, 0.1, 0.01},
+        Case{"speech/a11wlk01.wav", 0.6, 0.15, 0.1, 0.01}}) {
     const std::string f = (dir / c.file).string();
     const std::string raw = t.path("sox.f32");
     int status = 0;

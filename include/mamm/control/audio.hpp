@@ -1,8 +1,8 @@
 // Audio controls: WAV, FLAC and OGG/Vorbis files read through libsndfile, mixed to mono, resampled
-// with libsamplerate (SRC_SINC_BEST_QUALITY) to 22050 Hz, and turned into 40 MFCC per motion
+// with libsoxr (SOXR_HQ, librosa's default resampler) to 22050 Hz, and turned into 40 MFCC per motion
 // frame (mfcc.hpp). Every failure throws io::IoError "FILE: message".
 //
-// Built only when libsndfile and libsamplerate were found (MAMM_WITH_AUDIO is then 1); without
+// Built only when libsndfile and libsoxr were found (MAMM_WITH_AUDIO is then 1); without
 // them the functions here throw io::IoError saying so, and mfcc.hpp still works.
 #pragma once
 
@@ -23,7 +23,7 @@ inline constexpr long long kMaxAudioFrames = 172800000;
 inline constexpr double kMinAudioRate = 1000.0;
 inline constexpr double kMaxAudioRate = 768000.0;
 
-/// Whether this build can read audio files (libsndfile and libsamplerate were found).
+/// Whether this build can read audio files (libsndfile and libsoxr were found).
 bool audio_supported();
 
 /// A decoded audio file, mixed to mono.
@@ -46,8 +46,9 @@ struct AudioClip {
 /// fails to decode.
 AudioClip read_audio(const std::string& path);
 
-/// `samples` at `from_rate` Hz resampled to `to_rate` Hz with libsamplerate's
-/// SRC_SINC_BEST_QUALITY converter (band-limited sinc, no delay; libsamplerate works in float):
+/// `samples` at `from_rate` Hz resampled to `to_rate` Hz with libsoxr's SOXR_HQ converter
+/// (librosa's default res_type "soxr_hq": linear-phase band-limited filter, 95 % passband, delay
+/// removed; one thread, so the output is the same on every machine):
 /// ceil(size · to / from) samples, as librosa.resample returns. The same rates return the input
 /// unchanged (widened to double). Throws std::invalid_argument for rates whose ratio lies outside
 /// [1/256, 256], or std::runtime_error when the converter fails.
