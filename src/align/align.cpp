@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <type_traits>
 
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
@@ -145,13 +146,84 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
   return s;
 }
 
-// Blends the ordinary block of a plan into output frames and pins the hard keyframes' frames.
-Eigen::MatrixXd blend_stage(const StageProblem& s, const Eigen::MatrixXd& plan, int len_y) {
-  Eigen::MatrixXd out = patch::blend(plan.topLeftCorner(s.ly, s.lx), s.Xk, s.spec_x, len_y, s.spec_y);
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+// Blends the ordinary block of a plan into output frames (Xk: the stage's original frames in the
+// plan's precision) and pins the hard keyframes' frames.
+template <typename S>
+Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y) {
+  Eigen::MatrixXd out;
+  if constexpr (std::is_same_v<S, double>) {
+    out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y);
+  } else {
+    out = patch::blend(Mat<S>(plan.topLeftCorner(s.ly, s.lx)), Xk, s.spec_x, len_y, s.spec_y).template cast<double>();
+  }
   for (const auto& [row, col] : s.hard_patches) {
     for (int t = 0; t < s.spec_x.size; ++t) out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
   }
   return out;
+}
+
+// A plan in double, each row rescaled to its marginal a (rows summed in float hold a to ~1e-6;
+// rescaled in double they hold it to rounding).
+template <typename S, typename Block>
+Eigen::MatrixXd plan_in_double(const Block& plan, const Eigen::VectorXd& a) {
+  Eigen::MatrixXd p = plan.template cast<double>();
+  if constexpr (!std::is_same_v<S, double>) {
+    const Eigen::VectorXd sums = p.rowwise().sum();
+    Eigen::VectorXd scale(p.rows());
+    for (Eigen::Index i = 0; i < p.rows(); ++i) scale[i] = sums[i] > 0.0 ? a[i] / sums[i] : 1.0;
+    p = scale.asDiagonal() * p;
+  }
+  return p;
+}
+
+// The solver's inputs of one stage in its precision, and the last full solve's factored plan and
+// warm start (the fast schedule's reuse rounds).
+template <typename S>
+struct SolverInputs {
+  Mat<S> D_Y, D_X, Xk;
+  Vec<S> a, b;
+  ot::LowRankFactors<S> factors;
+  ot::FactoredPlan<S> reuse;
+  Mat<S> reuse_init;
+};
+
+// The fast schedule's low-rank factors (D_Y ~= U_Y W_Y, D_X ~= U_X W_X) are found in the solver's
+// precision too.
+template <typename S>
+SolverInputs<S> solver_inputs(const StageProblem& s, bool fast, const AlignOptions& opt) {
+  SolverInputs<S> in;
+  in.D_Y = s.D_Y.cast<S>();
+  in.D_X = s.D_X.cast<S>();
+  in.Xk = s.Xk.cast<S>();
+  in.a = s.a.cast<S>();
+  in.b = s.b.cast<S>();
+  if (fast) {
+    ot::low_rank_symmetric<S>(in.D_Y, opt.rank_y, in.factors.U_Y, in.factors.W_Y);
+    ot::low_rank_symmetric<S>(in.D_X, opt.rank_x, in.factors.U_X, in.factors.W_X);
+  }
+  return in;
+}
+
+// The W cost of the current output frames Xp against the stage's original: (ly + ne) x (lx + ne),
+// patch distances / n_x, the examples' block from the stage.
+template <typename S>
+Mat<S> stage_cost(const StageProblem& s, const Eigen::MatrixXd& Xp) {
+  Mat<S> C;
+  if constexpr (std::is_same_v<S, double>) {
+    C = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
+  } else {
+    C = patch::scaled_distances_f(Xp, s.spec_y, s.Xk, s.spec_x, 1.0 / s.n_x);
+  }
+  if (s.ne == 0) return C;
+  Mat<S> full = Mat<S>::Zero(s.ly + s.ne, s.lx + s.ne);
+  full.topLeftCorner(s.ly, s.lx) = C;
+  full.bottomRightCorner(s.ne, s.ne) = s.C_examples.cast<S>();
+  return full;
 }
 
 // Hard keyframes' rows of a plan made exactly a_row at their original patch (as the solver pins them).
@@ -191,6 +263,44 @@ Eigen::MatrixXd principal_coordinates(const Eigen::MatrixXd& X, int dims) {
   const Eigen::MatrixXd U = eig.eigenvectors().rightCols(d).rowwise().reverse();
   const Eigen::VectorXd sigma = eig.eigenvalues().tail(d).reverse().cwiseMax(0.0).cwiseSqrt();
   return Q * U * sigma.asDiagonal();
+}
+
+// realign(): the previous plan's rows mapped to this control's patches, with the examples' block.
+Eigen::MatrixXd warm_plan_for(const StageProblem& s, const Eigen::MatrixXd& Y, const WarmStart& warm,
+                              const AlignOptions& opt) {
+  // The previous plan's rows mapped to this control's patches (nearest previous control patch
+  // when the previous control is given, else resampled in time like frames), each row scaled
+  // to its marginal a_i.
+  Eigen::MatrixXd p;
+  const Eigen::MatrixXd& prev_y = warm.control;
+  const int prev_ly = prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
+  if (prev_y.cols() == Y.cols() && prev_ly == warm.plan.rows() && prev_y.allFinite()) {
+    // Each new control patch takes the row of the nearest previous control patch.
+    const Eigen::MatrixXd d = patch::distances(s.Yk, s.spec_y, prev_y, s.spec_y);  // ly x prev_ly
+    p.resize(s.ly, warm.plan.cols());
+    for (int i = 0; i < s.ly; ++i) {
+      Eigen::Index best = 0;
+      d.row(i).minCoeff(&best);
+      if (i < prev_ly && d(i, i) <= d(i, best)) best = i;
+      p.row(i) = warm.plan.row(best);
+    }
+  } else {
+    p = warm.plan.rows() == s.ly ? warm.plan : resample_frames(warm.plan, s.ly, opt.loop);
+  }
+  p = p.cwiseMax(0.0);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const double sum = p.row(i).sum();
+    if (sum > 0.0) {
+      p.row(i) *= s.a[i] / sum;
+    } else {
+      p.row(i).setConstant(s.a[i] / static_cast<double>(p.cols()));
+    }
+  }
+  Eigen::MatrixXd warm_plan = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
+  warm_plan.topLeftCorner(s.ly, s.lx) = p;
+  for (int e = 0; e < s.ne; ++e) warm_plan(s.ly + e, s.lx + e) = s.a[s.ly + e];
+  pin_fixed_rows(s, warm_plan);
+  return warm_plan;
 }
 
 }  // namespace
@@ -297,39 +407,27 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     rep.patches_y = s.ly;
     const ot::PlanMask* mask = s.mask.size() > 0 ? &s.mask : nullptr;
 
-    ot::LowRankFactors<double> factors;
-    if (fast) {
-      ot::low_rank_symmetric<double>(s.D_Y, opt.rank_y, factors.U_Y, factors.W_Y);
-      ot::low_rank_symmetric<double>(s.D_X, opt.rank_x, factors.U_X, factors.W_X);
-    }
-    // Single precision: the stage's solver inputs converted once (each round's cost per solve).
+    // The solver's precision (float for the fast schedule by default): the stage's inputs
+    // converted once; the rounds' costs, plans and blends stay in it.
     const bool f32 = opt.single_precision();
-    Eigen::MatrixXf D_Yf, D_Xf;
-    Eigen::VectorXf af, bf;
-    ot::LowRankFactors<float> factorsf;
+    SolverInputs<float> in_f;
+    SolverInputs<double> in_d;
     if (f32) {
-      D_Yf = s.D_Y.cast<float>();
-      D_Xf = s.D_X.cast<float>();
-      af = s.a.cast<float>();
-      bf = s.b.cast<float>();
-      factorsf.U_Y = factors.U_Y.cast<float>();
-      factorsf.W_Y = factors.W_Y.cast<float>();
-      factorsf.U_X = factors.U_X.cast<float>();
-      factorsf.W_X = factors.W_X.cast<float>();
+      in_f = solver_inputs<float>(s, fast, opt);
+    } else {
+      in_d = solver_inputs<double>(s, fast, opt);
     }
-    // The last full solve's plan in factored form (ot/factored_plan.hpp) and its warm start, for
-    // the fast schedule's reuse rounds; float or double as the solver ran.
-    ot::FactoredPlan<float> reuse_f;
-    ot::FactoredPlan<double> reuse_d;
-    Eigen::MatrixXf reuse_init_f;
-    Eigen::MatrixXd reuse_init_d;
     bool can_reuse = false;
+    bool distances_checked = false;  // D_Y and D_X are the same for every solve of the stage
+    // The warm start's plan with the examples' block, once the stage is built (realign only).
+    Eigen::MatrixXd warm_plan;
 
-    // Publishes a plan: blend it into the output, report progress.
-    auto publish = [&](const Eigen::MatrixXd& plan, int round) -> bool {
+    // Publishes a plan: blend it into the output, keep it when it is the stage's last, report
+    // progress.
+    auto publish = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& plan, int round) -> bool {
       // The fast schedule blends the final output from the full frames after the last round.
-      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage(s, plan, lys[k]);
-      res.plan = plan.topLeftCorner(s.ly, s.lx);
+      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage<S>(s, in.Xk, plan, lys[k]);
+      if (round == rounds - 1) res.plan = plan_in_double<S>(plan.topLeftCorner(s.ly, s.lx), s.a.head(s.ly));
       ++solves_done;
       if (progress && !progress({k, stages, round, rounds, static_cast<double>(solves_done) / total_solves})) {
         res.status = AlignStatus::Cancelled;
@@ -338,49 +436,17 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       }
       return true;
     };
-    // A float plan in double, each row rescaled to its marginal (rows summed in float hold a to
-    // ~1e-6; rescaled in double they hold it to rounding).
-    auto to_double = [&](const Eigen::MatrixXf& pf) {
-      Eigen::MatrixXd p = pf.cast<double>();
-      const Eigen::VectorXd sums = p.rowwise().sum();
-      Eigen::VectorXd scale(p.rows());
-      for (Eigen::Index i = 0; i < p.rows(); ++i) scale[i] = sums[i] > 0.0 ? s.a[i] / sums[i] : 1.0;
-      p = scale.asDiagonal() * p;
-      return p;
-    };
 
-    // The warm start's plan with the examples' block, once the stage is built (realign only).
-    Eigen::MatrixXd warm_plan;
-    auto solve = [&](const ot::FsugwOptions& o, const Eigen::MatrixXd& C, int round) -> bool {
-      const Eigen::MatrixXd* init = warm_plan.size() > 0 ? &warm_plan : nullptr;
-      ot::FsugwResult<double> r;
-      const bool keep_for_reuse = fast && o.alpha < 1.0;
-      if (!f32) {
-        r = ot::solve_fsugw<double>(s.D_Y, s.D_X, C, s.a, s.b, o, init, mask, s.fixed, fast ? &factors : nullptr);
-        if (keep_for_reuse) {
-          reuse_d = r.factored;
-          reuse_init_d = init ? *init : Eigen::MatrixXd();
-        }
-      } else {
-        const Eigen::MatrixXf Cf = C.cast<float>();
-        Eigen::MatrixXf initf;
-        if (init) initf = init->cast<float>();
-        ot::FsugwResult<float> rf = ot::solve_fsugw<float>(D_Yf, D_Xf, Cf, af, bf, o, init ? &initf : nullptr, mask,
-                                                           s.fixed, fast ? &factorsf : nullptr);
-        r.plan = to_double(rf.plan);
-        r.initial = rf.initial;
-        r.final = rf.final;
-        r.kappa = rf.kappa;
-        r.step = rf.step;
-        r.iterations = rf.iterations;
-        r.status = rf.status;
-        r.message = rf.message;
-        if (keep_for_reuse) {
-          reuse_f = std::move(rf.factored);
-          reuse_init_f = std::move(initf);
-        }
-      }
+    auto solve = [&]<typename S>(SolverInputs<S>& in, const ot::FsugwOptions& stage_options, const Mat<S>& C,
+                                 int round) -> bool {
+      ot::FsugwOptions o = stage_options;
+      o.check_distances = !distances_checked;
+      Mat<S> init;
+      if (warm_plan.size() > 0) init = warm_plan.cast<S>();
+      ot::FsugwResult<S> r = ot::solve_fsugw<S>(in.D_Y, in.D_X, C, in.a, in.b, o, init.size() > 0 ? &init : nullptr,
+                                                mask, s.fixed, fast ? &in.factors : nullptr);
       warm_plan.resize(0, 0);  // only the first solve starts from it
+      distances_checked = true;
       res.gw_evaluations += r.iterations;
       rep.gw_evaluations += r.iterations;
       ++rep.solves;
@@ -390,8 +456,12 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         return false;
       }
       rep.terms = r.final;
-      can_reuse = keep_for_reuse && (f32 ? !reuse_f.empty() : !reuse_d.empty());
-      return publish(r.plan, round);
+      if (fast && o.alpha < 1.0 && !r.factored.empty()) {
+        in.reuse = std::move(r.factored);
+        in.reuse_init = std::move(init);
+        can_reuse = true;
+      }
+      return publish(in, r.plan, round);
     };
 
     // A reuse round: the last full solve's plan for the new W cost. log T_n is linear in the cost
@@ -399,76 +469,41 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     // factored plan with C replaced is log T_n - gamma (C - C_n), gamma = s kappa (1 - alpha)
     // sum_t (1 - s eps)^t, projected onto the rows: the plan corrected exactly for the change of
     // the cost, with no GW evaluation.
-    auto reuse = [&](const Eigen::MatrixXd& C, int round) -> bool {
-      Eigen::MatrixXd plan;
-      if (f32) {
-        const Eigen::MatrixXf Cf = C.cast<float>();
-        const Eigen::MatrixXf pf = ot::plan_from_factors<float>(
-            reuse_f, factorsf.W_X, Cf, af, reuse_init_f.size() > 0 ? &reuse_init_f : nullptr, mask, s.fixed);
-        if (pf.size() > 0) plan = to_double(pf);
-      } else {
-        plan = ot::plan_from_factors<double>(reuse_d, factors.W_X, C, s.a,
-                                             reuse_init_d.size() > 0 ? &reuse_init_d : nullptr, mask, s.fixed);
-      }
+    auto reuse = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& C, int round) -> bool {
+      Mat<S> plan = ot::plan_from_factors<S>(in.reuse, in.factors.W_X, C, in.a,
+                                             in.reuse_init.size() > 0 ? &in.reuse_init : nullptr, mask, s.fixed,
+                                             opt.threads);
       if (plan.size() == 0 || !plan.allFinite()) {
         res.status = AlignStatus::NumericalIssue;
         res.message = "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";
         return false;
       }
-      pin_fixed_rows(s, plan);
       ++rep.solves;
-      return publish(plan, round);
+      return publish(in, plan, round);
     };
 
-    if (warm) {
-      // The previous plan's rows mapped to this control's patches (nearest previous control patch
-      // when the previous control is given, else resampled in time like frames), each row scaled
-      // to its marginal a_i.
-      Eigen::MatrixXd p;
-      const Eigen::MatrixXd& prev_y = warm->control;
-      const int prev_ly = prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
-      if (prev_y.cols() == Y.cols() && prev_ly == warm->plan.rows() && prev_y.allFinite()) {
-        // Each new control patch takes the row of the nearest previous control patch.
-        const Eigen::MatrixXd d = patch::distances(s.Yk, s.spec_y, prev_y, s.spec_y);  // ly x prev_ly
-        p.resize(s.ly, warm->plan.cols());
-        for (int i = 0; i < s.ly; ++i) {
-          Eigen::Index best = 0;
-          d.row(i).minCoeff(&best);
-          if (i < prev_ly && d(i, i) <= d(i, best)) best = i;
-          p.row(i) = warm->plan.row(best);
-        }
+    // The rounds of the stage (ALGORITHM.md §4): cost from the current output, solve or reuse,
+    // blend.
+    auto rounds_in = [&]<typename S>(SolverInputs<S>& in) -> bool {
+      if (warm) {
+        warm_plan = warm_plan_for(s, Y, *warm, opt);
+        Xp = blend_stage<double>(s, s.Xk, warm_plan, lys[k]);
+      } else if (k == 0) {
+        // The GW-only start: structure first, no fidelity term (paper: "minimizing only L_GW").
+        ot::FsugwOptions gw_only = so;
+        gw_only.alpha = 1.0;
+        if (!solve(in, gw_only, Mat<S>(), -1)) return false;
       } else {
-        p = warm->plan.rows() == s.ly ? warm->plan : resample_frames(warm->plan, s.ly, opt.loop);
+        Xp = resample_frames(Xp, lys[k], opt.loop);
       }
-      p = p.cwiseMax(0.0);
-      for (Eigen::Index i = 0; i < p.rows(); ++i) {
-        const double sum = p.row(i).sum();
-        if (sum > 0.0) {
-          p.row(i) *= s.a[i] / sum;
-        } else {
-          p.row(i).setConstant(s.a[i] / static_cast<double>(p.cols()));
-        }
+      for (int r = 0; r < rounds; ++r) {
+        const Mat<S> C = stage_cost<S>(s, Xp);
+        const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || !can_reuse;
+        if (!(full ? solve(in, so, C, r) : reuse(in, C, r))) return false;
       }
-      warm_plan = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
-      warm_plan.topLeftCorner(s.ly, s.lx) = p;
-      for (int e = 0; e < s.ne; ++e) warm_plan(s.ly + e, s.lx + e) = s.a[s.ly + e];
-      pin_fixed_rows(s, warm_plan);
-      Xp = blend_stage(s, warm_plan, lys[k]);
-    } else if (k == 0) {
-      // The GW-only start: structure first, no fidelity term (paper: "minimizing only L_GW").
-      ot::FsugwOptions gw_only = so;
-      gw_only.alpha = 1.0;
-      if (!solve(gw_only, Eigen::MatrixXd(), -1)) return res;
-    } else {
-      Xp = resample_frames(Xp, lys[k], opt.loop);
-    }
-    for (int r = 0; r < rounds; ++r) {
-      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(s.ly + s.ne, s.lx + s.ne);
-      C.topLeftCorner(s.ly, s.lx) = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
-      C.bottomRightCorner(s.ne, s.ne) = s.C_examples;
-      const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || !can_reuse;
-      if (!(full ? solve(so, C, r) : reuse(C, r))) return res;
-    }
+      return true;
+    };
+    if (!(f32 ? rounds_in(in_f) : rounds_in(in_d))) return res;
     rep.seconds = seconds_since(t_stage);
     res.stages.push_back(rep);
     if (k == stages - 1) {
@@ -482,7 +517,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     full.Xk = resample_frames(X, lxs.back(), false);
     Eigen::MatrixXd plan = Eigen::MatrixXd::Zero(full.ly + full.ne, full.lx + full.ne);
     plan.topLeftCorner(full.ly, full.lx) = res.plan;
-    Xp = blend_stage(full, plan, lys.back());
+    Xp = blend_stage<double>(full, full.Xk, plan, lys.back());
   }
   res.output = Xp;
   res.seconds = seconds_since(t_start);

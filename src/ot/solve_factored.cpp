@@ -19,6 +19,7 @@
 // same arithmetic as the stored-log-T path up to rounding (tested against it).
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -40,6 +41,11 @@ namespace {
 
 // Row blocks of a pass: a fixed size, so the result does not depend on the thread count.
 constexpr Index kBlock = 32;
+}  // namespace
+// Plans this large use the requested threads: one pass is one wake-up of the workers, worth it
+// from about 100 microseconds of work.
+constexpr Index kThreadedEntries = Index{1} << 15;
+namespace {
 
 template <typename S>
 struct PassScratch {
@@ -75,16 +81,52 @@ struct PassOutputs {
 
 int block_count(Index ny) { return static_cast<int>((ny + kBlock - 1) / kBlock); }
 
-// Forms z for rows r0 .. r0+n-1 into `z` (n x L_X), masked entries at -infinity.
-template <typename S>
-void form_z(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z) {
+// Forms z for rows r0 .. r0+n-1 into `z` (n x L_X), masked entries at -infinity, and turns it
+// into e = exp(z - rowmax) with its row sums, column by column with N = n rows known at compile
+// time for full blocks (the columns are then unrolled packets). Returns false when a row has no
+// finite entry.
+template <int N, typename S>
+bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Vec<S>& sum) {
+  using Col = Eigen::Array<S, N, 1>;
+  using ColMap = Eigen::Map<Col>;
+  using ConstColMap = Eigen::Map<const Col>;
+  const S neg_inf = -std::numeric_limits<S>::infinity();
+  const Index nx = z.cols(), ny = in.layout->ny;
   z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
-  z.rowwise() += st.g.transpose();
-  if (in.C != nullptr && st.beta != S(0)) z.noalias() += st.beta * in.C->middleRows(r0, n);
-  if (in.L0 != nullptr && st.gamma > S(0)) z.noalias() += st.gamma * in.L0->middleRows(r0, n);
-  if (in.layout->masked) {
-    z = (in.layout->allow.middleRows(r0, n).array() != 0).select(z, -std::numeric_limits<S>::infinity());
+  const S* C = in.C != nullptr && st.beta != S(0) ? in.C->data() + r0 : nullptr;
+  const S* L0 = in.L0 != nullptr && st.gamma > S(0) ? in.L0->data() + r0 : nullptr;
+  const bool masked = in.layout->masked;
+  const std::uint8_t* allow = masked ? in.layout->allow.data() + r0 : nullptr;
+  Col mx = Col::Constant(n, neg_inf);
+  for (Index k = 0; k < nx; ++k) {  // z += g_k + beta C + gamma L0, masked; the running row max
+    ColMap zc(z.col(k).data(), n);
+    zc += st.g(k);
+    if (C != nullptr) zc += st.beta * ConstColMap(C + k * ny, n);
+    if (L0 != nullptr) zc += st.gamma * ConstColMap(L0 + k * ny, n);
+    if (masked) {  // a plain loop (Eigen's select is not vectorised; this one is)
+      S* zp = zc.data();
+      const std::uint8_t* ap = allow + k * ny;
+      for (Index j = 0; j < n; ++j) zp[j] = ap[j] != 0 ? zp[j] : neg_inf;
+    }
+    mx = mx.max(zc);
   }
+  if (!mx.isFinite().all()) return false;
+  Col acc = Col::Zero(n);
+  for (Index k = 0; k < nx; ++k) {  // e = exp(z - max), and the row sums
+    ColMap zc(z.col(k).data(), n);
+    if (in.may_have_zeros) {
+      // exp(-inf) = 0 exactly (Eigen's vectorised exp clamps its argument and would return a
+      // tiny positive number): the exp vectorised, then the -infinity entries zeroed.
+      const Col e = (zc - mx).exp();
+      S* zp = zc.data();
+      for (Index j = 0; j < n; ++j) zp[j] = zp[j] == neg_inf ? S(0) : e[j];
+    } else {
+      zc = (zc - mx).exp();
+    }
+    acc += zc;
+  }
+  sum = acc.matrix();
+  return true;
 }
 
 // One pass over the plan of state `st`. Returns false when a row has no finite entry or a sum
@@ -109,19 +151,12 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     PassScratch<S>& sc = scratch[static_cast<size_t>(thread)];
     const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
     Mat<S>& z = sc.z;
-    form_z(in, st, r0, n, z);
-    const Vec<S> mx = z.rowwise().maxCoeff();
-    if (!mx.allFinite()) {
+    z.resize(n, nx);
+    Vec<S> sum;
+    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sum) : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sum))) {
       ok = false;
       return;
     }
-    z.colwise() -= mx;
-    if (in.may_have_zeros) {
-      z = exp_or_zero(z.array());
-    } else {
-      z = z.array().exp();
-    }
-    const Vec<S> sum = z.rowwise().sum();
     const Vec<S> w = in.a->segment(r0, n).cwiseQuotient(sum);
     if (!w.allFinite()) {
       ok = false;
@@ -139,10 +174,11 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
       sc.pu.noalias() = z * in.W_X->transpose();
       out.Q.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
       double tc = 0, tlogt = 0, mass = 0;
+      const S tiny = std::numeric_limits<S>::min();
       for (Index k = 0; k < nx; ++k) {
         const auto t = T.col(k).array();
         if (out.C_terms != nullptr) tc += static_cast<double>(t.matrix().dot(out.C_terms->col(k).segment(r0, n)));
-        tlogt += static_cast<double>((t > S(0)).select(t * t.log(), S(0)).sum());
+        tlogt += static_cast<double>((t * t.max(tiny).log()).sum());  // 0 log 0 = 0, vectorised
         mass += static_cast<double>(t.sum());
       }
       out.sums(0, block) = tc;
@@ -171,12 +207,16 @@ S smooth_range(const PassInputs<S>& in, const Mat<S>& UG, const Vec<S>& row_term
     v.rowwise() += col_term.transpose();
     if (C != nullptr) v.noalias() += c_weight * C->middleRows(r0, n);
     S l = lo[static_cast<size_t>(block)], h = hi[static_cast<size_t>(block)];
-    for (Index i = 0; i < n; ++i) {
-      if (layout.fixed[static_cast<size_t>(r0 + i)]) continue;
+    if (!layout.masked) {  // no mask and no fixed rows: every entry counts
+      l = v.minCoeff();
+      h = v.maxCoeff();
+    } else {
       for (Index k = 0; k < v.cols(); ++k) {
-        if (layout.masked && layout.allow(r0 + i, k) == 0) continue;
-        l = std::min(l, v(i, k));
-        h = std::max(h, v(i, k));
+        for (Index i = 0; i < n; ++i) {
+          if (layout.fixed[static_cast<size_t>(r0 + i)] || layout.allow(r0 + i, k) == 0) continue;
+          l = std::min(l, v(i, k));
+          h = std::max(h, v(i, k));
+        }
       }
     }
     lo[static_cast<size_t>(block)] = l;
@@ -204,7 +244,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   const S tiny = std::numeric_limits<S>::min();
 
   const Mat<S> DX2 = D_X.cwiseAbs2();
-  const Vec<S> r = D_Y.cwiseAbs2() * a;  // (D_Y .* D_Y) mu with mu = T 1 = a
+  Vec<S> r = Vec<S>::Zero(ny);  // (D_Y .* D_Y) mu with mu = T 1 = a, column by column (no temporary)
+  for (Index j = 0; j < ny; ++j) r += a(j) * D_Y.col(j).cwiseAbs2();
   const Vec<S> row_term = (k_s * S(2) * alpha) * r;
   const Vec<S> log_b = b.array().log();
   const S gemm_weight = -S(4) * k_s * alpha;
@@ -232,7 +273,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     st.g = (b / b.sum()).array().log();
   }
 
-  Workers workers(ny * nx >= (Index{1} << 17) ? options.threads : 1);
+  Workers workers(ny * nx >= kThreadedEntries ? options.threads : 1);
   std::vector<PassScratch<S>> scratch(static_cast<size_t>(workers.threads()));
   PassOutputs<S> out;
   Mat<S> plan;
@@ -339,7 +380,8 @@ template void solve_factored<double>(const Mat<double>&, const Mat<double>&, con
 
 template <typename S>
 Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, const Mat<S>& C, const Vec<S>& a,
-                         const Mat<S>* initial_plan, const PlanMask* mask, std::span<const FixedRow> fixed_rows) {
+                         const Mat<S>* initial_plan, const PlanMask* mask, std::span<const FixedRow> fixed_rows,
+                         int threads) {
   using detail::Layout;
   const Index ny = factored.A.rows(), nx = factored.g.size();
   const bool shapes_ok = !factored.empty() && W_X.cols() == nx && W_X.rows() == factored.A.cols() && a.size() == ny &&
@@ -370,23 +412,23 @@ Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, con
   in.W_X = &W_X;
   in.C = factored.beta != S(0) ? &C : nullptr;
   in.L0 = factored.gamma > S(0) ? &L0 : nullptr;
-  in.may_have_zeros = true;
+  in.may_have_zeros = layout.masked || (in.L0 != nullptr && (initial_plan->array() == S(0)).any());
   detail::PassOutputs<S> out;
   out.marginals = false;
   out.terms = false;
   Mat<S> plan;
   out.plan = &plan;
-  detail::Workers workers(1);
-  std::vector<detail::PassScratch<S>> scratch(1);
+  detail::Workers workers(ny * nx >= detail::kThreadedEntries ? std::clamp(threads, 1, 64) : 1);
+  std::vector<detail::PassScratch<S>> scratch(static_cast<size_t>(workers.threads()));
   if (!detail::plan_pass(in, factored, out, workers, scratch)) return {};
   return plan;
 }
 
 template Mat<float> plan_from_factors<float>(const FactoredPlan<float>&, const Mat<float>&, const Mat<float>&,
                                              const Vec<float>&, const Mat<float>*, const PlanMask*,
-                                             std::span<const FixedRow>);
+                                             std::span<const FixedRow>, int);
 template Mat<double> plan_from_factors<double>(const FactoredPlan<double>&, const Mat<double>&, const Mat<double>&,
                                                const Vec<double>&, const Mat<double>*, const PlanMask*,
-                                               std::span<const FixedRow>);
+                                               std::span<const FixedRow>, int);
 
 }  // namespace mamm::ot

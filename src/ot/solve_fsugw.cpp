@@ -26,29 +26,39 @@ std::string shape(Index rows, Index cols) {
 
 // Appends every problem with the arguments to `problems`; the messages name the argument.
 template <typename S>
-void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>& problems) {
+void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>& problems, bool values) {
   if (D.rows() != D.cols() || D.rows() == 0) {
     problems.push_back(std::string(name) + " must be square and non-empty (got " +
                        shape(D.rows(), D.cols()) + ")");
     return;
   }
-  if (!D.allFinite()) {
-    problems.push_back(std::string(name) + " has a NaN or infinite entry");
-    return;
-  }
-  if (D.minCoeff() < S(0)) problems.push_back(std::string(name) + " has a negative entry");
-  const S scale = D.cwiseAbs().maxCoeff();
-  // max |D - D^T| over 64 x 64 tiles of the upper triangle and their mirrors (no temporary).
-  S asymmetry = 0;
+  if (!values) return;
+  // One pass over 64 x 64 tiles of the upper triangle and their mirrors (no temporary): finite,
+  // smallest entry, largest magnitude, max |D - D^T|.
   constexpr Index kTile = 64;
   const Index n = D.rows();
-  for (Index j0 = 0; j0 < n; j0 += kTile) {
+  bool finite = true;
+  S smallest = std::numeric_limits<S>::infinity(), scale = 0, asymmetry = 0;
+  for (Index j0 = 0; j0 < n && finite; j0 += kTile) {
     const Index nj = std::min(kTile, n - j0);
     for (Index i0 = 0; i0 <= j0; i0 += kTile) {
       const Index ni = std::min(kTile, n - i0);
-      asymmetry = std::max(asymmetry, (D.block(i0, j0, ni, nj) - D.block(j0, i0, nj, ni).transpose()).cwiseAbs().maxCoeff());
+      const auto upper = D.block(i0, j0, ni, nj);
+      const auto lower = D.block(j0, i0, nj, ni);
+      if (!upper.allFinite() || !lower.allFinite()) {
+        finite = false;
+        break;
+      }
+      smallest = std::min({smallest, upper.minCoeff(), lower.minCoeff()});
+      scale = std::max({scale, upper.cwiseAbs().maxCoeff(), lower.cwiseAbs().maxCoeff()});
+      asymmetry = std::max(asymmetry, (upper - lower.transpose()).cwiseAbs().maxCoeff());
     }
   }
+  if (!finite) {
+    problems.push_back(std::string(name) + " has a NaN or infinite entry");
+    return;
+  }
+  if (smallest < S(0)) problems.push_back(std::string(name) + " has a negative entry");
   if (asymmetry > std::sqrt(std::numeric_limits<S>::epsilon()) * scale) {
     std::ostringstream out;
     out << name << " must be symmetric (max |D - D^T| = " << asymmetry << ")";
@@ -66,8 +76,8 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
   std::vector<std::string> problems;
   const std::string option_problems = options.validate();
   if (!option_problems.empty()) problems.push_back("options: " + option_problems);
-  check_distances<S>("D_Y", D_Y, problems);
-  check_distances<S>("D_X", D_X, problems);
+  check_distances<S>("D_Y", D_Y, problems, options.check_distances);
+  check_distances<S>("D_X", D_X, problems, options.check_distances);
   const Index ny = D_Y.rows(), nx = D_X.rows();
   layout.ny = ny;
   layout.nx = nx;

@@ -38,30 +38,49 @@ Eigen::MatrixXd extract(const Eigen::MatrixXd& X, const PatchSpec& spec) {
 Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   const Eigen::VectorXd na = A.rowwise().squaredNorm();
   const Eigen::VectorXd nb = B.rowwise().squaredNorm();
-  Eigen::MatrixXd d = -2.0 * A * B.transpose();
-  d.colwise() += na;
-  d.rowwise() += nb.transpose();
-  return d.cwiseMax(0.0);
+  Eigen::MatrixXd d(A.rows(), B.rows());
+  d.noalias() = -2.0 * A * B.transpose();
+  for (Eigen::Index k = 0; k < d.cols(); ++k) d.col(k) = ((d.col(k) + na).array() + nb[k]).cwiseMax(0.0).matrix();
+  return d;
 }
+
+namespace {
+
+// scale * sqrt(sum_t d2(i + t, k + t)) into `out` (la x lb), column by column: output column k
+// reads the p frame columns k .. k+p-1, which stay in cache for the next output columns (one pass
+// over d2 instead of p). The sum runs over t in order, in d2's precision.
+template <typename In, typename Out>
+void diagonal_sums(const Eigen::Matrix<In, Eigen::Dynamic, Eigen::Dynamic>& d2, int p, Eigen::Index la,
+                   Eigen::Index lb, In scale, Eigen::Matrix<Out, Eigen::Dynamic, Eigen::Dynamic>& out) {
+  out.resize(la, lb);
+  Eigen::Matrix<In, Eigen::Dynamic, 1> col(la);
+  for (Eigen::Index k = 0; k < lb; ++k) {
+    col = d2.col(k).head(la);
+    for (int t = 1; t < p; ++t) col += d2.col(k + t).segment(t, la);
+    if (scale == In(1)) {
+      out.col(k) = col.cwiseSqrt().template cast<Out>();
+    } else {
+      out.col(k) = (scale * col.cwiseSqrt()).template cast<Out>();
+    }
+  }
+}
+
+void check_pair(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B, const PatchSpec& spec_b) {
+  if (spec_a.size != spec_b.size) throw std::invalid_argument("patch::distances: patch sizes differ");
+  if (A.cols() != B.cols()) throw std::invalid_argument("patch::distances: channel counts differ");
+}
+
+}  // namespace
 
 Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
                           const PatchSpec& spec_b, bool same) {
-  if (spec_a.size != spec_b.size) throw std::invalid_argument("patch::distances: patch sizes differ");
-  if (A.cols() != B.cols()) throw std::invalid_argument("patch::distances: channel counts differ");
+  check_pair(A, spec_a, B, spec_b);
   const int la = spec_a.count(static_cast<int>(A.rows()));
   const int lb = spec_b.count(static_cast<int>(B.rows()));
   const Eigen::MatrixXd ua = unrolled(A, spec_a);
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
-  const Eigen::MatrixXd d2 = squared_frame_distances(ua, ub);
-  // Column by column: output column k reads the p frame columns k .. k+p-1, which stay in cache
-  // for the next output columns (one pass over d2 instead of p). The sum runs over t in order.
-  Eigen::MatrixXd d(la, lb);
-  for (int k = 0; k < lb; ++k) {
-    auto col = d.col(k);
-    col = d2.col(k).head(la);
-    for (int t = 1; t < spec_a.size; ++t) col += d2.col(k + t).segment(t, la);
-    col = col.cwiseSqrt();
-  }
+  Eigen::MatrixXd d;
+  diagonal_sums(squared_frame_distances(ua, ub), spec_a.size, la, lb, 1.0, d);
   if (same) {
     d = 0.5 * (d + d.transpose()).eval();
     d.diagonal().setZero();
@@ -69,8 +88,27 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
   return d;
 }
 
-Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
-                              const PatchSpec& spec_out) {
+Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+                                   const PatchSpec& spec_b, double scale) {
+  check_pair(A, spec_a, B, spec_b);
+  const int la = spec_a.count(static_cast<int>(A.rows()));
+  const int lb = spec_b.count(static_cast<int>(B.rows()));
+  // The frame distances in double (|a|^2 + |b|^2 - 2 a.b cancels for near frames), then rounded
+  // once: sums of p nonnegative terms lose nothing to float's range or cancellation.
+  const Eigen::MatrixXf d2 = squared_frame_distances(unrolled(A, spec_a), unrolled(B, spec_b)).cast<float>();
+  Eigen::MatrixXf d;
+  diagonal_sums(d2, spec_a.size, la, lb, static_cast<float>(scale), d);
+  return d;
+}
+
+namespace {
+
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+
+template <typename S>
+Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, int frames_out, const PatchSpec& spec_out) {
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
   const int p = spec_x.size;
   const Eigen::Index lo = W.rows();
   const Eigen::Index lx = W.cols();
@@ -78,14 +116,14 @@ Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const Patc
     throw std::invalid_argument("patch::blend: plan shape does not match the patch specs");
   }
   // Row-normalised plan: each output patch is a convex combination of original patches.
-  Eigen::VectorXd rs = W.rowwise().sum();
-  for (Eigen::Index i = 0; i < lo; ++i) rs[i] = rs[i] > 0.0 ? 1.0 / rs[i] : 0.0;
+  Vec rs = W.rowwise().sum();
+  for (Eigen::Index i = 0; i < lo; ++i) rs[i] = rs[i] > S(0) ? S(1) / rs[i] : S(0);
   // Accumulate on the unrolled output (row e = output patch start + t), then fold:
   // acc(i + t, k + t) += rs_i W(i, k) for t = 0 .. p-1, column by column of acc (frame c gets
   // plan columns c - t, which stay in cache), the additions to each entry in order of t.
   const int unrolled_rows = spec_out.circular ? frames_out + p - 1 : frames_out;
-  Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(unrolled_rows, frames_x);
-  Eigen::VectorXd cover = Eigen::VectorXd::Zero(unrolled_rows);
+  Mat<S> acc = Mat<S>::Zero(unrolled_rows, frames_x);
+  Vec cover = Vec::Zero(unrolled_rows);
   for (Eigen::Index c = 0; c < frames_x; ++c) {
     for (int t = 0; t < p; ++t) {
       const Eigen::Index k = c - t;
@@ -93,27 +131,44 @@ Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const Patc
       acc.col(c).segment(t, lo) += rs.cwiseProduct(W.col(k));
     }
   }
-  for (int t = 0; t < p; ++t) cover.segment(t, lo) += (rs.array() > 0.0).cast<double>().matrix();
+  for (int t = 0; t < p; ++t) cover.segment(t, lo) += (rs.array() > S(0)).template cast<S>().matrix();
   if (!spec_out.circular) {  // the unrolled rows are the output frames
     for (int f = 0; f < frames_out; ++f) {
-      if (cover[f] > 0.0) acc.row(f) /= cover[f];
+      if (cover[f] > S(0)) acc.row(f) /= cover[f];
     }
     return acc;
   }
-  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(frames_out, frames_x);
-  Eigen::VectorXd n = Eigen::VectorXd::Zero(frames_out);
+  Mat<S> F = Mat<S>::Zero(frames_out, frames_x);
+  Vec n = Vec::Zero(frames_out);
   for (int e = 0; e < unrolled_rows; ++e) {
     const int f = spec_out.frame(0, e, frames_out);
     F.row(f) += acc.row(e);
     n[f] += cover[e];
   }
   for (int f = 0; f < frames_out; ++f) {
-    if (n[f] > 0.0) F.row(f) /= n[f];
+    if (n[f] > S(0)) F.row(f) /= n[f];
   }
   return F;
 }
 
+}  // namespace
+
+Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
+                              const PatchSpec& spec_out) {
+  return blend_weights_t<double>(W, frames_x, spec_x, frames_out, spec_out);
+}
+
+Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x, int frames_out,
+                              const PatchSpec& spec_out) {
+  return blend_weights_t<float>(W, frames_x, spec_x, frames_out, spec_out);
+}
+
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x, int frames_out,
+                      const PatchSpec& spec_out) {
+  return blend_weights(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out) * X;
+}
+
+Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x, int frames_out,
                       const PatchSpec& spec_out) {
   return blend_weights(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out) * X;
 }

@@ -410,6 +410,29 @@ TEST(SolveFsugwInvalid, Values) {
   init.row(3).setZero();
   expect_invalid(solve_fsugw<double>(p.DY, p.DX, p.C, p.a, p.b, {}, &init),
                  "initial_plan row 3 has no mass");
+  // The tiled checks find a bad entry in any tile, on either side of the diagonal, in a large D.
+  const MatrixXd big = test::random_distances(150, 3, 7);
+  for (const auto& [i, j] : std::vector<std::pair<Index, Index>>{{140, 3}, {3, 140}, {70, 129}, {149, 148}}) {
+    bad = big;
+    bad(i, j) += 0.01;
+    expect_invalid(solve_fsugw<double>(bad, big, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
+                   "D_Y must be symmetric");
+    bad = big;
+    bad(i, j) = std::nan("");
+    expect_invalid(solve_fsugw<double>(big, bad, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
+                   "D_X has a NaN");
+  }
+  // check_distances off (a caller re-solving with distances it checked): the values are trusted,
+  // shapes and everything else are still checked.
+  FsugwOptions trusted;
+  trusted.check_distances = false;
+  bad = p.DX;
+  bad(0, 1) += 0.1;
+  EXPECT_NE(solve_fsugw<double>(p.DY, bad, p.C, p.a, p.b, trusted).status, FsugwStatus::InvalidInput);
+  expect_invalid(solve_fsugw<double>(p.DY, MatrixXd::Ones(5, 4), p.C, p.a, p.b, trusted), "D_X must be square");
+  a = p.a;
+  a(2) = 0;
+  expect_invalid(solve_fsugw<double>(p.DY, p.DX, p.C, a, p.b, trusted), "a must be positive");
 }
 
 TEST(SolveFsugwInvalid, MaskAndFixedRows) {

@@ -25,6 +25,26 @@ Eigen::MatrixXd brute_distances(const Eigen::MatrixXd& pa, const Eigen::MatrixXd
   }
   return d;
 }
+
+TEST(Patches, SinglePrecisionCostAndBlendMatchDouble) {
+  // The fast schedule's float W cost and blend against the double ones: a random plan over
+  // linear and circular outputs, relative agreement to float rounding.
+  const Eigen::MatrixXd a = random_frames(70, 6, 11), b = random_frames(55, 6, 12);
+  for (const bool circular : {false, true}) {
+    const PatchSpec sa{11, circular}, sb{11, false};
+    const Eigen::MatrixXd ref = 0.25 * patch::distances(a, sa, b, sb);
+    const Eigen::MatrixXf f = patch::scaled_distances_f(a, sa, b, sb, 0.25);
+    ASSERT_EQ(f.rows(), ref.rows());
+    ASSERT_EQ(f.cols(), ref.cols());
+    EXPECT_LT((f.cast<double>() - ref).cwiseAbs().maxCoeff(), 1e-6 * ref.maxCoeff()) << circular;
+    const Eigen::MatrixXd w = random_frames(sa.count(70), sb.count(55), 13).cwiseAbs();
+    const Eigen::MatrixXd out = patch::blend(w, b, sb, 70, sa);
+    const Eigen::MatrixXf outf = patch::blend(Eigen::MatrixXf(w.cast<float>()), Eigen::MatrixXf(b.cast<float>()), sb, 70, sa);
+    EXPECT_LT((outf.cast<double>() - out).cwiseAbs().maxCoeff(), 1e-5 * b.cwiseAbs().maxCoeff()) << circular;
+  }
+  EXPECT_THROW(patch::scaled_distances_f(a, PatchSpec{11, false}, b, PatchSpec{9, false}, 1.0), std::invalid_argument);
+}
+
 }  // namespace
 
 TEST(Patches, CountsAndFrames) {

@@ -38,6 +38,7 @@ struct FactoredPlan {
 ///   a             #patches_y row marginal
 ///   initial_plan  the warm start the solve used (needed when gamma > 0), else null
 ///   mask, fixed_rows  as for solve_fsugw
+///   threads       as FsugwOptions::threads (the plan is the same for any count)
 /// Returns the #patches_y by #patches_x plan (rows sum to a; masked entries exactly 0; fixed rows
 /// one-hot), or an empty matrix when a shape does not fit or a row has no finite entry.
 template <typename Scalar>
@@ -47,6 +48,6 @@ Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> plan_from_factors(
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& C,
     const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& a,
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* initial_plan = nullptr,
-    const PlanMask* mask = nullptr, std::span<const FixedRow> fixed_rows = {});
+    const PlanMask* mask = nullptr, std::span<const FixedRow> fixed_rows = {}, int threads = 1);
 
 }  // namespace mamm::ot

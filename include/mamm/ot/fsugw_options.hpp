@@ -67,9 +67,16 @@ struct FsugwOptions {
   /// plan. Default: true.
   bool record_trace = true;
 
+  /// Check D_Y and D_X in full (finite, nonnegative, symmetric: a pass over each). A caller that
+  /// solves again with the same distances (the alignment's rounds of one stage) may turn it off
+  /// after the first solve; shapes, C, a, b, the mask and the fixed rows are always checked.
+  /// Default: true.
+  bool check_distances = true;
+
   /// Threads for the plan-sized work (the GW products by column chunks, the fused mirror step by
   /// row blocks), the calling thread included, 1 to 64. The pieces are fixed (64 columns, 32 rows)
-  /// whatever the count, so the plan is bit-identical for every thread count. Default: 1.
+  /// whatever the count, so the plan is bit-identical for every thread count. Plans of fewer than
+  /// 2^17 entries use one thread (waking the others costs more than it saves). Default: 1.
   int threads = 1;
 
   /// Checks every member. Returns an empty string when all are in range, else one message per

@@ -42,6 +42,12 @@ Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::M
 Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
                           const PatchSpec& spec_b, bool same = false);
 
+/// scale times distances(A, spec_a, B, spec_b) in single precision (the fast schedule's W cost):
+/// the squared frame distances are computed in double (no cancellation for near frames) and
+/// rounded once; their sums along the patch diagonals, the square root and the scale in float.
+Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+                                   const PatchSpec& spec_b, double scale);
+
 /// Distances of A's patches among themselves (symmetric, zero diagonal).
 inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec) {
   return distances(A, spec, A, spec, true);
@@ -58,8 +64,15 @@ inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec&
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x,
                       int frames_out, const PatchSpec& spec_out);
 
+/// blend() in single precision (the fast schedule's rounds).
+Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x,
+                      int frames_out, const PatchSpec& spec_out);
+
 /// The #frames_out by #frames_x frame weight matrix F of blend(): blend(W, X, ...) = F · X.
 Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
+                              const PatchSpec& spec_out);
+/// blend_weights() in single precision.
+Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x, int frames_out,
                               const PatchSpec& spec_out);
 
 }  // namespace mamm::patch
