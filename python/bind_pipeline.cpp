@@ -532,7 +532,7 @@ py::tuple run_align(const py::object& motion, const py::object& control, double 
   options["loop"] = opt.loop;
   options["schedule"] = al::to_string(opt.schedule);
   options["precision"] = opt.single_precision() ? "single" : "double";
-  options["threads"] = opt.threads;
+  options["threads"] = opt.thread_count();
   options["rank_x"] = opt.rank_x;
   options["rank_y"] = opt.rank_y;
   options["pca_dims"] = opt.pca_dims;
@@ -704,7 +704,7 @@ seconds: stretch the control to this many seconds (default: its own length).
 alpha, lam (lambda; math.inf = balanced), epsilon, stages, rounds, patch, normalize ('max' or
   'mean'), iterations (solver iterations per solve), loop, schedule ('fast' or 'exact'),
   precision ('auto': single for fast, double for exact; 'single'; 'double'), threads (solver
-  threads; the output is bit-identical for any count), rank_x, rank_y, pca_dims (fast schedule):
+  threads, 0 = one per core; the output is bit-identical for any count), rank_x, rank_y, pca_dims (fast schedule):
   mamm::align::AlignOptions; defaults in mamm.ALIGN_DEFAULTS (read from the C++ struct).
 soft: (control, frame) or (control, frame, weight) soft keyframes; control is a control frame
   (int, at fps) or a (dims,) control value.

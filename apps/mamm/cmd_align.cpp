@@ -74,7 +74,8 @@ std::vector<FlagSpec> align_flags() {
                                        align::to_string(kDefaults.schedule) + ")"},
       {"--precision", "P", std::string("auto, single or double: the solver's floating point: auto is single with the fast schedule, double with the exact one (default ") +
                                                 align::to_string(kDefaults.precision) + ")"},
-      {"--threads", "N", "solver threads, 1 to 64; the output is bit-identical for any count (default " + std::to_string(kDefaults.threads) + ")"},
+      {"--threads", "N", "solver threads, 1 to 64, or 0 for one per core (here " + std::to_string(kDefaults.thread_count()) +
+                             "); the output is bit-identical for any count (default 0)"},
       {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
       {"--range", "S0:S1", "use only seconds S0 to S1 of the original motion (default: all of it)"},
@@ -235,7 +236,7 @@ int run_align(const std::vector<std::string>& words) {
         throw UsageError("option '--precision' expects auto, single or double, got '" + *pr + "'");
       }
     }
-    if (auto v = args.number("--threads", 1, 64)) {
+    if (auto v = args.number("--threads", 0, 64)) {
       if (*v != std::floor(*v)) throw UsageError("option '--threads' expects a whole number");
       opt.threads = static_cast<int>(*v);
     }
@@ -388,7 +389,7 @@ int run_align(const std::vector<std::string>& words) {
                       {"epsilon", opt.epsilon}, {"stages", opt.stages}, {"rounds", opt.rounds}, {"patch", opt.patch},
                       {"normalize", align::to_string(opt.normalize)}, {"solver_iterations", opt.solver_iterations},
                       {"loop", opt.loop}, {"schedule", align::to_string(opt.schedule)},
-                      {"precision", opt.single_precision() ? "single" : "double"}, {"threads", opt.threads}, {"rank_x", opt.rank_x},
+                      {"precision", opt.single_precision() ? "single" : "double"}, {"threads", opt.thread_count()}, {"rank_x", opt.rank_x},
                       {"rank_y", opt.rank_y}, {"pca_dims", opt.pca_dims}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
                       {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim},
                       {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)}};

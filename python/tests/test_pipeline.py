@@ -6,6 +6,7 @@ Alignments use short controls and stages=2, rounds=4 so the file runs in a few s
 """
 import math
 import pathlib
+import os
 import re
 
 import numpy as np
@@ -171,7 +172,7 @@ def test_align_defaults_come_from_the_cpp_struct():
     d = mamm.ALIGN_DEFAULTS
     assert d == {"alpha": 0.8, "lam": 0.05, "epsilon": 1.0, "stages": 6, "rounds": 20, "patch": 11,
                  "normalize": "max", "iterations": 25, "loop": False, "schedule": "fast",
-                 "precision": "auto", "threads": 1, "rank_x": 16, "rank_y": 32, "pca_dims": 32}
+                 "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32, "pca_dims": 32}
     signature = mamm.align.__doc__.splitlines()[0]
     for key, value in d.items():
         assert re.search(rf"\b{key}: \w+ = {re.escape(repr(value))}[,)]", signature), (key, signature)
@@ -196,6 +197,8 @@ def test_align_output_plan_and_report(clip, aligned):
         expected = FAST[key] if key in FAST else value
         if key == "precision":
             expected = "single"  # what "auto" means for the fast schedule
+        if key == "threads":
+            expected = min(os.cpu_count() or 1, 8)  # what 0 (one per core) resolved to
         assert options[key] == expected, key
     assert (options["fps"], options["trim"]) == (30.0, "auto")
     assert report["inputs"]["frames_used"] == 688 - trimmed
@@ -245,8 +248,8 @@ def test_schedule_precision_and_threads(clip, aligned):
         mamm.align(clip, sine(60, 20), schedule="quick")
     with pytest.raises(ValueError, match="^precision must be 'auto', 'single' or 'double'"):
         mamm.align(clip, sine(60, 20), precision="half")
-    with pytest.raises(ValueError, match=r"^threads must be from 1 to 64 \(got 0\)$"):
-        mamm.align(clip, sine(60, 20), threads=0, **FAST)
+    with pytest.raises(ValueError, match=r"^threads must be from 0 \(one per core\) to 64 \(got 65\)$"):
+        mamm.align(clip, sine(60, 20), threads=65, **FAST)
 
 
 def test_hard_keyframe_holds(clip):

@@ -387,7 +387,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   so.epsilon = opt.epsilon;
   so.iterations = warm ? warm->iterations : opt.solver_iterations;
   so.record_trace = false;  // only each solve's final terms are reported
-  so.threads = opt.threads;
+  so.threads = opt.thread_count();
 
   Eigen::MatrixXd Xp;  // current output frames
   // Fast schedule: the original's frames in their first pca_dims principal coordinates. Only
@@ -472,7 +472,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     auto reuse = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& C, int round) -> bool {
       Mat<S> plan = ot::plan_from_factors<S>(in.reuse, in.factors.W_X, C, in.a,
                                              in.reuse_init.size() > 0 ? &in.reuse_init : nullptr, mask, s.fixed,
-                                             opt.threads);
+                                             so.threads);
       if (plan.size() == 0 || !plan.allFinite()) {
         res.status = AlignStatus::NumericalIssue;
         res.message = "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";

@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 #include "mamm/align/align.hpp"
 
@@ -45,7 +47,7 @@ std::string AlignOptions::validate() const {
   if (precision != Precision::Auto && precision != Precision::Single && precision != Precision::Double) {
     bad("precision must be auto, single or double");
   }
-  if (threads < 1 || threads > 64) bad("threads must be from 1 to 64 (got " + std::to_string(threads) + ")");
+  if (threads < 0 || threads > 64) bad("threads must be from 0 (one per core) to 64 (got " + std::to_string(threads) + ")");
   if (pca_dims < 1 || pca_dims > 1024) bad("pca_dims must be from 1 to 1024 (got " + std::to_string(pca_dims) + ")");
   return msg.str();
 }
@@ -91,6 +93,12 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
     }
   }
   return {};
+}
+
+int AlignOptions::thread_count() const {
+  if (threads > 0) return threads;
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores == 0 ? 1 : static_cast<int>(std::min(cores, 8u));
 }
 
 }  // namespace mamm::align

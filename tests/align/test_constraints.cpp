@@ -129,6 +129,7 @@ TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
     o.stages = 2;
     o.rounds = 3;
     if (s == align::Schedule::Exact) o.solver_iterations = 5;  // exact GEMMs at this size are slow
+    o.threads = 1;
     const align::AlignResult one = align::align(X, Y, o);
     o.threads = 2;
     const align::AlignResult two = align::align(X, Y, o);
@@ -139,7 +140,13 @@ TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
   }
   align::AlignOptions bad;
   bad.threads = 65;
-  EXPECT_EQ(bad.validate(), "threads must be from 1 to 64 (got 65)");
+  EXPECT_EQ(bad.validate(), "threads must be from 0 (one per core) to 64 (got 65)");
+  bad.threads = -1;
+  EXPECT_EQ(bad.validate(), "threads must be from 0 (one per core) to 64 (got -1)");
+  const align::AlignOptions automatic;
+  EXPECT_EQ(automatic.threads, 0);
+  EXPECT_GE(automatic.thread_count(), 1);
+  EXPECT_LE(automatic.thread_count(), 8);
 }
 
 TEST(AlignPrecision, SingleKeepsJointPositionsWithin1e3OfDouble) {

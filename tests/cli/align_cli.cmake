@@ -63,8 +63,8 @@ mamm_align_usage(stages_fraction "option '--stages' expects a whole number"
                  ${OK_IN} --out ${OUT}/align_stages_fraction.bvh --stages 2.5)
 mamm_align_usage(precision "option '--precision' expects auto, single or double, got 'half'"
                  ${OK_IN} --out ${OUT}/align_precision.bvh --precision half)
-mamm_align_usage(threads_range "option '--threads' must be between 1 and 64, got 0"
-                 ${OK_IN} --out ${OUT}/align_threads_range.bvh --threads 0)
+mamm_align_usage(threads_range "option '--threads' must be between 0 and 64, got 65"
+                 ${OK_IN} --out ${OUT}/align_threads_range.bvh --threads 65)
 mamm_align_usage(threads_fraction "option '--threads' expects a whole number"
                  ${OK_IN} --out ${OUT}/align_threads_fraction.bvh --threads 1.5)
 mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
@@ -149,7 +149,7 @@ mamm_align_bad(keyframe_missing "${FIX}/align_kf_missing.json: cannot open: No s
 
 # One tiny successful run (2 stages of 2 rounds on a 40-frame control): a BVH and a report.
 mamm_cli_test(align_ok RC 0 ARGS align ${OK_IN} --out ${OUT}/align_ok.bvh --report ${OUT}/align_ok.json
-              --stages 2 --rounds 2 STDOUT_HAS "wrote ${OUT}/align_ok.bvh: 40 frames at 30 fps")
+              --stages 2 --rounds 2 --threads 1 STDOUT_HAS "wrote ${OUT}/align_ok.bvh: 40 frames at 30 fps")
 set_tests_properties(cli.align_ok PROPERTIES FIXTURES_SETUP align_ok)
 add_test(NAME cli.align_ok_report COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.json)
 set_tests_properties(cli.align_ok_report PROPERTIES FIXTURES_REQUIRED align_ok

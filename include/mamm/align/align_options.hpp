@@ -78,9 +78,12 @@ struct AlignOptions {
   bool single_precision() const {
     return precision == Precision::Single || (precision == Precision::Auto && schedule == Schedule::Fast);
   }
-  /// Threads for the solver's plan-sized work (FsugwOptions::threads), 1 to 64. The output is
-  /// bit-identical for every count. Default: 1.
-  int threads = 1;
+  /// Threads for the solver's plan-sized work (FsugwOptions::threads), 0 to 64: 0 is one per
+  /// core (std::thread::hardware_concurrency(), at most 8). The output is bit-identical for every
+  /// count. Default: 0.
+  int threads = 0;
+  /// `threads`, with 0 resolved to the core count (at most 8).
+  int thread_count() const;
 
   /// Empty when every member is in range, else one message per bad member joined by "; ".
   std::string validate() const;
