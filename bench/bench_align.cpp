@@ -30,7 +30,7 @@ using namespace mamm;
 
 namespace {
 
-int g_threads = 1;
+int g_threads = 0;  // the library default: one per core
 align::Schedule g_schedule = align::Schedule::Fast;
 
 // The clip's features at 30 fps, cut to `frames`, or extended to it by repeating the clip
@@ -83,28 +83,30 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-// This machine's double-precision Eigen GEMM rate in this run (single thread, as the solver's
-// GEMMs run on each thread): a 1024 x 1024 by 1024 x 1024 product, median of 5.
+// This machine's Eigen GEMM rate in this run (single thread, as the solver's GEMMs run on each
+// thread): a 1024 x 1024 by 1024 x 1024 product, median of 5.
+template <typename M>
 double gemm_gflops() {
-  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(1024, 1024), B = Eigen::MatrixXd::Random(1024, 1024);
-  Eigen::MatrixXd C(1024, 1024);
+  const M A = M::Random(1024, 1024), B = M::Random(1024, 1024);
+  M C(1024, 1024);
   std::vector<double> t;
   for (int r = 0; r < 5; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
     C.noalias() = A * B;
     t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
-  volatile double sink = C(1, 2);
+  volatile double sink = static_cast<double>(C(1, 2));
   (void)sink;
   return 2.0 * 1024 * 1024 * 1024 / median(t) / 1e9;
 }
 
 // FLOPs of one GW gradient at ly x lx plan entries: the exact schedule's two GEMMs D_Y T D_X, or
-// the fast schedule's low-rank chain (W_Y T, then U_X, U_Y, W_X; ot/solve_fsugw.cpp).
+// the fast schedule's factored pass (ot/solve_factored.cpp): z = A W_X and T U_X (2 r_X each per
+// entry), the column sums (2 per entry), then the small W_Y (T U_X) and U_Y (...) products.
 double gw_flops(const align::AlignOptions& o, double ly, double lx) {
   if (o.schedule == align::Schedule::Exact) return 2 * ly * ly * lx + 2 * ly * lx * lx;
   const double ry = o.rank_y, rx = o.rank_x;
-  return 2 * ry * ly * lx + 2 * ry * lx * rx + 2 * ly * ry * rx + 2 * ly * rx * lx;
+  return 4 * rx * ly * lx + 2 * ly * lx + 4 * ly * ry * rx;
 }
 
 void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps, double extra_seconds = 0.0) {
@@ -125,7 +127,7 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
     for (size_t k = 0; k < last.stages.size(); ++k) stage_s[k].push_back(last.stages[k].seconds);
   }
   std::printf("%s: %ld original frames x %ld control frames (%ld dims), %s schedule, %d thread(s), median of %d\n",
-              name, X.rows(), Y.rows(), Y.cols(), align::to_string(o.schedule), o.threads, reps);
+              name, X.rows(), Y.rows(), Y.cols(), align::to_string(o.schedule), o.thread_count(), reps);
   double flops = 0;
   for (size_t k = 0; k < stage_s.size(); ++k) {
     const align::StageReport& s = last.stages[k];
@@ -153,7 +155,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) {
-      g_threads = std::max(1, std::atoi(argv[++i]));
+      g_threads = std::max(0, std::atoi(argv[++i]));
     } else if (a == "--exact") {
       g_schedule = align::Schedule::Exact;
     } else if (a == "-h" || a == "--help") {
@@ -166,20 +168,29 @@ int main(int argc, char** argv) {
   if (!pos.empty()) which = pos[0];
   if (pos.size() > 1) reps = std::max(1, std::atoi(pos[1].c_str()));
   const std::string data = MAMM_SHARED_DATA;
-  std::printf("bench_align: Eigen double GEMM rate in this run %.1f GFLOP/s (1 thread, 1024^3)\n", gemm_gflops());
+  std::printf("bench_align: Eigen GEMM rate in this run %.1f GFLOP/s float, %.1f double (1 thread, 1024^3)\n",
+              gemm_gflops<Eigen::MatrixXf>(), gemm_gflops<Eigen::MatrixXd>());
   if (which == "300" || which == "all") {
     run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300), sketch(300), reps);
   }
   if (which == "594" || which == "all") {
-    const auto t0 = std::chrono::steady_clock::now();
     Eigen::MatrixXd mfcc = wide_control(1441);
     const char* what = "594x1441 CMU 01_01 x synthetic 40-dim control (no audio support)";
+    double decode = 0.0;
     if (control::audio_supported()) {
-      mfcc = control::load_audio(data + "/audio/music/solarwolf_h2.ogg", 30.0).values.topRows(1441);
-      what = "594x1441 CMU 01_01 x 1441 MFCC frames of solarwolf_h2.ogg";
+      // The paper's case: 48 s of music, 1441 MFCC frames; only those 48 s are decoded
+      // (--control-range 0:48). Median over the repetitions, like the alignment.
+      std::vector<double> t;
+      for (int r = 0; r < std::max(reps, 1); ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        mfcc = control::load_audio(data + "/audio/music/solarwolf_h2.ogg", 30.0, false, 0.0, 48.0).values;
+        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+      decode = median(t);
+      what = "594x1441 CMU 01_01 x 1441 MFCC frames of the first 48 s of solarwolf_h2.ogg";
     }
-    const double decode = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, control::audio_supported() ? decode : 0.0);
+    if (mfcc.rows() != 1441) std::printf("note: %lld MFCC frames, not 1441\n", static_cast<long long>(mfcc.rows()));
+    run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, decode);
   }
   if (which == "1200" || which == "all") {
     run("1200x1200 CMU 01_01 (688 frames, ping-pong) x sketch",

@@ -56,6 +56,7 @@ std::vector<FlagSpec> align_flags() {
       {"--control-type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the extension)"},
       {"--control-fps", "F", "rate of a control stored as plain CSV, labels or untimed sketch points (default: the working rate)"},
       {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
+      {"--control-range", "S0:S1", "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of it)"},
       {"--standardize", "", "audio: standardise each MFCC coefficient (zero mean, unit variance)"},
       {"--out", "OUT.bvh", "the output motion (written atomically)"},
       {"--report", "R.json", "write a JSON report: options used, per-stage losses and seconds, quality"},
@@ -392,7 +393,8 @@ int run_align(const std::vector<std::string>& words) {
                       {"precision", opt.single_precision() ? "single" : "double"}, {"threads", opt.thread_count()}, {"rank_x", opt.rank_x},
                       {"rank_y", opt.rank_y}, {"pca_dims", opt.pca_dims}, {"fps", fps}, {"seconds", seconds ? nlohmann::json(*seconds) : nlohmann::json(nullptr)},
                       {"control_fps", control_fps ? nlohmann::json(*control_fps) : nlohmann::json(nullptr)}, {"trim", trim},
-                      {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)}};
+                      {"range", args.get("--range") ? nlohmann::json(*args.get("--range")) : nlohmann::json(nullptr)},
+                      {"control_range", args.get("--control-range") ? nlohmann::json(*args.get("--control-range")) : nlohmann::json(nullptr)}};
       j["keyframes"] = {{"soft", cons.soft.size()}, {"hard", cons.hard.size()}, {"negative", cons.negative.size()}};
       nlohmann::json stages = nlohmann::json::array();
       for (const align::StageReport& s : r.stages) {

@@ -30,6 +30,7 @@ const std::vector<FlagSpec> kControlFlags = {
     {"--control-fps", "F", "rate of plain CSV, labels or untimed sketch points (default: the working rate)"},
     {"--seconds", "S", "stretch to S seconds, as mamm align --seconds"},
     {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
+    {"--control-range", "S0:S1", "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of it)"},
       {"--standardize", "", "audio: standardise each MFCC coefficient (zero mean, unit variance)"},
     {"--plot", "Y.png", "also draw the control as a PNG line plot"},
 };

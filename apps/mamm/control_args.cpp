@@ -1,5 +1,7 @@
 #include "control_args.hpp"
 
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace mamm::cli {
@@ -22,6 +24,16 @@ control::LoadOptions control_load_options(const Args& args, double fps) {
   lo.audio_fps = fps;
   lo.audio_standardize = args.has("--standardize");
   if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
+  if (auto range = args.get("--control-range")) {
+    double s0 = 0, s1 = 0;
+    char colon = 0;
+    std::istringstream in(*range);
+    if (!(in >> s0 >> colon >> s1) || colon != ':' || !in.eof() || !(s0 >= 0) || !(s1 > s0) || !std::isfinite(s1)) {
+      throw UsageError("option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '" + *range + "'");
+    }
+    lo.start = s0;
+    lo.end = s1;
+  }
   return lo;
 }
 

@@ -11,7 +11,8 @@ namespace mamm::cli {
 /// --control-type when given (UsageError on an unknown name), else the kind inferred from the file.
 control::Kind control_kind(const Args& args, const std::string& path);
 
-/// LoadOptions from --control-fps, --sigma and --standardize, with `fps` the working rate.
+/// LoadOptions from --control-fps, --sigma, --standardize and --control-range, with `fps` the
+/// working rate.
 control::LoadOptions control_load_options(const Args& args, double fps);
 
 }  // namespace mamm::cli

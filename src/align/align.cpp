@@ -154,12 +154,13 @@ using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 // Blends the ordinary block of a plan into output frames (Xk: the stage's original frames in the
 // plan's precision) and pins the hard keyframes' frames.
 template <typename S>
-Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y) {
+Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y, int threads = 1) {
   Eigen::MatrixXd out;
   if constexpr (std::is_same_v<S, double>) {
     out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y);
   } else {
-    out = patch::blend(Mat<S>(plan.topLeftCorner(s.ly, s.lx)), Xk, s.spec_x, len_y, s.spec_y).template cast<double>();
+    out = patch::blend(Mat<S>(plan.topLeftCorner(s.ly, s.lx)), Xk, s.spec_x, len_y, s.spec_y, threads)
+              .template cast<double>();
   }
   for (const auto& [row, col] : s.hard_patches) {
     for (int t = 0; t < s.spec_x.size; ++t) out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
@@ -212,12 +213,12 @@ SolverInputs<S> solver_inputs(const StageProblem& s, bool fast, const AlignOptio
 // The W cost of the current output frames Xp against the stage's original: (ly + ne) x (lx + ne),
 // patch distances / n_x, the examples' block from the stage.
 template <typename S>
-Mat<S> stage_cost(const StageProblem& s, const Eigen::MatrixXd& Xp) {
+Mat<S> stage_cost(const StageProblem& s, const Eigen::MatrixXd& Xp, int threads) {
   Mat<S> C;
   if constexpr (std::is_same_v<S, double>) {
     C = patch::distances(Xp, s.spec_y, s.Xk, s.spec_x) / s.n_x;
   } else {
-    C = patch::scaled_distances_f(Xp, s.spec_y, s.Xk, s.spec_x, 1.0 / s.n_x);
+    C = patch::scaled_distances_f(Xp, s.spec_y, s.Xk, s.spec_x, 1.0 / s.n_x, threads);
   }
   if (s.ne == 0) return C;
   Mat<S> full = Mat<S>::Zero(s.ly + s.ne, s.lx + s.ne);
@@ -426,7 +427,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     // progress.
     auto publish = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& plan, int round) -> bool {
       // The fast schedule blends the final output from the full frames after the last round.
-      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage<S>(s, in.Xk, plan, lys[k]);
+      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage<S>(s, in.Xk, plan, lys[k], so.threads);
       if (round == rounds - 1) res.plan = plan_in_double<S>(plan.topLeftCorner(s.ly, s.lx), s.a.head(s.ly));
       ++solves_done;
       if (progress && !progress({k, stages, round, rounds, static_cast<double>(solves_done) / total_solves})) {
@@ -497,7 +498,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
         Xp = resample_frames(Xp, lys[k], opt.loop);
       }
       for (int r = 0; r < rounds; ++r) {
-        const Mat<S> C = stage_cost<S>(s, Xp);
+        const Mat<S> C = stage_cost<S>(s, Xp, so.threads);
         const bool full = !fast || (k < 2 && !warm) || r % 3 == 0 || !can_reuse;
         if (!(full ? solve(in, so, C, r) : reuse(in, C, r))) return false;
       }

@@ -86,7 +86,7 @@ struct SndfileCloser {
 
 bool audio_supported() { return true; }
 
-AudioClip read_audio(const std::string& path) {
+AudioClip read_audio(const std::string& path, double start_seconds, double end_seconds) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
     throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
@@ -140,19 +140,39 @@ AudioClip read_audio(const std::string& path) {
   }
   if (info.frames <= 0) throw IoError(path, 0, "no audio samples (the header declares 0 frames)");
 
+  // The frames of [start_seconds, end_seconds): seek to the first, read up to the last.
+  if (!(start_seconds >= 0.0) || !(end_seconds > start_seconds)) {
+    throw std::invalid_argument("read_audio: the range must have 0 <= start < end");
+  }
+  const sf_count_t first = static_cast<sf_count_t>(std::floor(start_seconds * rate));
+  const sf_count_t last = std::isinf(end_seconds)
+                              ? info.frames
+                              : std::min<sf_count_t>(info.frames, static_cast<sf_count_t>(std::ceil(end_seconds * rate)));
+  if (first >= info.frames || last <= first) {
+    throw IoError(path, 0,
+                  "the range from " + fmt_seconds(start_seconds) + " starts at or after the end of the audio (" +
+                      fmt_seconds(static_cast<double>(info.frames) / rate) + ")");
+  }
+  if (first > 0 && sf_seek(file.get(), first, SEEK_SET) != first) {
+    throw IoError(path, 0,
+                  "cannot seek to " + fmt_seconds(start_seconds) + " (" + plain_message(sf_strerror(file.get())) + ")");
+  }
+  const sf_count_t wanted = last - first;
+
   AudioClip clip;
   clip.sample_rate = rate;
   clip.channels = channels;
-  clip.samples.reserve(static_cast<size_t>(info.frames));
+  clip.start_seconds = static_cast<double>(first) / rate;
+  clip.samples.reserve(static_cast<size_t>(wanted));
   constexpr sf_count_t kBlock = 65536;
   std::vector<float> block(static_cast<size_t>(kBlock) * static_cast<size_t>(channels));
   const double inv = 1.0 / channels;
   for (;;) {
     const sf_count_t got = sf_readf_float(
-        file.get(), block.data(), std::min<sf_count_t>(kBlock, info.frames - clip.frames()));
+        file.get(), block.data(), std::min<sf_count_t>(kBlock, wanted - clip.frames()));
     if (sf_error(file.get()) != SF_ERR_NO_ERROR) {
       throw IoError(path, 0,
-                    "truncated or corrupt: decoding failed after " + std::to_string(clip.frames()) +
+                    "truncated or corrupt: decoding failed after " + std::to_string(first + clip.frames()) +
                         " of the " + std::to_string(info.frames) + " frames the header declares (" +
                         plain_message(sf_strerror(file.get())) + ")");
     }
@@ -162,12 +182,12 @@ AudioClip read_audio(const std::string& path) {
       for (int c = 0; c < channels; ++c) sum += block[static_cast<size_t>(i * channels + c)];
       clip.samples.push_back(static_cast<float>(channels == 1 ? sum : sum * inv));
     }
-    if (clip.frames() >= info.frames) break;
+    if (clip.frames() >= wanted) break;
   }
   if (clip.samples.empty()) throw IoError(path, 0, "no audio samples could be decoded");
-  if (clip.frames() < info.frames) {
+  if (clip.frames() < wanted) {
     throw IoError(path, 0,
-                  "truncated: decoded " + std::to_string(clip.frames()) + " of the " +
+                  "truncated: decoded " + std::to_string(first + clip.frames()) + " of the " +
                       std::to_string(info.frames) + " frames the header declares");
   }
   return clip;
@@ -204,7 +224,7 @@ std::vector<double> resample_audio(const std::vector<float>& samples, double fro
 
 bool audio_supported() { return false; }
 
-AudioClip read_audio(const std::string& path) {
+AudioClip read_audio(const std::string& path, double, double) {
   throw IoError(path, 0,
                 "cannot read audio: this build has no audio support (install libsndfile1-dev and "
                 "libsoxr-dev, then reconfigure)");
@@ -218,10 +238,11 @@ std::vector<double> resample_audio(const std::vector<float>&, double, double) {
 
 #endif  // MAMM_WITH_AUDIO
 
-Sequence load_audio(const std::string& path, const MfccOptions& options) {
+Sequence load_audio(const std::string& path, const MfccOptions& options, double start_seconds,
+                    double end_seconds) {
   const std::string why = options.validate();
   if (!why.empty()) throw std::invalid_argument("MFCC options: " + why);
-  const AudioClip clip = read_audio(path);
+  const AudioClip clip = read_audio(path, start_seconds, end_seconds);
   const std::vector<double> mono =
       resample_audio(clip.samples, clip.sample_rate, options.sample_rate);
   const long long frames = 1 + static_cast<long long>(mono.size()) / options.hop();
@@ -237,11 +258,12 @@ Sequence load_audio(const std::string& path, const MfccOptions& options) {
   return s;
 }
 
-Sequence load_audio(const std::string& path, double fps, bool standardize) {
+Sequence load_audio(const std::string& path, double fps, bool standardize, double start_seconds,
+                    double end_seconds) {
   MfccOptions o;
   o.fps = fps;
   o.standardize = standardize;
-  return load_audio(path, o);
+  return load_audio(path, o, start_seconds, end_seconds);
 }
 
 }  // namespace mamm::control

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -349,7 +350,25 @@ Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOption
   return y;
 }
 
-Sequence load(const std::string& path, Kind kind, const LoadOptions& o) {
+namespace {
+
+// The frames of `y` whose times i / fps fall in [o.start, o.end).
+Sequence crop(Sequence y, const std::string& path, const LoadOptions& o) {
+  if (o.start == 0.0 && std::isinf(o.end)) return y;
+  const double eps = 1e-9;
+  const long long f0 = static_cast<long long>(std::ceil(o.start * y.fps - eps));
+  const long long f1 = std::isinf(o.end) ? y.frames()
+                                         : std::min<long long>(y.frames(), static_cast<long long>(std::ceil(o.end * y.fps - eps)));
+  if (f0 >= y.frames() || f1 <= f0) {
+    std::ostringstream m;
+    m << "the range from " << o.start << " s starts at or after the end of the control (" << y.frames() / y.fps << " s)";
+    throw IoError(path, 0, m.str());
+  }
+  y.values = y.values.middleRows(f0, f1 - f0).eval();
+  return y;
+}
+
+Sequence load_whole(const std::string& path, Kind kind, const LoadOptions& o) {
   switch (kind) {
     case Kind::Wave: return load_wave(path, o.fps);
     case Kind::Labels: return load_labels(path, o.fps);
@@ -362,9 +381,19 @@ Sequence load(const std::string& path, Kind kind, const LoadOptions& o) {
       so.sigma = o.sketch_sigma;
       return load_sketch(path, so);
     }
-    case Kind::Audio: return load_audio(path, o.audio_fps, o.audio_standardize);
+    case Kind::Audio: return load_audio(path, o.audio_fps, o.audio_standardize, o.start, o.end);
   }
   throw std::invalid_argument("unknown control kind");
+}
+
+}  // namespace
+
+Sequence load(const std::string& path, Kind kind, const LoadOptions& o) {
+  if (!(o.start >= 0.0) || !(o.end > o.start)) {
+    throw std::invalid_argument("control range: expected 0 <= start < end seconds");
+  }
+  Sequence y = load_whole(path, kind, o);
+  return kind == Kind::Audio ? y : crop(std::move(y), path, o);  // audio decodes only the range
 }
 
 }  // namespace mamm::control

@@ -1,7 +1,12 @@
 #include "mamm/patch/patches.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 namespace mamm::patch {
 namespace {
@@ -15,6 +20,42 @@ Eigen::MatrixXd unrolled(const Eigen::MatrixXd& X, const PatchSpec& spec) {
   for (int e = 0; e < out.rows(); ++e) out.row(e) = X.row(spec.frame(0, e, n));
   return out;
 }
+
+// Runs f(c) for c = 0 .. chunks-1 on up to `threads` threads, the calling one included; rethrows
+// the first exception. Callers cut fixed-size chunks, so results do not depend on the count.
+template <typename F>
+void parallel_chunks(int chunks, int threads, F&& f) {
+  threads = std::clamp(threads, 1, std::max(chunks, 1));
+  if (threads == 1) {
+    for (int c = 0; c < chunks; ++c) f(c);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex mu;
+  auto work = [&] {
+    for (int c = next++; c < chunks; c = next++) {
+      try {
+        f(c);
+      } catch (...) {
+        std::lock_guard lock(mu);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+// Fixed chunk sizes of the threaded single-precision paths.
+constexpr Eigen::Index kCostColumns = 128;  // output patch columns per chunk of the W cost
+constexpr Eigen::Index kBlendColumns = 128;  // original frames per chunk of the blend weights
+constexpr Eigen::Index kBlendRows = 128;     // output frames per chunk of the blend product
+// Below this many entries a thread's start costs more than its share of the work.
+constexpr Eigen::Index kThreadedEntries = Eigen::Index{1} << 17;
 
 }  // namespace
 
@@ -89,15 +130,25 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
 }
 
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                                   const PatchSpec& spec_b, double scale) {
+                                   const PatchSpec& spec_b, double scale, int threads) {
   check_pair(A, spec_a, B, spec_b);
+  const int p = spec_a.size;
   const int la = spec_a.count(static_cast<int>(A.rows()));
   const int lb = spec_b.count(static_cast<int>(B.rows()));
-  // The frame distances in double (|a|^2 + |b|^2 - 2 a.b cancels for near frames), then rounded
-  // once: sums of p nonnegative terms lose nothing to float's range or cancellation.
-  const Eigen::MatrixXf d2 = squared_frame_distances(unrolled(A, spec_a), unrolled(B, spec_b)).cast<float>();
-  Eigen::MatrixXf d;
-  diagonal_sums(d2, spec_a.size, la, lb, static_cast<float>(scale), d);
+  const Eigen::MatrixXd ua = unrolled(A, spec_a);
+  const Eigen::MatrixXd ub = unrolled(B, spec_b);
+  Eigen::MatrixXf d(la, lb);
+  // By chunks of kCostColumns output columns (the frames they need overlap by p - 1). The frame
+  // distances in double (|a|^2 + |b|^2 - 2 a.b cancels for near frames), then rounded once: sums
+  // of p nonnegative terms lose nothing to float's range or cancellation.
+  const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
+  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
+    const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
+    const Eigen::MatrixXf d2 = squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
+    Eigen::MatrixXf part;
+    diagonal_sums(d2, p, la, w, static_cast<float>(scale), part);
+    d.middleCols(k0, w) = part;
+  });
   return d;
 }
 
@@ -107,7 +158,8 @@ template <typename S>
 using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 
 template <typename S>
-Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, int frames_out, const PatchSpec& spec_out) {
+Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, int frames_out, const PatchSpec& spec_out,
+                       int threads = 1) {
   using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
   const int p = spec_x.size;
   const Eigen::Index lo = W.rows();
@@ -122,32 +174,41 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
   // acc(i + t, k + t) += rs_i W(i, k) for t = 0 .. p-1, column by column of acc (frame c gets
   // plan columns c - t, which stay in cache), the additions to each entry in order of t.
   const int unrolled_rows = spec_out.circular ? frames_out + p - 1 : frames_out;
-  Mat<S> acc = Mat<S>::Zero(unrolled_rows, frames_x);
   Vec cover = Vec::Zero(unrolled_rows);
-  for (Eigen::Index c = 0; c < frames_x; ++c) {
-    for (int t = 0; t < p; ++t) {
-      const Eigen::Index k = c - t;
-      if (k < 0 || k >= lx) continue;
-      acc.col(c).segment(t, lo) += rs.cwiseProduct(W.col(k));
-    }
-  }
   for (int t = 0; t < p; ++t) cover.segment(t, lo) += (rs.array() > S(0)).template cast<S>().matrix();
-  if (!spec_out.circular) {  // the unrolled rows are the output frames
-    for (int f = 0; f < frames_out; ++f) {
-      if (cover[f] > S(0)) acc.row(f) /= cover[f];
-    }
-    return acc;
-  }
-  Mat<S> F = Mat<S>::Zero(frames_out, frames_x);
+  // Circular outputs fold the unrolled rows onto the frames: n = the covers folded likewise.
   Vec n = Vec::Zero(frames_out);
-  for (int e = 0; e < unrolled_rows; ++e) {
-    const int f = spec_out.frame(0, e, frames_out);
-    F.row(f) += acc.row(e);
-    n[f] += cover[e];
+  if (spec_out.circular) {
+    for (int e = 0; e < unrolled_rows; ++e) n[spec_out.frame(0, e, frames_out)] += cover[e];
   }
-  for (int f = 0; f < frames_out; ++f) {
-    if (n[f] > S(0)) F.row(f) /= n[f];
-  }
+  Mat<S> F(frames_out, frames_x);
+  // Every column of F is independent: by chunks of kBlendColumns frames.
+  const int chunks = static_cast<int>((frames_x + kBlendColumns - 1) / kBlendColumns);
+  parallel_chunks(chunks, lo * lx >= kThreadedEntries ? threads : 1, [&](int chunk) {
+    const Eigen::Index c0 = chunk * kBlendColumns, w = std::min<Eigen::Index>(kBlendColumns, frames_x - c0);
+    Mat<S> acc = Mat<S>::Zero(unrolled_rows, w);
+    for (Eigen::Index j = 0; j < w; ++j) {
+      const Eigen::Index c = c0 + j;
+      for (int t = 0; t < p; ++t) {
+        const Eigen::Index k = c - t;
+        if (k < 0 || k >= lx) continue;
+        acc.col(j).segment(t, lo) += rs.cwiseProduct(W.col(k));
+      }
+    }
+    if (!spec_out.circular) {  // the unrolled rows are the output frames
+      for (int f = 0; f < frames_out; ++f) {
+        if (cover[f] > S(0)) acc.row(f) /= cover[f];
+      }
+      F.middleCols(c0, w) = acc;
+      return;
+    }
+    auto Fc = F.middleCols(c0, w);
+    Fc.setZero();
+    for (int e = 0; e < unrolled_rows; ++e) Fc.row(spec_out.frame(0, e, frames_out)) += acc.row(e);
+    for (int f = 0; f < frames_out; ++f) {
+      if (n[f] > S(0)) Fc.row(f) /= n[f];
+    }
+  });
   return F;
 }
 
@@ -169,8 +230,15 @@ Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const 
 }
 
 Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x, int frames_out,
-                      const PatchSpec& spec_out) {
-  return blend_weights(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out) * X;
+                      const PatchSpec& spec_out, int threads) {
+  const Eigen::MatrixXf F = blend_weights_t<float>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads);
+  Eigen::MatrixXf out(frames_out, X.cols());
+  const int chunks = static_cast<int>((frames_out + kBlendRows - 1) / kBlendRows);
+  parallel_chunks(chunks, Eigen::Index{frames_out} * X.rows() >= kThreadedEntries ? threads : 1, [&](int c) {
+    const Eigen::Index r0 = c * kBlendRows, h = std::min<Eigen::Index>(kBlendRows, frames_out - r0);
+    out.middleRows(r0, h).noalias() = F.middleRows(r0, h) * X;
+  });
+  return out;
 }
 
 }  // namespace mamm::patch

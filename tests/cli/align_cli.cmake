@@ -67,6 +67,10 @@ mamm_align_usage(threads_range "option '--threads' must be between 0 and 64, got
                  ${OK_IN} --out ${OUT}/align_threads_range.bvh --threads 65)
 mamm_align_usage(threads_fraction "option '--threads' expects a whole number"
                  ${OK_IN} --out ${OUT}/align_threads_fraction.bvh --threads 1.5)
+mamm_align_usage(control_range "option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '5'"
+                 ${OK_IN} --out ${OUT}/align_control_range.bvh --control-range 5)
+mamm_align_usage(control_range_order "option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '1:0.5'"
+                 ${OK_IN} --out ${OUT}/align_control_range_order.bvh --control-range 1:0.5)
 mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
 mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix, motion, sketch or audio)"
@@ -107,6 +111,8 @@ mamm_align_bad(empty_control "${FIX}/align_empty.csv: no values (expected one ro
 mamm_align_bad(wave_two_columns
                "${FIX}/align_two_columns.csv: a waveform has one value per line, this file has 2 (use --control-type matrix)"
                --motion ${MOTION} --control ${FIX}/align_two_columns.csv --control-type wave)
+mamm_align_bad(control_range_past_end "${FIX}/align_wave.csv: the range from 2 s starts at or after the end of the control (1.33333 s)"
+               ${OK_IN} --control-range 2:3)
 mamm_align_bad(short_control "${FIX}/align_short.csv: too short: 5 frames at 30 fps, need at least one patch of 11"
                --motion ${MOTION} --control ${FIX}/align_short.csv)
 mamm_align_bad(short_after_resample
@@ -157,6 +163,9 @@ set_tests_properties(cli.align_ok_report PROPERTIES FIXTURES_REQUIRED align_ok
 add_test(NAME cli.align_ok_report_precision COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.json)
 set_tests_properties(cli.align_ok_report_precision PROPERTIES FIXTURES_REQUIRED align_ok
                      PASS_REGULAR_EXPRESSION "\"precision\": \"single\",.*\"threads\": 1,.*\"gw_evaluations\": ")
+# --control-range: only the frames of those seconds (0.5 s to 1.2 s of the 40-frame wave: 21 frames).
+mamm_cli_test(align_control_range_ok RC 0 ARGS align ${OK_IN} --out ${OUT}/align_control_range_ok.bvh --control-range 0.5:1.2
+              --stages 2 --rounds 2 --threads 1 STDOUT_HAS "wrote ${OUT}/align_control_range_ok.bvh: 21 frames at 30 fps")
 add_test(NAME cli.align_ok_bvh COMMAND ${CMAKE_COMMAND} -E cat ${OUT}/align_ok.bvh)
 set_tests_properties(cli.align_ok_bvh PROPERTIES FIXTURES_REQUIRED align_ok
                      PASS_REGULAR_EXPRESSION "^HIERARCHY.*MOTION\nFrames: 40\n")

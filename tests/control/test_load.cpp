@@ -120,6 +120,26 @@ TEST(ControlWave, JsonFpsIsHonoured) {
   EXPECT_EQ(s.values(3, 0), -2.0);
 }
 
+TEST(ControlWave, RangeKeepsTheFramesOfThoseSeconds) {
+  TempDir t;
+  const std::string p = t.write("w.json", R"({"fps": 10, "values": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]})");
+  control::LoadOptions o;
+  o.start = 0.2;
+  o.end = 0.55;
+  const control::Sequence s = control::load(p, Kind::Wave, o);
+  ASSERT_EQ(s.frames(), 4);  // frames at 0.2, 0.3, 0.4, 0.5 s
+  EXPECT_EQ(s.values(0, 0), 2.0);
+  EXPECT_EQ(s.values(3, 0), 5.0);
+  o.end = 100;  // an end past the control ends with it
+  EXPECT_EQ(control::load(p, Kind::Wave, o).frames(), 8);
+  o.start = 1.0;
+  EXPECT_EQ(io_error_of([&] { control::load(p, Kind::Wave, o); }),
+            p + ": the range from 1 s starts at or after the end of the control (1 s)");
+  o.start = 0.5;
+  o.end = 0.5;
+  EXPECT_THROW(control::load(p, Kind::Wave, o), std::invalid_argument);
+}
+
 TEST(ControlWave, JsonWithoutFpsTakesTheDefaultRate) {
   TempDir t;
   const std::string p = t.write("w.json", "{\r\n  \"values\": [1, 2, 3]\r\n}\r\n");

@@ -6,6 +6,7 @@
 // them the functions here throw io::IoError saying so, and mfcc.hpp still works.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@ struct AudioClip {
       samples;             ///< #frames mono samples, nominally in [-1, 1]: the mean of the channels
   double sample_rate = 0;  ///< Hz, as in the file
   int channels = 0;        ///< channels in the file (before the mix)
+  double start_seconds = 0;  ///< time of the first sample in the file (a range's start)
 
   long long frames() const { return static_cast<long long>(samples.size()); }
   double seconds() const {
@@ -43,8 +45,12 @@ struct AudioClip {
 /// (as `sox FILE -c 1` does). Throws io::IoError for a file that cannot be opened, is empty, is
 /// not audio, holds no samples, is longer than kMaxAudioSeconds or kMaxAudioFrames, has a rate
 /// outside [kMinAudioRate, kMaxAudioRate], is truncated (fewer samples than its header declares) or
-/// fails to decode.
-AudioClip read_audio(const std::string& path);
+/// fails to decode. With a range, only the samples of [start_seconds, end_seconds) are decoded
+/// (the file is seeked to the first): the range must have 0 <= start < end (else
+/// std::invalid_argument) and start inside the audio (else io::IoError); an end past the audio
+/// ends with it.
+AudioClip read_audio(const std::string& path, double start_seconds = 0.0,
+                     double end_seconds = std::numeric_limits<double>::infinity());
 
 /// `samples` at `from_rate` Hz resampled to `to_rate` Hz with libsoxr's SOXR_HQ converter
 /// (librosa's default res_type "soxr_hq": linear-phase band-limited filter, 95 % passband, delay
@@ -55,12 +61,15 @@ AudioClip read_audio(const std::string& path);
 std::vector<double> resample_audio(const std::vector<float>& samples, double from_rate,
                                    double to_rate);
 
-/// An audio control: read_audio, resample_audio to options.sample_rate, then mfcc(). Kind "audio",
-/// #frames by #n_mfcc at options.fps, frame t centred at t / fps seconds. Throws io::IoError.
-Sequence load_audio(const std::string& path, const MfccOptions& options);
+/// An audio control: read_audio (of the range, when given), resample_audio to
+/// options.sample_rate, then mfcc(). Kind "audio", #frames by #n_mfcc at options.fps, frame t
+/// centred at start + t / fps seconds. Throws io::IoError.
+Sequence load_audio(const std::string& path, const MfccOptions& options, double start_seconds = 0.0,
+                    double end_seconds = std::numeric_limits<double>::infinity());
 
 /// An audio control with the default MFCC options (40 MFCC of the 22050 Hz mono mix) at `fps`,
 /// each coefficient standardised over time when `standardize` is set.
-Sequence load_audio(const std::string& path, double fps, bool standardize = false);
+Sequence load_audio(const std::string& path, double fps, bool standardize = false, double start_seconds = 0.0,
+                    double end_seconds = std::numeric_limits<double>::infinity());
 
 }  // namespace mamm::control

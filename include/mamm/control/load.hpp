@@ -2,6 +2,7 @@
 // on bad input and returns the sequence at its own rate; resample it to the working rate.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -65,6 +66,10 @@ struct LoadOptions {
   double audio_fps = 30.0;
   /// Audio: standardise each MFCC coefficient to zero mean and unit variance. Default: false.
   bool audio_standardize = false;
+  /// Use only seconds [start, end) of the control (audio: only they are decoded; other kinds:
+  /// the frames whose times fall in it, at the file's rate). Default: all of it.
+  double start = 0.0;
+  double end = std::numeric_limits<double>::infinity();
 };
 
 /// Loads a control of the given kind (see the loaders above and load_sketch).

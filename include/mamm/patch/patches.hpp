@@ -45,8 +45,9 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
 /// scale times distances(A, spec_a, B, spec_b) in single precision (the fast schedule's W cost):
 /// the squared frame distances are computed in double (no cancellation for near frames) and
 /// rounded once; their sums along the patch diagonals, the square root and the scale in float.
+/// Computed by chunks of 128 columns on up to `threads` threads (the same result for any count).
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                                   const PatchSpec& spec_b, double scale);
+                                   const PatchSpec& spec_b, double scale, int threads = 1);
 
 /// Distances of A's patches among themselves (symmetric, zero diagonal).
 inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec) {
@@ -64,9 +65,10 @@ inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec&
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x,
                       int frames_out, const PatchSpec& spec_out);
 
-/// blend() in single precision (the fast schedule's rounds).
+/// blend() in single precision (the fast schedule's rounds), by fixed chunks of 128 frames on up
+/// to `threads` threads (the same result for any count).
 Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x,
-                      int frames_out, const PatchSpec& spec_out);
+                      int frames_out, const PatchSpec& spec_out, int threads = 1);
 
 /// The #frames_out by #frames_x frame weight matrix F of blend(): blend(W, X, ...) = F · X.
 Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
