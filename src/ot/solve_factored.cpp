@@ -284,7 +284,14 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   };
   const int n = options.iterations;
   if (n == 0) out.plan = &plan, out.C_terms = has_c ? &C : nullptr;
-  if (!plan_pass(in, st, out, workers, scratch)) {
+  if (n > 0 && !layout.masked && initial_plan == nullptr) {
+    // The start a b^T / sum(b) is already on the rows: T U_X = a (b^T U_X) / sum(b) and
+    // T^T 1 = sum(a) b / sum(b) directly, without a pass over the plan.
+    const Vec<S> b_hat = b / b.sum();
+    out.PU = a * (b_hat.transpose() * factors.U_X);
+    out.nu_part = Mat<S>::Zero(nx, 1);
+    out.nu_part.col(0) = a.sum() * b_hat;
+  } else if (!plan_pass(in, st, out, workers, scratch)) {
     fail("the initial plan could not be projected onto the row marginal");
     return;
   }
