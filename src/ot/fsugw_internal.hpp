@@ -13,6 +13,11 @@
 
 namespace mamm::ot::detail {
 
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
 /// The checked constraint layout of one solve.
 struct Layout {
   Eigen::Index ny = 0, nx = 0;

@@ -30,10 +30,8 @@
 namespace mamm::ot {
 namespace {
 using Eigen::Index;
-template <typename S>
-using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-template <typename S>
-using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+using detail::Mat;
+using detail::Vec;
 }  // namespace
 
 namespace detail {

@@ -14,11 +14,8 @@ namespace mamm::ot {
 namespace {
 
 using Eigen::Index;
-
-template <typename S>
-using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-template <typename S>
-using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+using detail::Mat;
+using detail::Vec;
 
 std::string shape(Index rows, Index cols) {
   return std::to_string(rows) + "x" + std::to_string(cols);

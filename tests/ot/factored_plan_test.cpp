@@ -46,6 +46,13 @@ struct Case {
   bool mask = false, warm = false, no_cost = false;
 };
 
+// The factored path's solve of a problem with its factors (no trace), default options otherwise.
+FsugwResult<double> solve_factored_path(const Problem& p) {
+  FsugwOptions o;
+  o.record_trace = false;
+  return solve_fsugw<double>(p.DY, p.DX, p.C, uniform(p.DY.rows()), uniform(p.DX.rows()), o, nullptr, nullptr, {}, &p.lr);
+}
+
 std::vector<Case> cases() {
   std::vector<Case> out;
   out.push_back({"defaults", {}, false, false, false});
@@ -123,7 +130,7 @@ TEST(FactoredPlan, FloatAgreesWithDouble) {
   const Index ny = p.DY.rows(), nx = p.DX.rows();
   FsugwOptions o;
   o.record_trace = false;
-  const FsugwResult<double> d = solve_fsugw<double>(p.DY, p.DX, p.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &p.lr);
+  const FsugwResult<double> d = solve_factored_path(p);
   LowRankFactors<float> lf{p.lr.U_Y.cast<float>(), p.lr.W_Y.cast<float>(), p.lr.U_X.cast<float>(), p.lr.W_X.cast<float>()};
   const FsugwResult<float> f =
       solve_fsugw<float>(p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(), uniform(ny).cast<float>(),
@@ -191,10 +198,8 @@ TEST(FactoredPlan, PlanFromFactorsIsTheCostCorrectedPlan) {
 
 TEST(FactoredPlan, ShapesThatDoNotFitGiveAnEmptyPlan) {
   const Problem p = make_problem(40, 35, 8);
-  const Index ny = p.DY.rows(), nx = p.DX.rows();
-  FsugwOptions o;
-  o.record_trace = false;
-  const FsugwResult<double> r = solve_fsugw<double>(p.DY, p.DX, p.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &p.lr);
+  const Index ny = p.DY.rows();
+  const FsugwResult<double> r = solve_factored_path(p);
   ASSERT_TRUE(r.ok());
   ASSERT_FALSE(r.factored.empty());
   EXPECT_EQ(plan_from_factors<double>(FactoredPlan<double>{}, p.lr.W_X, p.C, uniform(ny)).size(), 0);
