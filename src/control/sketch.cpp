@@ -412,6 +412,16 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
     for (Eigen::Index i = 0; i < s.rows(); ++i) pts.emplace_back(s(i, 0), s(i, 1), s(i, 2));
   }
   if (pts.empty()) throw IoError(name, 0, "no points");
+  // Coordinates near the top of double's range (finite, but 1e308 - -1e308 is not) are first
+  // divided by a power of two p that brings them below 2: exact, so the normalised curve is the
+  // same as for reasonable units, and offset and scale are given back in the file's units.
+  double largest = 0;
+  for (const Eigen::Vector3d& q : pts) largest = std::max({largest, std::abs(q[0]), std::abs(q[1])});
+  double prescale = 1.0;
+  if (largest > 1e150) {
+    prescale = std::ldexp(1.0, std::ilogb(largest));  // <= 2^1023, so largest / prescale < 2
+    for (Eigen::Vector3d& q : pts) q.head<2>() /= prescale;
+  }
   const bool timed = !std::isnan(pts.front()[2]);
   if (!timed) {
     if (arc_length_timing) {
@@ -451,6 +461,8 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
   const double radius = (s.values.rowwise() - s.offset).rowwise().norm().maxCoeff();
   s.scale = radius > 0 ? 1.0 / radius : 1.0;
   s.values = (s.values.rowwise() - s.offset) * s.scale;
+  s.offset *= prescale;  // raw v maps to (v - offset) * scale
+  s.scale /= prescale;
   return s;
 }
 

@@ -163,6 +163,36 @@ TEST(ControlSketch, HugeTimeSpansHitTheLimitNotACast) {
   EXPECT_EQ(io_error_of([&] { control::load_sketch(p, {}); }), p + ": the sketch lasts more than the control limit of 1000000 frames");
 }
 
+TEST(ControlSketch, CoordinatesNearTheTopOfTheRangeStayFinite) {
+  // Found by fuzzing: y = 1e308 next to 0 overflowed the mean and the radius to infinity (a NaN
+  // control). The curve is the same as in reasonable units; offset and scale stay in the file's.
+  const TempDir dir;
+  // The same curve in small integers, and times 2^1020 (exact in double; 2^1020 ~ 1.1e307).
+  const double big = std::ldexp(1.0, 1020);
+  const int xy[4][2] = {{0, 8}, {0, 0}, {5, -8}, {6, 2}};
+  const double t[4] = {0, 0.2, 1.5, 12};
+  std::ostringstream hs, ss;
+  hs.precision(17);
+  hs << "x,y,t\n";
+  ss << "x,y,t\n";
+  for (int i = 0; i < 4; ++i) {
+    hs << xy[i][0] * big << "," << xy[i][1] * big << "," << t[i] << "\n";
+    ss << xy[i][0] << "," << xy[i][1] << "," << t[i] << "\n";
+  }
+  const std::string huge = dir.write("h.csv", hs.str());
+  const std::string small = dir.write("s.csv", ss.str());
+  const control::Sequence h = control::load_sketch(huge, {});
+  const control::Sequence r = control::load_sketch(small, {});
+  ASSERT_TRUE(h.values.allFinite());
+  ASSERT_EQ(h.frames(), r.frames());
+  EXPECT_LT((h.values - r.values).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_TRUE(std::isfinite(h.scale) && h.scale > 0);
+  EXPECT_TRUE(h.offset.allFinite());
+  // Offset and scale in the file's units: the small curve's, times and divided by 2^1020.
+  EXPECT_LT((h.offset / big - r.offset).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(h.scale * big, r.scale, 1e-12 * r.scale);
+}
+
 TEST(ControlSketch, EmptyStrokesAreSkipped) {
   // Found by fuzzing: an empty first stroke was read out of bounds.
   const TempDir dir;
