@@ -233,21 +233,18 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   const Index ny = layout.ny, nx = layout.nx, rank_x = factors.U_X.cols();
   const bool has_c = C.size() > 0;
   const bool use_c = has_c && options.alpha < 1.0;
-  const double kappa = options.scale_by_rows ? static_cast<double>(ny) : 1.0;
+  const SmoothWeights<S> sw(options, ny);
+  const double kappa = sw.kappa;
   result.kappa = kappa;
-  const S eps = static_cast<S>(options.epsilon);
-  const S alpha = static_cast<S>(options.alpha);
-  const S k_s = static_cast<S>(kappa);
-  const S lambda_k = k_s * static_cast<S>(options.lambda);
-  const S tiny = std::numeric_limits<S>::min();
+  const S eps = sw.eps;
 
   const Mat<S> DX2 = D_X.cwiseAbs2();
   Vec<S> r = Vec<S>::Zero(ny);  // (D_Y .* D_Y) mu with mu = T 1 = a, column by column (no temporary)
   for (Index j = 0; j < ny; ++j) r += a(j) * D_Y.col(j).cwiseAbs2();
-  const Vec<S> row_term = (k_s * S(2) * alpha) * r;
+  const Vec<S> row_term = (sw.k_s * S(2) * sw.alpha) * r;
   const Vec<S> log_b = b.array().log();
-  const S gemm_weight = -S(4) * k_s * alpha;
-  const S c_weight = k_s * (S(1) - alpha);
+  const S gemm_weight = sw.gemm_weight;
+  const S c_weight = sw.c_weight;
 
   Mat<S> L0;
   if (initial_plan != nullptr) L0 = initial_plan->array().log();
@@ -293,7 +290,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     fail("the initial plan could not be projected onto the row marginal");
     return;
   }
-  Vec<S> nu(nx), c_grad(nx), col_term(nx);
+  Vec<S> nu(nx), c_true(nx), col_term(nx);
   Mat<S> UG;
   auto marginal_terms = [&]() {
     nu = out.nu_part.rowwise().sum();
@@ -302,26 +299,14 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   S step = 0;
   for (int it = 0; it < n; ++it) {
     marginal_terms();
-    // Column part of smooth: kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)].
-    if (options.gradient_marginal == GradientMarginal::Target) {
-      c_grad.noalias() = DX2 * b;
-    } else {
-      c_grad.noalias() = DX2 * nu;
-    }
-    for (Index k = 0; k < nx; ++k) {
-      col_term(k) = layout.reachable[static_cast<size_t>(k)]
-                        ? k_s * S(2) * alpha * c_grad(k) + lambda_k * (std::log(std::max(nu(k), tiny)) - log_b(k))
-                        : S(0);  // every entry of the column is masked: the value is never used
-    }
+    c_true.noalias() = DX2 * nu;
+    sw.column_terms(layout, options.gradient_marginal, DX2, b, log_b, nu, c_true, col_term);
     if (it == 0) {
-      if (options.step_rule == StepRule::InverseEpsilon) {
-        step = S(1) / eps;
-      } else {
-        const S range = smooth_range(in, UG, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
-                                     workers, scratch);
-        const S cap = S(1) / (eps + lambda_k);
-        step = range > S(0) ? std::min(S(4) / range, cap) : cap;
-      }
+      const S range = options.step_rule == StepRule::InverseEpsilon
+                          ? S(-1)
+                          : smooth_range(in, UG, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
+                                         workers, scratch);
+      step = sw.first_step(options.step_rule, range);
       if (!(step > S(0)) || !std::isfinite(step)) {
         fail("the step size is not positive and finite");
         return;
@@ -350,7 +335,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   // Terms of the returned plan: G = UG W_X of this plan, so <T, G> = sum (UG .* (T W_X^T)).
   marginal_terms();
   FsugwTerms& terms = result.final;
-  const Vec<S> c_true = DX2 * nu;
+  c_true.noalias() = DX2 * nu;
   const Eigen::VectorXd sums = out.sums.rowwise().sum();
   const double cross = (UG.template cast<double>().array() * out.Q.template cast<double>().array()).sum();
   terms.gw = static_cast<double>(a.dot(r)) + static_cast<double>(nu.dot(c_true)) - 2.0 * cross;

@@ -520,11 +520,10 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   }
   const bool has_c = C.size() > 0;
   const bool use_c = has_c && options.alpha < 1.0;
-  const double kappa = options.scale_by_rows ? static_cast<double>(ny) : 1.0;
+  const detail::SmoothWeights<S> sw(options, ny);
+  const double kappa = sw.kappa;
   result.kappa = kappa;
-  const S eps = static_cast<S>(options.epsilon);
-  const S alpha = static_cast<S>(options.alpha);
-  const S k_s = static_cast<S>(kappa);
+  const S eps = sw.eps;
   const S neg_inf = -std::numeric_limits<S>::infinity();
 
   // Initial plan: a b^T / sum(b) (or the warm start), masked, projected onto the rows.
@@ -551,12 +550,10 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   const Mat<S> DX2 = D_X.cwiseAbs2();
   const Vec<S> r = D_Y.cwiseAbs2() * a;  // (D_Y .* D_Y) mu with mu = T 1 = a
   const Vec<S> log_b = b.array().log();
-  Vec<S> nu(nx), c_true(nx), c_grad(nx), col_term(nx);
-  const Vec<S> row_term = (k_s * S(2) * alpha) * r;
-  const S gemm_weight = -S(4) * k_s * alpha;
-  const S c_weight = k_s * (S(1) - alpha);
-  const S lambda_k = balanced ? S(0) : k_s * static_cast<S>(options.lambda);
-  const S tiny = std::numeric_limits<S>::min();
+  Vec<S> nu(nx), c_true(nx), col_term(nx);
+  const Vec<S> row_term = (sw.k_s * S(2) * sw.alpha) * r;
+  const S gemm_weight = sw.gemm_weight;
+  const S c_weight = sw.c_weight;
   std::vector<char> free_row(static_cast<size_t>(ny), 1);
   for (Index i = 0; i < ny; ++i)
     free_row[static_cast<size_t>(i)] = !layout.fixed[static_cast<size_t>(i)];
@@ -620,25 +617,11 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
         break;
       }
     }
-    // Column part of smooth: kappa [2 alpha (D_X.*D_X) nu + lambda log(nu / b)].
-    if (options.gradient_marginal == GradientMarginal::Target) {
-      c_grad.noalias() = DX2 * b;
-    } else {
-      c_grad = c_true;
-    }
-    for (Index k = 0; k < nx; ++k) {
-      if (!layout.reachable[static_cast<size_t>(k)]) {
-        col_term(k) = 0;  // every entry of the column is masked: the value is never used
-        continue;
-      }
-      col_term(k) = k_s * S(2) * alpha * c_grad(k);
-      if (!balanced) col_term(k) += lambda_k * (std::log(std::max(nu(k), tiny)) - log_b(k));
-    }
+    sw.column_terms(layout, options.gradient_marginal, DX2, b, log_b, nu, c_true, col_term);
     // smooth_ik = row_term_i + col_term_k + gemm_weight G_ik + c_weight C_ik.
     if (it == 0) {
-      if (options.step_rule == StepRule::InverseEpsilon) {
-        step = S(1) / eps;
-      } else {
+      S range = S(-1);
+      if (options.step_rule != StepRule::InverseEpsilon) {
         S lo = std::numeric_limits<S>::infinity(), hi = -lo;
         for (Index k = 0; k < nx; ++k) {
           for (Index i = 0; i < ny; ++i) {
@@ -650,10 +633,9 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
             hi = std::max(hi, v);
           }
         }
-        const S cap = S(1) / (eps + lambda_k);
-        const S range = hi - lo;
-        step = (any_free && range > S(0)) ? std::min(S(4) / range, cap) : cap;
+        if (any_free) range = hi - lo;
       }
+      step = sw.first_step(options.step_rule, range);
       if (!(step > S(0)) || !std::isfinite(step)) {
         status = FsugwStatus::NumericalIssue;
         message = "the step size is not positive and finite";
