@@ -190,8 +190,10 @@ Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S
   if constexpr (std::is_same_v<S, double>) {
     out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y);
   } else {
-    out = patch::blend(Mat<S>(plan.topLeftCorner(s.ly, s.lx)), Xk, s.spec_x, len_y, s.spec_y, threads)
-              .template cast<double>();
+    // Without examples the plan is its ordinary block: blended in place, no 3 MB copy per round.
+    const bool whole = plan.rows() == s.ly && plan.cols() == s.lx;
+    const Mat<S> part = whole ? Mat<S>() : Mat<S>(plan.topLeftCorner(s.ly, s.lx));
+    out = patch::blend(whole ? plan : part, Xk, s.spec_x, len_y, s.spec_y, threads).template cast<double>();
   }
   for (const auto& [row, col] : s.hard_patches) {
     for (int t = 0; t < s.spec_x.size; ++t) out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
@@ -506,7 +508,8 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       Mat<S> plan = ot::plan_from_factors<S>(in.reuse, in.factors.W_X, C, in.a,
                                              in.reuse_init.size() > 0 ? &in.reuse_init : nullptr, mask, s.fixed,
                                              so.threads);
-      if (plan.size() == 0 || !plan.allFinite()) {
+      // x * 0 sums to 0 exactly when every entry is finite (vectorised; allFinite is not).
+      if (plan.size() == 0 || !std::isfinite((plan.array() * S(0)).sum())) {
         res.status = AlignStatus::NumericalIssue;
         res.message = "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";
         return false;

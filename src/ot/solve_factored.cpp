@@ -25,6 +25,7 @@
 #include <string>
 
 #include "fsugw_internal.hpp"
+#include "shifted_exp.hpp"
 #include "workers.hpp"
 
 namespace mamm::ot {
@@ -38,7 +39,7 @@ namespace detail {
 namespace {
 
 // Row blocks of a pass: a fixed size, so the result does not depend on the thread count.
-constexpr Index kBlock = 32;
+constexpr Index kBlock = 64;
 }  // namespace
 // Plans this large use the requested threads: one pass is one wake-up of the workers, worth it
 // from about 100 microseconds of work.
@@ -82,9 +83,10 @@ int block_count(Index ny) { return static_cast<int>((ny + kBlock - 1) / kBlock);
 // Forms z for rows r0 .. r0+n-1 into `z` (n x L_X), masked entries at -infinity, and turns it
 // into e = exp(z - rowmax) with its row sums, column by column with N = n rows known at compile
 // time for full blocks (the columns are then unrolled packets). Returns false when a row has no
-// finite entry.
+// finite entry. With `xe`, also xe_i = sum_k e_ik x_ik, x = z - rowmax (shifted_exp.hpp).
 template <int N, typename S>
-bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Vec<S>& sum) {
+bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Vec<S>& sum,
+               Vec<S>* xe) {
   using Col = Eigen::Array<S, N, 1>;
   using ColMap = Eigen::Map<Col>;
   using ConstColMap = Eigen::Map<const Col>;
@@ -110,18 +112,9 @@ bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Ind
   }
   if (!mx.isFinite().all()) return false;
   Col acc = Col::Zero(n);
-  for (Index k = 0; k < nx; ++k) {  // e = exp(z - max), and the row sums
-    ColMap zc(z.col(k).data(), n);
-    if (in.may_have_zeros) {
-      // exp(-inf) = 0 exactly (Eigen's vectorised exp clamps its argument and would return a
-      // tiny positive number): the exp vectorised, then the -infinity entries zeroed.
-      const Col e = (zc - mx).exp();
-      S* zp = zc.data();
-      for (Index j = 0; j < n; ++j) zp[j] = zp[j] == neg_inf ? S(0) : e[j];
-    } else {
-      zc = (zc - mx).exp();
-    }
-    acc += zc;
+  if (xe != nullptr) xe->setZero(n);
+  for (Index k = 0; k < nx; ++k) {
+    shifted_exp(z.col(k).data(), mx.data(), acc.data(), n, in.may_have_zeros, xe != nullptr ? xe->data() : nullptr);
   }
   sum = acc.matrix();
   return true;
@@ -150,8 +143,10 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
     Mat<S>& z = sc.z;
     z.resize(n, nx);
-    Vec<S> sum;
-    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sum) : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sum))) {
+    Vec<S> sum, xe;
+    Vec<S>* want_xe = terms ? &xe : nullptr;
+    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sum, want_xe)
+                      : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sum, want_xe))) {
       ok = false;
       return;
     }
@@ -171,13 +166,17 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     if (terms) {
       sc.pu.noalias() = z * in.W_X->transpose();
       out.Q.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
+      // T = w e with e = exp(x): sum_k T log T = w (log(w) rowsum(e) + sum_k e x), no log per
+      // entry; sum_k T = w rowsum(e).
       double tc = 0, tlogt = 0, mass = 0;
-      const S tiny = std::numeric_limits<S>::min();
-      for (Index k = 0; k < nx; ++k) {
-        const auto t = T.col(k).array();
-        if (out.C_terms != nullptr) tc += static_cast<double>(t.matrix().dot(out.C_terms->col(k).segment(r0, n)));
-        tlogt += static_cast<double>((t * t.max(tiny).log()).sum());  // 0 log 0 = 0, vectorised
-        mass += static_cast<double>(t.sum());
+      if (out.C_terms != nullptr) {
+        for (Index k = 0; k < nx; ++k) tc += static_cast<double>(T.col(k).dot(out.C_terms->col(k).segment(r0, n)));
+      }
+      for (Index i = 0; i < n; ++i) {
+        const double wi = static_cast<double>(w(i)), si = static_cast<double>(sum(i));
+        if (!(wi > 0.0)) continue;
+        tlogt += wi * (std::log(wi) * si + static_cast<double>(xe(i)));
+        mass += wi * si;
       }
       out.sums(0, block) = tc;
       out.sums(1, block) = tlogt;
@@ -239,8 +238,16 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   const S eps = sw.eps;
 
   const Mat<S> DX2 = D_X.cwiseAbs2();
-  Vec<S> r = Vec<S>::Zero(ny);  // (D_Y .* D_Y) mu with mu = T 1 = a, column by column (no temporary)
-  for (Index j = 0; j < ny; ++j) r += a(j) * D_Y.col(j).cwiseAbs2();
+  Workers workers(ny * nx >= kThreadedEntries ? options.threads : 1);
+  // r = (D_Y .* D_Y) mu with mu = T 1 = a, by row blocks on the workers, each summed over the
+  // columns in order (no temporary; the same sums for any thread count).
+  Vec<S> r(ny);
+  workers.run(block_count(ny), [&](int block, int) {
+    const Index r0 = block * kBlock, rows = std::min(kBlock, ny - r0);
+    Vec<S> acc = Vec<S>::Zero(rows);
+    for (Index j = 0; j < ny; ++j) acc += a(j) * D_Y.col(j).segment(r0, rows).cwiseAbs2();
+    r.segment(r0, rows) = acc;
+  });
   const Vec<S> row_term = (sw.k_s * S(2) * sw.alpha) * r;
   const Vec<S> log_b = b.array().log();
   const S gemm_weight = sw.gemm_weight;
@@ -268,7 +275,6 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     st.g = (b / b.sum()).array().log();
   }
 
-  Workers workers(ny * nx >= kThreadedEntries ? options.threads : 1);
   std::vector<PassScratch<S>> scratch(static_cast<size_t>(workers.threads()));
   PassOutputs<S> out;
   Mat<S> plan;
@@ -349,7 +355,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
       kappa * (options.alpha * terms.gw + (1.0 - options.alpha) * terms.w + options.lambda * terms.kl) -
       options.epsilon * terms.entropy;
   result.trace.push_back(terms.objective);
-  if (!plan.allFinite() || !std::isfinite(terms.objective)) {
+  if (!all_finite(plan) || !std::isfinite(terms.objective)) {
     fail("non-finite final plan or objective");
     return;
   }

@@ -42,7 +42,7 @@ void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>
       const Index ni = std::min(kTile, n - i0);
       const auto upper = D.block(i0, j0, ni, nj);
       const auto lower = D.block(j0, i0, nj, ni);
-      if (!upper.allFinite() || !lower.allFinite()) {
+      if (!detail::all_finite(upper) || !detail::all_finite(lower)) {
         finite = false;
         break;
       }
@@ -86,7 +86,7 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
   } else if (C.rows() != ny || C.cols() != nx) {
     problems.push_back("C must be " + plan_shape + " (#patches_y x #patches_x, got " +
                        shape(C.rows(), C.cols()) + ")");
-  } else if (!C.allFinite()) {
+  } else if (!detail::all_finite(C)) {
     problems.push_back("C has a NaN or infinite entry");
   }
   bool a_ok = false, b_ok = false;
@@ -116,7 +116,7 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
       problems.push_back("initial_plan must be " + plan_shape + " (got " +
                          shape(initial_plan->rows(), initial_plan->cols()) + ")");
       initial_plan = nullptr;
-    } else if (!initial_plan->allFinite() || initial_plan->minCoeff() < S(0)) {
+    } else if (!detail::all_finite(*initial_plan) || initial_plan->minCoeff() < S(0)) {
       problems.push_back("initial_plan must be nonnegative and finite");
       initial_plan = nullptr;
     }

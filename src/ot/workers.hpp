@@ -3,9 +3,15 @@
 // work into pieces whose size does not depend on the thread count (row blocks, column chunks), and
 // each piece's arithmetic is the same whichever thread runs it, so results are bit-identical for
 // any thread count.
+//
+// Waiting: a worker polls for the next job for up to 50 microseconds before it sleeps on the
+// condition variable, and run() polls for the others' end likewise. A solver's passes follow each
+// other within microseconds, and a futex wake-up costs tens of microseconds on this project's
+// VM: at 350 x 138 (a first-stage plan, 0.1 ms a pass) two threads went from no gain to 1.4x.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -25,6 +31,7 @@ class Workers {
     {
       std::lock_guard lock(mu_);
       stop_ = true;
+      stop_flag_.store(true);
     }
     start_.notify_all();
     for (std::thread& t : pool_) t.join();
@@ -46,14 +53,18 @@ class Workers {
       job_ = &f;
       tasks_ = tasks;
       next_.store(0);
-      busy_ = static_cast<int>(pool_.size());
+      busy_.store(static_cast<int>(pool_.size()));
       error_ = nullptr;
-      ++generation_;
+      generation_.fetch_add(1);
     }
     start_.notify_all();
     work(0);
-    std::unique_lock lock(mu_);
-    done_.wait(lock, [&] { return busy_ == 0; });
+    // The others are usually about done: a short spin before sleeping saves a wake-up.
+    if (!spin_until([&] { return busy_.load() == 0; })) {
+      std::unique_lock lock(mu_);
+      done_.wait(lock, [&] { return busy_.load() == 0; });
+    }
+    std::lock_guard lock(mu_);
     job_ = nullptr;
     if (error_) std::rethrow_exception(error_);
   }
@@ -69,18 +80,33 @@ class Workers {
       }
     }
   }
+  // Polls `ready` for up to kSpin; true when it became true.
+  template <typename F>
+  static bool spin_until(F&& ready) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0;; ++i) {
+      if (ready()) return true;
+      if ((i & 63) == 63) {
+        if (std::chrono::steady_clock::now() - t0 > kSpin) return false;
+        std::this_thread::yield();  // more threads than cores: let the one with work run
+      }
+    }
+  }
   void loop(int thread) {
     unsigned long long seen = 0;
     for (;;) {
-      {
+      if (!spin_until([&] { return stop_flag_.load() || generation_.load() != seen; })) {
         std::unique_lock lock(mu_);
-        start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        start_.wait(lock, [&] { return stop_ || generation_.load() != seen; });
+      }
+      {
+        std::lock_guard lock(mu_);
         if (stop_) return;
-        seen = generation_;
+        seen = generation_.load();
       }
       work(thread);
       std::lock_guard lock(mu_);
-      if (--busy_ == 0) done_.notify_one();
+      if (busy_.fetch_sub(1) == 1) done_.notify_one();
     }
   }
 
@@ -90,9 +116,11 @@ class Workers {
   const std::function<void(int, int)>* job_ = nullptr;
   int tasks_ = 0;
   std::atomic<int> next_{0};
-  int busy_ = 0;
-  unsigned long long generation_ = 0;
+  static constexpr std::chrono::microseconds kSpin{50};
+  std::atomic<int> busy_{0};
+  std::atomic<unsigned long long> generation_{0};
   bool stop_ = false;
+  std::atomic<bool> stop_flag_{false};
   std::exception_ptr error_;
 };
 
