@@ -50,6 +50,7 @@ template <typename S>
 struct PassScratch {
   Mat<S> z;   // block rows x L_X: z, then exp(z - max)
   Mat<S> pu;  // block rows x r_X
+  Mat<S> ab;  // block rows x r_X: the block's rows of A = U_Y B
 };
 
 // What a pass reads besides the state.
@@ -62,16 +63,23 @@ struct PassInputs {
   const Mat<S>* C = nullptr;    // the cost in z (null: beta is not used)
   const Mat<S>* L0 = nullptr;   // log(initial_plan) (null: gamma is not used)
   bool may_have_zeros = true;   // an entry of z may be -infinity
+  // The solver's form of A: A = U_Y B (every step adds a multiple of UG = U_Y (W_Y T U_X) to A,
+  // which starts at 0), each block forming its rows U_Y[rows] B and, with marginals, its share
+  // W_Y[:, rows] (T U_X)[rows] of M = W_Y T U_X. Null: A is read from the state (plan_from_factors).
+  const Mat<S>* U_Y = nullptr;  // L_Y x r_Y
+  const Mat<S>* W_Y = nullptr;  // r_Y x L_Y
+  const Mat<S>* B = nullptr;    // r_Y x r_X
 };
 
-// What a pass produces. With `marginals`, PU (L_Y x r_X) = T U_X and nu_part (L_X x blocks) =
-// each block's column sums; with `plan`, T itself; with `terms` (and `plan`), Q = T W_X^T
+// What a pass produces. With `marginals`, nu_part (L_X x blocks) = each block's column sums and
+// either (inputs with U_Y) M_part (r_Y x r_X blocks) = each block's W_Y[:, rows] (T U_X)[rows],
+// or PU (L_Y x r_X) = T U_X; with `plan`, T itself; with `terms` (and `plan`), Q = T W_X^T
 // (L_Y x r_X) and per block (sum T C, sum T log T, sum T) in `sums` (3 x blocks), for the final
 // terms.
 template <typename S>
 struct PassOutputs {
   bool marginals = true, terms = true;
-  Mat<S> PU, nu_part;
+  Mat<S> PU, nu_part, M_part;
   Mat<S>* plan = nullptr;
   const Mat<S>* C_terms = nullptr;  // the cost of the terms' <C, T> (may differ from the z cost)
   Mat<S> Q;
@@ -85,14 +93,19 @@ int block_count(Index ny) { return static_cast<int>((ny + kBlock - 1) / kBlock);
 // time for full blocks (the columns are then unrolled packets). Returns false when a row has no
 // finite entry. With `xe`, also xe_i = sum_k e_ik x_ik, x = z - rowmax (shifted_exp.hpp).
 template <int N, typename S>
-bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Vec<S>& sum,
-               Vec<S>* xe) {
+bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Mat<S>& ab,
+               Vec<S>& sum, Vec<S>* xe) {
   using Col = Eigen::Array<S, N, 1>;
   using ColMap = Eigen::Map<Col>;
   using ConstColMap = Eigen::Map<const Col>;
   const S neg_inf = -std::numeric_limits<S>::infinity();
   const Index nx = z.cols(), ny = in.layout->ny;
-  z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
+  if (in.B != nullptr) {
+    ab.noalias() = in.U_Y->middleRows(r0, n) * (*in.B);
+    z.noalias() = ab * (*in.W_X);
+  } else {
+    z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
+  }
   const S* C = in.C != nullptr && st.beta != S(0) ? in.C->data() + r0 : nullptr;
   const S* L0 = in.L0 != nullptr && st.gamma > S(0) ? in.L0->data() + r0 : nullptr;
   const bool masked = in.layout->masked;
@@ -128,7 +141,11 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
   const Index ny = in.layout->ny, nx = in.layout->nx, r = in.W_X->rows();
   const int blocks = block_count(ny);
   if (out.marginals) {
-    out.PU.resize(ny, r);
+    if (in.W_Y != nullptr) {
+      out.M_part.resize(in.W_Y->rows(), r * blocks);
+    } else {
+      out.PU.resize(ny, r);
+    }
     out.nu_part.resize(nx, blocks);
   }
   const bool final_pass = out.plan != nullptr, terms = final_pass && out.terms;
@@ -145,8 +162,8 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     z.resize(n, nx);
     Vec<S> sum, xe;
     Vec<S>* want_xe = terms ? &xe : nullptr;
-    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sum, want_xe)
-                      : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sum, want_xe))) {
+    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sc.ab, sum, want_xe)
+                      : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sc.ab, sum, want_xe))) {
       ok = false;
       return;
     }
@@ -157,7 +174,12 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     }
     if (out.marginals) {
       sc.pu.noalias() = z * (*in.U_X);
-      out.PU.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
+      if (in.W_Y != nullptr) {
+        sc.pu = w.asDiagonal() * sc.pu;
+        out.M_part.middleCols(block * r, r).noalias() = in.W_Y->middleCols(r0, n) * sc.pu;
+      } else {
+        out.PU.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
+      }
       out.nu_part.col(block).noalias() = z.transpose() * w;
     }
     if (!final_pass) return;
@@ -187,9 +209,10 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
 }
 
 // Range (max - min) of smooth = row_term 1^T + 1 col_term^T + gemm_weight UG W_X + c_weight C over
-// the free entries the mask allows (the first step's size, ALGORITHM.md §3). -1 when there is none.
+// the free entries the mask allows (the first step's size, ALGORITHM.md §3), UG = U_Y M. -1 when
+// there is none.
 template <typename S>
-S smooth_range(const PassInputs<S>& in, const Mat<S>& UG, const Vec<S>& row_term, const Vec<S>& col_term,
+S smooth_range(const PassInputs<S>& in, const Mat<S>& M, const Vec<S>& row_term, const Vec<S>& col_term,
                S gemm_weight, S c_weight, const Mat<S>* C, Workers& workers, std::vector<PassScratch<S>>& scratch) {
   const Layout& layout = *in.layout;
   const Index ny = layout.ny;
@@ -198,8 +221,10 @@ S smooth_range(const PassInputs<S>& in, const Mat<S>& UG, const Vec<S>& row_term
   std::vector<S> hi(static_cast<size_t>(blocks), -std::numeric_limits<S>::infinity());
   workers.run(blocks, [&](int block, int thread) {
     Mat<S>& v = scratch[static_cast<size_t>(thread)].z;
+    Mat<S>& ug = scratch[static_cast<size_t>(thread)].ab;
     const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
-    v.noalias() = gemm_weight * UG.middleRows(r0, n) * (*in.W_X);
+    ug.noalias() = in.U_Y->middleRows(r0, n) * M;
+    v.noalias() = gemm_weight * ug * (*in.W_X);
     v.colwise() += row_term.segment(r0, n);
     v.rowwise() += col_term.transpose();
     if (C != nullptr) v.noalias() += c_weight * C->middleRows(r0, n);
@@ -264,10 +289,14 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   in.L0 = initial_plan != nullptr ? &L0 : nullptr;
   in.may_have_zeros = layout.masked || (b.array() == S(0)).any() ||
                       (initial_plan != nullptr && (initial_plan->array() == S(0)).any());
+  const Index rank_y = factors.U_Y.cols();
+  Mat<S> B = Mat<S>::Zero(rank_y, rank_x);  // A = U_Y B (PassInputs::B)
+  in.U_Y = &factors.U_Y;
+  in.W_Y = &factors.W_Y;
+  in.B = &B;
 
   // The start: a b^T / sum(b), or the warm start, masked and projected onto the rows.
   FactoredPlan<S> st;
-  st.A = Mat<S>::Zero(ny, rank_x);
   if (initial_plan != nullptr) {
     st.g = Vec<S>::Zero(nx);
     st.gamma = S(1);
@@ -289,7 +318,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     // The start a b^T / sum(b) is already on the rows: T U_X = a (b^T U_X) / sum(b) and
     // T^T 1 = sum(a) b / sum(b) directly, without a pass over the plan.
     const Vec<S> b_hat = b / b.sum();
-    out.PU = a * (b_hat.transpose() * factors.U_X);
+    out.M_part = (factors.W_Y * a) * (b_hat.transpose() * factors.U_X);  // W_Y (T U_X)
     out.nu_part = Mat<S>::Zero(nx, 1);
     out.nu_part.col(0) = a.sum() * b_hat;
   } else if (!plan_pass(in, st, out, workers, scratch)) {
@@ -297,20 +326,30 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     return;
   }
   Vec<S> nu(nx), c_true(nx), col_term(nx);
-  Mat<S> UG;
+  Mat<S> M(rank_y, rank_x);  // W_Y T U_X: G ~= UG W_X with UG = U_Y M
   auto marginal_terms = [&]() {
     nu = out.nu_part.rowwise().sum();
-    UG.noalias() = factors.U_Y * (factors.W_Y * out.PU);  // L_Y x r_X: G ~= UG W_X
+    M = out.M_part.leftCols(rank_x);
+    for (Index p = 1; p * rank_x < out.M_part.cols(); ++p) M += out.M_part.middleCols(p * rank_x, rank_x);
+  };
+  // c_true = (D_X .* D_X) nu by column blocks on the workers (DX2 is symmetric: each entry one
+  // dot product of a column with nu, the same for any thread count).
+  auto dx2_times = [&](const Vec<S>& v, Vec<S>& out_v) {
+    out_v.resize(nx);
+    workers.run(block_count(nx), [&](int block, int) {
+      const Index c0 = block * kBlock, w = std::min(kBlock, nx - c0);
+      out_v.segment(c0, w).noalias() = DX2.middleCols(c0, w).transpose() * v;
+    });
   };
   S step = 0;
   for (int it = 0; it < n; ++it) {
     marginal_terms();
-    c_true.noalias() = DX2 * nu;
+    dx2_times(nu, c_true);
     sw.column_terms(layout, options.gradient_marginal, DX2, b, log_b, nu, c_true, col_term);
     if (it == 0) {
       const S range = options.step_rule == StepRule::InverseEpsilon
                           ? S(-1)
-                          : smooth_range(in, UG, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
+                          : smooth_range(in, M, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
                                          workers, scratch);
       step = sw.first_step(options.step_rule, range);
       if (!(step > S(0)) || !std::isfinite(step)) {
@@ -322,11 +361,11 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
     if (keep == S(0)) {
       st.g = -step * col_term;
-      st.A = (-step * gemm_weight) * UG;
+      B = (-step * gemm_weight) * M;
       st.beta = -step * c_weight;
     } else {
       st.g = keep * st.g - step * col_term;
-      st.A = keep * st.A - (step * gemm_weight) * UG;
+      B = keep * B - (step * gemm_weight) * M;
       st.beta = keep * st.beta - step * c_weight;
     }
     st.gamma *= keep;
@@ -341,8 +380,9 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   // Terms of the returned plan: G = UG W_X of this plan, so <T, G> = sum (UG .* (T W_X^T)).
   marginal_terms();
   FsugwTerms& terms = result.final;
-  c_true.noalias() = DX2 * nu;
+  dx2_times(nu, c_true);
   const Eigen::VectorXd sums = out.sums.rowwise().sum();
+  const Mat<S> UG = factors.U_Y * M;
   const double cross = (UG.template cast<double>().array() * out.Q.template cast<double>().array()).sum();
   terms.gw = static_cast<double>(a.dot(r)) + static_cast<double>(nu.dot(c_true)) - 2.0 * cross;
   terms.w = sums(0);
@@ -360,6 +400,7 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     return;
   }
   result.plan = std::move(plan);
+  st.A = factors.U_Y * B;  // the public form (FactoredPlan::A)
   result.factored = std::move(st);
   result.status = FsugwStatus::Success;
   result.message = "ran every iteration";
