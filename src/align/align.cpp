@@ -188,7 +188,7 @@ template <typename S>
 Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y, int threads = 1) {
   Eigen::MatrixXd out;
   if constexpr (std::is_same_v<S, double>) {
-    out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y);
+    out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y, threads);
   } else {
     // Without examples the plan is its ordinary block: blended in place, no 3 MB copy per round.
     const bool whole = plan.rows() == s.ly && plan.cols() == s.lx;
@@ -553,7 +553,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     full.Xk = resample_frames(X, lxs.back(), false);
     Eigen::MatrixXd plan = Eigen::MatrixXd::Zero(full.ly + full.ne, full.lx + full.ne);
     plan.topLeftCorner(full.ly, full.lx) = res.plan;
-    Xp = blend_stage<double>(full, full.Xk, plan, lys.back());
+    Xp = blend_stage<double>(full, full.Xk, plan, lys.back(), so.threads);
   }
   res.output = Xp;
   res.seconds = seconds_since(t_start);

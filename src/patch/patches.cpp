@@ -181,35 +181,70 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
   if (spec_out.circular) {
     for (int e = 0; e < unrolled_rows; ++e) n[spec_out.frame(0, e, frames_out)] += cover[e];
   }
+  // Each frame is the mean of its covering patches: scaled by 1 / count (1 where none covers it;
+  // its row is 0 then).
+  const Vec& count = spec_out.circular ? n : cover;
+  Vec inv_count(frames_out);
+  for (int f = 0; f < frames_out; ++f) inv_count[f] = count[f] > S(0) ? S(1) / count[f] : S(1);
   Mat<S> F(frames_out, frames_x);
   // Every column of F is independent: by chunks of kBlendColumns frames.
   const int chunks = static_cast<int>((frames_x + kBlendColumns - 1) / kBlendColumns);
   parallel_chunks(chunks, lo * lx >= kThreadedEntries ? threads : 1, [&](int chunk) {
     const Eigen::Index c0 = chunk * kBlendColumns, w = std::min<Eigen::Index>(kBlendColumns, frames_x - c0);
-    Mat<S> acc = Mat<S>::Zero(unrolled_rows, w);
+    // The plan columns this chunk reads, c0 - p + 1 .. c0 + w - 1, normalised once each.
+    const Eigen::Index k_lo = std::max<Eigen::Index>(c0 - p + 1, 0), k_hi = std::min<Eigen::Index>(c0 + w, lx);
+    const Mat<S> rw = rs.asDiagonal() * W.middleCols(k_lo, std::max<Eigen::Index>(k_hi - k_lo, 0));
+    // Linear outputs accumulate straight into F's columns (the unrolled rows are the frames).
+    Mat<S> acc(spec_out.circular ? unrolled_rows : 0, spec_out.circular ? w : 0);
     for (Eigen::Index j = 0; j < w; ++j) {
+      // acc(e, j) = sum over t of rw(e - t, c - t), for the t with 0 <= c - t < lx (consecutive,
+      // t0 .. t1) and 0 <= e - t < lo, added in order of t. Where every such t counts
+      // (t1 <= e < t0 + lo), by 64 rows whose sums stay in registers; the edges one by one.
       const Eigen::Index c = c0 + j;
-      for (int t = 0; t < p; ++t) {
-        const Eigen::Index k = c - t;
-        if (k < 0 || k >= lx) continue;
-        acc.col(j).segment(t, lo) += rs.cwiseProduct(W.col(k));
+      const int t0 = static_cast<int>(std::max<Eigen::Index>(0, c - lx + 1));
+      const int t1 = static_cast<int>(std::min<Eigen::Index>(p - 1, c));
+      S* out = spec_out.circular ? acc.col(j).data() : F.col(c).data();
+      auto term = [&](int t, Eigen::Index e) { return rw(e - t, c - t - k_lo); };
+      auto edge_row = [&](Eigen::Index e) {
+        S sum = 0;
+        for (int t = t0; t <= t1; ++t) {
+          if (e - t >= 0 && e - t < lo) sum += term(t, e);
+        }
+        out[e] = sum;
+      };
+      const Eigen::Index in_lo = t1, in_hi = std::max<Eigen::Index>(t0 + lo, in_lo);
+      for (Eigen::Index e = 0; e < std::min<Eigen::Index>(in_lo, unrolled_rows); ++e) edge_row(e);
+      constexpr int kRows = 64;
+      using Run = Eigen::Array<S, kRows, 1>;
+      Eigen::Index e = in_lo;
+      for (; e + kRows <= in_hi; e += kRows) {
+        Run sum = Eigen::Map<const Run>(&rw(e - t0, c - t0 - k_lo));
+        for (int t = t0 + 1; t <= t1; ++t) sum += Eigen::Map<const Run>(&rw(e - t, c - t - k_lo));
+        Eigen::Map<Run>(out + e) = sum;
       }
-    }
-    if (!spec_out.circular) {  // the unrolled rows are the output frames
-      for (int f = 0; f < frames_out; ++f) {
-        if (cover[f] > S(0)) acc.row(f) /= cover[f];
-      }
-      F.middleCols(c0, w) = acc;
-      return;
+      for (; e < unrolled_rows; ++e) edge_row(e);
     }
     auto Fc = F.middleCols(c0, w);
-    Fc.setZero();
-    for (int e = 0; e < unrolled_rows; ++e) Fc.row(spec_out.frame(0, e, frames_out)) += acc.row(e);
-    for (int f = 0; f < frames_out; ++f) {
-      if (n[f] > S(0)) Fc.row(f) /= n[f];
+    if (spec_out.circular) {
+      Fc.setZero();
+      for (int e = 0; e < unrolled_rows; ++e) Fc.row(spec_out.frame(0, e, frames_out)) += acc.row(e);
     }
+    Fc = inv_count.asDiagonal() * Fc;
   });
   return F;
+}
+
+// F X by fixed chunks of kBlendRows output frames (the same result for any thread count).
+template <typename S>
+Mat<S> blend_product(const Mat<S>& F, const Mat<S>& X, int threads) {
+  const Eigen::Index frames_out = F.rows();
+  Mat<S> out(frames_out, X.cols());
+  const int chunks = static_cast<int>((frames_out + kBlendRows - 1) / kBlendRows);
+  parallel_chunks(chunks, frames_out * X.rows() >= kThreadedEntries ? threads : 1, [&](int c) {
+    const Eigen::Index r0 = c * kBlendRows, h = std::min<Eigen::Index>(kBlendRows, frames_out - r0);
+    out.middleRows(r0, h).noalias() = F.middleRows(r0, h) * X;
+  });
+  return out;
 }
 
 }  // namespace
@@ -225,20 +260,15 @@ Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const Patc
 }
 
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x, int frames_out,
-                      const PatchSpec& spec_out) {
-  return blend_weights(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out) * X;
+                      const PatchSpec& spec_out, int threads) {
+  return blend_product<double>(
+      blend_weights_t<double>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads), X, threads);
 }
 
 Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x, int frames_out,
                       const PatchSpec& spec_out, int threads) {
-  const Eigen::MatrixXf F = blend_weights_t<float>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads);
-  Eigen::MatrixXf out(frames_out, X.cols());
-  const int chunks = static_cast<int>((frames_out + kBlendRows - 1) / kBlendRows);
-  parallel_chunks(chunks, Eigen::Index{frames_out} * X.rows() >= kThreadedEntries ? threads : 1, [&](int c) {
-    const Eigen::Index r0 = c * kBlendRows, h = std::min<Eigen::Index>(kBlendRows, frames_out - r0);
-    out.middleRows(r0, h).noalias() = F.middleRows(r0, h) * X;
-  });
-  return out;
+  return blend_product<float>(
+      blend_weights_t<float>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads), X, threads);
 }
 
 }  // namespace mamm::patch

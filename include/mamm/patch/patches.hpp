@@ -61,10 +61,12 @@ inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec&
 ///   W  #patches_out by #patches_x plan (rows = output patches)
 ///   X  #frames_x by C original frames, cut with spec_x (linear)
 ///   frames_out  output length; spec_out gives its patches (circular for loops: the ends fold)
+///   threads  up to this many threads, by fixed chunks of 128 frames (the same result for any
+///            count); default 1
 /// Returns #frames_out by C. Implemented as one frame-level weight matrix (p shifted adds of W)
 /// times X: one GEMM instead of p.
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x,
-                      int frames_out, const PatchSpec& spec_out);
+                      int frames_out, const PatchSpec& spec_out, int threads = 1);
 
 /// blend() in single precision (the fast schedule's rounds), by fixed chunks of 128 frames on up
 /// to `threads` threads (the same result for any count).
