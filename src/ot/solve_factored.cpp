@@ -158,15 +158,21 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
   workers.run(blocks, [&](int block, int thread) {
     PassScratch<S>& sc = scratch[static_cast<size_t>(thread)];
     const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
-    Mat<S>& z = sc.z;
-    z.resize(n, nx);
-    Vec<S> sum, xe;
-    Vec<S>* want_xe = terms ? &xe : nullptr;
-    if (!(n == kBlock ? exp_block<kBlock>(in, st, r0, n, z, sc.ab, sum, want_xe)
-                      : exp_block<Eigen::Dynamic>(in, st, r0, n, z, sc.ab, sum, want_xe))) {
+    // A short last block is formed as the full block that ends at the last row (through the
+    // fixed-size code, 3x faster per entry than the dynamic one); its first rows, which the block
+    // before owns, are dropped.
+    const Index f0 = n < kBlock && ny >= kBlock ? ny - kBlock : r0, fn = ny >= kBlock ? kBlock : n;
+    Mat<S>& z_full = sc.z;
+    z_full.resize(fn, nx);
+    Vec<S> sum_full, xe_full;
+    Vec<S>* want_xe = terms ? &xe_full : nullptr;
+    if (!(fn == kBlock ? exp_block<kBlock>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe)
+                       : exp_block<Eigen::Dynamic>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe))) {
       ok = false;
       return;
     }
+    const auto z = z_full.bottomRows(n);
+    const auto sum = sum_full.tail(n);
     const Vec<S> w = in.a->segment(r0, n).cwiseQuotient(sum);
     if (!w.allFinite()) {
       ok = false;
@@ -197,7 +203,7 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
       for (Index i = 0; i < n; ++i) {
         const double wi = static_cast<double>(w(i)), si = static_cast<double>(sum(i));
         if (!(wi > 0.0)) continue;
-        tlogt += wi * (std::log(wi) * si + static_cast<double>(xe(i)));
+        tlogt += wi * (std::log(wi) * si + static_cast<double>(xe_full(fn - n + i)));
         mass += wi * si;
       }
       out.sums(0, block) = tc;
