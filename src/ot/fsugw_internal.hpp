@@ -13,7 +13,13 @@
 #include <span>
 #include <vector>
 
+namespace mamm::parallel {
+class Workers;
+}
+
 namespace mamm::ot::detail {
+
+using parallel::Workers;
 
 template <typename S>
 using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;

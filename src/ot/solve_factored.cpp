@@ -13,7 +13,7 @@
 //   A    <- (1 - s eps) A    + s 4 kappa alpha UG,   UG = U_Y (W_Y (T U_X))     (G = UG W_X)
 //   beta <- (1 - s eps) beta - s kappa (1 - alpha),   gamma <- (1 - s eps) gamma
 //
-// so an iteration needs only nu = T^T 1 and T U_X from the plan: one pass over 32-row blocks that
+// so an iteration needs only nu = T^T 1 and T U_X from the plan: one pass over 64-row blocks that
 // forms z in cache (one r_X-deep GEMM), takes the exp, and contracts it with U_X (another): 4 r_X
 // flops and one exp per plan entry, reading C once; log T and T never travel through memory. The
 // same arithmetic as the stored-log-T path up to rounding (tested against it).
@@ -26,7 +26,7 @@
 
 #include "fsugw_internal.hpp"
 #include "shifted_exp.hpp"
-#include "workers.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::ot {
 namespace {
@@ -269,7 +269,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   const S eps = sw.eps;
 
   const Mat<S> DX2 = D_X.cwiseAbs2();
-  Workers workers(ny * nx >= kThreadedEntries ? options.threads : 1);
+  parallel::Lease lease(ny * nx >= kThreadedEntries ? options.threads : 1);
+  Workers& workers = lease.workers();
   // r = (D_Y .* D_Y) mu with mu = T 1 = a, by row blocks on the workers, each summed over the
   // columns in order (no temporary; the same sums for any thread count).
   Vec<S> r(ny);
@@ -461,7 +462,8 @@ Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, con
   out.terms = false;
   Mat<S> plan;
   out.plan = &plan;
-  detail::Workers workers(ny * nx >= detail::kThreadedEntries ? std::clamp(threads, 1, 64) : 1);
+  parallel::Lease lease(ny * nx >= detail::kThreadedEntries ? std::clamp(threads, 1, 64) : 1);
+  parallel::Workers& workers = lease.workers();
   std::vector<detail::PassScratch<S>> scratch(static_cast<size_t>(workers.threads()));
   if (!detail::plan_pass(in, factored, out, workers, scratch)) return {};
   return plan;

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "fsugw_internal.hpp"
-#include "workers.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::ot {
 namespace {
@@ -564,7 +564,8 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   // Below ~128k plan entries an iteration takes well under a millisecond and waking the workers
   // three times per iteration costs more than it saves: one thread then (the pieces, hence the
   // result, are the same either way).
-  detail::Workers workers(ny * nx >= (Index{1} << 17) ? options.threads : 1);
+  parallel::Lease lease(ny * nx >= (Index{1} << 17) ? options.threads : 1);
+  detail::Workers& workers = lease.workers();
   std::vector<BlockScratch<S>> block_scratch(static_cast<size_t>(workers.threads()));
   auto evaluate = [&]() {
     {  // nu = T^T 1, column by column (each sum in one fixed order)

@@ -1,4 +1,3 @@
 # patch: temporal patches, patch distances, blending. Depends on Eigen and, for the threaded
-# single-precision paths, the C++ thread library.
-find_package(Threads REQUIRED)
-mamm_add_stage(patch SOURCES patches.cpp DEPS Threads::Threads)
+# paths, the internal worker threads (parallel/).
+mamm_add_stage(patch SOURCES patches.cpp DEPS mamm::parallel)

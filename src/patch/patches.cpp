@@ -1,12 +1,10 @@
 #include "mamm/patch/patches.hpp"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
-#include <mutex>
 #include <stdexcept>
-#include <thread>
 #include <vector>
+
+#include "parallel/workers.hpp"
 
 namespace mamm::patch {
 namespace {
@@ -21,8 +19,9 @@ Eigen::MatrixXd unrolled(const Eigen::MatrixXd& X, const PatchSpec& spec) {
   return out;
 }
 
-// Runs f(c) for c = 0 .. chunks-1 on up to `threads` threads, the calling one included; rethrows
-// the first exception. Callers cut fixed-size chunks, so results do not depend on the count.
+// Runs f(c) for c = 0 .. chunks-1 on up to `threads` threads, the calling one included (the
+// process-wide pool, parallel/workers.hpp); rethrows the first exception. Callers cut fixed-size
+// chunks, so results do not depend on the count.
 template <typename F>
 void parallel_chunks(int chunks, int threads, F&& f) {
   threads = std::clamp(threads, 1, std::max(chunks, 1));
@@ -30,32 +29,16 @@ void parallel_chunks(int chunks, int threads, F&& f) {
     for (int c = 0; c < chunks; ++c) f(c);
     return;
   }
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex mu;
-  auto work = [&] {
-    for (int c = next++; c < chunks; c = next++) {
-      try {
-        f(c);
-      } catch (...) {
-        std::lock_guard lock(mu);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel::Lease lease(threads);
+  lease.workers().run(chunks, [&](int c, int) { f(c); });
 }
 
 // Fixed chunk sizes of the threaded single-precision paths.
 constexpr Eigen::Index kCostColumns = 128;  // output patch columns per chunk of the W cost
 constexpr Eigen::Index kBlendColumns = 128;  // original frames per chunk of the blend weights
 constexpr Eigen::Index kBlendRows = 128;     // output frames per chunk of the blend product
-// Below this many entries a thread's start costs more than its share of the work.
-constexpr Eigen::Index kThreadedEntries = Eigen::Index{1} << 17;
+// Below this many entries waking the pool's threads costs more than their share of the work.
+constexpr Eigen::Index kThreadedEntries = Eigen::Index{1} << 15;
 
 }  // namespace
 

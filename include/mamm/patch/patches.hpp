@@ -46,7 +46,7 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
 /// the squared frame distances are computed in double (no cancellation for near frames) and
 /// rounded once; their sums along the patch diagonals, the square root and the scale in float.
 /// Computed by chunks of 128 columns on up to `threads` threads (the same result for any count;
-/// one thread below 2^17 entries).
+/// one thread below 2^15 entries).
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
                                    const PatchSpec& spec_b, double scale, int threads = 1);
 

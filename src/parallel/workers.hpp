@@ -1,4 +1,5 @@
-// Worker threads for one solve (internal to ot/). run(tasks, f) calls f(task, thread) for every
+// Worker threads (internal to the library: ot/ and patch/ use them). run(tasks, f) calls
+// f(task, thread) for every
 // task in 0..tasks-1, spread over the threads, and returns when all are done. Callers cut their
 // work into pieces whose size does not depend on the thread count (row blocks, column chunks), and
 // each piece's arithmetic is the same whichever thread runs it, so results are bit-identical for
@@ -15,11 +16,12 @@
 #include <condition_variable>
 #include <exception>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
-namespace mamm::ot::detail {
+namespace mamm::parallel {
 
 class Workers {
  public:
@@ -124,4 +126,25 @@ class Workers {
   std::exception_ptr error_;
 };
 
-}  // namespace mamm::ot::detail
+/// The process-wide pool, held by one caller at a time: `threads` in all (the caller's
+/// included) while the lease lives. The pool's threads stay between leases, so a caller that
+/// runs many short jobs (an alignment's rounds: the W cost, the blend, each solve) starts no
+/// thread of its own. When another caller holds the pool (concurrent alignments, or a nested
+/// lease), or after fork(), the lease starts a private pool instead; results are the same either
+/// way (callers cut fixed pieces).
+class Lease {
+ public:
+  explicit Lease(int threads);
+  ~Lease();
+  Lease(const Lease&) = delete;
+  Lease& operator=(const Lease&) = delete;
+
+  Workers& workers() { return *workers_; }
+
+ private:
+  bool shared_ = false;
+  std::unique_ptr<Workers> own_;
+  Workers* workers_ = nullptr;
+};
+
+}  // namespace mamm::parallel
