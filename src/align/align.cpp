@@ -236,10 +236,9 @@ SolverInputs<S> solver_inputs(const StageProblem& s, bool fast, const AlignOptio
   in.Xk = s.Xk.cast<S>();
   in.a = s.a.cast<S>();
   in.b = s.b.cast<S>();
-  if (fast) {  // independent factorisations
-    both([&] { ot::low_rank_symmetric<S>(in.D_X, opt.rank_x, in.factors.U_X, in.factors.W_X); },
-         [&] { ot::low_rank_symmetric<S>(in.D_Y, opt.rank_y, in.factors.U_Y, in.factors.W_Y); },
-         opt.thread_count() > 1);
+  if (fast) {  // each factorisation's products with D by row blocks on the threads
+    ot::low_rank_symmetric<S>(in.D_X, opt.rank_x, in.factors.U_X, in.factors.W_X, 12345, opt.thread_count());
+    ot::low_rank_symmetric<S>(in.D_Y, opt.rank_y, in.factors.U_Y, in.factors.W_Y, 12345, opt.thread_count());
   }
   return in;
 }

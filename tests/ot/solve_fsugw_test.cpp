@@ -1,6 +1,8 @@
 // solve_fsugw: known outcomes, marginals, constraints, numerical safety, invalid input.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mamm/ot/solve_fsugw.hpp>
@@ -303,8 +305,35 @@ TEST(SolveFsugw, FloatAgreesWithDouble) {
   EXPECT_NEAR(f.final.objective, d.final.objective, 1e-4 * std::abs(d.final.objective));
 }
 
+TEST(LowRankSymmetric, FactorsAreBitIdenticalForAnyThreadCountAndNearTheBestRankR) {
+  // 600 x 600 (above the threaded size, with a partial 128-row block): the factors for 1 to 3
+  // threads are the same bits, and U W is as close to D as the truncated eigendecomposition with
+  // the same rank (the best rank-r approximation in the Frobenius norm), within 5 %.
+  const Pair pr = random_pair(610, 40, 7);
+  const MatrixXd& D = pr.DY;
+  ASSERT_EQ(D.rows(), 600);
+  MatrixXd U1, W1;
+  low_rank_symmetric<double>(D, 16, U1, W1, 12345, 1);
+  for (int threads = 2; threads <= 3; ++threads) {
+    MatrixXd U, W;
+    low_rank_symmetric<double>(D, 16, U, W, 12345, threads);
+    EXPECT_TRUE(U == U1 && W == W1) << threads << " threads";
+  }
+  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(D);
+  std::vector<Index> order(static_cast<size_t>(D.rows()));
+  for (Index i = 0; i < D.rows(); ++i) order[static_cast<size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](Index x, Index y) {
+    return std::abs(eig.eigenvalues()(x)) > std::abs(eig.eigenvalues()(y));
+  });
+  double tail = 0.0;  // ||D - best rank 16||_F^2 = the sum of the other eigenvalues squared
+  for (size_t j = 16; j < order.size(); ++j) tail += std::pow(eig.eigenvalues()(order[j]), 2);
+  const double err = (D - U1 * W1).norm();
+  EXPECT_LT(err, 1.05 * std::sqrt(tail)) << "best " << std::sqrt(tail);
+  EXPECT_LT(err, 0.2 * D.norm());
+}
+
 TEST(SolveFsugw, ThreadCountDoesNotChangeThePlan) {
-  // Sizes that leave partial row blocks (32) and column chunks (64), a mask and a fixed row; the
+  // Sizes that leave partial row blocks (64) and column chunks (64), a mask and a fixed row; the
   // full GEMM path, the low-rank fused path and the trace path, each bit-identical for 1 to 3
   // threads.
   const Pair pr = random_pair(400, 380, 31);  // 390 x 370 patches: above the threading threshold

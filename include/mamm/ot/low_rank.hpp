@@ -10,10 +10,13 @@ namespace mamm::ot {
 /// found by a randomized range finder (Halko, Martinsson & Tropp 2011: r + 8 random probes, two
 /// power iterations, then the eigendecomposition of the small projected matrix, keeping the r
 /// eigenvalues of largest magnitude). Deterministic for a given seed. rank is clamped to #n.
+/// threads: up to this many threads (1 to 64) for the products with D from #n = 512 on; the
+/// factors are bit-identical for any count. Default 1.
 template <typename Scalar>
 void low_rank_symmetric(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& D, int rank,
                         Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& U,
-                        Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& W, std::uint64_t seed = 12345);
+                        Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& W, std::uint64_t seed = 12345,
+                        int threads = 1);
 
 /// Factors of D_Y ~= U_Y W_Y and D_X ~= U_X W_X. With them, solve_fsugw computes
 /// D_Y T D_X ~= U_Y ((W_Y T) U_X) W_X in O((r_Y + r_X) L_Y L_X) instead of O(L_Y^2 L_X + L_Y L_X^2)
