@@ -5,7 +5,10 @@
 #include <complex>
 #include <numbers>
 #include <stdexcept>
+#include <thread>
 #include <unsupported/Eigen/FFT>
+
+#include "parallel/workers.hpp"
 
 namespace mamm::control {
 namespace {
@@ -73,6 +76,7 @@ std::string MfccOptions::validate() const {
     return "fmax must not exceed the Nyquist frequency sample_rate / 2";
   if (!(fmin < upper_hz())) return "fmin must be below fmax";
   if (!std::isfinite(top_db)) return "top_db must be a number (0 or less keeps the full range)";
+  if (threads < 0 || threads > 64) return "threads must be from 0 (one per core) to 64";
   return "";
 }
 
@@ -124,30 +128,46 @@ Eigen::MatrixXd mel_power(const std::vector<double>& samples, const MfccOptions&
         0.5 -
         0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(nfft));
   }
-  Eigen::FFT<double> fft;
-  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
-  std::vector<double> frame(static_cast<size_t>(nfft));
-  std::vector<std::complex<double>> spec;
-  Eigen::VectorXd power(nfft / 2 + 1);
   Eigen::MatrixXd mel(frames, o.n_mels);
-  for (long long t = 0; t < frames; ++t) {
-    // Frame t covers samples [t·hop − n_fft/2, t·hop + n_fft/2), zeros outside the signal.
-    const long long start = t * hop - half;
-    for (long long i = 0; i < nfft; ++i) {
-      const long long s = start + i;
-      frame[static_cast<size_t>(i)] =
-          (s >= 0 && s < n) ? samples[static_cast<size_t>(s)] * window[static_cast<size_t>(i)]
-                            : 0.0;
-    }
-    fft.fwd(spec, frame);
-    for (Eigen::Index k = 0; k < power.size(); ++k)
-      power[k] = std::norm(spec[static_cast<size_t>(k)]);
-    for (int b = 0; b < o.n_mels; ++b) {
-      const size_t u = static_cast<size_t>(b);
-      const Eigen::Index lo = bands.first[u], len = bands.last[u] - lo;
-      mel(t, b) = len > 0 ? bands.weights.row(b).segment(lo, len).dot(power.segment(lo, len)) : 0.0;
-    }
+  // Each frame on its own: by fixed chunks of 64 frames on the pool's threads, one FFT (kissfft
+  // keeps its plan in the object) and buffers per thread. The same values for any thread count.
+  constexpr long long kChunk = 64;
+  const int chunks = static_cast<int>((frames + kChunk - 1) / kChunk);
+  int threads = o.threads > 0 ? o.threads : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  threads = std::min(threads, chunks);
+  struct Scratch {
+    Eigen::FFT<double> fft;
+    std::vector<double> frame;
+    std::vector<std::complex<double>> spec;
+    Eigen::VectorXd power;
+  };
+  std::vector<Scratch> scratch(static_cast<size_t>(std::max(threads, 1)));
+  for (Scratch& sc : scratch) {
+    sc.fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+    sc.frame.resize(static_cast<size_t>(nfft));
+    sc.power.resize(nfft / 2 + 1);
   }
+  parallel::Lease lease(threads);
+  lease.workers().run(chunks, [&](int chunk, int thread) {
+    Scratch& sc = scratch[static_cast<size_t>(thread)];
+    const long long t_end = std::min(frames, (chunk + 1) * kChunk);
+    for (long long t = chunk * kChunk; t < t_end; ++t) {
+      // Frame t covers samples [t·hop − n_fft/2, t·hop + n_fft/2), zeros outside the signal.
+      const long long start = t * hop - half;
+      for (long long i = 0; i < nfft; ++i) {
+        const long long s = start + i;
+        sc.frame[static_cast<size_t>(i)] =
+            (s >= 0 && s < n) ? samples[static_cast<size_t>(s)] * window[static_cast<size_t>(i)] : 0.0;
+      }
+      sc.fft.fwd(sc.spec, sc.frame);
+      for (Eigen::Index k = 0; k < sc.power.size(); ++k) sc.power[k] = std::norm(sc.spec[static_cast<size_t>(k)]);
+      for (int b = 0; b < o.n_mels; ++b) {
+        const size_t u = static_cast<size_t>(b);
+        const Eigen::Index lo = bands.first[u], len = bands.last[u] - lo;
+        mel(t, b) = len > 0 ? bands.weights.row(b).segment(lo, len).dot(sc.power.segment(lo, len)) : 0.0;
+      }
+    }
+  });
   return mel;
 }
 

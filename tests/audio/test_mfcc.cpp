@@ -35,6 +35,7 @@ TEST(MfccOptions, DefaultsAreLibrosasWithA30FpsHop) {
   EXPECT_EQ(o.upper_hz(), 11025);
   EXPECT_EQ(o.top_db, 80);
   EXPECT_FALSE(o.standardize);
+  EXPECT_EQ(o.threads, 0);
   EXPECT_EQ(o.hop(), 735);
   EXPECT_EQ(o.validate(), "");
   MfccOptions p;
@@ -64,6 +65,8 @@ TEST(MfccOptions, ValidateNamesTheProblem) {
   EXPECT_EQ(msg([](MfccOptions& o) { o.fmin = 6000, o.fmax = 5000; }), "fmin must be below fmax");
   EXPECT_EQ(msg([](MfccOptions& o) { o.top_db = NAN; }),
             "top_db must be a number (0 or less keeps the full range)");
+  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = -1; }), "threads must be from 0 (one per core) to 64");
+  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = 65; }), "threads must be from 0 (one per core) to 64");
   MfccOptions bad;
   bad.n_mfcc = 0;
   try {
@@ -98,6 +101,20 @@ TEST(MelFilterbank, ShapeNormalisationAndLibrosasDocumentedValue) {
   EXPECT_NEAR(w(0, 1), (22050.0 / 2048) / f1 * 2 / f2, 1e-12);
   EXPECT_NEAR(w(0, 1), 0.016, 5e-4);
   EXPECT_EQ(w(0, 0), 0.0);
+}
+
+TEST(Mfcc, SameBitsForAnyThreadCount) {
+  // 10 s of a chord and a sweep: 301 frames, five chunks of 64 and a partial one.
+  std::vector<double> y = tone(440, 10.0);
+  for (size_t i = 0; i < y.size(); ++i) y[i] += 0.2 * std::sin(1e-5 * static_cast<double>(i) * static_cast<double>(i));
+  MfccOptions o;
+  o.threads = 1;
+  const Eigen::MatrixXd one = control::mfcc(y, o);
+  ASSERT_EQ(one.rows(), 301);
+  for (const int threads : {2, 3, 0}) {
+    o.threads = threads;
+    EXPECT_TRUE(control::mfcc(y, o) == one) << threads << " threads";
+  }
 }
 
 TEST(Mfcc, FrameCountIsOnePlusLengthOverHop) {

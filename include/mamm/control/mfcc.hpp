@@ -33,6 +33,9 @@ struct MfccOptions {
   double top_db = 80;  ///< dB range kept below the loudest mel cell; ≤ 0 keeps all; default 80
   bool standardize =
       false;  ///< standardise each coefficient over time (zero mean, unit variance); default false
+  /// Threads for the STFT frames (fixed chunks of 64 frames), 0 to 64; 0 = one per core, at most
+  /// 8. The features are bit-identical for any count. Default 0.
+  int threads = 0;
 
   /// Samples between frames: round(sample_rate / fps) (735 for 30 fps at 22050 Hz).
   int hop() const;
