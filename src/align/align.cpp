@@ -6,9 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <exception>
 #include <random>
-#include <thread>
 #include <type_traits>
 
 #include "mamm/ot/low_rank.hpp"
@@ -41,33 +39,6 @@ int map_frame(int f, int from, int to) {
   return std::clamp(static_cast<int>(std::lround(pos)), 0, to - 1);
 }
 
-// Runs two independent computations, the first on a second thread when `threaded`; an exception
-// from either is rethrown here once both have stopped.
-template <typename F, typename G>
-void both(F&& f, G&& g, bool threaded) {
-  if (!threaded) {
-    f();
-    g();
-    return;
-  }
-  std::exception_ptr error;
-  std::thread side([&] {
-    try {
-      f();
-    } catch (...) {
-      error = std::current_exception();
-    }
-  });
-  try {
-    g();
-  } catch (...) {
-    side.join();
-    throw;
-  }
-  side.join();
-  if (error) std::rethrow_exception(error);
-}
-
 // Everything one stage's solves share: the stage's sequences, distances and constraint hooks.
 struct StageProblem {
   Eigen::MatrixXd Xk, Yk;          // stage-length original and control frames
@@ -95,10 +66,9 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
   const int fx = static_cast<int>(X.rows());
   const int fy = static_cast<int>(Y.rows());
 
-  // The two sides' distances are independent: the original's on a second thread when there is one.
-  Eigen::MatrixXd dx, dy;
-  both([&] { dx = patch::self_distances(s.Xk, s.spec_x); }, [&] { dy = patch::self_distances(s.Yk, s.spec_y); },
-       opt.thread_count() > 1);
+  // Each side's distances by column chunks on the threads (the control's are the larger).
+  const Eigen::MatrixXd dx = patch::self_distances(s.Xk, s.spec_x, opt.thread_count());
+  const Eigen::MatrixXd dy = patch::self_distances(s.Yk, s.spec_y, opt.thread_count());
   s.n_x = normaliser(dx, opt.normalize);
   const double n_y = normaliser(dy, opt.normalize);
 

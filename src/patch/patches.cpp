@@ -97,14 +97,23 @@ void check_pair(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::
 }  // namespace
 
 Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                          const PatchSpec& spec_b, bool same) {
+                          const PatchSpec& spec_b, bool same, int threads) {
   check_pair(A, spec_a, B, spec_b);
+  const int p = spec_a.size;
   const int la = spec_a.count(static_cast<int>(A.rows()));
   const int lb = spec_b.count(static_cast<int>(B.rows()));
   const Eigen::MatrixXd ua = unrolled(A, spec_a);
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
-  Eigen::MatrixXd d;
-  diagonal_sums(squared_frame_distances(ua, ub), spec_a.size, la, lb, 1.0, d);
+  Eigen::MatrixXd d(la, lb);
+  // By chunks of kCostColumns output columns (their frames overlap by p - 1), each a frame
+  // distance block and its diagonal sums: every entry the same arithmetic as one whole matrix.
+  const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
+  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
+    const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
+    Eigen::MatrixXd part;
+    diagonal_sums(squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)), p, la, w, 1.0, part);
+    d.middleCols(k0, w) = part;
+  });
   if (same) {
     d = 0.5 * (d + d.transpose()).eval();
     d.diagonal().setZero();

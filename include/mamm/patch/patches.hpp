@@ -38,9 +38,10 @@ Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::M
 /// computed from one frame-level squared distance matrix summed along diagonals:
 /// |patch_i - patch_k|^2 = sum_t |a_{i+t} - b_{k+t}|^2. A is #frames_a by C, B #frames_b by C.
 /// Both specs must have the same size. When `same` is true (B is A with the same spec) the result
-/// is exactly symmetric with a zero diagonal.
+/// is exactly symmetric with a zero diagonal. threads: by chunks of 128 columns on up to this
+/// many threads from 2^15 entries (the same bits for any count); default 1.
 Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                          const PatchSpec& spec_b, bool same = false);
+                          const PatchSpec& spec_b, bool same = false, int threads = 1);
 
 /// scale times distances(A, spec_a, B, spec_b) in single precision (the fast schedule's W cost):
 /// the squared frame distances are computed in double (no cancellation for near frames) and
@@ -50,9 +51,10 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
                                    const PatchSpec& spec_b, double scale, int threads = 1);
 
-/// Distances of A's patches among themselves (symmetric, zero diagonal).
-inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec) {
-  return distances(A, spec, A, spec, true);
+/// Distances of A's patches among themselves (symmetric, zero diagonal), on up to `threads`
+/// threads as distances().
+inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec, int threads = 1) {
+  return distances(A, spec, A, spec, true, threads);
 }
 
 /// Frames of the blend of a plan (ALGORITHM.md §4): each output patch i is sum_k W[i,k] patch_k
