@@ -376,6 +376,12 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
       st.beta = keep * st.beta - step * c_weight;
     }
     st.gamma *= keep;
+    // An overflow in the step is reported as such, from the few hundred numbers of g and B,
+    // before it reaches the pass.
+    if (!all_finite(st.g) || !all_finite(B) || !std::isfinite(st.beta) || !std::isfinite(st.gamma)) {
+      fail("non-finite mirror-descent state at iteration " + std::to_string(it));
+      return;
+    }
     if (it == n - 1) out.plan = &plan, out.C_terms = has_c ? &C : nullptr;
     if (!plan_pass(in, st, out, workers, scratch)) {
       fail("non-finite row log-sum-exp at iteration " + std::to_string(it));
