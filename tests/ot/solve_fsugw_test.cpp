@@ -1,5 +1,11 @@
 // solve_fsugw: known outcomes, marginals, constraints, numerical safety, invalid input.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -330,6 +336,42 @@ TEST(LowRankSymmetric, FactorsAreBitIdenticalForAnyThreadCountAndNearTheBestRank
   const double err = (D - U1 * W1).norm();
   EXPECT_LT(err, 1.05 * std::sqrt(tail)) << "best " << std::sqrt(tail);
   EXPECT_LT(err, 0.2 * D.norm());
+}
+
+TEST(SolveFsugw, ThreadedSolveRunsInAForkedChild) {
+  // The worker pool outlives a solve; a fork()ed child has none of its threads and must start
+  // its own instead of waiting on them (Python's multiprocessing forks after imports and use).
+  const Pair pr = random_pair(400, 380, 31);
+  const Index ny = pr.DY.rows(), nx = pr.DX.rows();
+  LowRankFactors<double> lr;
+  low_rank_symmetric<double>(pr.DY, 12, lr.U_Y, lr.W_Y);
+  low_rank_symmetric<double>(pr.DX, 10, lr.U_X, lr.W_X);
+  FsugwOptions o;
+  o.iterations = 5;
+  o.threads = 2;
+  const FsugwResult<double> parent =
+      solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &lr);
+  ASSERT_TRUE(parent.ok()) << parent.brief_report();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const FsugwResult<double> r =
+        solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &lr);
+    _exit(r.ok() && r.plan == parent.plan ? 0 : 1);
+  }
+  int status = 0;
+  pid_t done = 0;
+  for (int waited_ms = 0; waited_ms < 60000 && done == 0; waited_ms += 10) {
+    done = waitpid(child, &status, WNOHANG);
+    if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (done == 0) {
+    kill(child, SIGKILL);
+    waitpid(child, &status, 0);
+    FAIL() << "the forked child's solve did not finish in 60 s";
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the child's plan differs or its solve failed";
 }
 
 TEST(SolveFsugw, ThreadCountDoesNotChangeThePlan) {
