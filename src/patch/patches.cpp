@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "parallel/workers.hpp"
@@ -96,24 +97,45 @@ void check_pair(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::
 
 }  // namespace
 
-Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                          const PatchSpec& spec_b, bool same, int threads) {
+namespace {
+
+// scale * distances(A, spec_a, B, spec_b) in S, by chunks of kCostColumns output columns (the
+// frames they need overlap by p - 1), each a frame-distance block and its diagonal sums: every
+// entry the same arithmetic as one whole matrix, so the same bits for any thread count. The frame
+// distances always in double (|a|^2 + |b|^2 - 2 a.b cancels for near frames); for S = float
+// rounded once before the sums (p nonnegative terms lose nothing to float's range or
+// cancellation).
+template <typename S>
+Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
+                                                                  const Eigen::MatrixXd& B, const PatchSpec& spec_b,
+                                                                  bool same, double scale, int threads) {
   check_pair(A, spec_a, B, spec_b);
   const int p = spec_a.size;
   const int la = spec_a.count(static_cast<int>(A.rows()));
   const int lb = spec_b.count(static_cast<int>(B.rows()));
   const Eigen::MatrixXd ua = unrolled(A, spec_a);
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
-  Eigen::MatrixXd d(la, lb);
-  // By chunks of kCostColumns output columns (their frames overlap by p - 1), each a frame
-  // distance block and its diagonal sums: every entry the same arithmetic as one whole matrix.
+  Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> d(la, lb);
   const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
   parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
     const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
-    Eigen::MatrixXd part;
-    diagonal_sums(squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)), p, la, w, 1.0, part);
+    Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> part;
+    if constexpr (std::is_same_v<S, double>) {
+      diagonal_sums(squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)), p, la, w, scale, part);
+    } else {
+      const Eigen::MatrixXf d2 = squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
+      diagonal_sums(d2, p, la, w, static_cast<float>(scale), part);
+    }
     d.middleCols(k0, w) = part;
   });
+  return d;
+}
+
+}  // namespace
+
+Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+                          const PatchSpec& spec_b, bool same, int threads) {
+  Eigen::MatrixXd d = chunked_distances<double>(A, spec_a, B, spec_b, same, 1.0, threads);
   if (same) {
     d = 0.5 * (d + d.transpose()).eval();
     d.diagonal().setZero();
@@ -123,25 +145,7 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
 
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
                                    const PatchSpec& spec_b, double scale, int threads) {
-  check_pair(A, spec_a, B, spec_b);
-  const int p = spec_a.size;
-  const int la = spec_a.count(static_cast<int>(A.rows()));
-  const int lb = spec_b.count(static_cast<int>(B.rows()));
-  const Eigen::MatrixXd ua = unrolled(A, spec_a);
-  const Eigen::MatrixXd ub = unrolled(B, spec_b);
-  Eigen::MatrixXf d(la, lb);
-  // By chunks of kCostColumns output columns (the frames they need overlap by p - 1). The frame
-  // distances in double (|a|^2 + |b|^2 - 2 a.b cancels for near frames), then rounded once: sums
-  // of p nonnegative terms lose nothing to float's range or cancellation.
-  const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
-  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
-    const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
-    const Eigen::MatrixXf d2 = squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
-    Eigen::MatrixXf part;
-    diagonal_sums(d2, p, la, w, static_cast<float>(scale), part);
-    d.middleCols(k0, w) = part;
-  });
-  return d;
+  return chunked_distances<float>(A, spec_a, B, spec_b, false, scale, threads);
 }
 
 namespace {
