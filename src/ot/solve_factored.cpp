@@ -71,15 +71,15 @@ struct PassInputs {
   const Mat<S>* B = nullptr;    // r_Y x r_X
 };
 
-// What a pass produces. With `marginals`, nu_part (L_X x blocks) = each block's column sums and
-// either (inputs with U_Y) M_part (r_Y x r_X blocks) = each block's W_Y[:, rows] (T U_X)[rows],
-// or PU (L_Y x r_X) = T U_X; with `plan`, T itself; with `terms` (and `plan`), Q = T W_X^T
+// What a pass produces. With `marginals` (inputs with U_Y, W_Y and B), nu_part (L_X x blocks) =
+// each block's column sums and M_part (r_Y x r_X blocks) = each block's W_Y[:, rows] (T U_X)[rows];
+// with `plan`, T itself; with `terms` (and `plan`), Q = T W_X^T
 // (L_Y x r_X) and per block (sum T C, sum T log T, sum T) in `sums` (3 x blocks), for the final
 // terms.
 template <typename S>
 struct PassOutputs {
   bool marginals = true, terms = true;
-  Mat<S> PU, nu_part, M_part;
+  Mat<S> nu_part, M_part;
   Mat<S>* plan = nullptr;
   const Mat<S>* C_terms = nullptr;  // the cost of the terms' <C, T> (may differ from the z cost)
   Mat<S> Q;
@@ -141,11 +141,7 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
   const Index ny = in.layout->ny, nx = in.layout->nx, r = in.W_X->rows();
   const int blocks = block_count(ny);
   if (out.marginals) {
-    if (in.W_Y != nullptr) {
-      out.M_part.resize(in.W_Y->rows(), r * blocks);
-    } else {
-      out.PU.resize(ny, r);
-    }
+    out.M_part.resize(in.W_Y->rows(), r * blocks);
     out.nu_part.resize(nx, blocks);
   }
   const bool final_pass = out.plan != nullptr, terms = final_pass && out.terms;
@@ -180,12 +176,8 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     }
     if (out.marginals) {
       sc.pu.noalias() = z * (*in.U_X);
-      if (in.W_Y != nullptr) {
-        sc.pu = w.asDiagonal() * sc.pu;
-        out.M_part.middleCols(block * r, r).noalias() = in.W_Y->middleCols(r0, n) * sc.pu;
-      } else {
-        out.PU.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
-      }
+      sc.pu = w.asDiagonal() * sc.pu;  // (T U_X)[rows]
+      out.M_part.middleCols(block * r, r).noalias() = in.W_Y->middleCols(r0, n) * sc.pu;
       out.nu_part.col(block).noalias() = z.transpose() * w;
     }
     if (!final_pass) return;
@@ -339,13 +331,12 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     M = out.M_part.leftCols(rank_x);
     for (Index p = 1; p * rank_x < out.M_part.cols(); ++p) M += out.M_part.middleCols(p * rank_x, rank_x);
   };
-  // c_true = (D_X .* D_X) nu by column blocks on the workers (DX2 is symmetric: each entry one
-  // dot product of a column with nu, the same for any thread count).
+  // c_true = (D_X .* D_X) nu by row blocks on the workers (the same sums for any thread count).
   auto dx2_times = [&](const Vec<S>& v, Vec<S>& out_v) {
     out_v.resize(nx);
     workers.run(block_count(nx), [&](int block, int) {
-      const Index c0 = block * kBlock, w = std::min(kBlock, nx - c0);
-      out_v.segment(c0, w).noalias() = DX2.middleCols(c0, w).transpose() * v;
+      const Index r0 = block * kBlock, h = std::min(kBlock, nx - r0);
+      out_v.segment(r0, h).noalias() = DX2.middleRows(r0, h) * v;
     });
   };
   S step = 0;
