@@ -1,9 +1,9 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <thread>
 
 #include "mamm/align/align.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::align {
 
@@ -96,9 +96,7 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
 }
 
 int AlignOptions::thread_count() const {
-  if (threads > 0) return threads;
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(std::min(cores, 8u));
+  return threads > 0 ? threads : parallel::default_thread_count();
 }
 
 }  // namespace mamm::align

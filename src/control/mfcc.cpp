@@ -5,7 +5,6 @@
 #include <complex>
 #include <numbers>
 #include <stdexcept>
-#include <thread>
 #include <unsupported/Eigen/FFT>
 
 #include "parallel/workers.hpp"
@@ -133,8 +132,7 @@ Eigen::MatrixXd mel_power(const std::vector<double>& samples, const MfccOptions&
   // keeps its plan in the object) and buffers per thread. The same values for any thread count.
   constexpr long long kChunk = 64;
   const int chunks = static_cast<int>((frames + kChunk - 1) / kChunk);
-  int threads = o.threads > 0 ? o.threads : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
-  threads = std::min(threads, chunks);
+  const int threads = std::min(o.threads > 0 ? o.threads : parallel::default_thread_count(), chunks);
   struct Scratch {
     Eigen::FFT<double> fft;
     std::vector<double> frame;

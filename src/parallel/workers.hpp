@@ -11,6 +11,7 @@
 // VM: at 350 x 138 (a first-stage plan, 0.1 ms a pass) two threads went from no gain to 1.4x.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -32,8 +33,7 @@ class Workers {
   ~Workers() {
     {
       std::lock_guard lock(mu_);
-      stop_ = true;
-      stop_flag_.store(true);
+      stop_.store(true);
     }
     start_.notify_all();
     for (std::thread& t : pool_) t.join();
@@ -97,13 +97,13 @@ class Workers {
   void loop(int thread) {
     unsigned long long seen = 0;
     for (;;) {
-      if (!spin_until([&] { return stop_flag_.load() || generation_.load() != seen; })) {
+      if (!spin_until([&] { return stop_.load() || generation_.load() != seen; })) {
         std::unique_lock lock(mu_);
-        start_.wait(lock, [&] { return stop_ || generation_.load() != seen; });
+        start_.wait(lock, [&] { return stop_.load() || generation_.load() != seen; });
       }
       {
         std::lock_guard lock(mu_);
-        if (stop_) return;
+        if (stop_.load()) return;
         seen = generation_.load();
       }
       work(thread);
@@ -121,8 +121,7 @@ class Workers {
   static constexpr std::chrono::microseconds kSpin{50};
   std::atomic<int> busy_{0};
   std::atomic<unsigned long long> generation_{0};
-  bool stop_ = false;
-  std::atomic<bool> stop_flag_{false};
+  std::atomic<bool> stop_{false};
   std::exception_ptr error_;
 };
 
@@ -130,8 +129,9 @@ class Workers {
 /// included) while the lease lives. The pool's threads stay between leases, so a caller that
 /// runs many short jobs (an alignment's rounds: the W cost, the blend, each solve) starts no
 /// thread of its own. When another caller holds the pool (concurrent alignments, or a nested
-/// lease), or after fork(), the lease starts a private pool instead; results are the same either
-/// way (callers cut fixed pieces).
+/// lease) the lease starts a private pool instead; in a fork()ed child, which has none of the
+/// parent's threads, the shared pool is started afresh. Results are the same either way (callers
+/// cut fixed pieces).
 class Lease {
  public:
   explicit Lease(int threads);
@@ -146,5 +146,11 @@ class Lease {
   std::unique_ptr<Workers> own_;
   Workers* workers_ = nullptr;
 };
+
+/// The default thread count of the library's options (threads = 0): one per core, at most 8.
+inline int default_thread_count() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores == 0 ? 1 : static_cast<int>(std::min(cores, 8u));
+}
 
 }  // namespace mamm::parallel
