@@ -75,7 +75,7 @@ std::vector<FlagSpec> align_flags() {
                                        align::to_string(kDefaults.schedule) + ")"},
       {"--precision", "P", std::string("auto, single or double: the solver's floating point: auto is single with the fast schedule, double with the exact one (default ") +
                                                 align::to_string(kDefaults.precision) + ")"},
-      {"--threads", "N", "solver threads, 1 to 64, or 0 for one per core (here " + std::to_string(kDefaults.thread_count()) +
+      {"--threads", "N", "alignment threads (solver, W cost, blend, set-up), 1 to 64, or 0 for one per core (here " + std::to_string(kDefaults.thread_count()) +
                              "); the output is bit-identical for any count (default 0)"},
       {"--seconds", "S", "stretch the control to S seconds (default: its own length)"},
       {"--fps", "F", "working rate: the motion, the control and the output (default 30)"},
