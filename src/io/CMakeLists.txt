@@ -1,1 +1,1 @@
-mamm_add_stage(io SOURCES bvh_reader.cpp bvh_writer.cpp atomic_file.cpp DEPS mamm::motion)
+mamm_add_stage(io SOURCES read_bvh.cpp write_bvh.cpp atomic_file.cpp DEPS mamm::motion)
