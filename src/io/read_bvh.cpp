@@ -285,6 +285,11 @@ class Parser {
     double dt = 0.0;
     if (!to_double(tv, dt) || !std::isfinite(dt)) fail("'Frame Time: " + std::string(tv) + "' is not a number");
     if (dt <= 0.0) fail("'Frame Time: " + std::string(tv) + "' must be positive");
+    static_assert(kMinFrameTime == 1e-6 && kMaxFrameTime == 3600.0, "the message below names the range");
+    if (dt < kMinFrameTime || dt > kMaxFrameTime) {
+      fail("'Frame Time: " + std::string(tv) +
+           "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an hour)");
+    }
 
     motion::Motion m;
     m.skeleton = std::move(skel_);

@@ -2,10 +2,12 @@
 #include <array>
 #include <charconv>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "mamm/io/atomic_file.hpp"
+#include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/rotation.hpp"
 
@@ -37,6 +39,31 @@ bool animated_translation(const Motion& m, int j) {
     if (m.translations.block<1, 3>(f, 3 * j) != off) return true;
   }
   return false;
+}
+
+// "Frame Time: T\n" for a rate, T in fixed notation: 10 decimals ("0.0333333333", the usual form of
+// the common rates), one more per decade below 1 ms down to 13 at kMinFrameTime, so T keeps at least
+// 8 significant digits. Throws std::invalid_argument unless the printed T is in the range parse_bvh
+// reads (a NaN, zero, negative or huge rate), so the writer never writes a file the reader refuses.
+void append_frame_time(std::string& out, double fps) {
+  const double dt = 1.0 / fps;
+  int decimals = 10;
+  for (double decade = 1e-3; dt < decade && decimals < 13; decade /= 10.0) ++decimals;
+  char buf[64];
+  // to_chars, not printf: no locale's decimal comma.
+  const auto res = std::to_chars(buf, buf + sizeof(buf), dt, std::chars_format::fixed, decimals);
+  double back = 0.0;
+  const bool fits = res.ec == std::errc() && std::from_chars(buf, res.ptr, back).ec == std::errc() &&
+                    back >= kMinFrameTime && back <= kMaxFrameTime;
+  if (!fits) {
+    char rate[32];
+    std::snprintf(rate, sizeof(rate), "%g", fps);
+    throw std::invalid_argument(std::string("format_bvh: a rate of ") + rate +
+                                " fps is outside the Frame Time range that parse_bvh reads (0.000001 to 3600 s)");
+  }
+  out += "Frame Time: ";
+  out.append(buf, res.ptr);
+  out += '\n';
 }
 
 const char* const kRotName[3] = {"Xrotation", "Yrotation", "Zrotation"};
@@ -103,9 +130,7 @@ std::string format_bvh(const Motion& m) {
   while (!open.empty()) close_top();
 
   out += "MOTION\nFrames: " + std::to_string(m.frames()) + "\n";
-  char dt[64];
-  std::snprintf(dt, sizeof(dt), "Frame Time: %.10f\n", 1.0 / m.fps);
-  out += dt;
+  append_frame_time(out, m.fps);
   std::vector<Eigen::Vector3d> prev(nj, Eigen::Vector3d::Zero());
   for (int f = 0; f < m.frames(); ++f) {
     for (int j = 0; j < nj; ++j) {

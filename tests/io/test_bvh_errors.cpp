@@ -52,6 +52,27 @@ TEST(BvhErrors, JointAndFrameLimits) {
             "frame lines, the reader's limit is 1)");
 }
 
+// Fuzz finding 8 (docs/robustness.md): a Frame Time of 8.3e305 s was read, and format_bvh then wrote a
+// file parse_bvh refused. The reader takes kMinFrameTime to kMaxFrameTime, both ends included.
+TEST(BvhErrors, FrameTimeOutsideTheSupportedRange) {
+  auto with_frame_time = [](const std::string& t) {
+    std::string text = kSmall;
+    text.replace(text.find("Frame Time: 0.1"), 15, "Frame Time: " + t);
+    return text;
+  };
+  const std::string range = "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an hour)";
+  EXPECT_EQ(error_of(with_frame_time("0.00833331e308")), "t.bvh:18: 'Frame Time: 0.00833331e308" + range);
+  EXPECT_EQ(error_of(with_frame_time("3600.0000001")), "t.bvh:18: 'Frame Time: 3600.0000001" + range);
+  EXPECT_EQ(error_of(with_frame_time("9.99e-7")), "t.bvh:18: 'Frame Time: 9.99e-7" + range);
+  EXPECT_EQ(error_of(with_frame_time("1e-320")), "t.bvh:18: 'Frame Time: 1e-320" + range);  // subnormal
+  EXPECT_EQ(error_of(with_frame_time("0")), "t.bvh:18: 'Frame Time: 0' must be positive");
+  EXPECT_EQ(error_of(with_frame_time("1e-6")), "(no error)");
+  EXPECT_EQ(error_of(with_frame_time("3600")), "(no error)");
+  // The finding itself, with its CR line endings and bytes over 0x7f in the joint names.
+  const std::string finding = io::read_file((test::repo_data().parent_path() / "fuzz/regressions/bvh/huge_frame_time.bvh").string());
+  EXPECT_EQ(error_of(finding), "t.bvh:23: 'Frame Time: 0.00833331e308" + range);
+}
+
 TEST(BvhErrors, DuplicateAndExtraLinesAreErrors) {
   std::string dup = kSmall;
   dup.replace(dup.find("Zrotation Yrotation Xrotation\n JOINT"), 9, "Xrotation");

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <stdexcept>
+
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
@@ -73,4 +76,26 @@ TEST(BvhRoundTrip, ResampledWriteKeepsTheSkeleton) {
   EXPECT_EQ(back.frames(), m.frames());
   EXPECT_DOUBLE_EQ(back.fps, 30.0);
   EXPECT_LT(max_position_error(m, back) / m.skeleton.rest_extent(), 1e-4);
+}
+
+// Every Frame Time the reader accepts is written so that it reads back (fuzz finding 8), with the
+// same rate to 8 significant digits; rates outside that range are refused rather than written.
+TEST(BvhRoundTrip, FrameTimeReadsBackAcrossTheSupportedRange) {
+  const std::string head = "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 1 Zrotation\n}\nMOTION\nFrames: 1\n";
+  for (const char* t : {"0.000001", "0.0000012345678", "0.00099", "0.0083333", "0.04", "1", "77.7", "3599.99999", "3600"}) {
+    SCOPED_TRACE(t);
+    const motion::Motion m = io::parse_bvh(head + "Frame Time: " + t + "\n45\n", "t.bvh");
+    const std::string text = io::format_bvh(m);
+    const motion::Motion back = io::parse_bvh(text, "w.bvh");
+    EXPECT_NEAR(back.fps, m.fps, 5e-8 * m.fps);
+  }
+  const motion::Motion m = io::parse_bvh(head + "Frame Time: 0.000001\n45\n", "t.bvh");
+  EXPECT_EQ(m.fps, 1e6);
+  EXPECT_NE(io::format_bvh(m).find("\nFrame Time: 0.0000010000000\n"), std::string::npos);
+  motion::Motion bad = m;
+  for (double fps : {1.1e6, 1.0 / 3601.0, 0.0, -30.0, std::nan("")}) {
+    SCOPED_TRACE(fps);
+    bad.fps = fps;
+    EXPECT_THROW(io::format_bvh(bad), std::invalid_argument);
+  }
 }

@@ -8,6 +8,11 @@
 
 namespace mamm::io {
 
+/// The Frame Time the reader accepts, in seconds per frame, both ends included: 1,000,000 fps down
+/// to one frame an hour. format_bvh writes every rate in this range so that it reads back.
+inline constexpr double kMinFrameTime = 1e-6;
+inline constexpr double kMaxFrameTime = 3600.0;
+
 /// Limits on what a header may make the reader allocate.
 struct BvhLimits {
   int max_joints = 10000;         ///< ROOT + JOINT entries allowed (default 10000)
@@ -17,8 +22,8 @@ struct BvhLimits {
 /// Parses BVH text. `name` is used in error messages (usually the file path).
 /// Every joint's own CHANNELS line drives the frame layout: 0 to 6 channels in any order, position
 /// channels on any joint, End Site blocks, names with spaces/colons/dots, tabs or spaces, LF, CRLF
-/// or CR line endings. A Frame Time within 0.01 % of 1/N for a whole N is read as N fps
-/// (exporters round it: ".0083333"). Rotations are intrinsic in the order the CHANNELS line lists them (Blender's
+/// or CR line endings. Frame Time must lie in [kMinFrameTime, kMaxFrameTime]; one within 0.01 % of
+/// 1/N for a whole N is read as N fps (exporters round it: ".0083333"). Rotations are intrinsic in the order the CHANNELS line lists them (Blender's
 /// and three.js' convention); a joint's position channels replace its OFFSET for that frame.
 /// Throws IoError ("NAME:LINE: what was expected") on malformed input; never allocates from an
 /// unchecked header number.
