@@ -6,7 +6,7 @@ of FSUGW (lambda = infinity, alpha = 1, step 1/epsilon, scale_by_rows = false). 
 with tol=0 so it runs exactly `iterations` outer iterations; its inner Sinkhorn keeps its
 defaults (1000 iterations, stopThr 1e-9).
 
-File format (plain text, read by tests/ot/pot_fixture.hpp): '#'-comment lines, then blocks
+File format (plain text, read by tests/ot/ot_test_util.hpp): '#'-comment lines, then blocks
     <name> <rows> <cols>
     <rows lines of cols numbers, %.17g>
 with the blocks: params (1x2: epsilon, iterations), D_Y, D_X, p (n x 1), q (m x 1), plan, gw (1x1).

@@ -7,7 +7,7 @@
 // argument is clamped to [-87.33, 0] first (z <= shift: the shift is the row max), so 2^m is a
 // normal float and one multiplication is exact. Measured on the bench machine: 0.28 ns per entry
 // against Eigen's 0.51 (exp and the row sum of a 32 x 584 block, one core), and the same value to
-// the last bit for arguments in [-87, 0] (tests/ot/shifted_exp_test.cpp; between -87.33 and -87
+// the last bit for arguments in [-87, 0] (tests/ot/test_shifted_exp.cpp; between -87.33 and -87
 // the results are near FLT_MIN and may round differently). Below -87.33 (e^-87.33 ~ 1.2e-38) the
 // result is about 1.2e-38 instead of a smaller number: invisible next to the row's largest entry,
 // 1. Double precision uses Eigen's exp.
