@@ -1,4 +1,5 @@
-// Internal to ot/: what solve_fsugw.cpp and solve_factored.cpp share.
+// Internal to ot/: what the solver files (solve_fsugw.cpp, check_inputs.cpp, fsugw_kernels.cpp,
+// solve_factored.cpp) share.
 #pragma once
 
 #include <Eigen/Core>
