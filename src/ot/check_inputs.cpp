@@ -59,13 +59,30 @@ void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>
   }
 }
 
+// Appends a problem when D_<side> ~= U W does not fit: U must be n by r and W r by n, with r the
+// columns of U. The messages name the factor and give the shape it needs and the one it has.
+template <typename S>
+void check_factors(const char* side, const char* n_name, const Mat<S>& U, const Mat<S>& W, Index n,
+                   std::vector<std::string>& problems) {
+  const std::string u = std::string("factors.U_") + side, w = std::string("factors.W_") + side;
+  const std::string r = std::string("r_") + side;
+  if (U.rows() != n) {
+    problems.push_back(u + " must be " + shape(n, U.cols()) + " (" + n_name + " by " + r + ", got " +
+                       shape(U.rows(), U.cols()) + ")");
+  }
+  if (W.rows() != U.cols() || W.cols() != n) {
+    problems.push_back(w + " must be " + shape(U.cols(), n) + " (" + r + " by " + n_name + ", " + r +
+                       " from " + u + "; got " + shape(W.rows(), W.cols()) + ")");
+  }
+}
+
 }  // namespace
 
 template <typename S>
 std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a,
                          const Vec<S>& b, const FsugwOptions& options, const Mat<S>* initial_plan,
                          const PlanMask* mask, std::span<const FixedRow> fixed_rows,
-                         Layout& layout) {
+                         const LowRankFactors<S>* factors, Layout& layout) {
   std::vector<std::string> problems;
   const std::string option_problems = options.validate();
   if (!option_problems.empty()) problems.push_back("options: " + option_problems);
@@ -116,6 +133,10 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
       problems.push_back("initial_plan must be nonnegative and finite");
       initial_plan = nullptr;
     }
+  }
+  if (factors != nullptr) {
+    check_factors<S>("Y", "#patches_y", factors->U_Y, factors->W_Y, ny, problems);
+    check_factors<S>("X", "#patches_x", factors->U_X, factors->W_X, nx, problems);
   }
   const bool shapes_ok = problems.empty() ||
                          (ny > 0 && nx > 0 && D_Y.rows() == D_Y.cols() && D_X.rows() == D_X.cols());
@@ -245,11 +266,11 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
 template std::string check_inputs<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&,
                                          const Vec<float>&, const Vec<float>&, const FsugwOptions&,
                                          const Mat<float>*, const PlanMask*,
-                                         std::span<const FixedRow>, Layout&);
+                                         std::span<const FixedRow>, const LowRankFactors<float>*, Layout&);
 template std::string check_inputs<double>(const Mat<double>&, const Mat<double>&,
                                           const Mat<double>&, const Vec<double>&,
                                           const Vec<double>&, const FsugwOptions&,
                                           const Mat<double>*, const PlanMask*,
-                                          std::span<const FixedRow>, Layout&);
+                                          std::span<const FixedRow>, const LowRankFactors<double>*, Layout&);
 
 }  // namespace mamm::ot::detail

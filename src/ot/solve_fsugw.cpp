@@ -42,16 +42,14 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   FsugwResult<S> result;
   Layout layout;
   result.message =
-      check_inputs<S>(D_Y, D_X, C, a, b, options, initial_plan, mask, fixed_rows, layout);
+      check_inputs<S>(D_Y, D_X, C, a, b, options, initial_plan, mask, fixed_rows, factors, layout);
   if (!result.message.empty()) {
     result.status = FsugwStatus::InvalidInput;
     return result;
   }
   const Index ny = layout.ny, nx = layout.nx;
   const bool balanced = std::isinf(options.lambda);
-  const bool low_rank = factors != nullptr && factors->U_Y.rows() == ny && factors->W_Y.cols() == ny &&
-                        factors->U_X.rows() == nx && factors->W_X.cols() == nx &&
-                        factors->U_Y.cols() == factors->W_Y.rows() && factors->U_X.cols() == factors->W_X.rows();
+  const bool low_rank = factors != nullptr;  // their shapes are checked
   if (low_rank && !balanced && options.tolerance == 0 && !options.record_trace) {
     // The fast path: log T kept in factored form, one pass over the plan per iteration.
     detail::solve_factored<S>(D_Y, D_X, C, a, b, options, initial_plan, *factors, layout, result);

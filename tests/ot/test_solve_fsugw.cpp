@@ -534,6 +534,56 @@ TEST(SolveFsugwInvalid, MaskAndFixedRows) {
                  "column 4 has b > 0 but is masked for every row");
 }
 
+TEST(SolveFsugwInvalid, MisShapedLowRankFactors) {
+  // Factors that do not fit D_Y ~= U_Y W_Y and D_X ~= U_X W_X are an error on the factored path
+  // and on the stored-log-T path (a trace), never a silent fallback to the dense product.
+  Base p;  // 4 x 5
+  LowRankFactors<double> good;
+  low_rank_symmetric<double>(p.DY, 2, good.U_Y, good.W_Y);
+  low_rank_symmetric<double>(p.DX, 2, good.U_X, good.W_X);
+  for (const bool trace : {false, true}) {
+    SCOPED_TRACE(trace ? "trace" : "factored");
+    FsugwOptions o;
+    o.record_trace = trace;
+    auto solve = [&](const LowRankFactors<double>& f) {
+      return solve_fsugw<double>(p.DY, p.DX, p.C, p.a, p.b, o, nullptr, nullptr, {}, &f);
+    };
+    ASSERT_TRUE(solve(good).ok());
+    LowRankFactors<double> f = good;
+    f.U_Y = MatrixXd::Ones(3, 2);
+    expect_invalid(solve(f), "factors.U_Y must be 4x2 (#patches_y by r_Y, got 3x2)");
+    f = good;
+    f.W_Y = MatrixXd::Ones(2, 5);
+    expect_invalid(solve(f), "factors.W_Y must be 2x4 (r_Y by #patches_y, r_Y from factors.U_Y; got 2x5)");
+    f = good;
+    f.U_X = MatrixXd::Ones(4, 2);
+    expect_invalid(solve(f), "factors.U_X must be 5x2 (#patches_x by r_X, got 4x2)");
+    f = good;
+    f.W_X = MatrixXd::Ones(3, 5);  // the inner dimensions differ
+    expect_invalid(solve(f), "factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 3x5)");
+    // Both sides' factors swapped: every problem is listed.
+    f = good;
+    std::swap(f.U_Y, f.U_X);
+    std::swap(f.W_Y, f.W_X);
+    const FsugwResult<double> r = solve(f);
+    expect_invalid(r, "factors.U_Y must be 4x2 (#patches_y by r_Y, got 5x2)");
+    for (const char* needle : {"factors.W_Y must be 2x4", "factors.U_X must be 5x2", "factors.W_X must be 2x5"}) {
+      EXPECT_NE(r.message.find(needle), std::string::npos) << needle << " in: " << r.message;
+    }
+  }
+  // The float solver checks them the same way.
+  LowRankFactors<float> lf{good.U_Y.cast<float>(), good.W_Y.cast<float>(), good.U_X.cast<float>(),
+                           good.W_X.cast<float>().topRows(1)};
+  const FsugwResult<float> r =
+      solve_fsugw<float>(p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(), p.a.cast<float>(),
+                         p.b.cast<float>(), {}, nullptr, nullptr, {}, &lf);
+  EXPECT_EQ(r.status, FsugwStatus::InvalidInput);
+  EXPECT_NE(r.message.find("factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 1x5)"),
+            std::string::npos)
+      << r.message;
+  EXPECT_EQ(r.plan.size(), 0);
+}
+
 TEST(SolveFsugwInvalid, OptionsAreValidatedAndEveryProblemListed) {
   EXPECT_EQ(FsugwOptions{}.validate(), "");
   FsugwOptions o;

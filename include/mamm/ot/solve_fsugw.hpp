@@ -38,7 +38,9 @@ namespace mamm::ot {
 ///   fixed_rows  hard keyframes: each listed row is a[row] times one-hot(column) in every
 ///        iteration; rows must be distinct and the column not masked for that row.
 ///   factors  optional low-rank factors of D_Y and D_X (LowRankFactors): the GW product D_Y T D_X
-///        is then computed from them, O((r_Y + r_X) L_Y L_X); everything else stays exact.
+///        is then computed from them, O((r_Y + r_X) L_Y L_X); everything else stays exact. U_Y
+///        must be #patches_y by r_Y and W_Y r_Y by #patches_y, likewise U_X and W_X with
+///        #patches_x; other shapes are InvalidInput.
 /// Returns the #patches_y by #patches_x plan (rows = control/output patches) with its terms,
 /// trace, status and message.
 template <typename Scalar>
