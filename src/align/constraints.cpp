@@ -12,13 +12,14 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
     const SoftKeyframe& k = soft[i];
     const std::string name = "soft keyframe " + std::to_string(i + 1) + ": ";
     if (!in(k.frame, frames_x)) {
-      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." + std::to_string(frames_x - 1);
+      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." +
+             std::to_string(frames_x - 1);
     }
     if (!(k.weight > 0.0) || !std::isfinite(k.weight)) return name + "weight must be > 0";
     if (k.control_frame >= 0) {
       if (!in(k.control_frame, frames_y)) {
-        return name + "control frame " + std::to_string(k.control_frame) + " is outside the control's frames 0.." +
-               std::to_string(frames_y - 1);
+        return name + "control frame " + std::to_string(k.control_frame) +
+               " is outside the control's frames 0.." + std::to_string(frames_y - 1);
       }
     } else if (k.control_value.size() != dims || !k.control_value.allFinite()) {
       return name + "control value needs " + std::to_string(dims) + " finite numbers (got " +
@@ -29,21 +30,24 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
     const HardKeyframe& k = hard[i];
     const std::string name = "hard keyframe " + std::to_string(i + 1) + ": ";
     if (!in(k.frame, frames_x)) {
-      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." + std::to_string(frames_x - 1);
+      return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." +
+             std::to_string(frames_x - 1);
     }
     if (!in(k.control_frame, frames_y)) {
-      return name + "control frame " + std::to_string(k.control_frame) + " is outside the control's frames 0.." +
-             std::to_string(frames_y - 1);
+      return name + "control frame " + std::to_string(k.control_frame) +
+             " is outside the control's frames 0.." + std::to_string(frames_y - 1);
     }
     for (size_t j = 0; j < i; ++j) {
-      if (hard[j].control_frame == k.control_frame) return name + "control frame already keyed by hard keyframe " + std::to_string(j + 1);
+      if (hard[j].control_frame == k.control_frame)
+        return name + "control frame already keyed by hard keyframe " + std::to_string(j + 1);
     }
   }
   for (size_t i = 0; i < negative.size(); ++i) {
     const NegativeKeyframe& k = negative[i];
     if (k.first > k.last || !in(k.first, frames_x) || !in(k.last, frames_x)) {
-      return "negative keyframe " + std::to_string(i + 1) + ": frames " + std::to_string(k.first) + ".." +
-             std::to_string(k.last) + " are not a range within the original's frames 0.." + std::to_string(frames_x - 1);
+      return "negative keyframe " + std::to_string(i + 1) + ": frames " + std::to_string(k.first) +
+             ".." + std::to_string(k.last) + " are not a range within the original's frames 0.." +
+             std::to_string(frames_x - 1);
     }
   }
   return {};

@@ -19,7 +19,8 @@ std::string shape(Index rows, Index cols) {
 
 // Appends every problem with the arguments to `problems`; the messages name the argument.
 template <typename S>
-void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>& problems, bool values) {
+void check_distances(const char* name, const Mat<S>& D, std::vector<std::string>& problems,
+                     bool values) {
   if (D.rows() != D.cols() || D.rows() == 0) {
     problems.push_back(std::string(name) + " must be square and non-empty (got " +
                        shape(D.rows(), D.cols()) + ")");
@@ -67,12 +68,12 @@ void check_factors(const char* side, const char* n_name, const Mat<S>& U, const 
   const std::string u = std::string("factors.U_") + side, w = std::string("factors.W_") + side;
   const std::string r = std::string("r_") + side;
   if (U.rows() != n) {
-    problems.push_back(u + " must be " + shape(n, U.cols()) + " (" + n_name + " by " + r + ", got " +
-                       shape(U.rows(), U.cols()) + ")");
+    problems.push_back(u + " must be " + shape(n, U.cols()) + " (" + n_name + " by " + r +
+                       ", got " + shape(U.rows(), U.cols()) + ")");
   }
   if (W.rows() != U.cols() || W.cols() != n) {
-    problems.push_back(w + " must be " + shape(U.cols(), n) + " (" + r + " by " + n_name + ", " + r +
-                       " from " + u + "; got " + shape(W.rows(), W.cols()) + ")");
+    problems.push_back(w + " must be " + shape(U.cols(), n) + " (" + r + " by " + n_name + ", " +
+                       r + " from " + u + "; got " + shape(W.rows(), W.cols()) + ")");
   }
 }
 
@@ -266,11 +267,13 @@ std::string check_inputs(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, 
 template std::string check_inputs<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&,
                                          const Vec<float>&, const Vec<float>&, const FsugwOptions&,
                                          const Mat<float>*, const PlanMask*,
-                                         std::span<const FixedRow>, const LowRankFactors<float>*, Layout&);
+                                         std::span<const FixedRow>, const LowRankFactors<float>*,
+                                         Layout&);
 template std::string check_inputs<double>(const Mat<double>&, const Mat<double>&,
                                           const Mat<double>&, const Vec<double>&,
                                           const Vec<double>&, const FsugwOptions&,
                                           const Mat<double>*, const PlanMask*,
-                                          std::span<const FixedRow>, const LowRankFactors<double>*, Layout&);
+                                          std::span<const FixedRow>, const LowRankFactors<double>*,
+                                          Layout&);
 
 }  // namespace mamm::ot::detail

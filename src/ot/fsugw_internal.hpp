@@ -76,8 +76,9 @@ struct SmoothWeights {
 
   /// col_term = kappa [2 alpha (D_X.*D_X) nu' + lambda log(nu / b)] with nu' = b (Target) or the
   /// plan's nu (c_true = (D_X.*D_X) nu); 0 on columns no entry can reach (never used).
-  void column_terms(const Layout& layout, GradientMarginal marginal, const Mat<S>& DX2, const Vec<S>& b,
-                    const Vec<S>& log_b, const Vec<S>& nu, const Vec<S>& c_true, Vec<S>& col_term) const {
+  void column_terms(const Layout& layout, GradientMarginal marginal, const Mat<S>& DX2,
+                    const Vec<S>& b, const Vec<S>& log_b, const Vec<S>& nu, const Vec<S>& c_true,
+                    Vec<S>& col_term) const {
     const Vec<S> c_grad = marginal == GradientMarginal::Target ? Vec<S>(DX2 * b) : c_true;
     const S tiny = std::numeric_limits<S>::min();
     for (Eigen::Index k = 0; k < nu.size(); ++k) {
@@ -110,7 +111,6 @@ void solve_factored(const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& D_Y,
                     const Eigen::Matrix<S, Eigen::Dynamic, 1>& a,
                     const Eigen::Matrix<S, Eigen::Dynamic, 1>& b, const FsugwOptions& options,
                     const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>* initial_plan,
-                    const LowRankFactors<S>& factors, const Layout& layout,
-                    FsugwResult<S>& result);
+                    const LowRankFactors<S>& factors, const Layout& layout, FsugwResult<S>& result);
 
 }  // namespace mamm::ot::detail

@@ -62,8 +62,8 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
 }
 
 template <typename S>
-bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
-                const Mat<S>& G, const Mat<S>* C, S keep, S step,
+bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term,
+                const Vec<S>& col_term, const Mat<S>& G, const Mat<S>* C, S keep, S step,
                 S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T,
                 detail::Workers& workers, std::vector<BlockScratch<S>>& scratch) {
   const Index ny = logT.rows(), nx = logT.cols();
@@ -75,7 +75,8 @@ bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, c
     const Index r0 = block * kRowBlock;
     const Index n = std::min(kRowBlock, ny - r0);
     eblock.resize(n, nx);
-    Eigen::Array<S, Eigen::Dynamic, 1> mx = Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
+    Eigen::Array<S, Eigen::Dynamic, 1> mx =
+        Eigen::Array<S, Eigen::Dynamic, 1>::Constant(n, neg_inf);
     const auto rt = row_term.segment(r0, n).array();
     for (Index k = 0; k < nx; ++k) {  // pass 1: the mirror step, and each row's max
       auto x = logT.col(k).segment(r0, n).array();
@@ -235,26 +236,34 @@ FsugwTerms plan_terms(const Mat<S>& T, const Mat<S>& logT, const Mat<S>& G, cons
 
 // Both scalars, as solve_fsugw.
 template void apply_mask<float>(const Layout&, Mat<float>&);
-template bool project_rows<float>(const Vec<float>&, Mat<float>&, Mat<float>&, Mat<float>&, double*, double*, bool);
-template bool fused_step<float>(const Layout&, const Vec<float>&, const Vec<float>&, const Vec<float>&, const Mat<float>&,
-                              const Mat<float>*, float, float, float, float, bool, Mat<float>&, Mat<float>&, Workers&,
-                              std::vector<BlockScratch<float>>&);
+template bool project_rows<float>(const Vec<float>&, Mat<float>&, Mat<float>&, Mat<float>&, double*,
+                                  double*, bool);
+template bool fused_step<float>(const Layout&, const Vec<float>&, const Vec<float>&,
+                                const Vec<float>&, const Mat<float>&, const Mat<float>*, float,
+                                float, float, float, bool, Mat<float>&, Mat<float>&, Workers&,
+                                std::vector<BlockScratch<float>>&);
 template void chunked_product<float>(const Mat<float>&, const Mat<float>&, Mat<float>&, Workers&);
-template int sinkhorn_project<float>(const Vec<float>&, const Vec<float>&, const Layout&, const FsugwOptions&, Mat<float>&,
-                                   Mat<float>&, bool&, double&);
-template FsugwTerms plan_terms<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&, const Mat<float>&, bool,
-                                    const Vec<float>&, const Vec<float>&, const Vec<float>&, const Vec<float>&,
-                                    const Vec<float>&, double, const FsugwOptions&);
+template int sinkhorn_project<float>(const Vec<float>&, const Vec<float>&, const Layout&,
+                                     const FsugwOptions&, Mat<float>&, Mat<float>&, bool&, double&);
+template FsugwTerms plan_terms<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&,
+                                      const Mat<float>&, bool, const Vec<float>&, const Vec<float>&,
+                                      const Vec<float>&, const Vec<float>&, const Vec<float>&,
+                                      double, const FsugwOptions&);
 template void apply_mask<double>(const Layout&, Mat<double>&);
-template bool project_rows<double>(const Vec<double>&, Mat<double>&, Mat<double>&, Mat<double>&, double*, double*, bool);
-template bool fused_step<double>(const Layout&, const Vec<double>&, const Vec<double>&, const Vec<double>&, const Mat<double>&,
-                              const Mat<double>*, double, double, double, double, bool, Mat<double>&, Mat<double>&, Workers&,
-                              std::vector<BlockScratch<double>>&);
-template void chunked_product<double>(const Mat<double>&, const Mat<double>&, Mat<double>&, Workers&);
-template int sinkhorn_project<double>(const Vec<double>&, const Vec<double>&, const Layout&, const FsugwOptions&, Mat<double>&,
-                                   Mat<double>&, bool&, double&);
-template FsugwTerms plan_terms<double>(const Mat<double>&, const Mat<double>&, const Mat<double>&, const Mat<double>&, bool,
-                                    const Vec<double>&, const Vec<double>&, const Vec<double>&, const Vec<double>&,
-                                    const Vec<double>&, double, const FsugwOptions&);
+template bool project_rows<double>(const Vec<double>&, Mat<double>&, Mat<double>&, Mat<double>&,
+                                   double*, double*, bool);
+template bool fused_step<double>(const Layout&, const Vec<double>&, const Vec<double>&,
+                                 const Vec<double>&, const Mat<double>&, const Mat<double>*, double,
+                                 double, double, double, bool, Mat<double>&, Mat<double>&, Workers&,
+                                 std::vector<BlockScratch<double>>&);
+template void chunked_product<double>(const Mat<double>&, const Mat<double>&, Mat<double>&,
+                                      Workers&);
+template int sinkhorn_project<double>(const Vec<double>&, const Vec<double>&, const Layout&,
+                                      const FsugwOptions&, Mat<double>&, Mat<double>&, bool&,
+                                      double&);
+template FsugwTerms plan_terms<double>(const Mat<double>&, const Mat<double>&, const Mat<double>&,
+                                       const Mat<double>&, bool, const Vec<double>&,
+                                       const Vec<double>&, const Vec<double>&, const Vec<double>&,
+                                       const Vec<double>&, double, const FsugwOptions&);
 
 }  // namespace mamm::ot::detail

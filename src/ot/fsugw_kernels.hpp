@@ -36,10 +36,11 @@ bool project_rows(const Vec<S>& a, Mat<S>& logT, Mat<S>& T, Mat<S>& scratch, dou
 // Rows are processed in blocks of 32 that stay in cache through all three passes, spread over the
 // workers (each block is independent: row maxima and sums stay within it). G is the full
 // #patches_y by #patches_x matrix (the low-rank path without a trace, solve_factored.cpp, never
-// forms it). Each row's sums run over the columns in one fixed order. Returns false on a non-finite row; T is then partly updated and must not be used.
+// forms it). Each row's sums run over the columns in one fixed order. Returns false on a non-finite
+// row; T is then partly updated and must not be used.
 template <typename S>
-bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term, const Vec<S>& col_term,
-                const Mat<S>& G, const Mat<S>* C, S keep, S step,
+bool fused_step(const Layout& layout, const Vec<S>& a, const Vec<S>& row_term,
+                const Vec<S>& col_term, const Mat<S>& G, const Mat<S>* C, S keep, S step,
                 S gemm_weight, S c_weight, bool may_have_zeros, Mat<S>& logT, Mat<S>& T,
                 detail::Workers& workers, std::vector<BlockScratch<S>>& scratch);
 

@@ -22,7 +22,8 @@ namespace mamm::ot::detail {
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wignored-attributes"  // Eigen's packet types carry vector attributes
+// Eigen's packet types carry vector attributes.
+#pragma GCC diagnostic ignored "-Wignored-attributes"
 #endif
 
 namespace shifted_exp_impl {
@@ -44,7 +45,8 @@ inline Packet exp_nonpositive(Packet x) {
   r = ei::pmadd(m, ei::pset1<Packet>(2.12194440e-4f), r);
   const Packet r2 = ei::pmul(r, r), r3 = ei::pmul(r2, r);
   Packet y = ei::pmadd(ei::pset1<Packet>(1.9875691500e-4f), r, ei::pset1<Packet>(1.3981999507e-3f));
-  Packet y1 = ei::pmadd(ei::pset1<Packet>(4.1665795894e-2f), r, ei::pset1<Packet>(1.6666665459e-1f));
+  Packet y1 =
+      ei::pmadd(ei::pset1<Packet>(4.1665795894e-2f), r, ei::pset1<Packet>(1.6666665459e-1f));
   const Packet y2 = ei::padd(r, ei::pset1<Packet>(1.0f));
   y = ei::pmadd(y, r, ei::pset1<Packet>(8.3334519073e-3f));
   y1 = ei::pmadd(y1, r, ei::pset1<Packet>(5.0000001201e-1f));
@@ -64,8 +66,8 @@ inline Packet exp_nonpositive(Packet x) {
 inline void shifted_exp(float* z, const float* shift, float* acc, Eigen::Index n, bool zero_neg_inf,
                         float* xe = nullptr) {
   namespace ei = Eigen::internal;
-  using shifted_exp_impl::Packet;
   using shifted_exp_impl::kWidth;
+  using shifted_exp_impl::Packet;
   const Packet neg_inf = ei::pset1<Packet>(-std::numeric_limits<float>::infinity());
   const Packet lowest = ei::pset1<Packet>(shifted_exp_impl::kLowest);
   auto one = [&](const Packet zj, const Packet sj, float* zo, float* ao, float* xo) {
@@ -78,7 +80,8 @@ inline void shifted_exp(float* z, const float* shift, float* acc, Eigen::Index n
   };
   Eigen::Index j = 0;
   for (; j + kWidth <= n; j += kWidth) {
-    one(ei::ploadu<Packet>(z + j), ei::ploadu<Packet>(shift + j), z + j, acc + j, xe != nullptr ? xe + j : nullptr);
+    one(ei::ploadu<Packet>(z + j), ei::ploadu<Packet>(shift + j), z + j, acc + j,
+        xe != nullptr ? xe + j : nullptr);
   }
   if (j < n) {  // the rest of a short block through the same packet code, padded with zeros
     alignas(64) float zt[kWidth] = {}, st[kWidth] = {}, at[kWidth] = {}, xt[kWidth] = {};
@@ -93,8 +96,8 @@ inline void shifted_exp(float* z, const float* shift, float* acc, Eigen::Index n
   }
 }
 
-inline void shifted_exp(double* z, const double* shift, double* acc, Eigen::Index n, bool zero_neg_inf,
-                        double* xe = nullptr) {
+inline void shifted_exp(double* z, const double* shift, double* acc, Eigen::Index n,
+                        bool zero_neg_inf, double* xe = nullptr) {
   using Col = Eigen::Array<double, Eigen::Dynamic, 1>;
   Eigen::Map<Col> zc(z, n), ac(acc, n);
   const Eigen::Map<const Col> sc(shift, n);

@@ -16,9 +16,6 @@
 namespace mamm::ot {
 namespace {
 
-using Eigen::Index;
-using detail::Mat;
-using detail::Vec;
 using detail::apply_mask;
 using detail::BlockScratch;
 using detail::check_inputs;
@@ -26,9 +23,12 @@ using detail::chunked_product;
 using detail::fused_step;
 using detail::kColumnChunk;
 using detail::Layout;
+using detail::Mat;
 using detail::plan_terms;
 using detail::project_rows;
 using detail::sinkhorn_project;
+using detail::Vec;
+using Eigen::Index;
 
 }  // namespace
 
@@ -114,9 +114,9 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     }
     c_true.noalias() = DX2 * nu;
     if (low_rank) {
-      chunked_product<S>(factors->W_Y, T, wt, workers);  // 2 r_Y L_Y L_X flops
-      wtu.noalias() = wt * factors->U_X;                 // 2 r_Y L_X r_X
-      uwtu.noalias() = factors->U_Y * wtu;               // 2 L_Y r_Y r_X
+      chunked_product<S>(factors->W_Y, T, wt, workers);    // 2 r_Y L_Y L_X flops
+      wtu.noalias() = wt * factors->U_X;                   // 2 r_Y L_X r_X
+      uwtu.noalias() = factors->U_Y * wtu;                 // 2 L_Y r_Y r_X
       chunked_product<S>(uwtu, factors->W_X, G, workers);  // 2 L_Y r_X L_X
     } else {
       chunked_product<S>(D_Y, T, scratch, workers);  // GEMM 1: 2 L_Y^2 L_X flops
@@ -146,7 +146,8 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
   for (int it = 0; it < options.iterations; ++it) {
     evaluate();
     if (options.record_trace) {
-      const FsugwTerms terms = plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
+      const FsugwTerms terms =
+          plan_terms<S>(T, logT, G, C, has_c, a, b, nu, r, c_true, kappa, options);
       if (it == 0) result.initial = terms;
       result.trace.push_back(terms.objective);
       if (!std::isfinite(terms.objective)) {
@@ -184,8 +185,8 @@ FsugwResult<Scalar> solve_fsugw(const Mat<Scalar>& D_Y, const Mat<Scalar>& D_X,
     const S keep = S(1) - step * eps;  // contraction of the entropy, in [0, 1)
     if (fused) {
       // The fused path: no plan copy; a failure leaves no usable plan (status NumericalIssue).
-      if (!fused_step<S>(layout, a, row_term, col_term, G, use_c ? &C : nullptr, keep, step, gemm_weight,
-                         c_weight, may_have_zeros, logT, T, workers, block_scratch)) {
+      if (!fused_step<S>(layout, a, row_term, col_term, G, use_c ? &C : nullptr, keep, step,
+                         gemm_weight, c_weight, may_have_zeros, logT, T, workers, block_scratch)) {
         last_good.resize(0, 0);
         status = FsugwStatus::NumericalIssue;
         message = "non-finite row log-sum-exp at iteration " + std::to_string(it);

@@ -26,7 +26,8 @@ struct Problem {
 
 // Patch distances (p = 11) of two smooth signals, a W cost between them, rank-12 / rank-10 factors.
 Problem make_problem(int frames_y, int frames_x, unsigned seed) {
-  const MatrixXd y = test::smooth_signal(frames_y, seed), x = test::smooth_signal(frames_x, seed + 100);
+  const MatrixXd y = test::smooth_signal(frames_y, seed),
+                 x = test::smooth_signal(frames_x, seed + 100);
   const MatrixXd PY = test::patches(y, 11), PX = test::patches(x, 11);
   Problem p;
   p.DX = test::cdist(PX, PX);
@@ -50,7 +51,8 @@ struct Case {
 FsugwResult<double> solve_factored_path(const Problem& p) {
   FsugwOptions o;
   o.record_trace = false;
-  return solve_fsugw<double>(p.DY, p.DX, p.C, uniform(p.DY.rows()), uniform(p.DX.rows()), o, nullptr, nullptr, {}, &p.lr);
+  return solve_fsugw<double>(p.DY, p.DX, p.C, uniform(p.DY.rows()), uniform(p.DX.rows()), o,
+                             nullptr, nullptr, {}, &p.lr);
 }
 
 std::vector<Case> cases() {
@@ -87,26 +89,36 @@ TEST(FactoredPlan, SameArithmeticAsTheStoredLogTPath) {
     o.record_trace = false;  // the factored path
     const MatrixXd C = c.no_cost ? MatrixXd() : p.C;
     const PlanMask* m = c.mask ? &mask : nullptr;
-    const std::span<const FixedRow> f = c.mask ? std::span<const FixedRow>(fixed) : std::span<const FixedRow>();
+    const std::span<const FixedRow> f =
+        c.mask ? std::span<const FixedRow>(fixed) : std::span<const FixedRow>();
     const MatrixXd* init = c.warm ? &warm : nullptr;
-    const FsugwResult<double> factored = solve_fsugw<double>(p.DY, p.DX, C, uniform(ny), uniform(nx), o, init, m, f, &p.lr);
+    const FsugwResult<double> factored =
+        solve_fsugw<double>(p.DY, p.DX, C, uniform(ny), uniform(nx), o, init, m, f, &p.lr);
     o.record_trace = true;  // the trace keeps log T stored: the reference path
-    const FsugwResult<double> stored = solve_fsugw<double>(p.DY, p.DX, C, uniform(ny), uniform(nx), o, init, m, f, &p.lr);
+    const FsugwResult<double> stored =
+        solve_fsugw<double>(p.DY, p.DX, C, uniform(ny), uniform(nx), o, init, m, f, &p.lr);
     ASSERT_TRUE(factored.ok()) << factored.brief_report();
     ASSERT_TRUE(stored.ok()) << stored.brief_report();
     EXPECT_FALSE(factored.factored.empty());
     EXPECT_TRUE(stored.factored.empty());
     EXPECT_EQ(factored.iterations, stored.iterations);
-    EXPECT_NEAR(factored.step, stored.step, 1e-12 * stored.step);  // the range summed in another order
-    const double diff = (factored.plan - stored.plan).cwiseAbs().maxCoeff() / stored.plan.maxCoeff();
+    // The step's range is summed in another order.
+    EXPECT_NEAR(factored.step, stored.step, 1e-12 * stored.step);
+    const double diff =
+        (factored.plan - stored.plan).cwiseAbs().maxCoeff() / stored.plan.maxCoeff();
     EXPECT_LT(diff, 1e-9);
     for (const char* what : {"gw", "w", "kl", "entropy", "objective"}) {
       SCOPED_TRACE(what);
       const auto get = [&](const FsugwTerms& t) {
         const std::string w = what;
-        return w == "gw" ? t.gw : w == "w" ? t.w : w == "kl" ? t.kl : w == "entropy" ? t.entropy : t.objective;
+        return w == "gw"        ? t.gw
+               : w == "w"       ? t.w
+               : w == "kl"      ? t.kl
+               : w == "entropy" ? t.entropy
+                                : t.objective;
       };
-      EXPECT_NEAR(get(factored.final), get(stored.final), 1e-9 * (1.0 + std::abs(get(stored.final))));
+      EXPECT_NEAR(get(factored.final), get(stored.final),
+                  1e-9 * (1.0 + std::abs(get(stored.final))));
     }
     if (c.mask) {
       for (Index i = 0; i < ny; ++i) {
@@ -131,10 +143,11 @@ TEST(FactoredPlan, FloatAgreesWithDouble) {
   FsugwOptions o;
   o.record_trace = false;
   const FsugwResult<double> d = solve_factored_path(p);
-  LowRankFactors<float> lf{p.lr.U_Y.cast<float>(), p.lr.W_Y.cast<float>(), p.lr.U_X.cast<float>(), p.lr.W_X.cast<float>()};
-  const FsugwResult<float> f =
-      solve_fsugw<float>(p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(), uniform(ny).cast<float>(),
-                         uniform(nx).cast<float>(), o, nullptr, nullptr, {}, &lf);
+  LowRankFactors<float> lf{p.lr.U_Y.cast<float>(), p.lr.W_Y.cast<float>(), p.lr.U_X.cast<float>(),
+                           p.lr.W_X.cast<float>()};
+  const FsugwResult<float> f = solve_fsugw<float>(
+      p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(), uniform(ny).cast<float>(),
+      uniform(nx).cast<float>(), o, nullptr, nullptr, {}, &lf);
   ASSERT_TRUE(d.ok() && f.ok()) << f.brief_report();
   EXPECT_LT((f.plan.cast<double>() - d.plan).cwiseAbs().maxCoeff() / d.plan.maxCoeff(), 1e-4);
   EXPECT_NEAR(f.final.objective, d.final.objective, 1e-4 * std::abs(d.final.objective));
@@ -152,7 +165,8 @@ MatrixXd corrected_plan(const FsugwResult<double>& r, const FsugwOptions& o, con
   for (Index i = 0; i < out.rows(); ++i) {
     double mx = -INFINITY;
     for (Index k = 0; k < out.cols(); ++k) {
-      if (r.plan(i, k) > 0) mx = std::max(mx, std::log(r.plan(i, k)) - gamma * (C_new(i, k) - C_old(i, k)));
+      if (r.plan(i, k) > 0)
+        mx = std::max(mx, std::log(r.plan(i, k)) - gamma * (C_new(i, k) - C_old(i, k)));
     }
     double sum = 0;
     for (Index k = 0; k < out.cols(); ++k) {
@@ -179,15 +193,19 @@ TEST(FactoredPlan, PlanFromFactorsIsTheCostCorrectedPlan) {
     FsugwOptions o;
     o.record_trace = false;
     const MatrixXd* init = with_warm ? &warm : nullptr;
-    const FsugwResult<double> r = solve_fsugw<double>(p.DY, p.DX, p.C, a, uniform(nx), o, init, &mask, fixed, &p.lr);
+    const FsugwResult<double> r =
+        solve_fsugw<double>(p.DY, p.DX, p.C, a, uniform(nx), o, init, &mask, fixed, &p.lr);
     ASSERT_TRUE(r.ok()) << r.brief_report();
     // The same cost gives the solved plan back.
-    const MatrixXd same = plan_from_factors<double>(r.factored, p.lr.W_X, p.C, a, init, &mask, fixed);
+    const MatrixXd same =
+        plan_from_factors<double>(r.factored, p.lr.W_X, p.C, a, init, &mask, fixed);
     ASSERT_EQ(same.rows(), ny);
     EXPECT_LT((same - r.plan).cwiseAbs().maxCoeff() / r.plan.maxCoeff(), 1e-12);
     // A new cost (the next round's output moved) gives the cost-corrected plan.
-    const MatrixXd C_new = p.C + 0.05 * test::random_matrix(static_cast<int>(ny), static_cast<int>(nx), 4, 0.0, 1.0);
-    const MatrixXd moved = plan_from_factors<double>(r.factored, p.lr.W_X, C_new, a, init, &mask, fixed);
+    const MatrixXd C_new =
+        p.C + 0.05 * test::random_matrix(static_cast<int>(ny), static_cast<int>(nx), 4, 0.0, 1.0);
+    const MatrixXd moved =
+        plan_from_factors<double>(r.factored, p.lr.W_X, C_new, a, init, &mask, fixed);
     const MatrixXd reference = corrected_plan(r, o, p.C, C_new, a);
     EXPECT_LT((moved - reference).cwiseAbs().maxCoeff() / reference.maxCoeff(), 1e-9);
     EXPECT_GT((moved - r.plan).cwiseAbs().maxCoeff() / r.plan.maxCoeff(), 1e-3);  // it did move
@@ -202,14 +220,19 @@ TEST(FactoredPlan, ShapesThatDoNotFitGiveAnEmptyPlan) {
   const FsugwResult<double> r = solve_factored_path(p);
   ASSERT_TRUE(r.ok());
   ASSERT_FALSE(r.factored.empty());
-  EXPECT_EQ(plan_from_factors<double>(FactoredPlan<double>{}, p.lr.W_X, p.C, uniform(ny)).size(), 0);
+  EXPECT_EQ(plan_from_factors<double>(FactoredPlan<double>{}, p.lr.W_X, p.C, uniform(ny)).size(),
+            0);
   EXPECT_EQ(plan_from_factors<double>(r.factored, p.lr.W_Y, p.C, uniform(ny)).size(), 0);
   EXPECT_EQ(plan_from_factors<double>(r.factored, p.lr.W_X, p.C.topRows(3), uniform(ny)).size(), 0);
   EXPECT_EQ(plan_from_factors<double>(r.factored, p.lr.W_X, p.C, uniform(ny + 1)).size(), 0);
   const std::vector<FixedRow> outside = {{ny, 0}};
-  EXPECT_EQ(plan_from_factors<double>(r.factored, p.lr.W_X, p.C, uniform(ny), nullptr, nullptr, outside).size(), 0);
+  EXPECT_EQ(
+      plan_from_factors<double>(r.factored, p.lr.W_X, p.C, uniform(ny), nullptr, nullptr, outside)
+          .size(),
+      0);
   const PlanMask small = PlanMask::Ones(2, 2);
-  EXPECT_EQ(plan_from_factors<double>(r.factored, p.lr.W_X, p.C, uniform(ny), nullptr, &small).size(), 0);
+  EXPECT_EQ(
+      plan_from_factors<double>(r.factored, p.lr.W_X, p.C, uniform(ny), nullptr, &small).size(), 0);
 }
 
 }  // namespace

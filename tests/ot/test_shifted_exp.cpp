@@ -18,7 +18,8 @@ TEST(ShiftedExp, MatchesEigenBitForBitAndExpWithin2Ulp) {
   // multiple of the packet size, so that Eigen's exp of the array takes its packet path for all.
   const int n = 200000;
   std::vector<float> x(n), z(n), shift(n, 0.0f), acc(n, 0.0f);
-  for (int i = 0; i < n; ++i) x[static_cast<size_t>(i)] = -87.33f * static_cast<float>(i) / static_cast<float>(n - 1);
+  for (int i = 0; i < n; ++i)
+    x[static_cast<size_t>(i)] = -87.33f * static_cast<float>(i) / static_cast<float>(n - 1);
   z = x;
   detail::shifted_exp(z.data(), shift.data(), acc.data(), n, false);
   const Eigen::ArrayXf eigen = Eigen::Map<const Eigen::ArrayXf>(x.data(), n).exp();
@@ -29,7 +30,8 @@ TEST(ShiftedExp, MatchesEigenBitForBitAndExpWithin2Ulp) {
     if (x[u] < -87.0f) continue;  // results near FLT_MIN lose precision (denormals)
     if (z[u] != eigen[i]) ++differ;
     const double want = std::exp(static_cast<double>(x[u]));
-    const double ulp = std::abs(static_cast<double>(z[u]) - want) / (want * std::numeric_limits<float>::epsilon());
+    const double ulp =
+        std::abs(static_cast<double>(z[u]) - want) / (want * std::numeric_limits<float>::epsilon());
     worst_ulp = std::max(worst_ulp, ulp);
   }
   for (int i = 0; i < n; ++i) EXPECT_EQ(acc[static_cast<size_t>(i)], z[static_cast<size_t>(i)]);
@@ -46,7 +48,8 @@ TEST(ShiftedExp, MatchesEigenBitForBitAndExpWithin2Ulp) {
   const Eigen::ArrayXf eigen2 = Eigen::Map<const Eigen::ArrayXf>(arg.data(), n).exp();
   int differ2 = 0;
   for (int i = 0; i < n; ++i) {
-    if (arg[static_cast<size_t>(i)] >= -87.0f) differ2 += z2[static_cast<size_t>(i)] != eigen2[i] ? 1 : 0;
+    if (arg[static_cast<size_t>(i)] >= -87.0f)
+      differ2 += z2[static_cast<size_t>(i)] != eigen2[i] ? 1 : 0;
   }
   EXPECT_EQ(differ2, 0);
 }
@@ -55,10 +58,12 @@ TEST(ShiftedExp, NegativeInfinityIsExactlyZeroAndTheTailIsTheSameCode) {
   // 13 entries (one packet of 8 and a padded rest of 5 with AVX; three of 4 and a rest of 1 with
   // SSE), a -infinity in each part, an argument below the clamp.
   const float inf = std::numeric_limits<float>::infinity();
-  std::vector<float> z = {-1.0f, -inf, -0.5f, 0.0f, -3.0f, -10.0f, -100.0f, -2.0f, -1.0f, -inf, -0.5f, 0.0f, -3.0f};
+  std::vector<float> z = {-1.0f, -inf,  -0.5f, 0.0f,  -3.0f, -10.0f, -100.0f,
+                          -2.0f, -1.0f, -inf,  -0.5f, 0.0f,  -3.0f};
   const std::vector<float> x = z;
   std::vector<float> shift(z.size(), 0.0f), acc(z.size(), 1.0f), xe(z.size(), 0.0f);
-  detail::shifted_exp(z.data(), shift.data(), acc.data(), static_cast<Eigen::Index>(z.size()), true, xe.data());
+  detail::shifted_exp(z.data(), shift.data(), acc.data(), static_cast<Eigen::Index>(z.size()), true,
+                      xe.data());
   EXPECT_EQ(z[1], 0.0f);
   EXPECT_EQ(z[9], 0.0f);
   EXPECT_EQ(xe[1], 0.0f);

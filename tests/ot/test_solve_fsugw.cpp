@@ -3,16 +3,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
-#include <csignal>
-#include <thread>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <limits>
 #include <mamm/ot/solve_fsugw.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "ot_test_util.hpp"
@@ -349,14 +348,14 @@ TEST(SolveFsugw, ThreadedSolveRunsInAForkedChild) {
   FsugwOptions o;
   o.iterations = 5;
   o.threads = 2;
-  const FsugwResult<double> parent =
-      solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &lr);
+  const FsugwResult<double> parent = solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny),
+                                                         uniform(nx), o, nullptr, nullptr, {}, &lr);
   ASSERT_TRUE(parent.ok()) << parent.brief_report();
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    const FsugwResult<double> r =
-        solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr, nullptr, {}, &lr);
+    const FsugwResult<double> r = solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx),
+                                                      o, nullptr, nullptr, {}, &lr);
     _exit(r.ok() && r.plan == parent.plan ? 0 : 1);
   }
   int status = 0;
@@ -395,14 +394,15 @@ TEST(SolveFsugw, ThreadCountDoesNotChangeThePlan) {
       MatrixXd first;
       for (int threads = 1; threads <= 3; ++threads) {
         o.threads = threads;
-        const FsugwResult<double> r = solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr,
-                                                          &mask, fixed, low_rank ? &lr : nullptr);
+        const FsugwResult<double> r =
+            solve_fsugw<double>(pr.DY, pr.DX, pr.C, uniform(ny), uniform(nx), o, nullptr, &mask,
+                                fixed, low_rank ? &lr : nullptr);
         ASSERT_TRUE(r.ok()) << r.brief_report();
         if (threads == 1) {
           first = r.plan;
         } else {
-          EXPECT_TRUE(r.plan == first) << threads << " threads: max difference "
-                                       << (r.plan - first).cwiseAbs().maxCoeff();
+          EXPECT_TRUE(r.plan == first)
+              << threads << " threads: max difference " << (r.plan - first).cwiseAbs().maxCoeff();
         }
       }
     }
@@ -483,15 +483,18 @@ TEST(SolveFsugwInvalid, Values) {
                  "initial_plan row 3 has no mass");
   // The tiled checks find a bad entry in any tile, on either side of the diagonal, in a large D.
   const MatrixXd big = test::random_distances(150, 3, 7);
-  for (const auto& [i, j] : std::vector<std::pair<Index, Index>>{{140, 3}, {3, 140}, {70, 129}, {149, 148}}) {
+  for (const auto& [i, j] :
+       std::vector<std::pair<Index, Index>>{{140, 3}, {3, 140}, {70, 129}, {149, 148}}) {
     bad = big;
     bad(i, j) += 0.01;
-    expect_invalid(solve_fsugw<double>(bad, big, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
-                   "D_Y must be symmetric");
+    expect_invalid(
+        solve_fsugw<double>(bad, big, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
+        "D_Y must be symmetric");
     bad = big;
     bad(i, j) = std::nan("");
-    expect_invalid(solve_fsugw<double>(big, bad, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
-                   "D_X has a NaN");
+    expect_invalid(
+        solve_fsugw<double>(big, bad, MatrixXd::Zero(150, 150), uniform(150), uniform(150)),
+        "D_X has a NaN");
   }
   // check_distances off (a caller re-solving with distances it checked): the values are trusted,
   // shapes and everything else are still checked.
@@ -499,8 +502,10 @@ TEST(SolveFsugwInvalid, Values) {
   trusted.check_distances = false;
   bad = p.DX;
   bad(0, 1) += 0.1;
-  EXPECT_NE(solve_fsugw<double>(p.DY, bad, p.C, p.a, p.b, trusted).status, FsugwStatus::InvalidInput);
-  expect_invalid(solve_fsugw<double>(p.DY, MatrixXd::Ones(5, 4), p.C, p.a, p.b, trusted), "D_X must be square");
+  EXPECT_NE(solve_fsugw<double>(p.DY, bad, p.C, p.a, p.b, trusted).status,
+            FsugwStatus::InvalidInput);
+  expect_invalid(solve_fsugw<double>(p.DY, MatrixXd::Ones(5, 4), p.C, p.a, p.b, trusted),
+                 "D_X must be square");
   a = p.a;
   a(2) = 0;
   expect_invalid(solve_fsugw<double>(p.DY, p.DX, p.C, a, p.b, trusted), "a must be positive");
@@ -554,20 +559,23 @@ TEST(SolveFsugwInvalid, MisShapedLowRankFactors) {
     expect_invalid(solve(f), "factors.U_Y must be 4x2 (#patches_y by r_Y, got 3x2)");
     f = good;
     f.W_Y = MatrixXd::Ones(2, 5);
-    expect_invalid(solve(f), "factors.W_Y must be 2x4 (r_Y by #patches_y, r_Y from factors.U_Y; got 2x5)");
+    expect_invalid(solve(f),
+                   "factors.W_Y must be 2x4 (r_Y by #patches_y, r_Y from factors.U_Y; got 2x5)");
     f = good;
     f.U_X = MatrixXd::Ones(4, 2);
     expect_invalid(solve(f), "factors.U_X must be 5x2 (#patches_x by r_X, got 4x2)");
     f = good;
     f.W_X = MatrixXd::Ones(3, 5);  // the inner dimensions differ
-    expect_invalid(solve(f), "factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 3x5)");
+    expect_invalid(solve(f),
+                   "factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 3x5)");
     // Both sides' factors swapped: every problem is listed.
     f = good;
     std::swap(f.U_Y, f.U_X);
     std::swap(f.W_Y, f.W_X);
     const FsugwResult<double> r = solve(f);
     expect_invalid(r, "factors.U_Y must be 4x2 (#patches_y by r_Y, got 5x2)");
-    for (const char* needle : {"factors.W_Y must be 2x4", "factors.U_X must be 5x2", "factors.W_X must be 2x5"}) {
+    for (const char* needle :
+         {"factors.W_Y must be 2x4", "factors.U_X must be 5x2", "factors.W_X must be 2x5"}) {
       EXPECT_NE(r.message.find(needle), std::string::npos) << needle << " in: " << r.message;
     }
   }
@@ -575,11 +583,12 @@ TEST(SolveFsugwInvalid, MisShapedLowRankFactors) {
   LowRankFactors<float> lf{good.U_Y.cast<float>(), good.W_Y.cast<float>(), good.U_X.cast<float>(),
                            good.W_X.cast<float>().topRows(1)};
   const FsugwResult<float> r =
-      solve_fsugw<float>(p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(), p.a.cast<float>(),
-                         p.b.cast<float>(), {}, nullptr, nullptr, {}, &lf);
+      solve_fsugw<float>(p.DY.cast<float>(), p.DX.cast<float>(), p.C.cast<float>(),
+                         p.a.cast<float>(), p.b.cast<float>(), {}, nullptr, nullptr, {}, &lf);
   EXPECT_EQ(r.status, FsugwStatus::InvalidInput);
-  EXPECT_NE(r.message.find("factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 1x5)"),
-            std::string::npos)
+  EXPECT_NE(
+      r.message.find("factors.W_X must be 2x5 (r_X by #patches_x, r_X from factors.U_X; got 1x5)"),
+      std::string::npos)
       << r.message;
   EXPECT_EQ(r.plan.size(), 0);
 }
