@@ -45,10 +45,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const std::exception& e) {
     fuzz::fail(std::string("parse_align_request let ") + typeid(e).name() + " escape (a 500): " + e.what());
   }
-  if (r.control.frames() < 1 || r.control.frames() > studio::kMaxControlFrames) {
+  if (r.control.frames() < 1 || r.control.frames() > studio::kMaxRequestControlFrames) {
     fuzz::fail("accepted a control of " + std::to_string(r.control.frames()) + " frames");
   }
-  if (!r.control.values.allFinite()) fuzz::fail("accepted a control with values that are not finite");
+  if (!r.control.y.values.allFinite()) fuzz::fail("accepted a control with values that are not finite");
   if (const std::string m = r.options.validate(); !m.empty()) fuzz::fail("accepted invalid options: " + m);
   return 0;
 }

@@ -163,10 +163,14 @@ sinkhorn_iterations, brief_report. Raises ValueError on invalid input (the C++ m
       "mu = T 1, nu = T^T 1.");
 }
 
-void bind_pipeline(py::module_& m);  // bind_pipeline.cpp
+void bind_motion(py::module_& m);   // bind_motion.cpp
+void bind_control(py::module_& m);  // bind_control.cpp
+void bind_align(py::module_& m);    // bind_align.cpp
 
 PYBIND11_MODULE(mamm, m) {
   m.doc() = "mamm: Metric-Aligning Motion Matching (C++ library bindings)";
   bind_ot(m);
-  bind_pipeline(m);
+  bind_align(m);  // first: the exception types the others raise
+  bind_motion(m);
+  bind_control(m);
 }

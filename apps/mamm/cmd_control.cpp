@@ -7,7 +7,8 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "control_args.hpp"
+#include "option_flags.hpp"
+#include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/control/generate.hpp"
 #include "mamm/control/load.hpp"
 #include "mamm/io/atomic_file.hpp"
@@ -23,17 +24,14 @@ std::string shortest(double v) {
 }
 
 const std::string kControlUsage = "usage: mamm control FILE --out Y.csv [--control-type T] [--fps F] [--plot Y.png]\n";
-const std::vector<FlagSpec> kControlFlags = {
-    {"--out", "Y.csv", "write the control as CSV: one frame per row, one column per dimension"},
-    {"--control-type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the file)"},
-    {"--fps", "F", "working rate, as mamm align --fps (default 30)"},
-    {"--control-fps", "F", "rate of plain CSV, labels or untimed sketch points (default: the working rate)"},
-    {"--seconds", "S", "stretch to S seconds, as mamm align --seconds"},
-    {"--sigma", "S", "sketches: Gaussian smoothing in frames (default 2)"},
-    {"--control-range", "S0:S1", "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of it)"},
-      {"--standardize", "", "audio: standardise each MFCC coefficient (zero mean, unit variance)"},
-    {"--plot", "Y.png", "also draw the control as a PNG line plot"},
-};
+std::vector<FlagSpec> control_flags() {
+  std::vector<FlagSpec> f = {{"--out", "Y.csv", "write the control as CSV: one frame per row, one column per dimension"}};
+  for (FlagSpec& o : option_flags({"control_type", "fps", "control_fps", "seconds", "sigma", "control_range", "standardize"})) {
+    f.push_back(std::move(o));
+  }
+  f.push_back({"--plot", "Y.png", "also draw the control as a PNG line plot"});
+  return f;
+}
 
 const std::string kMakeUsage =
     "usage: mamm make-control wave --out W.json [--shape sine|square|triangle] [--freq F[,F2...]] [--seconds S]\n"
@@ -60,20 +58,20 @@ std::vector<FlagSpec> make_flags() {
 
 int run_control(const std::vector<std::string>& words) {
   return guarded("control", kControlUsage, [&] {
-    const Args args(words, kControlFlags);
+    const std::vector<FlagSpec> flags = control_flags();
+    const Args args(words, flags);
     if (args.help()) {
       std::printf("%s\nWrites the control exactly as mamm align will see it (resampled to the working rate,\n"
                   "normalised where the kind says so), so you can check what the tool heard or saw.\n\noptions:\n%s",
-                  kControlUsage.c_str(), format_flags(kControlFlags).c_str());
+                  kControlUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
     if (args.positional().size() != 1) throw UsageError("expected one control file");
     if (!args.has("--out")) throw UsageError("missing --out");
     const std::string& path = args.positional()[0];
-    const control::Kind kind = control_kind(args, path);
-    const double fps = args.number("--fps", 1.0, 1000.0).value_or(30.0);
-    const control::LoadOptions lo = control_load_options(args, fps);
-    const control::Sequence y = control::load_for_alignment(path, kind, lo, fps, args.number("--seconds", 0.1, 36000.0));
+    const pipeline::RunOptions opt = options_from_flags(args);
+    const double fps = opt.fps;
+    const control::Sequence y = pipeline::load_control(path, opt);
     std::string csv;
     if (!y.labels.empty()) {
       for (size_t i = 0; i < y.labels.size(); ++i) {

@@ -1,40 +1,37 @@
-#include "control_args.hpp"
+#include "option_flags.hpp"
 
-#include <cmath>
-#include <sstream>
-#include <stdexcept>
+#include <algorithm>
+#include <nlohmann/json.hpp>
 
 namespace mamm::cli {
 
-control::Kind control_kind(const Args& args, const std::string& path) {
-  if (auto t = args.get("--control-type")) {
-    try {
-      return control::parse_kind(*t);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(e.what());
-    }
-  }
-  return control::infer_kind(path);
+std::string flag_of(const std::string& key) {
+  std::string f = "--" + key;
+  std::replace(f.begin(), f.end(), '_', '-');
+  return f;
 }
 
-control::LoadOptions control_load_options(const Args& args, double fps) {
-  control::LoadOptions lo;
-  lo.fps = args.number("--control-fps", 0.001, 10000.0).value_or(fps);
-  lo.sketch_fps = fps;
-  lo.audio_fps = fps;
-  lo.audio_standardize = args.has("--standardize");
-  if (auto v = args.number("--sigma", 0.0, 1000.0)) lo.sketch_sigma = *v;
-  if (auto range = args.get("--control-range")) {
-    double s0 = 0, s1 = 0;
-    char colon = 0;
-    std::istringstream in(*range);
-    if (!(in >> s0 >> colon >> s1) || colon != ':' || !in.eof() || !(s0 >= 0) || !(s1 > s0) || !std::isfinite(s1)) {
-      throw UsageError("option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '" + *range + "'");
-    }
-    lo.start = s0;
-    lo.end = s1;
+std::vector<FlagSpec> option_flags(const std::vector<std::string>& keys) {
+  std::vector<FlagSpec> f;
+  for (const pipeline::OptionInfo& o : pipeline::option_table()) {
+    if (keys.empty() || std::find(keys.begin(), keys.end(), o.key) != keys.end()) f.push_back({flag_of(o.key), o.value_name, o.help});
   }
-  return lo;
+  return f;
+}
+
+pipeline::RunOptions options_from_flags(const Args& args) {
+  pipeline::RunOptions o;
+  for (const pipeline::OptionInfo& info : pipeline::option_table()) {
+    const std::string flag = flag_of(info.key);
+    if (!args.has(flag)) continue;
+    try {
+      pipeline::set_option(o, info.key, info.value_name.empty() ? nlohmann::json(true) : nlohmann::json(*args.get(flag)));
+    } catch (const pipeline::OptionError& e) {
+      throw UsageError("option '" + flag + "': " + e.detail());
+    }
+  }
+  if (const std::string m = o.validate(); !m.empty()) throw UsageError(m);
+  return o;
 }
 
 }  // namespace mamm::cli

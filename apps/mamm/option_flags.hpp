@@ -1,18 +1,23 @@
-// Control flags shared by mamm align and mamm control: the kind and how the file is loaded.
+// The library's run options (pipeline::option_table) as flags: --control-fps for control_fps.
+// mamm align takes all of them, mamm control those that shape the control.
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
-#include "mamm/control/load.hpp"
+#include "mamm/pipeline/run_options.hpp"
 
 namespace mamm::cli {
 
-/// --control-type when given (UsageError on an unknown name), else the kind inferred from the file.
-control::Kind control_kind(const Args& args, const std::string& path);
+/// "--control-fps" for the option key "control_fps".
+std::string flag_of(const std::string& key);
 
-/// LoadOptions from --control-fps, --sigma, --standardize and --control-range, with `fps` the
-/// working rate.
-control::LoadOptions control_load_options(const Args& args, double fps);
+/// FlagSpecs of the table's options named in `keys` (every option when empty), in table order.
+std::vector<FlagSpec> option_flags(const std::vector<std::string>& keys = {});
+
+/// The options given as flags, parsed by pipeline::set_option; a value it refuses is a
+/// UsageError "option '--alpha': expected a number from 0 to 1, got 1.5".
+pipeline::RunOptions options_from_flags(const Args& args);
 
 }  // namespace mamm::cli

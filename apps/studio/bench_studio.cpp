@@ -82,15 +82,15 @@ int main(int argc, char** argv) {
         "bench_studio: original %d frames, sketch %d frames at %.0f fps; full schedule %d stages x "
         "%d rounds, "
         "preview %d stages x %d rounds (%d iterations) on 3x shorter sequences\n",
-        static_cast<int>(original->X.rows()), first.control.frames(), mamm::studio::kFps,
-        first.options.stages, first.options.rounds, first.preview.stages, first.preview.rounds,
+        original->prepared.frames(), first.control.frames(), mamm::studio::kFps,
+        first.options.align.stages, first.options.align.rounds, first.preview.stages, first.preview.rounds,
         first.preview.solver_iterations);
     std::fflush(stdout);
     mamm::studio::AlignOutput out, first_out;
     std::vector<double> full;
     for (int r = 0; r < std::max(full_reps, 1); ++r) {
       const auto t0 = Clock::now();
-      mamm::studio::run_alignment(*original, first, first.options, true, {}, first_out);
+      mamm::studio::run_alignment(*original, first, true, {}, first_out);
       full.push_back(ms_since(t0));
     }
     std::printf("first alignment (full schedule): median %.0f ms over %d run(s)\n", median(full),
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < reps; ++r) {
       const auto t0 = Clock::now();
       const auto edited = request(10.0 + r);
-      mamm::studio::run_alignment(*original, edited, edited.options, true, {}, out, &ws);
+      mamm::studio::run_alignment(*original, edited, true, {}, out, &ws);
       warm.push_back(ms_since(t0));
       warm_align.push_back(1e3 * out.seconds);
       if (!out.warm_started) {
@@ -122,7 +122,7 @@ int main(int argc, char** argv) {
       const auto t0 = Clock::now();
       const auto edited = request(10.0 + r);  // a small change: 20 points moved
       parse.push_back(ms_since(t0));
-      mamm::studio::run_alignment(*original, edited, edited.preview, false, {}, out);
+      mamm::studio::run_alignment(*original, edited, false, {}, out);
       preview.push_back(ms_since(t0));
       align_only.push_back(1e3 * out.seconds);
     }
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < full_reps; ++r) {
       const auto edited = request(15.0 + r);
       const auto t0 = Clock::now();
-      mamm::studio::run_alignment(*original, edited, edited.options, true, {}, out);
+      mamm::studio::run_alignment(*original, edited, true, {}, out);
       refine.push_back(ms_since(t0));
     }
     if (full_reps > 0)

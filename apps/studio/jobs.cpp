@@ -164,8 +164,8 @@ std::optional<align::WarmStart> JobQueue::warm_start_for(const Job& job) const {
   const AlignRequest& req = job.request;
   const Last& l = last_;
   if (!req.warm || !l.output || l.original != job.original || l.control_type != req.control_type ||
-      l.output->control.cols() != req.control.values.cols() || l.options.patch != req.options.patch ||
-      l.options.loop != req.options.loop || l.output->plan.size() == 0)
+      l.output->control.cols() != req.control.y.values.cols() || l.options.patch != req.options.align.patch ||
+      l.options.loop != req.options.align.loop || l.output->plan.size() == 0)
     return std::nullopt;
   align::WarmStart w;
   w.plan = l.output->plan;
@@ -195,11 +195,11 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
   // warm start's source. False when cancelled.
   auto run_final = [&](double lo, const align::WarmStart* warm) {
     auto out = std::make_shared<AlignOutput>();
-    if (!run_alignment(*job->original, req, req.options, true, progress_from(lo, 1.0), *out, warm)) {
+    if (!run_alignment(*job->original, req, true, progress_from(lo, 1.0), *out, warm)) {
       finish(JobState::Cancelled, "cancelled");
       return false;
     }
-    last_ = {job->original, req.control_type, req.options, out};
+    last_ = {job->original, req.control_type, req.options.align, out};
     {
       std::lock_guard lock(mu_);
       job->final = std::move(out);
@@ -222,8 +222,7 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
         job->phase = "preview";
       }
       auto out = std::make_shared<AlignOutput>();
-      if (!run_alignment(*job->original, req, req.preview, false, progress_from(0.0, split),
-                         *out)) {
+      if (!run_alignment(*job->original, req, false, progress_from(0.0, split), *out)) {
         finish(JobState::Cancelled, "cancelled");
         return;
       }

@@ -5,6 +5,7 @@
 // Eigen's product kernels.
 #include "jobs.hpp"
 #include "studio_core.hpp"
+#include "mamm/pipeline/run_options.hpp"
 #include <httplib.h>
 // clang-format on
 
@@ -87,21 +88,17 @@ json status_json(const JobStatus& s) {
 }
 
 json defaults_json() {
-  const align::AlignOptions d;
+  // The options a page may set, with the library's defaults (pipeline::options_json).
+  const json all = pipeline::options_json(pipeline::RunOptions{}, false);
+  json options = json::object();
+  for (const char* key : {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize", "schedule", "precision"}) {
+    options[key] = all[key];
+  }
   return {{"fps", kFps},
           {"max_body_bytes", kMaxBodyBytes},
-          {"max_control_frames", kMaxControlFrames},
+          {"max_control_frames", kMaxRequestControlFrames},
           {"kept_jobs", JobQueue::kKeepFinished},
-          {"options",
-           {{"alpha", d.alpha},
-            {"lambda", d.lambda},
-            {"epsilon", d.epsilon},
-            {"loop", d.loop},
-            {"stages", d.stages},
-            {"rounds", d.rounds},
-            {"patch", d.patch},
-            {"iterations", d.solver_iterations},
-            {"normalize", align::to_string(d.normalize)}}}};
+          {"options", options}};
 }
 
 // Runs a handler and turns every exception into a JSON error answer: the server never crashes on

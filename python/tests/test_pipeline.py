@@ -143,7 +143,7 @@ def test_load_control_kinds(tmp_path):
     csv.write_text("1\n2\nthree\n")
     with pytest.raises(mamm.IoError, match="^" + str(csv) + ":3: "):
         mamm.load_control(csv)
-    with pytest.raises(ValueError, match="unknown control type 'sound'"):
+    with pytest.raises(ValueError, match="^control_type: expected wave, labels, matrix, motion, sketch or audio, got 'sound'$"):
         mamm.load_control(csv, type="sound")
 
 
@@ -170,12 +170,17 @@ def test_dominant_period_quality_and_patch_distances():
 
 def test_align_defaults_come_from_the_cpp_struct():
     d = mamm.ALIGN_DEFAULTS
-    assert d == {"alpha": 0.8, "lam": 0.05, "epsilon": 1.0, "stages": 6, "rounds": 20, "patch": 11,
+    assert d == {"alpha": 0.8, "lambda": 0.05, "epsilon": 1.0, "stages": 6, "rounds": 20, "patch": 11,
                  "normalize": "max", "iterations": 25, "loop": False, "schedule": "fast",
-                 "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32, "pca_dims": 32}
-    signature = mamm.align.__doc__.splitlines()[0]
-    for key, value in d.items():
-        assert re.search(rf"\b{key}: \w+ = {re.escape(repr(value))}[,)]", signature), (key, signature)
+                 "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32, "pca_dims": 32,
+                 "fps": 30.0, "trim": "auto", "range": None, "control_type": None, "control_fps": None,
+                 "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None}
+    doc = mamm.align.__doc__
+    for key in d:
+        assert re.search(rf"^  {'lam .lambda.' if key == 'lambda' else key}: ", doc, re.M), key
+    # Every option is a keyword argument (lam for lambda); an unknown one is a TypeError.
+    with pytest.raises(TypeError, match="unexpected keyword argument 'speed'"):
+        mamm.align(np.zeros((30, 3)), np.zeros(30), speed=2)
 
 
 def test_align_output_plan_and_report(clip, aligned):
@@ -244,11 +249,11 @@ def test_schedule_precision_and_threads(clip, aligned):
     oute, plane, reporte = mamm.align(clip, sine(60, 20), schedule="exact", **FAST)
     assert reporte["options"]["schedule"] == "exact" and reporte["options"]["precision"] == "double"
     assert plane.shape == aligned[1].shape
-    with pytest.raises(ValueError, match="^schedule must be 'fast' or 'exact' \\(got 'quick'\\)$"):
+    with pytest.raises(ValueError, match="^schedule: expected fast or exact, got 'quick'$"):
         mamm.align(clip, sine(60, 20), schedule="quick")
-    with pytest.raises(ValueError, match="^precision must be 'auto', 'single' or 'double'"):
+    with pytest.raises(ValueError, match="^precision: expected auto, single or double, got 'half'$"):
         mamm.align(clip, sine(60, 20), precision="half")
-    with pytest.raises(ValueError, match=r"^threads must be from 0 \(one per core\) to 64 \(got 65\)$"):
+    with pytest.raises(ValueError, match=r"^threads: expected a whole number from 0 to 64, got 65$"):
         mamm.align(clip, sine(60, 20), threads=65, **FAST)
 
 
@@ -260,21 +265,21 @@ def test_hard_keyframe_holds(clip):
 
 
 def test_invalid_options_raise_the_cpp_message(clip):
-    with pytest.raises(ValueError, match=r"^alpha must be in \[0, 1\] \(got 2.000000\)$"):
+    with pytest.raises(ValueError, match=r"^alpha: expected a number from 0 to 1, got 2$"):
         mamm.align(clip, sine(60, 20), alpha=2)
-    with pytest.raises(ValueError, match=r"patch must be odd, from 3 to 61 \(got 12\)"):
+    with pytest.raises(ValueError, match=r"^patch: expected an odd number, got 12$"):
         mamm.align(clip, sine(60, 20), patch=12)
-    with pytest.raises(ValueError, match="normalize must be 'max' or 'mean'"):
+    with pytest.raises(ValueError, match="^normalize: expected max or mean, got 'median'$"):
         mamm.align(clip, sine(60, 20), normalize="median")
-    with pytest.raises(ValueError, match="^the control contains NaN or infinity$"):
+    with pytest.raises(ValueError, match="^control: the control's values give NaN or infinity$"):
         mamm.align(clip, np.full(60, np.nan), **FAST)
-    with pytest.raises(ValueError, match="^the control has 5 frames, fewer than one patch of 11$"):
+    with pytest.raises(ValueError, match=r"^control: too short: 5 frames at 30 fps \(0.133333 s\), need at least 12 \(two patches of 11\)$"):
         mamm.align(clip, sine(5, 20), **FAST)
-    with pytest.raises(ValueError, match="^hard keyframe 1: control frame 99 is outside the control's frames 0..59$"):
+    with pytest.raises(ValueError, match="^keyframes: hard keyframe 1: control frame 99 is outside the control's frames 0..59$"):
         mamm.align(clip, sine(60, 20), hard=[(99, 200)], **FAST)
     with pytest.raises(ValueError, match="1-D .frames. or 2-D"):
         mamm.align(clip, np.zeros((60, 2, 2)), **FAST)
-    with pytest.raises(ValueError, match="trim must be"):
+    with pytest.raises(ValueError, match="^trim: expected auto, none or a frame count"):
         mamm.align(clip, sine(60, 20), trim="some")
     with pytest.raises(TypeError):
         mamm.align(clip, sine(60, 20), 0.5)  # options are keyword-only
@@ -314,7 +319,7 @@ def test_soft_and_negative_keyframes(clip):
     # Original frames 100..150 are working frames 99..149 (one frame trimmed); every patch of 11
     # frames that overlaps them is masked out of the plan.
     assert np.all(plan[:, 89:150] == 0) and plan[:, 150:].sum() > 0
-    with pytest.raises(ValueError, match="^soft keyframe 1: control value needs 1 finite numbers .got 2.$"):
+    with pytest.raises(ValueError, match="^keyframes: soft keyframe 1: control value needs 1 finite numbers .got 2.$"):
         mamm.align(clip, sine(60, 20), soft=[([0.5, 1.0], 400)], **FAST)
 
 

@@ -22,7 +22,7 @@ set(MAMM_AUDIO_ENABLED ${mamm_audio} CACHE INTERNAL "Whether audio controls are 
 
 mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp sketch.cpp generate.cpp audio.cpp mfcc.cpp
                DEPS mamm::io mamm::motion mamm::parallel)
-target_link_libraries(mamm_control PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(mamm_control PUBLIC nlohmann_json::nlohmann_json)
 if(mamm_audio)
   target_link_libraries(mamm_control PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR)
   target_compile_definitions(mamm_control PUBLIC MAMM_WITH_AUDIO=1)

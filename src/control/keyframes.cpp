@@ -1,13 +1,12 @@
 #include "mamm/control/keyframes.hpp"
 
-#include "mamm/control/load.hpp"
-
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <initializer_list>
+#include <vector>
 
+#include "mamm/control/load.hpp"
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
 
@@ -16,47 +15,39 @@ namespace {
 
 using nlohmann::json;
 
+[[noreturn]] void fail(const std::string& field, const std::string& msg) { throw KeyframeError(field + ": " + msg); }
+
+double number(const json& v, const std::string& field) {
+  if (!v.is_number() || !std::isfinite(v.get<double>())) fail(field, "expected a number");
+  return v.get<double>();
+}
+
+double whole(const json& v, const std::string& field) {
+  const double d = number(v, field);
+  if (d != std::floor(d) || std::abs(d) > 1e9) fail(field, "expected a whole number");
+  return d;
+}
+
+// A frame index from a position in frames; refuses values no clip can reach.
+int to_frame(double frames, const std::string& field) {
+  if (!(std::abs(frames) <= 1e8)) fail(field, "out of range (more than 10^8 frames)");
+  return static_cast<int>(std::lround(frames));
+}
+
+// How one field name is read: its unit.
+enum class Unit { FileFrame, WorkingFrame, FileSeconds, OutputFrame, OutputSeconds, GivenSeconds };
+
+struct Name {
+  const char* key;
+  Unit unit;
+};
+
 class Reader {
  public:
-  Reader(const std::string& path, const KeyframeTiming& t) : path_(path), t_(t) {}
-
-  [[noreturn]] void fail(const std::string& field, const std::string& msg) const {
-    throw io::IoError(path_, 0, field + ": " + msg);
-  }
-
-  double number(const json& o, const std::string& key, const std::string& field) const {
-    const json& v = o.at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>())) fail(field + "." + key, "expected a number");
-    return v.get<double>();
-  }
-
-  int whole(const json& o, const std::string& key, const std::string& field) const {
-    const double v = number(o, key, field);
-    if (v != std::floor(v) || std::abs(v) > 1e9) fail(field + "." + key, "expected a whole number");
-    return static_cast<int>(v);
-  }
-
-  // An original frame at the working rate, from "frame" (file frames) or "time" (seconds).
-  int original(const json& o, const std::string& frame_key, const std::string& time_key, const std::string& field) const {
-    double seconds = 0.0;
-    if (o.contains(frame_key)) {
-      seconds = whole(o, frame_key, field) / t_.original_fps;
-    } else if (o.contains(time_key)) {
-      seconds = number(o, time_key, field);
-    } else {
-      fail(field, "needs \"" + frame_key + "\" (a frame of the original) or \"" + time_key + "\" (seconds)");
-    }
-    return to_frame(seconds * t_.fps, field + "." + (o.contains(frame_key) ? frame_key : time_key)) - t_.trimmed;
-  }
-
-  // A frame index from a position in frames; refuses values no clip can reach.
-  int to_frame(double frames, const std::string& field) const {
-    if (!(std::abs(frames) <= 1e8)) fail(field, "out of range (more than 10^8 frames)");
-    return static_cast<int>(std::lround(frames));
-  }
+  Reader(const KeyframeTiming& t, KeyframeNames names) : t_(t), studio_(names == KeyframeNames::Studio) {}
 
   // Refuses fields this entry kind does not know (a typo would otherwise be ignored).
-  void known_fields(const json& o, std::initializer_list<const char*> names, const std::string& field) const {
+  static void known_fields(const json& o, const std::vector<const char*>& names, const std::string& field) {
     for (const auto& item : o.items()) {
       const std::string key = item.key();  // a plain variable: lambdas may capture it (clang 14)
       if (std::none_of(names.begin(), names.end(), [&](const char* n) { return key == n; })) {
@@ -67,24 +58,185 @@ class Reader {
     }
   }
 
-  int control(const json& o, const std::string& field) const {
-    if (o.contains("control_frame")) return whole(o, "control_frame", field);
-    if (o.contains("control_time")) return to_frame(number(o, "control_time", field) * t_.fps, field + ".control_time");
-    fail(field, "needs \"control_frame\" or \"control_time\"");
+  // The one of `names` that `o` has; fails when it has none (`what` describes them) or several.
+  static Name pick(const json& o, const std::vector<Name>& names, const std::string& field, const std::string& what) {
+    const Name* found = nullptr;
+    for (const Name& n : names) {
+      if (!o.contains(n.key)) continue;
+      if (found != nullptr) fail(field, std::string("give only one of \"") + found->key + "\" and \"" + n.key + "\"");
+      found = &n;
+    }
+    if (found == nullptr) fail(field, "needs " + what);
+    return *found;
   }
 
-  const json& array(const json& root, const std::string& key) const {
-    const json& a = root.at(key);
-    if (!a.is_array()) fail(key, "expected an array");
-    return a;
+  // A frame from a value in `unit`.
+  int frame(const json& v, Unit unit, const std::string& field) const {
+    switch (unit) {
+      case Unit::FileFrame:
+        return to_frame(whole(v, field) / t_.original_fps * t_.fps, field) - t_.trimmed;
+      case Unit::WorkingFrame:
+      case Unit::OutputFrame:
+        return to_frame(whole(v, field), field);
+      case Unit::FileSeconds:
+        return to_frame(number(v, field) * t_.fps, field) - t_.trimmed;
+      case Unit::OutputSeconds:
+        return to_frame(number(v, field) * t_.fps, field);
+      case Unit::GivenSeconds: {
+        const double f = number(v, field) * t_.fps;
+        const int given = t_.control_frames_given, out = t_.output_frames;
+        const double scaled = given > 1 && out > 0 ? f * (out - 1) / (given - 1) : f;
+        return to_frame(scaled, field);
+      }
+    }
+    return 0;
+  }
+
+  std::vector<Name> original_names() const {
+    if (studio_) return {{"original_frame", Unit::FileFrame}, {"original_time", Unit::FileSeconds}, {"frame", Unit::WorkingFrame}};
+    return {{"original_frame", Unit::FileFrame}, {"original_time", Unit::FileSeconds}, {"frame", Unit::FileFrame}, {"time", Unit::FileSeconds}};
+  }
+  std::vector<Name> output_names() const {
+    if (studio_) return {{"output_frame", Unit::OutputFrame}, {"output_time", Unit::OutputSeconds}, {"control_frame", Unit::OutputFrame}, {"time", Unit::GivenSeconds}};
+    return {{"output_frame", Unit::OutputFrame}, {"output_time", Unit::OutputSeconds}, {"control_frame", Unit::OutputFrame}, {"control_time", Unit::OutputSeconds}};
+  }
+  std::vector<const char*> value_names() const {
+    if (studio_) return {"control", "point", "value"};
+    return {"control"};
+  }
+
+  int original(const json& o, const std::string& field) const {
+    const Name n = pick(o, original_names(), field, "\"original_frame\" (a frame of the original file) or \"original_time\" (seconds)");
+    return frame(o[n.key], n.unit, field + "." + n.key);
+  }
+
+  int output(const json& o, const std::string& field) const {
+    const Name n = pick(o, output_names(), field, "\"output_frame\" (a frame of the output) or \"output_time\" (seconds)");
+    return frame(o[n.key], n.unit, field + "." + n.key);
+  }
+
+  align::SoftKeyframe soft(const json& o, const std::string& field) const {
+    if (!o.is_object()) fail(field, "expected an object");
+    std::vector<const char*> known;
+    for (const Name& n : output_names()) known.push_back(n.key);
+    for (const char* n : value_names()) known.push_back(n);
+    for (const Name& n : original_names()) known.push_back(n.key);
+    known.push_back("weight");
+    known_fields(o, known, field);
+    align::SoftKeyframe k;
+    const char* value_key = nullptr;
+    for (const char* n : value_names()) {
+      if (o.contains(n)) {
+        if (value_key != nullptr) fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n + "\"");
+        value_key = n;
+      }
+    }
+    if (value_key != nullptr) {
+      for (const Name& n : output_names()) {
+        if (o.contains(n.key)) fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n.key + "\"");
+      }
+      const json& v = o[value_key];
+      const std::string f = field + "." + value_key;
+      if (!v.is_array() || v.empty()) fail(f, "expected an array of numbers");
+      Eigen::VectorXd raw(static_cast<Eigen::Index>(v.size()));
+      for (size_t d = 0; d < v.size(); ++d) {
+        if (!v[d].is_number() || !std::isfinite(v[d].get<double>())) fail(f, "expected an array of numbers");
+        raw[static_cast<Eigen::Index>(d)] = v[d].get<double>();
+      }
+      k.control_value = t_.control_value(raw);
+    } else {
+      k.control_frame = output(o, field);
+    }
+    k.frame = original(o, field);
+    if (o.contains("weight")) k.weight = number(o["weight"], field + ".weight");
+    if (!(k.weight > 0.0)) fail(field + ".weight", "must be > 0");
+    return k;
+  }
+
+  align::HardKeyframe hard(const json& o, const std::string& field) const {
+    if (!o.is_object()) fail(field, "expected an object");
+    std::vector<const char*> known;
+    for (const Name& n : output_names()) known.push_back(n.key);
+    for (const Name& n : original_names()) known.push_back(n.key);
+    known_fields(o, known, field);
+    const int out = output(o, field);
+    return {out, original(o, field)};
+  }
+
+  align::NegativeKeyframe negative(const json& o, const std::string& field) const {
+    if (!o.is_object()) fail(field, "expected an object");
+    std::vector<const char*> known = {"original_frames", "original_times", "first", "last"};
+    if (!studio_) {
+      known.push_back("from_time");
+      known.push_back("to_time");
+    }
+    known_fields(o, known, field);
+    const bool pair_given = o.contains("original_frames") || o.contains("original_times");
+    if (pair_given) {
+      const char* key = o.contains("original_frames") ? "original_frames" : "original_times";
+      if (o.size() != 1) fail(field, std::string("give \"") + key + "\" alone");
+      const json& v = o[key];
+      const std::string f = field + "." + key;
+      if (!v.is_array() || v.size() != 2) fail(f, "expected [first, last]");
+      const Unit unit = std::string(key) == "original_frames" ? Unit::FileFrame : Unit::FileSeconds;
+      return {frame(v[0], unit, f + "[0]"), frame(v[1], unit, f + "[1]")};
+    }
+    const Unit frames = studio_ ? Unit::WorkingFrame : Unit::FileFrame;
+    auto end = [&](const char* frame_key, const char* time_key) {
+      if (o.contains(frame_key)) return frame(o[frame_key], frames, field + "." + frame_key);
+      if (!studio_ && o.contains(time_key)) return frame(o[time_key], Unit::FileSeconds, field + "." + time_key);
+      fail(field, "needs \"original_frames\": [first, last] (frames of the original file) or \"original_times\": [from, to] (seconds)");
+    };
+    const int first = end("first", "from_time");
+    return {first, end("last", "to_time")};
   }
 
  private:
-  const std::string& path_;
-  KeyframeTiming t_;
+  const KeyframeTiming& t_;
+  bool studio_;
 };
 
 }  // namespace
+
+int KeyframeTiming::original_frame(double file_frame) const {
+  return static_cast<int>(std::lround(file_frame / original_fps * fps)) - trimmed;
+}
+
+int KeyframeTiming::original_frame_of_time(double seconds) const { return static_cast<int>(std::lround(seconds * fps)) - trimmed; }
+
+int KeyframeTiming::output_frame_of_time(double seconds) const { return static_cast<int>(std::lround(seconds * fps)); }
+
+Eigen::VectorXd KeyframeTiming::control_value(const Eigen::VectorXd& raw) const {
+  if (control_offset.size() != raw.size()) return raw;
+  return ((raw.transpose() - control_offset) * control_scale).transpose();
+}
+
+align::Constraints keyframes_from_json(const json& root, const KeyframeTiming& timing, KeyframeNames names) {
+  const Reader r(timing, names);
+  if (!root.is_object()) fail("(top level)", "expected an object with \"soft\", \"hard\" and \"negative\" arrays");
+  for (const auto& [key, value] : root.items()) {
+    if (key != "soft" && key != "hard" && key != "negative") fail(key, "unknown field (expected \"soft\", \"hard\" or \"negative\")");
+  }
+  auto array = [&](const char* key) -> const json& {
+    const json& a = root.at(key);
+    if (!a.is_array()) fail(key, "expected an array");
+    return a;
+  };
+  align::Constraints c;
+  if (root.contains("soft")) {
+    const json& a = array("soft");
+    for (size_t i = 0; i < a.size(); ++i) c.soft.push_back(r.soft(a[i], "soft[" + std::to_string(i) + "]"));
+  }
+  if (root.contains("hard")) {
+    const json& a = array("hard");
+    for (size_t i = 0; i < a.size(); ++i) c.hard.push_back(r.hard(a[i], "hard[" + std::to_string(i) + "]"));
+  }
+  if (root.contains("negative")) {
+    const json& a = array("negative");
+    for (size_t i = 0; i < a.size(); ++i) c.negative.push_back(r.negative(a[i], "negative[" + std::to_string(i) + "]"));
+  }
+  return c;
+}
 
 align::Constraints load_keyframes(const std::string& path, const KeyframeTiming& timing) {
   const std::string text = io::read_file(path);
@@ -97,63 +249,11 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
   } catch (const json::exception& e) {  // e.g. a number too large for a double
     throw io::IoError(path, 0, std::string("invalid JSON: ") + e.what());
   }
-  const Reader r(path, timing);
-  if (!root.is_object()) r.fail("(top level)", "expected an object with \"soft\", \"hard\" and \"negative\" arrays");
-  for (const auto& [key, value] : root.items()) {
-    if (key != "soft" && key != "hard" && key != "negative") {
-      r.fail(key, "unknown field (expected \"soft\", \"hard\" or \"negative\")");
-    }
+  try {
+    return keyframes_from_json(root, timing, KeyframeNames::File);
+  } catch (const KeyframeError& e) {
+    throw io::IoError(path, 0, e.what());
   }
-  align::Constraints c;
-  if (root.contains("soft")) {
-    const json& a = r.array(root, "soft");
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string field = "soft[" + std::to_string(i) + "]";
-      if (!a[i].is_object()) r.fail(field, "expected an object");
-      r.known_fields(a[i], {"control_frame", "control_time", "control", "frame", "time", "weight"}, field);
-      if (a[i].contains("control") + a[i].contains("control_frame") + a[i].contains("control_time") > 1) {
-        r.fail(field, "give one of \"control_frame\", \"control_time\" or \"control\"");
-      }
-      align::SoftKeyframe k;
-      if (a[i].contains("control")) {
-        const json& v = a[i]["control"];
-        if (!v.is_array() || v.empty()) r.fail(field + ".control", "expected an array of numbers");
-        k.control_value.resize(static_cast<Eigen::Index>(v.size()));
-        for (size_t d = 0; d < v.size(); ++d) {
-          if (!v[d].is_number()) r.fail(field + ".control", "expected an array of numbers");
-          k.control_value[static_cast<Eigen::Index>(d)] = v[d].get<double>();
-        }
-      } else {
-        k.control_frame = r.control(a[i], field);
-      }
-      k.frame = r.original(a[i], "frame", "time", field);
-      if (a[i].contains("weight")) k.weight = r.number(a[i], "weight", field);
-      if (!(k.weight > 0.0)) r.fail(field + ".weight", "must be > 0");
-      c.soft.push_back(k);
-    }
-  }
-  if (root.contains("hard")) {
-    const json& a = r.array(root, "hard");
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string field = "hard[" + std::to_string(i) + "]";
-      if (!a[i].is_object()) r.fail(field, "expected an object");
-      r.known_fields(a[i], {"control_frame", "control_time", "frame", "time"}, field);
-      c.hard.push_back({r.control(a[i], field), r.original(a[i], "frame", "time", field)});
-    }
-  }
-  if (root.contains("negative")) {
-    const json& a = r.array(root, "negative");
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string field = "negative[" + std::to_string(i) + "]";
-      if (!a[i].is_object()) r.fail(field, "expected an object");
-      r.known_fields(a[i], {"first", "last", "from_time", "to_time"}, field);
-      align::NegativeKeyframe n;
-      n.first = r.original(a[i], "first", "from_time", field);
-      n.last = r.original(a[i], "last", "to_time", field);
-      c.negative.push_back(n);
-    }
-  }
-  return c;
 }
 
 }  // namespace mamm::control

@@ -197,7 +197,7 @@ Sequence load_wave(const std::string& path, double csv_fps) {
     }
     return s;
   }
-  check_fps(path, csv_fps, "the control rate (--control-fps)");
+  check_fps(path, csv_fps, "the control rate (control_fps)");
   s.values = read_numeric_rows(path, text);
   if (s.values.cols() != 1) {
     throw IoError(path, 0, "a waveform has one value per line, this file has " + std::to_string(s.values.cols()) +
@@ -207,12 +207,12 @@ Sequence load_wave(const std::string& path, double csv_fps) {
 }
 
 Sequence load_labels(const std::string& path, double fps) {
-  check_fps(path, fps, "the control rate (--control-fps)");
+  check_fps(path, fps, "the control rate (control_fps)");
   return parse_labels(io::read_file(path), path, fps);
 }
 
 Sequence parse_labels(const std::string& text, const std::string& path, double fps) {
-  check_fps(path, fps, "the control rate (--control-fps)");
+  check_fps(path, fps, "the control rate (control_fps)");
   const std::vector<std::string_view> lines = split_lines(text);
   std::vector<int> frames;  // label index per frame
   std::vector<std::string> names;
@@ -282,7 +282,7 @@ Sequence parse_labels(const std::string& text, const std::string& path, double f
 }
 
 Sequence load_matrix(const std::string& path, double fps) {
-  check_fps(path, fps, "the control rate (--control-fps)");
+  check_fps(path, fps, "the control rate (control_fps)");
   Sequence s;
   s.kind = "matrix";
   s.fps = fps;
@@ -308,6 +308,18 @@ Kind parse_kind(const std::string& name) {
   if (name == "audio") return Kind::Audio;
   throw std::invalid_argument("unknown control type '" + name +
                               "' (expected wave, labels, matrix, motion, sketch or audio)");
+}
+
+const char* to_string(Kind kind) {
+  switch (kind) {
+    case Kind::Wave: return "wave";
+    case Kind::Labels: return "labels";
+    case Kind::Matrix: return "matrix";
+    case Kind::Motion: return "motion";
+    case Kind::Sketch: return "sketch";
+    case Kind::Audio: return "audio";
+  }
+  return "?";
 }
 
 Kind infer_kind(const std::string& path) {

@@ -31,6 +31,11 @@ file(WRITE ${FIX}/align_kf_control.json "{\"soft\": [{\"control_frame\": 40, \"f
 file(WRITE ${FIX}/align_kf_field.json "{\"hard\": [{\"control_frame\": 5, \"frame\": 10.5}]}\n")
 file(WRITE ${FIX}/align_kf_unknown.json "{\"hard\": [], \"sotf\": []}\n")
 
+# Bad input: exit 1, the file, the line and what was wrong; no output left behind.
+function(mamm_align_bad name message)
+  mamm_cli_test(align_${name} RC 1 ARGS align ${ARGN} --out ${OUT}/align_${name}.bvh
+                STDERR "mamm align: ${message}" NO_FILE ${OUT}/align_${name}.bvh)
+endfunction()
 # mamm_align_usage(<name> <message> <args...>): exit 2, "mamm align: <message>" and the usage.
 function(mamm_align_usage name message)
   mamm_cli_test(align_${name} RC 2 ARGS align ${ARGN}
@@ -47,44 +52,44 @@ mamm_align_usage(positional "unexpected argument 'extra.bvh'" ${OK_IN} --out ${O
 mamm_align_usage(twice "option '--alpha' given twice" ${OK_IN} --out ${OUT}/align_twice.bvh --alpha 0.5 --alpha 0.6)
 mamm_align_usage(no_value "option '--alpha' needs a value (A)" ${OK_IN} --out ${OUT}/align_no_value.bvh --alpha)
 mamm_align_usage(switch_value "option '--loop' takes no value" ${OK_IN} --out ${OUT}/align_switch_value.bvh --loop=yes)
-mamm_align_usage(alpha_range "option '--alpha' must be between 0 and 1, got 1.5"
+mamm_align_usage(alpha_range "option '--alpha': expected a number from 0 to 1, got '1.5'"
                  ${OK_IN} --out ${OUT}/align_alpha_range.bvh --alpha 1.5)
-mamm_align_usage(alpha_negative "option '--alpha' must be between 0 and 1, got -0.1"
+mamm_align_usage(alpha_negative "option '--alpha': expected a number from 0 to 1, got '-0.1'"
                  ${OK_IN} --out ${OUT}/align_alpha_negative.bvh --alpha=-0.1)
-mamm_align_usage(epsilon_nan "option '--epsilon' expects a number, got 'abc'"
+mamm_align_usage(epsilon_nan "option '--epsilon': expected a number above 0 and up to 1e+06, got 'abc'"
                  ${OK_IN} --out ${OUT}/align_epsilon_nan.bvh --epsilon abc)
-mamm_align_usage(epsilon_zero "option '--epsilon' must be between 1e-06 and 1e+06, got 0"
+mamm_align_usage(epsilon_zero "option '--epsilon': expected a number above 0 and up to 1e+06, got '0'"
                  ${OK_IN} --out ${OUT}/align_epsilon_zero.bvh --epsilon 0)
-mamm_align_usage(lambda_word "option '--lambda' expects a number, got 'big'"
+mamm_align_usage(lambda_word "option '--lambda': expected a number from 0 to 1e+06, got 'big'"
                  ${OK_IN} --out ${OUT}/align_lambda_word.bvh --lambda big)
-mamm_align_usage(stages_range "option '--stages' must be between 1 and 12, got 13"
+mamm_align_usage(stages_range "option '--stages': expected a whole number from 1 to 12, got '13'"
                  ${OK_IN} --out ${OUT}/align_stages_range.bvh --stages 13)
-mamm_align_usage(stages_fraction "option '--stages' expects a whole number"
+mamm_align_usage(stages_fraction "option '--stages': expected a whole number from 1 to 12, got '2.5'"
                  ${OK_IN} --out ${OUT}/align_stages_fraction.bvh --stages 2.5)
-mamm_align_usage(precision "option '--precision' expects auto, single or double, got 'half'"
+mamm_align_usage(precision "option '--precision': expected auto, single or double, got 'half'"
                  ${OK_IN} --out ${OUT}/align_precision.bvh --precision half)
-mamm_align_usage(threads_range "option '--threads' must be between 0 and 64, got 65"
+mamm_align_usage(threads_range "option '--threads': expected a whole number from 0 to 64, got '65'"
                  ${OK_IN} --out ${OUT}/align_threads_range.bvh --threads 65)
-mamm_align_usage(threads_fraction "option '--threads' expects a whole number"
+mamm_align_usage(threads_fraction "option '--threads': expected a whole number from 0 to 64, got '1.5'"
                  ${OK_IN} --out ${OUT}/align_threads_fraction.bvh --threads 1.5)
-mamm_align_usage(control_range "option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '5'"
+mamm_align_usage(control_range "option '--control-range': expected S0:S1 in seconds with 0 <= S0 < S1, got '5'"
                  ${OK_IN} --out ${OUT}/align_control_range.bvh --control-range 5)
-mamm_align_usage(control_range_order "option '--control-range' expects S0:S1 in seconds with 0 <= S0 < S1, got '1:0.5'"
+mamm_align_usage(control_range_order "option '--control-range': expected S0:S1 in seconds with 0 <= S0 < S1, got '1:0.5'"
                  ${OK_IN} --out ${OUT}/align_control_range_order.bvh --control-range 1:0.5)
-mamm_align_usage(normalize "option '--normalize' expects max or mean, got 'foo'"
+mamm_align_usage(normalize "option '--normalize': expected max or mean, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_normalize.bvh --normalize foo)
-mamm_align_usage(control_type "unknown control type 'foo' (expected wave, labels, matrix, motion, sketch or audio)"
+mamm_align_usage(control_type "option '--control-type': expected wave, labels, matrix, motion, sketch or audio, got 'foo'"
                  ${OK_IN} --out ${OUT}/align_control_type.bvh --control-type foo)
-mamm_align_usage(trim "option '--trim' expects auto, none or a frame count from 0 to 1000000, got 'bad'"
+mamm_align_usage(trim "option '--trim': expected auto, none or a frame count from 0 to 1000000, got 'bad'"
                  ${OK_IN} --out ${OUT}/align_trim.bvh --trim bad)
-mamm_align_usage(trim_negative "option '--trim' expects auto, none or a frame count from 0 to 1000000, got '-3'"
+mamm_align_usage(trim_negative "option '--trim': expected auto, none or a frame count from 0 to 1000000, got '-3'"
                  ${OK_IN} --out ${OUT}/align_trim_negative.bvh --trim=-3)
 # Conflicting flags.
-mamm_align_usage(control_fps_bvh "--control-fps does not apply to a motion control (a BVH states its own rate)"
-                 --motion ${MOTION} --control ${MOTION} --out ${OUT}/align_control_fps_bvh.bvh --control-fps 60)
-mamm_align_usage(control_fps_motion_type
-                 "--control-fps does not apply to a motion control (a BVH states its own rate)"
-                 ${OK_IN} --control-type motion --out ${OUT}/align_control_fps_motion_type.bvh --control-fps 60)
+mamm_align_bad(control_fps_bvh "${MOTION}: control_fps does not apply to a motion control (a BVH states its own rate)"
+               --motion ${MOTION} --control ${MOTION} --control-fps 60)
+mamm_align_bad(control_fps_motion_type
+               "${FIX}/align_wave.csv: control_fps does not apply to a motion control (a BVH states its own rate)"
+               ${OK_IN} --control-type motion --control-fps 60)
 mamm_align_usage(report_is_out "--report and --out name the same file"
                  ${OK_IN} --out ${OUT}/align_report_is_out.bvh --report ${OUT}/align_report_is_out.bvh)
 # --out naming an input: no NO_FILE here, the inputs must stay where they are.
@@ -95,11 +100,6 @@ mamm_cli_test(align_out_is_motion_other_spelling RC 2 ARGS align ${OK_IN} --out 
 mamm_cli_test(align_out_is_control RC 2 ARGS align ${OK_IN} --out ${FIX}/align_wave.csv
               STDERR "mamm align: --out ${FIX}/align_wave.csv would overwrite an input\n${ALIGN_USAGE}")
 
-# Bad input: exit 1, the file, the line and what was wrong; no output left behind.
-function(mamm_align_bad name message)
-  mamm_cli_test(align_${name} RC 1 ARGS align ${ARGN} --out ${OUT}/align_${name}.bvh
-                STDERR "mamm align: ${message}" NO_FILE ${OUT}/align_${name}.bvh)
-endfunction()
 mamm_align_bad(bad_value "${FIX}/align_bad_value.csv:5: value 1 ('0.x3') is not a number"
                --motion ${MOTION} --control ${FIX}/align_bad_value.csv)
 mamm_align_bad(not_finite "${FIX}/align_not_finite.csv:3: value 1 is not finite ('inf')"
@@ -113,10 +113,10 @@ mamm_align_bad(wave_two_columns
                --motion ${MOTION} --control ${FIX}/align_two_columns.csv --control-type wave)
 mamm_align_bad(control_range_past_end "${FIX}/align_wave.csv: the range from 2 s starts at or after the end of the control (1.33333 s)"
                ${OK_IN} --control-range 2:3)
-mamm_align_bad(short_control "${FIX}/align_short.csv: too short: 5 frames at 30 fps, need at least one patch of 11"
+mamm_align_bad(short_control "${FIX}/align_short.csv: too short: 5 frames at 30 fps (0.133333 s), need at least 12 (two patches of 11)"
                --motion ${MOTION} --control ${FIX}/align_short.csv)
 mamm_align_bad(short_after_resample
-               "${FIX}/align_wave.csv: too short: 6 frames at 30 fps, need at least one patch of 11"
+               "${FIX}/align_wave.csv: too short: 6 frames at 30 fps (0.166667 s), need at least 12 (two patches of 11)"
                --motion ${MOTION} --control ${FIX}/align_wave.csv --control-fps 200)
 mamm_align_bad(bad_labels
                "${FIX}/align_bad_labels.txt:2: segment 'jump' is not LABEL:COUNT (e.g. walk:60 or jump:1.5s)"
@@ -137,7 +137,7 @@ mamm_align_bad(missing_motion "${FIX}/align_missing.bvh: cannot open: No such fi
                --motion ${FIX}/align_missing.bvh --control ${FIX}/align_wave.csv)
 mamm_align_bad(bad_motion "${FIX}/not_a_number.bvh:20: value 3 of frame 2 ('abc') is not a number"
                --motion ${FIX}/not_a_number.bvh --control ${FIX}/align_wave.csv)
-mamm_align_bad(short_motion "${FIX}/good.bvh: too short: 2 frames at 30 fps after trimming 0, need at least 12"
+mamm_align_bad(short_motion "${FIX}/good.bvh: too short: 2 frames at 30 fps after trimming 0, need at least 12 (two patches of 11)"
                --motion ${FIX}/good.bvh --control ${FIX}/align_wave.csv)
 mamm_align_bad(keyframe_frame
                "${FIX}/align_kf_frame.json: hard keyframe 1: frame 5000 is outside the original's frames 0..687"
@@ -180,14 +180,14 @@ mamm_align_bad(huge_number "${FIX}/align_huge_number.json: invalid JSON: [json.e
                --motion ${MOTION} --control ${FIX}/align_huge_number.json)
 mamm_align_bad(kf_huge_time "${FIX}/align_kf_huge_time.json: hard[0].time: out of range (more than 10^8 frames)"
                ${OK_IN} --keyframes ${FIX}/align_kf_huge_time.json)
-mamm_align_bad(kf_typo "${FIX}/align_kf_typo.json: soft[0].wieght: unknown field (expected \"control_frame\", \"control_time\", \"control\", \"frame\", \"time\", \"weight\")"
+mamm_align_bad(kf_typo "${FIX}/align_kf_typo.json: soft[0].wieght: unknown field (expected \"output_frame\", \"output_time\", \"control_frame\", \"control_time\", \"control\", \"original_frame\", \"original_time\", \"frame\", \"time\", \"weight\")"
                ${OK_IN} --keyframes ${FIX}/align_kf_typo.json)
-mamm_align_usage(trim_huge "option '--trim' expects auto, none or a frame count from 0 to 1000000, got '4294967296'"
+mamm_align_usage(trim_huge "option '--trim': expected auto, none or a frame count from 0 to 1000000, got '4294967296'"
                  ${OK_IN} --out ${OUT}/align_trim_huge.bvh --trim 4294967296)
 mamm_align_usage(report_is_motion "--report ${MOTION} would overwrite an input"
                  ${OK_IN} --out ${OUT}/align_report_is_motion.bvh --report ${MOTION})
-mamm_align_usage(control_fps_json "--control-fps 10 conflicts with the rate 60 that ${FIX}/align_wave60.json states"
-                 --motion ${MOTION} --control ${FIX}/align_wave60.json --control-fps 10 --out ${OUT}/align_control_fps_json.bvh)
+mamm_align_bad(control_fps_json "${FIX}/align_wave60.json: control_fps 10 conflicts with the rate 60 that the file states"
+               --motion ${MOTION} --control ${FIX}/align_wave60.json --control-fps 10)
 
 # --max-memory (issue 8): the estimate printed before a run, the refusal of a run over the bound
 # (exit 1, nothing written), and bad values (usage, exit 2). 687 x 40 frames: the estimate is 34 MB.

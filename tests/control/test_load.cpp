@@ -92,7 +92,7 @@ TEST(ControlWave, CsvBadRate) {
   TempDir t;
   const std::string p = t.write("w.csv", "1\n2\n");
   const std::string msg =
-      p + ": the control rate (--control-fps) must be a number from 0 to 10000 (exclusive of 0)";
+      p + ": the control rate (control_fps) must be a number from 0 to 10000 (exclusive of 0)";
   EXPECT_EQ(io_error_of([&] { control::load_wave(p, 0.0); }), msg);
   EXPECT_EQ(io_error_of([&] { control::load_wave(p, -30.0); }), msg);
   EXPECT_EQ(io_error_of([&] { control::load_wave(p, 20000.0); }), msg);
@@ -302,7 +302,7 @@ TEST(ControlLabels, EmptyAndBadRate) {
   const std::string p = t.write("l.txt", "walk:3\n");
   EXPECT_EQ(
       io_error_of([&] { control::load_labels(p, 0.0); }),
-      p + ": the control rate (--control-fps) must be a number from 0 to 10000 (exclusive of 0)");
+      p + ": the control rate (control_fps) must be a number from 0 to 10000 (exclusive of 0)");
 }
 
 // ---------------------------------------------------------------------------------------------

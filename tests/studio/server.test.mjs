@@ -170,27 +170,27 @@ describe('POST /api/align: errors name the field', () => {
     ['alpha out of range', quick({ alpha: 3 }), /^options\.alpha: expected a number from 0 to 1, got 3$/],
     ['epsilon zero', quick({ epsilon: 0 }), /^options\.epsilon: expected a number above 0/],
     ['lambda negative', quick({ lambda: -1 }), /^options\.lambda: expected a number from 0 to/],
-    ['loop not a bool', quick({ loop: 'yes' }), /^options\.loop: expected true or false, got "yes"$/],
+    ['loop not a bool', quick({ loop: 'yes' }), /^options\.loop: expected true or false, got 'yes'$/],
     ['even patch', quick({ patch: 4 }), /^options\.patch: expected an odd number, got 4$/],
     ['stages too many', quick({ stages: 13 }), /^options\.stages: expected a whole number from 1 to 12, got 13$/],
-    ['fractional rounds', quick({ rounds: 2.5 }), /^options\.rounds: expected a whole number, got 2\.5$/],
+    ['fractional rounds', quick({ rounds: 2.5 }), /^options\.rounds: expected a whole number from 1 to 1000, got 2\.5$/],
     ['unknown option', quick({ speed: 2 }), /^options\.speed: unknown field$/],
     ['a field name with a NUL (fuzz finding 6)', '{"\\u0000contro\\u0000l": 1}', /^"\\u0000contro\\u0000l": unknown field$/],
     ['a long non-ASCII field name', quick({ ['é'.repeat(50)]: 1 }), /^options\."(\\u00e9){6}\.\.\.: unknown field$/],
     ['wave value not a number', { control: { type: 'wave', values: [0, 1, 'x'] } }, /^control\.values\[2\]: expected a number, got "x"$/],
-    ['control too short', { control: { type: 'wave', values: [0, 1, 0] } }, /^control: 3 frames at 30 fps .* need at least 12/],
+    ['control too short', { control: { type: 'wave', values: [0, 1, 0] } }, /^control: too short: 3 frames at 30 fps .* need at least 12 .*; draw for longer or set options\.seconds$/],
     ['sketch point malformed', { control: { type: 'sketch', points: [[0, 0, 0], [1]] } }, /^control\.points\[1\]: expected \[x, y\] or \[x, y, t\]/],
     ['sketch time going back', { control: { type: 'sketch', points: [[0, 0, 0], [1, 1, 0.5], [2, 2, 0.2]] } }, /^control\.points\[2\]: time 0\.2 s goes back \(previous 0\.5 s\)$/],
     ['sketch mixed timing', { control: { type: 'sketch', points: [[0, 0, 0], [1, 1]] } }, /^control\.points\[1\]: either every point has a time t or none does$/],
     ['label not a string', { control: { type: 'labels', labels: ['a', {}, 'b'] } }, /^control\.labels\[1\]: expected a string or a whole number/],
-    ['hard keyframe past the original', { ...quick(), keyframes: { hard: [{ frame: 99999, control_frame: 10 }] } }, /^keyframes\.hard\[0\]\.frame: expected a whole number from 0 to 686, got 99999$/],
-    ['hard keyframe past the control', { ...quick(), keyframes: { hard: [{ frame: 10, control_frame: 60 }] } }, /^keyframes\.hard\[0\]\.control_frame: expected a whole number from 0 to 59, got 60$/],
-    ['two hard keyframes on one frame', { ...quick(), keyframes: { hard: [{ frame: 1, time: 1 }, { frame: 2, control_frame: 30 }] } }, /^keyframes\.hard\[1\]: control frame 30 is already keyed by keyframes\.hard\[0\]$/],
-    ['soft keyframe without a control side', { ...quick(), keyframes: { soft: [{ frame: 3 }] } }, /^keyframes\.soft\[0\]: needs exactly one of point, value, control_frame or time$/],
-    ['canvas point on a wave', { ...quick(), keyframes: { soft: [{ frame: 3, point: [1, 2] }] } }, /^keyframes\.soft\[0\]\.point: canvas points apply to sketch controls only$/],
-    ['soft value of the wrong size', { ...quick(), keyframes: { soft: [{ frame: 3, value: [1, 2] }] } }, /^keyframes\.soft\[0\]\.value: expected 1 numbers, got 2$/],
-    ['negative range backwards', { ...quick(), keyframes: { negative: [{ first: 50, last: 40 }] } }, /^keyframes\.negative\[0\]\.last: 40 is before first 50$/],
-    ['negative ranges covering everything', { ...quick(), keyframes: { negative: [{ first: 0, last: 686 }] } }, /^keyframes\.negative: the ranges leave no 13 consecutive original frames/],
+    ['hard keyframe past the original', { ...quick(), keyframes: { hard: [{ frame: 99999, control_frame: 10 }] } }, /^keyframes: hard keyframe 1: frame 99999 is outside the original's frames 0\.\.686$/],
+    ['hard keyframe past the control', { ...quick(), keyframes: { hard: [{ frame: 10, control_frame: 60 }] } }, /^keyframes: hard keyframe 1: control frame 60 is outside the control's frames 0\.\.59$/],
+    ['two hard keyframes on one frame', { ...quick(), keyframes: { hard: [{ frame: 1, time: 1 }, { frame: 2, control_frame: 30 }] } }, /^keyframes: hard keyframe 2: control frame already keyed by hard keyframe 1$/],
+    ['soft keyframe without a control side', { ...quick(), keyframes: { soft: [{ frame: 3 }] } }, /^keyframes\.soft\[0\]: needs "output_frame" \(a frame of the output\) or "output_time" \(seconds\)$/],
+    ['canvas point on a wave', { ...quick(), keyframes: { soft: [{ frame: 3, point: [1, 2] }] } }, /^keyframes: soft keyframe 1: control value needs 1 finite numbers \(got 2\)$/],
+    ['soft value of the wrong size', { ...quick(), keyframes: { soft: [{ frame: 3, value: [1, 2] }] } }, /^keyframes: soft keyframe 1: control value needs 1 finite numbers \(got 2\)$/],
+    ['negative range backwards', { ...quick(), keyframes: { negative: [{ first: 50, last: 40 }] } }, /^keyframes: negative keyframe 1: frames 50\.\.40 are not a range within the original's frames 0\.\.686$/],
+    ['negative ranges covering everything', { ...quick(), keyframes: { negative: [{ first: 0, last: 686 }] } }, /^keyframes: the negative ranges leave no 13 consecutive original frames/],
   ];
   for (const [name, body, message] of cases) {
     test(name, async () => {
@@ -243,7 +243,7 @@ describe('jobs', () => {
     assert.equal(j.json.frames.length, 60);
     assert.equal(j.json.matches.length, 60);
     assert.ok(j.json.suggestions.length >= 1 && j.json.suggestions.length <= 3);
-    for (const g of j.json.suggestions) assert.ok(g.control_frame >= 0 && g.control_frame < 60 && g.frame >= 0 && g.frame < 687 && g.entropy > 0);
+    for (const g of j.json.suggestions) assert.ok(g.output_frame >= 0 && g.output_frame < 60 && g.original_frame >= 0 && g.original_frame < 687 && g.entropy > 0);
     assert.ok(Number.isFinite(j.json.quality.structure));
     const b = await get(`/api/jobs/${r.json.id}/result.bvh`);
     assert.equal(b.status, 200);

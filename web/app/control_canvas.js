@@ -306,7 +306,7 @@ export class ControlCanvas {
 
   suggestionPos(g) {
     if (this.state.mode === 'sketch' && g.point) return g.point;
-    return this.keyPos({ time: g.time }, 'hard');
+    return this.keyPos({ time: g.output_time }, 'hard');
   }
 
   label(q, text, color) {

@@ -185,7 +185,7 @@ function renderSuggestions() {
   for (const g of state.suggestions) {
     const li = document.createElement('li');
     const b = document.createElement('button');
-    b.textContent = `+ pose ${g.frame} at ${g.time.toFixed(2)} s`;
+    b.textContent = `+ pose ${g.original_frame} at ${g.output_time.toFixed(2)} s`;
     b.className = 'suggestion';
     b.addEventListener('click', () => acceptSuggestion(g));
     li.appendChild(b);
@@ -196,8 +196,8 @@ function renderSuggestions() {
 
 function acceptSuggestion(g) {
   const out = state.result ? (state.result.frame_count - 1) / FPS : 0;
-  const t = out > 0 ? g.time * canvas.duration() / out : g.time;  // output clock -> drawn clock
-  const key = { id: keyId(), frame: g.frame };
+  const t = out > 0 ? g.output_time * canvas.duration() / out : g.output_time;  // output clock -> drawn clock
+  const key = { id: keyId(), frame: g.original_frame };
   if (state.mode === 'sketch' && g.point) key.point = g.point;
   else key.time = t;
   state.keys.soft.push(key);

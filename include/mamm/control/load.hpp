@@ -45,6 +45,9 @@ enum class Kind { Wave, Labels, Matrix, Motion, Sketch, Audio };
 /// std::invalid_argument.
 Kind parse_kind(const std::string& name);
 
+/// The name parse_kind reads: "wave", "labels", ...
+const char* to_string(Kind kind);
+
 /// The kind implied by a file: .bvh motion, .txt/.labels labels, .svg sketch, .wav/.flac/.ogg/.oga
 /// audio, .json sketch when it
 /// has "points" or "strokes" else wave, .csv wave when every row has one value else matrix (a CSV

@@ -1,0 +1,30 @@
+// The report of a run, one set of keys for `mamm align --report`, mamm.align's report dict and the
+// studio's result.json.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "mamm/align/constraints.hpp"
+#include "mamm/align/metrics.hpp"
+#include "mamm/ot/fsugw_result.hpp"
+#include "mamm/pipeline/run_alignment.hpp"
+
+namespace mamm::pipeline {
+
+/// {"structure", "spread", "fidelity", "static", "jitter"} (ALGORITHM.md §7).
+nlohmann::json quality_json(const align::Quality& q);
+
+/// {"gw", "w", "kl", "entropy", "objective"}.
+nlohmann::json terms_json(const ot::FsugwTerms& t);
+
+/// The whole report: {"mamm_version", "status", "message", "inputs": {"motion", "motion_frames",
+/// "motion_fps", "leading_frames_dropped", "frames_used", "control", "control_type",
+/// "control_frames", "control_dims", "labels"}, "options": options_json(options), "keyframes":
+/// {"soft", "hard", "negative"} counts, "stages": [{"frames_x", "frames_y", "patches_x",
+/// "patches_y", "seconds", "solves", "gw_evaluations", "losses"}], "seconds", "gw_evaluations",
+/// "warm_started", "quality", "output": {"frames", "fps"}}.
+nlohmann::json report_json(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
+                           const align::Constraints& constraints, const Outcome& outcome);
+
+}  // namespace mamm::pipeline

@@ -1,0 +1,54 @@
+#include "mamm/pipeline/report.hpp"
+
+namespace mamm::pipeline {
+
+using nlohmann::json;
+
+json quality_json(const align::Quality& q) {
+  return {{"structure", q.structure}, {"spread", q.spread}, {"fidelity", q.fidelity}, {"static", q.static_frames}, {"jitter", q.jitter}};
+}
+
+json terms_json(const ot::FsugwTerms& t) {
+  return {{"gw", t.gw}, {"w", t.w}, {"kl", t.kl}, {"entropy", t.entropy}, {"objective", t.objective}};
+}
+
+json report_json(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
+                 const align::Constraints& constraints, const Outcome& outcome) {
+  const align::AlignResult& r = outcome.result;
+  json j;
+  j["mamm_version"] = MAMM_VERSION;
+  j["status"] = align::to_string(r.status);
+  j["message"] = r.message;
+  j["inputs"] = {{"motion", original.name},
+                 {"motion_frames", original.source_frames},
+                 {"motion_fps", original.source_fps},
+                 {"leading_frames_dropped", original.trimmed},
+                 {"frames_used", original.frames()},
+                 {"control", control.name},
+                 {"control_type", control.y.kind},
+                 {"control_frames", control.frames()},
+                 {"control_dims", control.y.dims()},
+                 {"labels", control.y.labels}};
+  j["options"] = options_json(options);
+  j["keyframes"] = {{"soft", constraints.soft.size()}, {"hard", constraints.hard.size()}, {"negative", constraints.negative.size()}};
+  json stages = json::array();
+  for (const align::StageReport& s : r.stages) {
+    stages.push_back({{"frames_x", s.frames_x},
+                      {"frames_y", s.frames_y},
+                      {"patches_x", s.patches_x},
+                      {"patches_y", s.patches_y},
+                      {"seconds", s.seconds},
+                      {"solves", s.solves},
+                      {"gw_evaluations", s.gw_evaluations},
+                      {"losses", terms_json(s.terms)}});
+  }
+  j["stages"] = stages;
+  j["seconds"] = r.seconds;
+  j["gw_evaluations"] = r.gw_evaluations;
+  j["warm_started"] = r.warm_started;
+  j["quality"] = quality_json(outcome.quality);
+  j["output"] = {{"frames", outcome.output.frames()}, {"fps", options.fps}};
+  return j;
+}
+
+}  // namespace mamm::pipeline
