@@ -15,6 +15,6 @@ if(MAMM_BUILD_TESTS)
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(python_pytest PROPERTIES
-                       ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1"
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;MAMM_CLI=$<TARGET_FILE:mamm>"
                        LABELS python)
 endif()

@@ -48,7 +48,7 @@ using nlohmann::json;
 json to_json(const py::handle& v, const std::string& key) {
   if (v.is_none()) return nullptr;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
-  if (PyIndex_Check(v.ptr()) != 0) return v.cast<long long>();
+  if (PyIndex_Check(v.ptr()) != 0 && !py::isinstance<py::array>(v)) return v.cast<long long>();
   if (py::isinstance<py::float_>(v)) return v.cast<double>();
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
   if (py::isinstance<py::tuple>(v) || py::isinstance<py::list>(v)) {
@@ -93,7 +93,8 @@ al::Constraints constraints_from(const py::iterable& soft, const py::iterable& h
     const auto s = py::reinterpret_borrow<py::sequence>(item);
     if (s.size() != 2 && s.size() != 3) throw py::value_error("soft keyframes are (control, frame) or (control, frame, weight)");
     al::SoftKeyframe k;
-    if (PyIndex_Check(s[0].ptr()) != 0) {
+    // An int (or numpy integer scalar) is an output frame; numpy arrays also pass PyIndex_Check.
+    if (PyIndex_Check(s[0].ptr()) != 0 && !py::isinstance<py::array>(s[0])) {
       k.control_frame = s[0].cast<int>();
       if (k.control_frame < 0) throw py::value_error("soft keyframe control frame must be >= 0");
     } else {

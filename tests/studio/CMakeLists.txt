@@ -14,7 +14,8 @@ endif()
 set(studio_env
   "MAMM_STUDIO=$<TARGET_FILE:mamm-studio>"
   "MAMM_WEB=${PROJECT_SOURCE_DIR}/web"
-  "MAMM_DATA=${PROJECT_SOURCE_DIR}/data")
+  "MAMM_DATA=${PROJECT_SOURCE_DIR}/data"
+  "MAMM_CLI=$<TARGET_FILE:mamm>")
 
 add_test(NAME studio_server
          COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/server.test.mjs)

@@ -366,3 +366,32 @@ describe('a burst of concurrent requests', () => {
     }
   });
 });
+
+// One pipeline behind every front end: the studio's result for a sketch is the CLI's, byte for
+// byte, for the same drawing, keyframes and options.
+describe('the studio and the CLI give the same output', () => {
+  test('a sketch with canvas, hard and negative keyframes', { skip: !process.env.MAMM_CLI }, async () => {
+    const points = Array.from({ length: 120 }, (_, i) => [300 + 120 * Math.cos(i / 9), 200 + 90 * Math.sin(i / 6), i / 30]);
+    const keyframes = {
+      soft: [{ control: [420, 200], original_frame: 100 }],
+      hard: [{ output_frame: 60, original_frame: 300 }],
+      negative: [{ original_frames: [500, 560] }],
+    };
+    const options = { stages: 2, rounds: 3, alpha: 0.7, loop: true };
+    const r = await post('/api/align', { control: { type: 'sketch', points }, options, keyframes });
+    assert.equal(r.status, 202, r.text);
+    assert.equal((await waitJob(r.json.id)).state, 'done');
+    const studio = (await get(`/api/jobs/${r.json.id}/result.bvh`)).text;
+
+    const dir = fs.mkdtempSync(path.join(process.env.TMPDIR || '/tmp', 'mamm-parity-'));
+    fs.writeFileSync(path.join(dir, 'sketch.json'), JSON.stringify({ points }));
+    fs.writeFileSync(path.join(dir, 'keys.json'), JSON.stringify(keyframes));
+    const out = path.join(dir, 'cli.bvh');
+    const cli = spawnSync(process.env.MAMM_CLI, ['align', '--motion', SAMPLE, '--control', path.join(dir, 'sketch.json'),
+      '--keyframes', path.join(dir, 'keys.json'), '--out', out, '--stages', '2', '--rounds', '3', '--alpha', '0.7', '--loop'],
+    { encoding: 'utf8' });
+    assert.equal(cli.status, 0, cli.stderr);
+    assert.equal(studio, fs.readFileSync(out, 'utf8'));
+    fs.rmSync(dir, { recursive: true, force: true });
+  });
+});
