@@ -1,8 +1,9 @@
 #include "mamm/pipeline/prepared_control.hpp"
 
+#include "format_number.hpp"
+
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "mamm/control/load.hpp"
 #include "mamm/io/error.hpp"
@@ -10,11 +11,7 @@
 namespace mamm::pipeline {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using detail::num;
 
 // At the working rate and stretched; `frames_given` the frames before stretching.
 control::Sequence to_working_rate(control::Sequence y, const RunOptions& options, int& frames_given) {

@@ -1,8 +1,9 @@
 #include "mamm/pipeline/prepared_original.hpp"
 
+#include "format_number.hpp"
+
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "mamm/io/error.hpp"
 #include "mamm/motion/resample.hpp"
@@ -11,11 +12,7 @@
 namespace mamm::pipeline {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using detail::num;
 
 // Frames [first, first + count) of a motion.
 motion::Motion cut(const motion::Motion& m, int first, int count) {

@@ -1,5 +1,7 @@
 #include "mamm/pipeline/run_options.hpp"
 
+#include "format_number.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -7,18 +9,13 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
-#include <sstream>
 
 namespace mamm::pipeline {
 namespace {
 
 using nlohmann::json;
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using detail::num;
 
 // A value in a message: numbers as numbers, strings quoted (at most 40 characters, printable
 // ASCII only), containers described, never dumped.
