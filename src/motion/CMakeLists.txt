@@ -1,1 +1,2 @@
 mamm_add_stage(motion SOURCES skeleton.cpp rotation.cpp forward_kinematics.cpp resample.cpp features.cpp trim.cpp)
+target_sources(mamm_motion PRIVATE up_axis.cpp)
