@@ -1,6 +1,6 @@
 // io::parse_bvh on arbitrary text. Rules: it returns a motion or throws io::IoError; a motion it
 // returns is consistent, encodes to features, and what format_bvh writes for it reads back with the
-// same joints and frames (the writer's "safe subset" must stay readable).
+// same joints, frames and rate (the writer's "safe subset" must stay readable).
 #include <cmath>
 #include <string>
 #include <string_view>
@@ -35,6 +35,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::fail("format_bvh round trip changed the frame or joint count: " + std::to_string(m.frames()) + "x" +
                std::to_string(m.joints()) + " -> " + std::to_string(back.frames()) + "x" +
                std::to_string(back.joints()));
+  }
+  // The Frame Time is written with at least 8 significant digits; reading it back may snap the rate
+  // to a whole one within 0.01 % (parse_bvh's rule for rounded exporters' values).
+  if (!(std::abs(back.fps - m.fps) <= 2e-4 * m.fps)) {
+    fuzz::fail("format_bvh round trip changed the rate: " + std::to_string(m.fps) + " fps -> " +
+               std::to_string(back.fps));
   }
   return 0;
 }
