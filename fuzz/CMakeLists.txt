@@ -22,28 +22,32 @@ endif()
 set(MAMM_FUZZ_TARGETS "" CACHE INTERNAL "The fuzz targets (tests/robustness runs each)")
 set(targets)
 
-# mamm_fuzz_target(<name> DEPS ...): fuzz_<name> from fuzz_<name>.cpp, seeds in corpus/<name>/.
+# mamm_fuzz_target(<name> RUNS <n> DEPS ...): fuzz_<name> from fuzz_<name>.cpp, seeds in corpus/<name>/;
+# RUNS is how many executions its CTest case runs (mamm_add_fuzz_tests below).
 function(mamm_fuzz_target name)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "RUNS" "DEPS" ${ARGN})
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE ${ARG_DEPS} mamm_flags)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   set(targets ${targets} ${name} PARENT_SCOPE)
+  set(MAMM_FUZZ_RUNS_${name} ${ARG_RUNS} CACHE INTERNAL "Executions of the fuzz.${name}.run CTest case")
 endfunction()
 
-mamm_fuzz_target(bvh DEPS mamm::io mamm::motion)
-mamm_fuzz_target(wave DEPS mamm::control)
-mamm_fuzz_target(labels DEPS mamm::control)
-mamm_fuzz_target(matrix DEPS mamm::control)
-mamm_fuzz_target(sketch DEPS mamm::control)
-mamm_fuzz_target(keyframes DEPS mamm::control)
+# RUNS: about 20 s of each target on the 2-core CI machine, two targets at a time (measured on
+# 540937c, docs/robustness.md); a count, not a time, so that every machine runs the same inputs.
+mamm_fuzz_target(bvh RUNS 200000 DEPS mamm::io mamm::motion)
+mamm_fuzz_target(wave RUNS 150000 DEPS mamm::control)
+mamm_fuzz_target(labels RUNS 400 DEPS mamm::control)
+mamm_fuzz_target(matrix RUNS 250000 DEPS mamm::control)
+mamm_fuzz_target(sketch RUNS 120000 DEPS mamm::control)
+mamm_fuzz_target(keyframes RUNS 80000 DEPS mamm::control)
 if(MAMM_AUDIO_ENABLED)
-  mamm_fuzz_target(audio DEPS mamm::control)
+  mamm_fuzz_target(audio RUNS 20000 DEPS mamm::control)
 else()
   message(STATUS "mamm: fuzz_audio off (audio controls are off)")
 endif()
 if(TARGET mamm_studio_core)  # add_subdirectory(fuzz) comes after apps/studio
-  mamm_fuzz_target(studio_request DEPS mamm_studio_core)
+  mamm_fuzz_target(studio_request RUNS 80000 DEPS mamm_studio_core)
   target_compile_definitions(fuzz_studio_request PRIVATE MAMM_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
 else()
   message(STATUS "mamm: fuzz_studio_request off (the studio is off)")
@@ -52,3 +56,33 @@ endif()
 set(MAMM_FUZZ_TARGETS ${targets} CACHE INTERNAL "The fuzz targets (tests/robustness runs each)")
 list(TRANSFORM targets PREPEND fuzz_ OUTPUT_VARIABLE executables)
 add_custom_target(mamm_fuzz DEPENDS ${executables})
+
+# The CTest cases of every target (label "fuzz"; tests/robustness/CMakeLists.txt calls this once
+# testing is enabled). Both are deterministic, so CI's result cannot depend on luck or speed:
+#   fuzz.TARGET.replay  every seed (corpus/TARGET) and regression input (regressions/TARGET) once
+#   fuzz.TARGET.run     MAMM_FUZZ_RUNS_TARGET executions from -seed=MAMM_FUZZ_TEST_SEED, starting
+#                       from those inputs, new inputs into an emptied build-tree folder
+# fuzz/ctest_fuzz.sh runs each and prints one line with the executions and the seed.
+set(MAMM_FUZZ_TEST_SEED 1 CACHE STRING "libFuzzer -seed of the fuzz.TARGET.run CTest cases")
+function(mamm_add_fuzz_tests)
+  set(script ${PROJECT_SOURCE_DIR}/fuzz/ctest_fuzz.sh)
+  foreach(t IN LISTS MAMM_FUZZ_TARGETS)
+    set(work ${PROJECT_BINARY_DIR}/fuzz/ctest/${t})
+    set(flags -timeout=10 -rss_limit_mb=2048)
+    if(EXISTS ${PROJECT_SOURCE_DIR}/fuzz/dict/${t}.dict)
+      list(APPEND flags -dict=${PROJECT_SOURCE_DIR}/fuzz/dict/${t}.dict)
+    endif()
+    set(dirs ${PROJECT_SOURCE_DIR}/fuzz/corpus/${t})
+    if(EXISTS ${PROJECT_SOURCE_DIR}/fuzz/regressions/${t})
+      list(APPEND dirs ${PROJECT_SOURCE_DIR}/fuzz/regressions/${t})
+    endif()
+    add_test(NAME fuzz.${t}.replay COMMAND bash ${script} replay $<TARGET_FILE:fuzz_${t}> ${work} ${dirs} -- ${flags})
+    # -use_cmp=0: libFuzzer's compare-guided mutations insert values the code compared, and those
+    # include heap and stack addresses (ASLR) and the scratch file's process id, so with them two
+    # runs from the same seed differ. Without them the same seed runs the same inputs every time.
+    add_test(NAME fuzz.${t}.run COMMAND bash ${script} run $<TARGET_FILE:fuzz_${t}> ${work} ${MAMM_FUZZ_TEST_SEED}
+                                        ${MAMM_FUZZ_RUNS_${t}} ${dirs} -- ${flags} -use_cmp=0)
+    # The runs take about 20 s on CI; the margin is the one the time-based cases had (120 s).
+    set_tests_properties(fuzz.${t}.replay fuzz.${t}.run PROPERTIES LABELS fuzz TIMEOUT 140)
+  endforeach()
+endfunction()

@@ -1,17 +1,22 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (the `fuzz` preset: clang, MAMM_FUZZ=ON, ASan + UBSan) and runs each
-# one in turn on its seed corpus, one at a time.
+# Builds the libFuzzer targets (the `fuzz` preset: clang, MAMM_FUZZ=ON, ASan + UBSan) and runs them.
 #
-#   scripts/fuzz.sh                      every target for 60 s
-#   scripts/fuzz.sh --runs 1000000 bvh   fuzz_bvh for one million executions
+# What CI runs (scripts/test.sh), deterministic: the same inputs on every machine, every time:
+#   scripts/fuzz.sh --ctest              the CTest cases (label "fuzz"), two per target: replay every
+#                                        seed and regression input once, then a fixed number of
+#                                        executions from a fixed -seed (fuzz/CMakeLists.txt); prints
+#                                        the executions and seed of each target
+# Open-ended fuzzing, to look for new findings (random seed; results vary from run to run):
+#   scripts/fuzz.sh                      every target for 60 s, one after the other
 #   scripts/fuzz.sh --seconds 300 sketch labels
-#   scripts/fuzz.sh --ctest              the bounded CTest runs (label "fuzz") that CI uses
+#   scripts/fuzz.sh --runs 1000000 bvh   fuzz_bvh for one million executions
 #
-# New inputs go to build/fuzz/corpus/TARGET (the seeds in fuzz/corpus/TARGET and the inputs of fixed
-# findings in fuzz/regressions/TARGET are only read), crash,
-# leak, timeout and out-of-memory inputs to build/fuzz/artifacts/TARGET-*, each log to
-# build/fuzz/logs/TARGET.log. Exits non-zero when any target failed. Reproduce an artifact with
-#   build/fuzz/fuzz/fuzz_TARGET build/fuzz/artifacts/TARGET-crash-...
+# MAMM_FUZZ_BUILD=DIR uses DIR as the build folder (default build/fuzz, the preset's). New inputs go
+# to DIR/corpus/TARGET (the seeds in fuzz/corpus/TARGET and the inputs of fixed findings in
+# fuzz/regressions/TARGET are only read), crash, leak, timeout and out-of-memory inputs to
+# DIR/artifacts/TARGET-*, each log to DIR/logs/TARGET.log. Exits non-zero when any target failed.
+# Reproduce an artifact with
+#   DIR/fuzz/fuzz_TARGET DIR/artifacts/TARGET-crash-...
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -24,7 +29,7 @@ while [[ $# -gt 0 ]]; do
     --runs) mode=runs; amount="$2"; shift 2 ;;
     --seconds) mode=seconds; amount="$2"; shift 2 ;;
     --ctest) ctest_only=1; shift ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -35,13 +40,19 @@ if ! command -v clang++ >/dev/null; then
   exit 2
 fi
 
-cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz --target mamm_fuzz
-build=build/fuzz
+build="${MAMM_FUZZ_BUILD:-build/fuzz}"
+cmake --preset fuzz -B "$build" >/dev/null
+cmake --build "$build" --target mamm_fuzz
 
 if [[ $ctest_only -eq 1 ]]; then
-  cmake --build --preset fuzz --target mamm  # the always-on robustness tests run the CLI
-  exec ctest --preset fuzz -L fuzz -j "$(nproc)"  # one core per target: each runs for a fixed time
+  cmake --build "$build" --target mamm  # the always-on robustness tests run the CLI
+  # Two cases at a time on CI's 2 cores: each runs a fixed number of executions, so -j changes
+  # only the wall time, never what is run.
+  status=0
+  ctest --test-dir "$build" -L fuzz -j "$(nproc)" --output-on-failure || status=$?
+  echo "fuzz cases (seed, executions; fuzz/CMakeLists.txt):"
+  cat "$build"/fuzz/ctest/*/replay.summary "$build"/fuzz/ctest/*/run.summary 2>/dev/null | sed 's/^/  /'
+  exit $status
 fi
 
 if [[ ${#targets[@]} -eq 0 ]]; then
