@@ -1,0 +1,47 @@
+// What a viewer sees when an output is played: pops, flips, height drift and foot skate
+// (ALGORITHM.md §7, the definitions used in our evaluations).
+#pragma once
+
+#include "mamm/motion/feet.hpp"
+#include "mamm/motion/motion.hpp"
+#include "mamm/motion/up_axis.hpp"
+
+namespace mamm::motion {
+
+/// Figures of an output against its original (same skeleton, same rate).
+struct PhysicalQuality {
+  /// Output frames whose mean joint displacement from the previous frame (global positions)
+  /// exceeds 1.5x the original's largest. With a loop, the seam counts too (the first frame
+  /// carried on from the last on the ground plane: shifted by the root's ground-plane travel over
+  /// the loop plus one mean step of it).
+  int pops = 0;
+  /// Output frames whose heading (the hips' left-right axis, from the second leg's hip joint to
+  /// the first's, projected on the ground plane; the root's rotated local X axis without two legs)
+  /// turns by more than max(45 degrees, 1.5x the original's largest turn); with a loop, the seam
+  /// counts.
+  int flips = 0;
+  double largest_turn_degrees = 0.0;           ///< the output's largest heading change per frame
+  double original_largest_turn_degrees = 0.0;  ///< the original's
+  /// How far the root's height leaves the original's [min, max] range at the worst output frame,
+  /// as a fraction of the skeleton height (rest_extent()); 0 when inside.
+  double root_height_outside = 0.0;
+  /// The same for the lowest point (joints and end sites) of each frame.
+  double lowest_height_outside = 0.0;
+  /// Mean ground-plane speed of the contact joints (Feet::contact_joints) over consecutive frame
+  /// pairs in which the joint is in contact (both frames within 3 % of the skeleton height of the
+  /// clip's floor: the original's floor_height), in skeleton heights per second; 0 with no such
+  /// pairs or no feet.
+  double foot_skate = 0.0;
+  double original_foot_skate = 0.0;
+  /// foot_skate / original_foot_skate (1 when both are 0; 1e9 when only the original's is 0).
+  double foot_skate_ratio = 1.0;
+};
+
+/// Measures `output` against `original` (leading T-pose frames of the original already trimmed by
+/// the caller). `loop`: the output is a loop (its seam counts for pops and flips). Throws
+/// std::invalid_argument when the skeletons differ in joint count or a contact joint is not in
+/// the skeleton.
+PhysicalQuality physical_quality(const Motion& output, const Motion& original, const Feet& feet,
+                                 const UpAxis& up, bool loop = false);
+
+}  // namespace mamm::motion
