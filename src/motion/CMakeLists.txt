@@ -2,3 +2,4 @@ mamm_add_stage(motion SOURCES skeleton.cpp rotation.cpp forward_kinematics.cpp r
 target_sources(mamm_motion PRIVATE up_axis.cpp)
 target_sources(mamm_motion PRIVATE feet.cpp)
 target_sources(mamm_motion PRIVATE physical_quality.cpp)
+target_sources(mamm_motion PRIVATE foot_lock.cpp)

@@ -1,0 +1,287 @@
+#include "mamm/motion/foot_lock.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mamm/motion/forward_kinematics.hpp"
+
+namespace mamm::motion {
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+Vector3d at(const Eigen::MatrixXd& fk, int f, int j) {
+  return fk.block<1, 3>(f, 3 * j).transpose();
+}
+
+/// `v` without its component along the unit vector `up`.
+Vector3d ground(const Vector3d& v, const Vector3d& up) { return v - v.dot(up) * up; }
+
+/// Global rotation of every joint of frame f (G_j = G_parent R_j).
+void global_rotations(const Motion& m, int f, std::vector<Quaterniond>& g) {
+  const int nj = m.joints();
+  g.resize(static_cast<size_t>(nj));
+  for (int j = 0; j < nj; ++j) {
+    const int p = m.skeleton.joints[static_cast<size_t>(j)].parent;
+    g[static_cast<size_t>(j)] =
+        p < 0 ? m.rotation(f, j) : Quaterniond(g[static_cast<size_t>(p)] * m.rotation(f, j));
+  }
+}
+
+bool descends_from(const Skeleton& s, int j, int ancestor) {
+  for (int p = s.joints[static_cast<size_t>(j)].parent; p >= 0;
+       p = s.joints[static_cast<size_t>(p)].parent) {
+    if (p == ancestor) return true;
+  }
+  return false;
+}
+
+int parent_of(const Motion& m, int j) { return m.skeleton.joints[static_cast<size_t>(j)].parent; }
+
+/// A run of planted frames: frames start .. start + length - 1, unwrapped (indices past the last
+/// frame continue into the first with options.loop).
+struct Run {
+  int start = 0;
+  int length = 0;
+};
+
+/// How a run holds one frame: the run, the frame of the run that the hold is measured at (the
+/// frame itself inside the run; the run's last frame after it) and the weight (1 inside the run).
+struct Hold {
+  int run = -1;
+  int anchor = -1;
+  double weight = 0.0;
+};
+
+/// The runs of planted frames of one column, and for each planted frame its run and unwrapped
+/// index (at or past #frames where a loop's run has crossed the seam).
+std::vector<Run> find_runs(const std::vector<char>& planted, bool loop, std::vector<int>& run_of,
+                           std::vector<int>& unwrapped) {
+  const int nf = static_cast<int>(planted.size());
+  run_of.assign(static_cast<size_t>(nf), -1);
+  unwrapped.assign(static_cast<size_t>(nf), 0);
+  std::vector<Run> runs;
+  const auto first_free = std::find(planted.begin(), planted.end(), char{0});
+  if (first_free == planted.end()) {
+    // Planted throughout: one run from the first frame (a loop has no seam-free place to start).
+    if (nf > 0) runs.push_back({0, nf});
+    for (int f = 0; f < nf; ++f)
+      run_of[static_cast<size_t>(f)] = 0, unwrapped[static_cast<size_t>(f)] = f;
+    return runs;
+  }
+  // A loop is scanned from just after an unplanted frame, so that a run across the seam is one.
+  const int z = loop ? static_cast<int>(first_free - planted.begin()) : -1;
+  bool inside = false;
+  for (int i = 1; i <= nf; ++i) {
+    const int u = z + i;
+    const int f = u % nf;
+    if (!planted[static_cast<size_t>(f)]) {
+      inside = false;
+      continue;
+    }
+    if (!inside) runs.push_back({f, 0});
+    inside = true;
+    Run& r = runs.back();
+    run_of[static_cast<size_t>(f)] = static_cast<int>(runs.size()) - 1;
+    unwrapped[static_cast<size_t>(f)] = r.start + r.length;
+    ++r.length;
+  }
+  return runs;
+}
+
+/// How frame f is held: by the run it lies in, else by the nearest run that ended at most `blend`
+/// frames before it (circularly with `loop`), else not at all (run -1).
+Hold hold_of(int f, const std::vector<int>& run_of, int blend, bool loop) {
+  const int nf = static_cast<int>(run_of.size());
+  if (run_of[static_cast<size_t>(f)] >= 0) return {run_of[static_cast<size_t>(f)], f, 1.0};
+  for (int k = 1; k <= blend && k < nf; ++k) {
+    int g = f - k;
+    if (g < 0) {
+      if (!loop) break;
+      g += nf;
+    }
+    const int r = run_of[static_cast<size_t>(g)];
+    if (r < 0) continue;
+    const double x = 1.0 - static_cast<double>(k) / static_cast<double>(blend + 1);
+    return {r, g, x * x * (3.0 - 2.0 * x)};  // smoothstep: 1 at the run, 0 past the blend
+  }
+  return {};
+}
+
+/// The bend plane's unit normal n = (K - H) x (A - K) / |..|, oriented as the knee bends; `w` is
+/// the unit hip-to-ankle direction and n is made perpendicular to it. Where the leg is (nearly)
+/// straight the sign, or the whole normal, comes from `hint`.
+Vector3d bend_normal(const Vector3d& hk, const Vector3d& ka, const Vector3d& w,
+                     const Vector3d& hint) {
+  const Vector3d raw = hk.cross(ka);
+  const double scale = hk.norm() * ka.norm();
+  const double sine = raw.norm() / scale;
+  if (sine > 1e-3) return raw.normalized();
+  Vector3d h = ground(hint, w);
+  if (h.norm() < 1e-9) h = w.unitOrthogonal();
+  h.normalize();
+  if (sine > 1e-12) {
+    // Straight but for noise: the plane is still the knee's, the side the hint's.
+    const Vector3d n = raw.normalized();
+    return n.dot(h) >= 0.0 ? n : Vector3d(-n);
+  }
+  return h;
+}
+
+}  // namespace
+
+Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
+                 const UpAxis& up, const FootLockOptions& options) {
+  const int nf = motion.frames();
+  const int nj = motion.joints();
+  const std::vector<int> columns = feet.contact_joints();
+  if (contacts.rows() != nf || contacts.cols() != static_cast<Eigen::Index>(columns.size())) {
+    throw std::invalid_argument("foot_lock: contacts is " + std::to_string(contacts.rows()) +
+                                " by " + std::to_string(contacts.cols()) + ", expected " +
+                                std::to_string(nf) + " frames by " +
+                                std::to_string(columns.size()) + " contact joints");
+  }
+  if (options.blend_frames < 0)
+    throw std::invalid_argument("foot_lock: blend_frames must be at least 0");
+  for (const Leg& leg : feet.legs) {
+    for (const int j : {leg.hip, leg.knee, leg.ankle}) {
+      if (j < 0 || j >= nj)
+        throw std::invalid_argument("foot_lock: leg '" + leg.side + "' has no joint " +
+                                    std::to_string(j));
+    }
+    if (parent_of(motion, leg.hip) < 0 || !descends_from(motion.skeleton, leg.knee, leg.hip) ||
+        !descends_from(motion.skeleton, leg.ankle, leg.knee)) {
+      throw std::invalid_argument("foot_lock: leg '" + leg.side +
+                                  "' is not a chain below the root (hip above knee above ankle)");
+    }
+  }
+
+  Motion out = motion;
+  if (nf == 0) return out;
+  const Vector3d upv = up.vector();
+  const int blend = options.blend_frames;
+  const bool loop = options.loop && nf > 1;
+
+  // A loop's next round starts where this one ends, carried on by one step: the root's ground-plane
+  // travel over the loop plus the mean of the two steps beside the seam (0 for a loop in place).
+  Vector3d travel = Vector3d::Zero();
+  if (loop) {
+    const Vector3d r0 = motion.translation(0, 0), r1 = motion.translation(nf - 1, 0);
+    const Vector3d step = nf > 2 ? Vector3d(0.5 * ((r1 - motion.translation(nf - 2, 0)) +
+                                                   (motion.translation(1, 0) - r0)))
+                                 : Vector3d(r0 - r1);  // two frames: the seam step is the step back
+    travel = ground(r1 + step - r0, upv);
+  }
+
+  std::vector<Quaterniond> g;
+  for (const Leg& leg : feet.legs) {
+    const auto col = std::find(columns.begin(), columns.end(), leg.ankle);
+    if (col == columns.end()) continue;
+    const Eigen::Index c = col - columns.begin();
+    std::vector<char> planted(static_cast<size_t>(nf));
+    for (int f = 0; f < nf; ++f) {
+      planted[static_cast<size_t>(f)] = contacts(f, c) >= options.threshold ? 1 : 0;
+    }
+    std::vector<int> run_of, unwrapped;
+    const std::vector<Run> runs = find_runs(planted, loop, run_of, unwrapped);
+    if (runs.empty()) continue;
+
+    // The pose this leg starts from (earlier legs already solved, should they share a joint).
+    const Motion base = out;
+    const Eigen::MatrixXd fk = forward_kinematics(base);
+    // Where each run holds the ankle on the ground plane, and the hold's offset from the input's
+    // ankle at a frame of the run (in that frame's own round of a loop).
+    std::vector<Vector3d> spot(runs.size());
+    for (size_t r = 0; r < runs.size(); ++r)
+      spot[r] = ground(at(fk, runs[r].start, leg.ankle), upv);
+    auto offset = [&](const Hold& h) {
+      const int rounds = unwrapped[static_cast<size_t>(h.anchor)] / nf;
+      return Vector3d(spot[static_cast<size_t>(h.run)] - rounds * travel -
+                      ground(at(fk, h.anchor, leg.ankle), upv));
+    };
+
+    const int ph = parent_of(base, leg.hip), pk = parent_of(base, leg.knee);
+    const int pa = parent_of(base, leg.ankle);
+    // The last frame's bend normal in the hip's frame: the side a straight knee bends to.
+    bool have_previous = false;
+    Vector3d previous_normal = Vector3d::Zero();
+    for (int f = 0; f < nf; ++f) {
+      global_rotations(base, f, g);
+      const Matrix3d gh = g[static_cast<size_t>(leg.hip)].toRotationMatrix();
+      const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
+      const Vector3d hk = K - H, ka = A - K, ha = A - H;
+      const double l1 = hk.norm(), l2 = ka.norm();
+      if (l1 < 1e-12 || l2 < 1e-12 || ha.norm() < 1e-12) continue;
+      const Vector3d w = ha.normalized();
+      Vector3d hint;
+      if (have_previous) {
+        hint = gh * previous_normal;
+      } else if (leg.toe >= 0 && leg.toe < nj) {
+        hint = ground(at(fk, f, leg.toe) - A, w).cross(w);  // the knee bends towards the toes
+      } else {
+        hint = w.unitOrthogonal();
+      }
+      const Vector3d n = bend_normal(hk, ka, w, hint);
+      previous_normal = gh.transpose() * n;
+      have_previous = true;
+      const Hold hold = hold_of(f, run_of, blend, loop);
+      if (hold.run < 0) continue;
+
+      // The target: inside a run the run's spot; after it the input's ankle carried by the offset
+      // the run ended with. Either way at the input's height, so heel lifts remain.
+      const Vector3d target = A + offset(hold);
+      const Vector3d ht = target - H;
+      const double reach = ht.norm();
+      const Vector3d u = reach > 1e-12 * (l1 + l2) ? Vector3d(ht / reach) : w;
+      const double eps = 1e-9 * (l1 + l2);
+      const double d = std::clamp(reach, std::abs(l1 - l2) + eps, l1 + l2 - eps);
+      const double alpha =
+          std::acos(std::clamp((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0));
+      const Vector3d v0 = w.cross(n);  // in the bend plane, perpendicular to w, towards the knee
+      const double alpha0 = std::atan2(hk.dot(v0), hk.dot(w));
+      // Hip: swing hip->ankle onto hip->target, then set the hip angle in the swung bend plane.
+      const Quaterniond swing = Quaterniond::FromTwoVectors(w, u);
+      const Vector3d n1 = swing * n;
+      const Quaterniond dh = Quaterniond(Eigen::AngleAxisd(alpha0 - alpha, n1)) * swing;
+      // Knee: turn about the plane's normal so that the ankle lands on the (reachable) target.
+      const Vector3d from = dh * ka, to = H + d * u - (H + dh * hk);
+      const double beta = std::atan2(from.cross(to).dot(n1), from.dot(to));
+      const Quaterniond dk(Eigen::AngleAxisd(beta, n1));
+
+      // Back to local rotations, blended with the input's after a run.
+      const Quaterniond qph = ph < 0 ? Quaterniond::Identity() : g[static_cast<size_t>(ph)];
+      const Quaterniond& qh = g[static_cast<size_t>(leg.hip)];
+      const Quaterniond& qk = g[static_cast<size_t>(leg.knee)];
+      const Quaterniond& qpk = g[static_cast<size_t>(pk)];
+      const Quaterniond& qpa = g[static_cast<size_t>(pa)];
+      auto blended = [&](int joint, const Quaterniond& solved) {
+        const Quaterniond& input = base.rotation(f, joint);
+        Quaterniond q = hold.weight >= 1.0 ? solved : input.slerp(hold.weight, solved);
+        if (q.dot(input) < 0.0) q.coeffs() = -q.coeffs();  // the input's hemisphere: tidy curves
+        return q;
+      };
+      const Quaterniond hip = blended(leg.hip, (qph.conjugate() * dh * qh).normalized());
+      const Quaterniond knee =
+          blended(leg.knee, ((dh * qpk).conjugate() * dk * dh * qk).normalized());
+      // The ankle keeps its global orientation, blend or not. Joints between hip and knee, or knee
+      // and ankle, keep their local rotations.
+      const Quaterniond new_pk = qph * hip * qh.conjugate() * qpk;
+      const Quaterniond new_pa = new_pk * knee * qk.conjugate() * qpa;
+      Quaterniond ankle = (new_pa.conjugate() * g[static_cast<size_t>(leg.ankle)]).normalized();
+      if (ankle.dot(base.rotation(f, leg.ankle)) < 0.0) ankle.coeffs() = -ankle.coeffs();
+      out.rotation(f, leg.hip) = hip;
+      out.rotation(f, leg.knee) = knee;
+      out.rotation(f, leg.ankle) = ankle;
+    }
+  }
+  return out;
+}
+
+}  // namespace mamm::motion

@@ -1,0 +1,433 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <vector>
+
+#include "mamm/io/read_bvh.hpp"
+#include "mamm/motion/feet.hpp"
+#include "mamm/motion/foot_lock.hpp"
+#include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/up_axis.hpp"
+#include "test_data.hpp"
+
+using namespace mamm;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+namespace {
+
+motion::Motion walk() { return io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string()); }
+
+/// The CMU legs, by hand (find_feet is not what these tests are about).
+motion::Feet cmu_feet(const motion::Skeleton& s) {
+  motion::Feet feet;
+  for (const char* side : {"Left", "Right"}) {
+    motion::Leg leg;
+    leg.side = side;
+    leg.hip = s.find(std::string(side) + "UpLeg");
+    leg.knee = s.find(std::string(side) + "Leg");
+    leg.ankle = s.find(std::string(side) + "Foot");
+    leg.toe = s.find(std::string(side) + "ToeBase");
+    feet.legs.push_back(leg);
+  }
+  feet.how = "names (test)";
+  return feet;
+}
+
+int column_of(const motion::Feet& feet, int joint) {
+  const std::vector<int> c = feet.contact_joints();
+  return static_cast<int>(std::find(c.begin(), c.end(), joint) - c.begin());
+}
+
+Vector3d at(const Eigen::MatrixXd& fk, int f, int j) {
+  return fk.block<1, 3>(f, 3 * j).transpose();
+}
+Vector3d ground(const Vector3d& v, const Vector3d& up) { return v - v.dot(up) * up; }
+
+Quaterniond global_rotation(const motion::Motion& m, int f, int j) {
+  Quaterniond q = m.rotation(f, j);
+  for (int p = m.skeleton.joints[j].parent; p >= 0; p = m.skeleton.joints[p].parent) {
+    q = m.rotation(f, p) * q;
+  }
+  return q;
+}
+
+/// A frame of the walk where the left foot is down, as far ahead of (or behind) its hip on the
+/// ground plane as any such frame.
+int planted_frame(const motion::Motion& m, const motion::Feet& feet, const motion::UpAxis& up) {
+  const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+  const motion::Leg& leg = feet.legs[0];
+  const Vector3d u = up.vector();
+  double lowest = 1e300;
+  for (int f = 0; f < m.frames(); ++f) lowest = std::min(lowest, at(fk, f, leg.ankle).dot(u));
+  const double tol = 0.02 * m.skeleton.rest_extent();
+  int best = -1;
+  double best_offset = -1.0;
+  for (int f = 0; f < m.frames(); ++f) {
+    if (at(fk, f, leg.ankle).dot(u) > lowest + tol) continue;
+    const double o = ground(at(fk, f, leg.ankle) - at(fk, f, leg.hip), u).norm();
+    if (o > best_offset) best_offset = o, best = f;
+  }
+  return best;
+}
+
+/// `frames` frames of frame `pose` of `m`, the root moved by (f - still) * step on each frame f.
+motion::Motion frozen(const motion::Motion& m, int pose, int frames, int still,
+                      const Vector3d& step) {
+  motion::Motion out;
+  out.skeleton = m.skeleton;
+  out.fps = m.fps;
+  out.resize(frames);
+  for (int f = 0; f < frames; ++f) {
+    out.translations.row(f) = m.translations.row(pose);
+    for (int j = 0; j < m.joints(); ++j) out.rotation(f, j) = m.rotation(pose, j);
+    out.translations.block<1, 3>(f, 0) += (static_cast<double>(f - still) * step).transpose();
+  }
+  return out;
+}
+
+/// The slide of the tests: the left foot planted ahead of the hip, the root carried over it.
+struct Slide {
+  motion::Motion original, input;
+  motion::Feet feet;
+  motion::UpAxis up;
+  Vector3d offset;  ///< the ankle's ground-plane offset from its hip in the held pose
+  int pose = -1;
+};
+
+Slide make_slide(int frames, int still, double steps_over_offset, double sign = 1.0) {
+  Slide s;
+  s.original = walk();
+  s.up = motion::guess_up_axis(s.original);
+  s.feet = cmu_feet(s.original.skeleton);
+  s.pose = planted_frame(s.original, s.feet, s.up);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(s.original);
+  const motion::Leg& leg = s.feet.legs[0];
+  s.offset = ground(at(fk, s.pose, leg.ankle) - at(fk, s.pose, leg.hip), s.up.vector());
+  const Vector3d step = sign * s.offset / steps_over_offset;
+  s.input = frozen(s.original, s.pose, frames, still, step);
+  return s;
+}
+
+/// The bend normal of a leg: (knee - hip) x (ankle - knee), unit.
+Vector3d bend(const Eigen::MatrixXd& fk, int f, const motion::Leg& leg) {
+  const Vector3d hk = at(fk, f, leg.knee) - at(fk, f, leg.hip);
+  const Vector3d ka = at(fk, f, leg.ankle) - at(fk, f, leg.knee);
+  return hk.cross(ka).normalized();
+}
+
+double bone(const Eigen::MatrixXd& fk, int f, int a, int b) {
+  return (at(fk, f, a) - at(fk, f, b)).norm();
+}
+
+}  // namespace
+
+TEST(FootLock, SlidingFootStaysPlanted) {
+  // 30 frames of one pose, the root carried 2x the foot's lead over the contact (frames 5..24):
+  // the hip passes over the planted foot, so every target is in reach.
+  const Slide s = make_slide(30, 5, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
+  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
+
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  const Vector3d planted = ground(at(fk0, 5, leg.ankle), up);
+  const Vector3d toe_planted = ground(at(fk0, 5, leg.toe), up);
+  double skate_before = 0.0, skate_after = 0.0, toe_after = 0.0;
+  for (int f = 5; f < 25; ++f) {
+    skate_before = std::max(skate_before, (ground(at(fk0, f, leg.ankle), up) - planted).norm());
+    skate_after = std::max(skate_after, (ground(at(fk, f, leg.ankle), up) - planted).norm());
+    toe_after = std::max(toe_after, (ground(at(fk, f, leg.toe), up) - toe_planted).norm());
+    // Heights as they were: heel lifts stay.
+    EXPECT_NEAR(at(fk, f, leg.ankle).dot(up), at(fk0, f, leg.ankle).dot(up), 1e-9 * height);
+    EXPECT_LT(
+        global_rotation(out, f, leg.ankle).angularDistance(global_rotation(s.input, f, leg.ankle)),
+        1e-9)
+        << "frame " << f;
+  }
+  std::cout << "[ figures  ] slide " << skate_before / height << " of the skeleton height before, "
+            << skate_after / height << " after (toe " << toe_after / height << ")\n";
+  EXPECT_GT(skate_before, 0.1 * height);  // the slide is there to see
+  EXPECT_LT(skate_after, 1e-6 * height);
+  EXPECT_LT(toe_after, 1e-6 * height);  // the whole foot stays, not just the ankle
+  for (int f = 0; f < 30; ++f) {
+    EXPECT_NEAR(bone(fk, f, leg.hip, leg.knee), bone(fk0, f, leg.hip, leg.knee), 1e-9);
+    EXPECT_NEAR(bone(fk, f, leg.knee, leg.ankle), bone(fk0, f, leg.knee, leg.ankle), 1e-9);
+    // The ankle's global orientation is kept in the blends too.
+    EXPECT_LT(
+        global_rotation(out, f, leg.ankle).angularDistance(global_rotation(s.input, f, leg.ankle)),
+        1e-9);
+    // Root motion and every joint off the left leg's chain are untouched.
+    EXPECT_EQ(out.translations.row(f), s.input.translations.row(f));
+    for (int j = 0; j < out.joints(); ++j) {
+      if (j == leg.hip || j == leg.knee || j == leg.ankle) continue;
+      EXPECT_EQ(out.rotation(f, j).coeffs(), s.input.rotation(f, j).coeffs())
+          << "frame " << f << " joint " << j;
+    }
+  }
+  // Before the run (the lock starts where the foot is) and past its blend (frame 29) the leg is
+  // the input's; the blend (frames 25..28) moves it.
+  for (const int f : {0, 1, 2, 3, 4, 29}) {
+    for (const int j : {leg.hip, leg.knee, leg.ankle}) {
+      EXPECT_EQ(out.rotation(f, j).coeffs(), s.input.rotation(f, j).coeffs()) << "frame " << f;
+    }
+  }
+  for (int f = 25; f < 29; ++f)
+    EXPECT_GT(out.rotation(f, leg.hip).angularDistance(s.input.rotation(f, leg.hip)), 1e-6);
+}
+
+TEST(FootLock, NoContactsLeavesTheMotionAsItIs) {
+  const motion::Motion m = walk();
+  const motion::Feet feet = cmu_feet(m.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  for (const double weight : {0.0, 0.49}) {
+    const Eigen::MatrixXd contacts = Eigen::MatrixXd::Constant(m.frames(), 4, weight);
+    const motion::Motion out = motion::foot_lock(m, feet, contacts, up);
+    EXPECT_EQ(out.translations, m.translations);
+    ASSERT_EQ(out.rotations.size(), m.rotations.size());
+    for (size_t i = 0; i < m.rotations.size(); ++i) {
+      ASSERT_EQ(out.rotations[i].coeffs(), m.rotations[i].coeffs()) << "rotation " << i;
+    }
+  }
+  // No legs at all: the same.
+  const motion::Motion none =
+      motion::foot_lock(m, motion::Feet{}, Eigen::MatrixXd(m.frames(), 0), up);
+  EXPECT_EQ(none.translations, m.translations);
+}
+
+TEST(FootLock, RejectsContactsOfTheWrongShape) {
+  const motion::Motion m = walk();
+  const motion::Feet feet = cmu_feet(m.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  EXPECT_THROW(motion::foot_lock(m, feet, Eigen::MatrixXd::Zero(m.frames(), 2), up),
+               std::invalid_argument);
+  EXPECT_THROW(motion::foot_lock(m, feet, Eigen::MatrixXd::Zero(m.frames() - 1, 4), up),
+               std::invalid_argument);
+  motion::Feet swapped = feet;
+  std::swap(swapped.legs[0].hip, swapped.legs[0].ankle);
+  EXPECT_THROW(motion::foot_lock(m, swapped, Eigen::MatrixXd::Zero(m.frames(), 4), up),
+               std::invalid_argument);
+  motion::FootLockOptions o;
+  o.blend_frames = -1;
+  EXPECT_THROW(motion::foot_lock(m, feet, Eigen::MatrixXd::Zero(m.frames(), 4), up, o),
+               std::invalid_argument);
+}
+
+TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
+  // The root carried away from the planted foot, 0.6 of the skeleton height over 20 frames.
+  Slide s = make_slide(30, 5, 1.0);
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  s.input = frozen(s.original, s.pose, 30, 5, -0.03 * height * s.offset.normalized());
+  const motion::Leg& leg = s.feet.legs[0];
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
+  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  for (const Quaterniond& q : out.rotations) ASSERT_TRUE(q.coeffs().allFinite());
+
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  const double l1 = bone(fk0, 0, leg.hip, leg.knee), l2 = bone(fk0, 0, leg.knee, leg.ankle);
+  const Vector3d planted = ground(at(fk0, 5, leg.ankle), up);
+  int out_of_reach = 0;
+  double worst_turn = 1.0;  // smallest cosine between the output's and the input's bend normals
+  for (int f = 0; f < 30; ++f) {
+    const Vector3d hip = at(fk, f, leg.hip);
+    EXPECT_NEAR(bone(fk, f, leg.hip, leg.knee), l1, 1e-9);
+    EXPECT_NEAR(bone(fk, f, leg.knee, leg.ankle), l2, 1e-9);
+    // The knee bends to the side it bent to in the input, frame after frame.
+    EXPECT_GT(bend(fk, f, leg).dot(bend(fk0, f, leg)), 0.0) << "frame " << f;
+    if (f > 0) {
+      EXPECT_GT(bend(fk, f, leg).dot(bend(fk, f - 1, leg)), 0.9) << "frame " << f;
+    }
+    worst_turn = std::min(worst_turn, bend(fk, f, leg).dot(bend(fk0, f, leg)));
+    if (f < 5 || f >= 25) continue;
+    const Vector3d target = planted + at(fk0, f, leg.ankle).dot(up) * up;
+    if ((target - hip).norm() <= l1 + l2) continue;
+    ++out_of_reach;
+    // Straight, and pointing at the target.
+    EXPECT_GT((at(fk, f, leg.ankle) - hip).norm(), (1.0 - 1e-6) * (l1 + l2)) << "frame " << f;
+    EXPECT_GT((at(fk, f, leg.ankle) - hip).normalized().dot((target - hip).normalized()),
+              1.0 - 1e-12);
+  }
+  std::cout << "[ figures  ] out of reach on " << out_of_reach
+            << " frames; smallest cosine of bend normals output/input " << worst_turn << "\n";
+  EXPECT_GT(out_of_reach, 10);
+}
+
+namespace {
+
+/// Largest angle (radians) between a joint's local rotations on consecutive frames lo..hi.
+double largest_step(const motion::Motion& m, int joint, int lo, int hi) {
+  double s = 0.0;
+  for (int f = std::max(lo, 1); f <= std::min(hi, m.frames() - 1); ++f) {
+    s = std::max(s, m.rotation(f, joint).angularDistance(m.rotation(f - 1, joint)));
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(FootLock, BlendsOutOfEachContactWithoutSnapping) {
+  // The walk with a drift added to its root (0.003 of the skeleton height per frame, 0.09 per
+  // second: the skate a patch blend leaves), its feet planted where the original's are.
+  const motion::Motion original = walk();
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  const Vector3d u = up.vector();
+  const double height = original.skeleton.rest_extent();
+  const int nf = original.frames();
+  motion::Motion input = original;
+  const Vector3d drift = 0.003 * height * (u.unitOrthogonal());
+  for (int f = 0; f < nf; ++f) input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
+
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
+  for (const motion::Leg& leg : feet.legs) {
+    double lowest = 1e300;
+    for (int f = 0; f < nf; ++f) lowest = std::min(lowest, at(fk0, f, leg.ankle).dot(u));
+    for (int f = 1; f + 1 < nf; ++f) {
+      const double speed = ground(at(fk0, f + 1, leg.ankle) - at(fk0, f - 1, leg.ankle), u).norm() *
+                           0.5 * original.fps;
+      const bool low = at(fk0, f, leg.ankle).dot(u) < lowest + 0.03 * height;
+      contacts(f, column_of(feet, leg.ankle)) = low && speed < 0.15 * height ? 1.0 : 0.0;
+    }
+  }
+  const motion::Motion out = motion::foot_lock(input, feet, contacts, up);
+  const Eigen::MatrixXd fk_in = motion::forward_kinematics(input);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+
+  auto skate =
+      [&](const Eigen::MatrixXd& fkm) {  // mean ground speed in contact, heights per second
+        double sum = 0.0;
+        int count = 0;
+        for (const motion::Leg& leg : feet.legs) {
+          const int c = column_of(feet, leg.ankle);
+          for (int f = 1; f < nf; ++f) {
+            if (contacts(f, c) < 0.5 || contacts(f - 1, c) < 0.5) continue;
+            sum += ground(at(fkm, f, leg.ankle) - at(fkm, f - 1, leg.ankle), u).norm();
+            ++count;
+          }
+        }
+        return count ? sum / count * original.fps / height : 0.0;
+      };
+  int boundaries = 0;
+  double worst_ratio = 0.0;
+  for (const motion::Leg& leg : feet.legs) {
+    const int c = column_of(feet, leg.ankle);
+    for (int f = 1; f < nf; ++f) {
+      if ((contacts(f, c) >= 0.5) == (contacts(f - 1, c) >= 0.5)) continue;
+      ++boundaries;
+      // Around the boundary (its blend and a frame more on each side): the largest step of the hip
+      // and knee stays within twice the input's there.
+      for (const int joint : {leg.hip, leg.knee}) {
+        const double in = largest_step(input, joint, f - 6, f + 6);
+        const double o = largest_step(out, joint, f - 6, f + 6);
+        worst_ratio = std::max(worst_ratio, o / in);
+        EXPECT_LE(o, 2.0 * in) << leg.side << " joint " << joint << " around frame " << f;
+      }
+    }
+  }
+  std::cout << "[ figures  ] drifted walk: " << boundaries << " contact boundaries, skate "
+            << skate(fk0) << " (original) " << skate(fk_in) << " (drifted) -> " << skate(fk)
+            << " heights/s locked; worst step ratio at a boundary " << worst_ratio << "\n";
+  EXPECT_GT(boundaries, 10);
+  EXPECT_LT(skate(fk), 0.5 * skate(fk_in));
+
+  // The synthetic slide: blending spreads the return to the input over the blend frames instead of
+  // one snap at the end of the run.
+  const Slide s = make_slide(34, 5, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  Eigen::MatrixXd c2 = Eigen::MatrixXd::Zero(34, 4);
+  c2.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  motion::FootLockOptions hard;
+  hard.blend_frames = 0;
+  const motion::Motion snapped = motion::foot_lock(s.input, s.feet, c2, s.up, hard);
+  const motion::Motion smooth = motion::foot_lock(s.input, s.feet, c2, s.up);
+  const double snap = largest_step(snapped, leg.hip, 0, 33);
+  const double blended = largest_step(smooth, leg.hip, 0, 33);
+  std::cout << "[ figures  ] slide: largest hip step " << snap << " rad without a blend, "
+            << blended << " with 4 blend frames\n";
+  EXPECT_LT(blended, 0.4 * snap);
+}
+
+TEST(FootLock, LoopLocksARunAcrossTheSeam) {
+  // 30 frames, the root moving steadily (a loop that travels); the foot is planted on frames
+  // 25..29 and 0..4, one run across the seam. Frame 0 carries on from frame 29 one step further,
+  // so in the loop's world the foot stays where it was at frame 25.
+  const int nf = 30;
+  Slide s = make_slide(nf, 25, 9.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const Vector3d up = s.up.vector();
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d step = s.offset / (9.0 / 2.0);
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
+  for (const int f : {25, 26, 27, 28, 29, 0, 1, 2, 3, 4})
+    contacts(f, column_of(s.feet, leg.ankle)) = 1.0;
+  motion::FootLockOptions o;
+  o.loop = true;
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, o);
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  const Vector3d planted = ground(at(fk0, 25, leg.ankle), up);
+  const Vector3d lap = ground(nf * step, up);  // the loop's travel
+  double after = 0.0, before = 0.0;
+  for (const int f : {25, 26, 27, 28, 29, 0, 1, 2, 3, 4}) {
+    const Vector3d shift = f < 25 ? lap : Vector3d::Zero();
+    before = std::max(before, (ground(at(fk0, f, leg.ankle), up) + shift - planted).norm());
+    after = std::max(after, (ground(at(fk, f, leg.ankle), up) + shift - planted).norm());
+  }
+  std::cout << "[ figures  ] loop: slide across the seam " << before / height
+            << " of the height before, " << after / height << " after\n";
+  EXPECT_GT(before, 0.05 * height);
+  EXPECT_LT(after, 1e-6 * height);
+  for (const Quaterniond& q : out.rotations) ASSERT_TRUE(q.coeffs().allFinite());
+
+  // Without the loop the same contacts are two runs, each held where it starts (frames 0 and 25).
+  const motion::Motion open = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  const Eigen::MatrixXd fko = motion::forward_kinematics(open);
+  EXPECT_LT((ground(at(fko, 4, leg.ankle), up) - ground(at(fk0, 0, leg.ankle), up)).norm(),
+            1e-6 * height);
+  EXPECT_GT((ground(at(fko, 4, leg.ankle), up) + lap - planted).norm(), 0.05 * height);
+}
+
+TEST(FootLock, OddInputsStayFinite) {
+  const Slide s = make_slide(12, 3, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const int c = column_of(s.feet, leg.ankle);
+  auto finite = [](const motion::Motion& m) {
+    return std::all_of(m.rotations.begin(), m.rotations.end(),
+                       [](const Quaterniond& q) { return q.coeffs().allFinite(); });
+  };
+  motion::FootLockOptions o;
+  o.blend_frames = 100;  // longer than the clip
+  for (const bool loop : {false, true}) {
+    o.loop = loop;
+    // Planted throughout: one run, held at the first frame's spot.
+    const Eigen::MatrixXd all = Eigen::MatrixXd::Ones(12, 4);
+    const motion::Motion held = motion::foot_lock(s.input, s.feet, all, s.up, o);
+    EXPECT_TRUE(finite(held));
+    const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+    const Eigen::MatrixXd fk = motion::forward_kinematics(held);
+    const Vector3d up = s.up.vector();
+    EXPECT_LT((ground(at(fk, 11, leg.ankle), up) - ground(at(fk0, 0, leg.ankle), up)).norm(), 1e-9);
+    // All but one frame, and NaN weights (not planted).
+    Eigen::MatrixXd most = all;
+    most(6, c) = 0.0;
+    most(7, c) = std::nan("");
+    EXPECT_TRUE(finite(motion::foot_lock(s.input, s.feet, most, s.up, o)));
+  }
+  // A single frame.
+  motion::Motion one = s.input;
+  one.translations.conservativeResize(1, Eigen::NoChange);
+  one.rotations.resize(static_cast<size_t>(one.joints()));
+  const motion::Motion out = motion::foot_lock(one, s.feet, Eigen::MatrixXd::Ones(1, 4), s.up, o);
+  EXPECT_TRUE(finite(out));
+  EXPECT_LT(out.rotation(0, leg.hip).angularDistance(one.rotation(0, leg.hip)), 1e-12);
+}
