@@ -146,9 +146,11 @@ properties are read-only copies.)doc")
           "frames; rotations slerped, translations linear.")
       .def(
           "features", [](const mo::Motion& x) { return mo::encode(x, mo::feature_layout(x)); },
-          "(F, 3 + 9R) frame features X of ALGORITHM.md section 1, R = joints with rotation "
-          "channels: "
-          "[scaled root velocity (3), each joint's local rotation matrix row-major (9) ...].")
+          "(F, 4 + 9R) heading-invariant frame features X of ALGORITHM.md section 1, R = joints "
+          "with rotation channels: [root height, ground-plane step in the previous frame's heading "
+          "frame (2), heading change x 30, root rotation without its heading (9), each other "
+          "joint's local rotation matrix row-major (9) ...] (lengths times 1 / ceil(max |OFFSET|)); "
+          "the up axis read from the file (mamm::motion::guess_up_axis).")
       .def(
           "decode",
           [](const mo::Motion& x, const Eigen::MatrixXd& features) {
@@ -161,9 +163,9 @@ properties are read-only copies.)doc")
             return mo::decode(features, layout, x);
           },
           py::arg("features"),
-          "Inverse of features() on this skeleton and fps: (F', 3 + 9R) features -> a Motion of F' "
-          "frames starting at this motion's first root position (3x3 blocks projected to "
-          "rotations).")
+          "Inverse of features() on this skeleton and fps: (F', 4 + 9R) features -> a Motion of F' "
+          "frames starting at this motion's first ground position and heading, heights as given "
+          "(3x3 blocks projected to rotations).")
       .def(
           "__getitem__",
           [](const mo::Motion& x, const py::slice& s) {

@@ -13,6 +13,7 @@
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
+#include "mamm/motion/feet.hpp"
 #include "mamm/motion/up_axis.hpp"
 
 namespace mamm::cli {
@@ -49,6 +50,15 @@ int run_inspect(const std::vector<std::string>& words) {
     }
     const char axis_name[3] = {'X', 'Y', 'Z'};
     const std::string up_text = std::string(up.positive ? "+" : "-") + axis_name[up.axis];
+    // The legs the foot lock and the foot-skate figure use (motion::find_feet).
+    const motion::Feet feet = motion::find_feet(m.skeleton, up);
+    auto name_of = [&](int j) { return j >= 0 ? m.skeleton.joints[static_cast<size_t>(j)].name : std::string("-"); };
+    nlohmann::json legs = nlohmann::json::array();
+    std::string legs_text;
+    for (const motion::Leg& l : feet.legs) {
+      legs.push_back({{"side", l.side}, {"hip", name_of(l.hip)}, {"knee", name_of(l.knee)}, {"ankle", name_of(l.ankle)}, {"toe", name_of(l.toe)}});
+      legs_text += "\n            " + l.side + ": " + name_of(l.hip) + " > " + name_of(l.knee) + " > " + name_of(l.ankle) + " > " + name_of(l.toe);
+    }
     if (args.has("--json")) {
       nlohmann::json j;
       j["file"] = path;
@@ -62,6 +72,7 @@ int run_inspect(const std::vector<std::string>& words) {
       j["up_axis_guess"] = up_text;
       j["rest_extent"] = m.skeleton.rest_extent();
       j["channel_orders"] = orders;
+      j["feet"] = {{"how", feet.how}, {"legs", legs}};
       nlohmann::json names = nlohmann::json::array();
       for (const motion::Joint& jt : m.skeleton.joints) names.push_back(jt.name);
       j["joint_names"] = names;
@@ -75,6 +86,7 @@ int run_inspect(const std::vector<std::string>& words) {
     std::printf("root height %.4g to %.4g along %s (file units)\n", root_lo, root_hi, up_text.c_str());
     std::printf("up axis     %s (guess)\n", up_text.c_str());
     std::printf("rest extent %.4g (file units)\n", m.skeleton.rest_extent());
+    std::printf("feet        %s%s\n", feet.how.c_str(), legs_text.c_str());
     std::printf("channels   ");
     for (const auto& [o, n] : orders) std::printf(" %s x%d", o.c_str(), n);
     std::printf("\n");

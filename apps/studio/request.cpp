@@ -216,10 +216,11 @@ control::Sequence parse_labels(const json& c) {
 // ranges and messages as the CLI and Python), plus the studio's own refine and warm.
 void parse_options(const json& o, AlignRequest& r) {
   static const std::initializer_list<const char*> kShared = {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch",
-                                                              "iterations", "normalize", "schedule", "precision", "seconds"};
+                                                              "iterations", "normalize", "schedule", "precision", "seconds",
+                                                              "foot_lock"};
   only_keys(o, "options",
             {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize", "schedule", "precision",
-             "seconds", "refine", "warm"});
+             "seconds", "foot_lock", "refine", "warm"});
   for (const char* key : kShared) {
     if (!o.contains(key)) continue;
     try {

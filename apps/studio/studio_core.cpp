@@ -60,6 +60,8 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text, const
   json j = positions_json(p.motion);
   j["name"] = name;
   j["source"] = {{"frames", p.source_frames}, {"fps", p.source_fps}, {"trimmed", p.trimmed}};
+  j["floor"] = p.floor;  // along the up axis: the clip's lowest foot height (2nd percentile)
+  j["up"] = std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
   o->json = j.dump();
   o->quality_ref = align::quality_reference(p.X, options.align.patch);
   return o;
@@ -101,6 +103,7 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final, co
 
   json j = positions_json(m);
   j["final"] = final;
+  j["floor"] = po.floor;
   j["control"] = {{"type", req.control_type}, {"frames", fy}, {"dims", req.control.y.dims()}};
   j["align_seconds"] = r.seconds;
   j["stages"] = r.stages.size();
@@ -134,7 +137,7 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final, co
     sugg.push_back(std::move(e));
   }
   j["suggestions"] = std::move(sugg);
-  if (final) j["quality"] = pipeline::quality_json(outcome.quality);
+  if (final) j["quality"] = pipeline::quality_json(outcome, req.options.foot_lock && po.feet.found());
   out.json = j.dump();
   return true;
 }

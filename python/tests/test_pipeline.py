@@ -104,12 +104,12 @@ def test_read_error_names_the_path(tmp_path):
 
 def test_features_decode_resample_slice(clip):
     x = clip.features()
-    assert x.shape == (688, 3 + 9 * 31)
-    # decode(features()) rebuilds the clip: same rotations, root integrated from its velocity.
+    assert x.shape == (688, 4 + 9 * 31)
+    # decode(features()) rebuilds the clip: same rotations, root integrated from its steps and turns.
     back = clip.decode(x)
     assert same_rotation(back.rotations, clip.rotations) < 1e-9
     assert np.abs(back.positions() - clip.positions()).max() < 1e-6 * clip.rest_extent
-    with pytest.raises(ValueError, match="features must have 282 columns"):
+    with pytest.raises(ValueError, match="features must have 283 columns"):
         clip.decode(x[:, :10])
     fast = clip.resample(60)
     assert fast.fps == 60 and fast.frames == math.floor(clip.duration * 60) + 1
@@ -174,7 +174,8 @@ def test_align_defaults_come_from_the_cpp_struct():
                  "normalize": "max", "iterations": 25, "loop": False, "schedule": "fast",
                  "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32, "pca_dims": 32,
                  "fps": 30.0, "trim": "auto", "range": None, "control_type": None, "control_fps": None,
-                 "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None}
+                 "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None,
+                 "up": "auto", "foot_lock": True}
     doc = mamm.align.__doc__
     for key in d:
         assert re.search(rf"^  {'lam .lambda.' if key == 'lambda' else key}: ", doc, re.M), key
@@ -221,11 +222,16 @@ def test_align_output_plan_and_report(clip, aligned):
     assert report["seconds"] >= sum(s["seconds"] for s in report["stages"]) * 0.99
     assert report["gw_evaluations"] == 9 * 25
     assert [st["gw_evaluations"] for st in report["stages"]] == [5 * 25, 4 * 25]
-    assert set(report["quality"]) == {"structure", "spread", "fidelity", "static", "jitter"}
+    assert set(report["quality"]) == {"structure", "spread", "fidelity", "static", "jitter", "pops", "flips",
+                                      "largest_turn_degrees", "height_outside", "foot_skate",
+                                      "blend_worst_degrees", "foot_lock"}
+    assert report["quality"]["foot_lock"] is True and report["inputs"]["feet"]["legs"] == 2
+    assert report["inputs"]["up"] == "y"
     f = report["features"]
-    assert f["original"].shape == (688 - trimmed, 282)
-    assert f["control"].shape == (60, 1) and f["output"].shape == (60, 282)
-    assert mamm.quality(f["original"], f["output"], f["control"]) == report["quality"]
+    assert f["original"].shape == (688 - trimmed, 283)  # 4 + 9 x 31 (ALGORITHM.md section 1)
+    assert f["control"].shape == (60, 1) and f["output"].shape == (60, 283)
+    q = mamm.quality(f["original"], f["output"], f["control"])
+    assert q == {k: report["quality"][k] for k in q}
 
 
 def test_align_is_deterministic_and_takes_paths(clip, aligned, tmp_path):
@@ -261,7 +267,9 @@ def test_hard_keyframe_holds(clip):
     out, _, report = mamm.align(clip, sine(60, 20), hard=[(30, 200)], **FAST)
     assert report["keyframes"]["hard"] == 1
     # Keyframe frames count the given motion's own frames (before trimming), like the CLI's file.
-    assert same_rotation(out.rotations[30], clip.rotations[200]) < 1e-4
+    # Every joint's local rotation is the original's; the root's global one only up to the
+    # output's own heading (heading-invariant features: ALGORITHM.md section 1).
+    assert same_rotation(out.rotations[30][1:], clip.rotations[200][1:]) < 1e-4
 
 
 def test_invalid_options_raise_the_cpp_message(clip):
@@ -329,7 +337,7 @@ def test_loop_with_a_keyframes_file(clip, tmp_path):
     out, plan, report = mamm.align(clip, sine(60, 20), loop=True, keyframes=str(keys), **FAST)
     assert report["options"]["loop"] is True and report["keyframes"]["hard"] == 1
     assert out.frames == 60 and plan.shape == (60, 688 - 1 - 11 + 1)  # circular output patches
-    assert same_rotation(out.rotations[30], clip.rotations[200]) < 1e-4
+    assert same_rotation(out.rotations[30][1:], clip.rotations[200][1:]) < 1e-4
     keys.write_text('{"hard": [{"control_frame": 30, "frame": 1.5}]}')
     with pytest.raises(mamm.IoError, match=str(keys)):
         mamm.align(clip, sine(60, 20), keyframes=str(keys), **FAST)
@@ -339,6 +347,6 @@ def test_motion_control(clip):
     # Another motion as the control: encoded with its own features, at its own rate.
     out, plan, report = mamm.align(clip, clip[300:400].resample(60), stages=1, rounds=2)
     assert report["inputs"]["control_type"] == "motion"
-    assert report["inputs"]["control_dims"] == 282 and out.frames == 100
+    assert report["inputs"]["control_dims"] == 283 and out.frames == 100
     with pytest.raises(ValueError, match="control_fps does not apply"):
         mamm.align(clip, clip[300:400], control_fps=60)

@@ -1,13 +1,39 @@
 #include "mamm/motion/features.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "mamm/motion/rotation.hpp"
 
 namespace mamm::motion {
+namespace {
 
-FeatureLayout feature_layout(const Motion& motion) {
+// Angle in (−π, π].
+double wrap(double a) {
+  constexpr double kPi = std::numbers::pi;
+  a = std::fmod(a + kPi, 2.0 * kPi);
+  if (a <= 0.0) a += 2.0 * kPi;
+  return a - kPi;
+}
+
+Eigen::Quaterniond yaw(double psi, const UpAxis& up) { return Eigen::Quaterniond(Eigen::AngleAxisd(psi, up.vector())); }
+
+}  // namespace
+
+double heading_of(const Eigen::Quaterniond& q, const UpAxis& up, int forward_axis, double fallback) {
+  const Eigen::Vector3d u = up.vector();
+  const Eigen::Vector3d f = q * Eigen::Vector3d::Unit(forward_axis);
+  const Eigen::Vector3d e0 = Eigen::Vector3d::Unit((up.axis + 1) % 3);
+  const Eigen::Vector3d e1 = u.cross(e0);
+  const double x = f.dot(e0), y = f.dot(e1);
+  if (x * x + y * y < 0.09) return fallback;  // |projection| < 0.3: within ~17 degrees of vertical
+  return std::atan2(y, x);
+}
+
+FeatureLayout feature_layout(const Motion& motion, std::optional<UpAxis> up) {
   FeatureLayout layout;
   for (int j = 0; j < motion.joints(); ++j) {
     if (motion.skeleton.joints[j].has_rotation()) layout.rotation_joints.push_back(j);
@@ -15,55 +41,108 @@ FeatureLayout feature_layout(const Motion& motion) {
   // GenMM's scale: root displacements commensurate with rotation-matrix entries.
   const double m = std::ceil(motion.skeleton.max_offset_length());
   layout.position_scale = m > 0.0 ? 1.0 / m : 1.0;
-  if (motion.frames() > 0) layout.start_position = motion.translation(0, 0);
+  layout.up = up ? *up : (motion.frames() > 0 ? guess_up_axis(motion) : UpAxis{});
+  if (motion.frames() > 0 && motion.skeleton.joints[0].has_rotation()) {
+    // The root's local axis least aligned with up, on average over the clip.
+    double best = 2.0;
+    for (int a = 0; a < 3; ++a) {
+      double mean = 0.0;
+      for (int f = 0; f < motion.frames(); ++f) mean += std::abs((motion.rotation(f, 0) * Eigen::Vector3d::Unit(a)).dot(layout.up.vector()));
+      mean /= motion.frames();
+      if (mean < best - 1e-12) {
+        best = mean;
+        layout.forward_axis = a;
+      }
+    }
+  }
+  if (motion.frames() > 0) {
+    layout.start_position = motion.translation(0, 0);
+    layout.start_heading = heading_of(motion.rotation(0, 0), layout.up, layout.forward_axis);
+  }
   return layout;
 }
 
 Eigen::MatrixXd encode(const Motion& motion, const FeatureLayout& layout) {
   const int nf = motion.frames();
+  const Eigen::Vector3d u = layout.up.vector();
+  const auto [ga, gb] = layout.ground_axes();
+  const double s = layout.position_scale;
+  const bool root_rotates = !layout.rotation_joints.empty() && layout.rotation_joints[0] == 0;
   Eigen::MatrixXd x(nf, layout.channels());
+  std::vector<double> psi(static_cast<size_t>(nf), 0.0);
   for (int f = 0; f < nf; ++f) {
+    const double previous = f > 0 ? psi[static_cast<size_t>(f - 1)] : layout.start_heading;
+    if (root_rotates) psi[static_cast<size_t>(f)] = heading_of(motion.rotation(f, 0), layout.up, layout.forward_axis, previous);
+  }
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::Vector3d root = motion.translation(f, 0);
+    x(f, 0) = s * root.dot(u);
     if (f > 0) {
-      x.block<1, 3>(f, 0) =
-          layout.position_scale * (motion.translation(f, 0) - motion.translation(f - 1, 0)).transpose();
+      const Eigen::Vector3d d = yaw(psi[static_cast<size_t>(f - 1)], layout.up).conjugate() * (root - motion.translation(f - 1, 0));
+      x(f, 1) = s * d[ga];
+      x(f, 2) = s * d[gb];
+      x(f, 3) = layout.heading_weight * wrap(psi[static_cast<size_t>(f)] - psi[static_cast<size_t>(f - 1)]);
     }
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
-      const Eigen::Matrix3d m = motion.rotation(f, layout.rotation_joints[r]).toRotationMatrix();
-      for (int a = 0; a < 3; ++a) {
-        x.block<1, 3>(f, 3 + 9 * static_cast<int>(r) + 3 * a) = m.row(a);
-      }
+      const int j = layout.rotation_joints[r];
+      Eigen::Quaterniond q = motion.rotation(f, j);
+      if (j == 0) q = yaw(psi[static_cast<size_t>(f)], layout.up).conjugate() * q;  // the tilt P_t
+      const Eigen::Matrix3d m = q.toRotationMatrix();
+      for (int a = 0; a < 3; ++a) x.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a) = m.row(a);
     }
   }
-  if (nf > 0) {
-    if (nf > 1) {
-      x.block<1, 3>(0, 0) = x.block<1, 3>(1, 0);
-    } else {
-      x.block<1, 3>(0, 0).setZero();
-    }
+  if (nf > 1) {
+    x.block<1, 3>(0, 1) = x.block<1, 3>(1, 1);
+  } else if (nf == 1) {
+    x.block<1, 3>(0, 1).setZero();
   }
   return x;
 }
 
-Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like) {
+Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like, DecodeReport* report) {
   if (features.cols() != layout.channels()) {
-    throw std::invalid_argument("decode: feature matrix has " + std::to_string(features.cols()) +
-                                " columns, the layout expects " + std::to_string(layout.channels()));
+    throw std::invalid_argument("decode: feature matrix has " + std::to_string(features.cols()) + " columns, the layout expects " +
+                                std::to_string(layout.channels()));
   }
   Motion out;
   out.skeleton = like.skeleton;
   out.fps = like.fps;
   const int nf = static_cast<int>(features.rows());
   out.resize(nf);
-  Eigen::Vector3d root = layout.start_position;
+  const Eigen::Vector3d u = layout.up.vector();
+  const auto [ga, gb] = layout.ground_axes();
+  const double s = layout.position_scale;
+  DecodeReport rep;
+  double psi = layout.start_heading;
+  Eigen::Vector3d ground = layout.start_position - layout.start_position.dot(u) * u;
   for (int f = 0; f < nf; ++f) {
-    if (f > 0) root += features.block<1, 3>(f, 0).transpose() / layout.position_scale;
-    out.translations.block<1, 3>(f, 0) = root.transpose();
+    if (f > 0) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[ga] = features(f, 1) / s;
+      d[gb] = features(f, 2) / s;
+      ground += yaw(psi, layout.up) * d;
+      psi = wrap(psi + features(f, 3) / layout.heading_weight);
+    }
+    out.translations.block<1, 3>(f, 0) = (ground + (features(f, 0) / s) * u).transpose();
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
+      const int j = layout.rotation_joints[r];
       Eigen::Matrix3d m;
-      for (int a = 0; a < 3; ++a) m.row(a) = features.block<1, 3>(f, 3 + 9 * static_cast<int>(r) + 3 * a);
-      out.rotation(f, layout.rotation_joints[r]) = Eigen::Quaterniond(nearest_rotation(m));
+      for (int a = 0; a < 3; ++a) m.row(a) = features.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a);
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(m.transpose() * m, Eigen::EigenvaluesOnly);
+      const double smallest = std::clamp(std::sqrt(std::max(eig.eigenvalues()[0], 0.0)), 0.0, 1.0);  // σ_min
+      const double spread = 2.0 * std::acos(smallest) * 180.0 / std::numbers::pi;
+      if (rep.worst_frame < 0 || spread > rep.worst_blend_degrees) {
+        rep.worst_blend_degrees = spread;
+        rep.worst_frame = f;
+        rep.worst_joint = j;
+      }
+      Eigen::Quaterniond q(nearest_rotation(m));
+      if (j == 0) q = yaw(psi, layout.up) * q;
+      out.rotation(f, j) = q.normalized();
     }
   }
+  if (report != nullptr) *report = rep;
   return out;
 }
 

@@ -185,9 +185,14 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     const auto col = std::find(columns.begin(), columns.end(), leg.ankle);
     if (col == columns.end()) continue;
     const Eigen::Index c = col - columns.begin();
+    // The toe's column, when the leg has one: a foot is planted when its ankle or its toe is (a
+    // lifted heel on planted toes is the commonest contact of a walk or a jump).
+    const auto tcol = leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
+    const Eigen::Index ct = tcol == columns.end() ? -1 : tcol - columns.begin();
+    auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
     std::vector<char> planted(static_cast<size_t>(nf));
     for (int f = 0; f < nf; ++f) {
-      planted[static_cast<size_t>(f)] = contacts(f, c) >= options.threshold ? 1 : 0;
+      planted[static_cast<size_t>(f)] = std::max(weight(f, c), weight(f, ct)) >= options.threshold ? 1 : 0;
     }
     std::vector<int> run_of, unwrapped;
     const std::vector<Run> runs = find_runs(planted, loop, run_of, unwrapped);
@@ -198,13 +203,25 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     const Eigen::MatrixXd fk = forward_kinematics(base);
     // Where each run holds the ankle on the ground plane, and the hold's offset from the input's
     // ankle at a frame of the run (in that frame's own round of a loop).
+    // Each run pins the joint that is planted more of the run: the toe (heel lifted or flat foot)
+    // or the ankle (heel strike, toes up). The ankle keeps its global orientation, so moving the
+    // ankle by the pin's correction moves the pin by the same amount.
     std::vector<Vector3d> spot(runs.size());
-    for (size_t r = 0; r < runs.size(); ++r)
-      spot[r] = ground(at(fk, runs[r].start, leg.ankle), upv);
+    std::vector<int> pin(runs.size(), leg.ankle);
+    for (size_t r = 0; r < runs.size(); ++r) {
+      double ankle_sum = 0.0, toe_sum = 0.0;
+      for (int k = 0; k < runs[r].length; ++k) {
+        const int f = (runs[r].start + k) % nf;
+        ankle_sum += weight(f, c);
+        toe_sum += weight(f, ct);
+      }
+      if (ct >= 0 && toe_sum > ankle_sum) pin[r] = leg.toe;
+      spot[r] = ground(at(fk, runs[r].start, pin[r]), upv);
+    }
     auto offset = [&](const Hold& h) {
       const int rounds = unwrapped[static_cast<size_t>(h.anchor)] / nf;
       return Vector3d(spot[static_cast<size_t>(h.run)] - rounds * travel -
-                      ground(at(fk, h.anchor, leg.ankle), upv));
+                      ground(at(fk, h.anchor, pin[static_cast<size_t>(h.run)]), upv));
     };
 
     const int ph = parent_of(base, leg.hip), pk = parent_of(base, leg.knee);

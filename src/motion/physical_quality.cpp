@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "mamm/motion/features.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 
 namespace mamm::motion {
@@ -127,12 +128,26 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   for (int f = 1; f < nf; ++f) {
     if (mean_step(fk, f - 1, fk, f) > pop_limit) ++q.pops;
   }
-  if (seam) {
-    // The first frame carried on from the last: the root's ground-plane travel over the loop plus
-    // one mean step of it.
-    const Eigen::Vector3d travel = ground(at(fk, nf - 1, 0) - at(fk, 0, 0), up);
-    const Eigen::Vector3d shift = travel * (static_cast<double>(nf) / static_cast<double>(nf - 1));
-    if (mean_step(fk, nf - 1, fk, 0, shift) > pop_limit) ++q.pops;
+  // The seam of a loop: playback carries the first frame on from the last on the ground plane.
+  // The root's heading and ground step are extrapolated one frame past the last (its last turn and
+  // step), and frame 0 is moved rigidly (a turn about up and a ground-plane shift) so that its root
+  // lands there: what a game does when it plays the loop again from where it ended.
+  Eigen::Matrix3d seam_turn = Eigen::Matrix3d::Identity();
+  if (seam && nf >= 3) {
+    const FeatureLayout layout = feature_layout(output, up);
+    const bool turns = output.skeleton.joints[0].has_rotation();
+    auto psi = [&](int f) { return turns ? heading_of(output.rotation(f, 0), up, layout.forward_axis) : 0.0; };
+    auto yaw = [&](double a) { return Eigen::AngleAxisd(a, up.vector()).toRotationMatrix(); };
+    const double last_turn = std::remainder(psi(nf - 1) - psi(nf - 2), 2.0 * std::numbers::pi);
+    const Eigen::Vector3d last_step = ground(at(fk, nf - 1, 0) - at(fk, nf - 2, 0), up);
+    const Eigen::Vector3d next_root = ground(at(fk, nf - 1, 0), up) + yaw(last_turn) * last_step;
+    seam_turn = yaw(std::remainder(psi(nf - 1) + last_turn - psi(0), 2.0 * std::numbers::pi));
+    const Eigen::Vector3d first_root = ground(at(fk, 0, 0), up);
+    Eigen::MatrixXd carried(1, fk.cols());
+    for (int j = 0; j < output.joints(); ++j) {
+      carried.block<1, 3>(0, 3 * j) = (seam_turn * (at(fk, 0, j) - first_root) + next_root).transpose();
+    }
+    if (mean_step(fk, nf - 1, carried, 0) > pop_limit) ++q.pops;
   }
 
   // Flips.
@@ -149,7 +164,7 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
     if (t > flip_limit) ++q.flips;
   };
   for (size_t f = 1; f < h.size(); ++f) count_turn(h[f - 1], h[f]);
-  if (seam) count_turn(h.back(), h.front());
+  if (seam && nf >= 3) count_turn(h.back(), seam_turn * h.front());
 
   // Heights.
   std::vector<double> root, lowest, root0, lowest0;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "mamm/io/error.hpp"
+#include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/trim.hpp"
 
@@ -66,9 +67,15 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
     o.trimmed += f0;
   }
   o.motion = std::move(m);
-  o.layout = motion::feature_layout(o.motion);
+  o.layout = motion::feature_layout(o.motion, options.up);
   o.X = motion::encode(o.motion, o.layout);
   if (!o.X.allFinite()) throw io::IoError(name, 0, "the motion's values give NaN or infinite features");
+  o.feet = motion::find_feet(o.motion.skeleton, o.layout.up);
+  if (o.feet.found()) {
+    const Eigen::MatrixXd fk = motion::forward_kinematics(o.motion);
+    o.floor = motion::floor_height(fk, o.feet, o.layout.up);
+    o.contacts = motion::detect_contacts(o.motion, fk, o.feet, o.layout.up, o.floor);
+  }
   return o;
 }
 

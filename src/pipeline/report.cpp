@@ -8,6 +8,19 @@ json quality_json(const align::Quality& q) {
   return {{"structure", q.structure}, {"spread", q.spread}, {"fidelity", q.fidelity}, {"static", q.static_frames}, {"jitter", q.jitter}};
 }
 
+json quality_json(const Outcome& o, bool foot_locked) {
+  json j = quality_json(o.quality);
+  const motion::PhysicalQuality& p = o.physical;
+  j["pops"] = p.pops;
+  j["flips"] = p.flips;
+  j["largest_turn_degrees"] = p.largest_turn_degrees;
+  j["height_outside"] = {{"root", p.root_height_outside}, {"lowest", p.lowest_height_outside}};
+  j["foot_skate"] = {{"output", p.foot_skate}, {"original", p.original_foot_skate}, {"ratio", p.foot_skate_ratio}};
+  j["blend_worst_degrees"] = o.blend.worst_blend_degrees;
+  j["foot_lock"] = foot_locked;
+  return j;
+}
+
 json terms_json(const ot::FsugwTerms& t) {
   return {{"gw", t.gw}, {"w", t.w}, {"kl", t.kl}, {"entropy", t.entropy}, {"objective", t.objective}};
 }
@@ -46,7 +59,10 @@ json report_json(const PreparedOriginal& original, const PreparedControl& contro
   j["seconds"] = r.seconds;
   j["gw_evaluations"] = r.gw_evaluations;
   j["warm_started"] = r.warm_started;
-  j["quality"] = quality_json(outcome.quality);
+  j["quality"] = quality_json(outcome, options.foot_lock && original.feet.found());
+  const motion::UpAxis& up = original.layout.up;
+  j["inputs"]["up"] = std::string(up.positive ? "" : "-") + static_cast<char>('x' + up.axis);
+  j["inputs"]["feet"] = {{"found", original.feet.found()}, {"how", original.feet.how}, {"legs", original.feet.legs.size()}};
   j["output"] = {{"frames", outcome.output.frames()}, {"fps", options.fps}};
   return j;
 }

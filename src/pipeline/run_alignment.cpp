@@ -4,6 +4,8 @@
 #include <vector>
 
 #include "mamm/motion/features.hpp"
+#include "mamm/motion/foot_lock.hpp"
+#include "mamm/patch/patches.hpp"
 
 namespace mamm::pipeline {
 
@@ -26,6 +28,37 @@ std::string check_constraints(const align::Constraints& c, const PreparedOrigina
   return {};
 }
 
+Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& c, int frames_y, int patch, bool loop) {
+  const int fx = static_cast<int>(c.rows());
+  const int k = static_cast<int>(c.cols());
+  const patch::PatchSpec sy{patch, loop}, sx{patch, false};
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(frames_y, k);
+  Eigen::VectorXd covered = Eigen::VectorXd::Zero(frames_y);
+  const int rows = std::min(static_cast<int>(plan.rows()), sy.count(frames_y));
+  const int cols = std::min(static_cast<int>(plan.cols()), sx.count(fx));
+  Eigen::MatrixXd blended(patch, k);  // the plan-weighted contacts of one output patch, per offset
+  for (int i = 0; i < rows; ++i) {
+    const double total = plan.row(i).head(cols).sum();
+    if (!(total > 0.0)) continue;
+    blended.setZero();
+    for (int j = 0; j < cols; ++j) {
+      const double w = plan(i, j) / total;
+      if (w < 1e-9) continue;
+      blended += w * c.middleRows(j, patch);  // original patch j: frames j..j+patch-1
+    }
+    for (int t = 0; t < patch; ++t) {
+      const int f = sy.frame(i, t, frames_y);
+      if (f < 0 || f >= frames_y) continue;
+      sum.row(f) += blended.row(t);
+      covered[f] += 1.0;
+    }
+  }
+  for (int f = 0; f < frames_y; ++f) {
+    if (covered[f] > 0) sum.row(f) /= covered[f];
+  }
+  return sum.cwiseMax(0.0).cwiseMin(1.0);
+}
+
 Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
                       const align::Constraints& constraints, const align::ProgressCallback& progress, const align::WarmStart* warm,
                       const align::QualityReference* quality_ref) {
@@ -39,7 +72,27 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
   o.result = warm != nullptr ? align::realign(original.X, Y, *warm, options.align, constraints, progress)
                              : align::align(original.X, Y, options.align, constraints, progress);
   if (!o.result.ok()) return o;
-  o.output = motion::decode(o.result.output, original.layout, original.motion);
+  o.output = motion::decode(o.result.output, original.layout, original.motion, &o.blend);
+  const motion::UpAxis& up = original.layout.up;
+  if (original.feet.found() && original.contacts.rows() == original.frames()) {
+    o.contacts = vote_contacts(o.result.plan, original.contacts, control.frames(), options.align.patch, options.align.loop);
+    if (options.foot_lock) {
+      motion::FootLockOptions fl;
+      fl.loop = options.align.loop;
+      // Hard keyframes win: their patches keep the original's pose exactly, so no lock (nor the
+      // fade after one) reaches into them.
+      Eigen::MatrixXd lock = o.contacts;
+      const int half = options.align.patch / 2, fy = control.frames();
+      for (const align::HardKeyframe& h : constraints.hard) {
+        for (int f = h.control_frame - half - fl.blend_frames; f <= h.control_frame + half; ++f) {
+          const int g = options.align.loop ? ((f % fy) + fy) % fy : f;
+          if (g >= 0 && g < fy) lock.row(g).setZero();
+        }
+      }
+      o.output = motion::foot_lock(o.output, original.feet, lock, up, fl);
+    }
+  }
+  o.physical = motion::physical_quality(o.output, original.motion, original.feet, up, options.align.loop);
   o.quality = quality_ref != nullptr && quality_ref->patch == options.align.patch
                   ? align::quality(*quality_ref, o.result.output, Y, options.align.loop)
                   : align::quality(original.X, o.result.output, Y, options.align.patch, options.align.loop);

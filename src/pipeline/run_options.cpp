@@ -261,6 +261,28 @@ const std::vector<Entry>& entries() {
           }
         },
         [](const R& o) { return o.seconds ? json(*o.seconds) : json(nullptr); });
+    add("up", "auto|x|y|z|-x|-y|-z", "the original's up axis (default auto: read from the file, Y for CMU files, Z for Blender exports)",
+        [](R& o, const json& v, const std::string& k) {
+          const auto t = as_text(v);
+          const std::string text = t ? *t : std::string();
+          if (v.is_null() || text == "auto") {
+            o.up.reset();
+            return;
+          }
+          const bool negative = !text.empty() && text[0] == '-';
+          const std::string name = negative || (!text.empty() && text[0] == '+') ? text.substr(1) : text;
+          if (name.size() != 1 || (name[0] != 'x' && name[0] != 'y' && name[0] != 'z')) {
+            throw OptionError(k, "expected auto, x, y, z, -x, -y or -z, got " + shown(v));
+          }
+          o.up = motion::UpAxis{name[0] - 'x', !negative};
+        },
+        [](const R& o) {
+          if (!o.up) return json("auto");
+          return json(std::string(o.up->positive ? "" : "-") + static_cast<char>('x' + o.up->axis));
+        });
+    add("foot_lock", "on|off", "hold planted feet still with a two-bone IK on each leg (default on)",
+        [](R& o, const json& v, const std::string& k) { o.foot_lock = boolean(v, k); },
+        [](const R& o) { return json(o.foot_lock); });
     return table_;
   }();
   return table;

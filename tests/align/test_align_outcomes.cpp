@@ -120,7 +120,10 @@ TEST_P(AlignOutcomes, PaperTrendsAlphaAndLambda) {
   ASSERT_TRUE(r08.ok() && r10.ok());
   const align::Quality q08 = align::quality(X, r08.output, Y, 11, false);
   const align::Quality q10 = align::quality(X, r10.output, Y, 11, false);
-  EXPECT_GT(q10.static_frames, q08.static_frames) << "alpha = 1 should freeze more";
+  // Without the W term (alpha = 1) nothing keeps the output's patches near the original's: it is
+  // less faithful. (With the first feature convention this case also froze more at alpha = 1; with
+  // the heading-invariant features neither output freezes, static 0.00 and 0.03.)
+  EXPECT_GT(q10.fidelity, q08.fidelity) << "alpha = 1 should be less faithful to the original";
   // A very large lambda keeps the output's use of the original closest to uniform (b).
   align::AlignOptions big = base;
   big.lambda = 10.0;

@@ -8,6 +8,7 @@
 
 #include "control_test_util.hpp"
 #include "mamm/control/load.hpp"
+#include "mamm/motion/features.hpp"
 #include "test_data.hpp"
 
 using namespace mamm;
@@ -370,11 +371,11 @@ TEST(ControlMotion, BvhEncodedWithTheSameFeatures) {
   EXPECT_EQ(s.kind, "motion");
   EXPECT_EQ(s.fps, 30.0);
   EXPECT_EQ(s.frames(), 688);
-  EXPECT_EQ(s.dims(), 3 + 9 * 31);
+  EXPECT_EQ(s.dims(), 4 + 9 * 31);
   EXPECT_TRUE(s.values.allFinite());
   // Each 3x3 block is a rotation matrix: rows of unit length.
   for (int j = 0; j < 31; ++j) {
-    const double n = s.values.block(100, 3 + 9 * j, 1, 3).norm();
+    const double n = s.values.block(100, motion::FeatureLayout::block(j), 1, 3).norm();
     EXPECT_NEAR(n, 1.0, 1e-9) << j;
   }
 }

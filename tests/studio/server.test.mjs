@@ -259,7 +259,10 @@ describe('jobs', () => {
     assert.equal((await waitJob(r.json.id)).state, 'done');
     const out = (await get(`/api/jobs/${r.json.id}/result.json`)).json.frames[45];
     const orig = (await get('/api/motion')).json.frames[300];
-    for (let i = 0; i < out.length; ++i) assert.ok(Math.abs((out[i] - out[i % 3]) - (orig[i] - orig[i % 3])) < 1e-3, `coordinate ${i}`);
+    // The same pose up to a turn about up and a shift (the output's heading is its own): every
+    // joint at the same distance from the root.
+    const dist = (p, i) => Math.hypot(p[i] - p[0], p[i + 1] - p[1], p[i + 2] - p[2]);
+    for (let i = 0; i < out.length; i += 3) assert.ok(Math.abs(dist(out, i) - dist(orig, i)) < 1e-3, `joint ${i / 3}`);
     const sugg = (await get(`/api/jobs/${r.json.id}/result.json`)).json.suggestions;
     assert.ok(sugg.every((g) => Array.isArray(g.point) && g.point.length === 2), 'sketch suggestions carry a canvas point');
   });

@@ -84,6 +84,9 @@ export class Viewer {
       this.gridExtent = ext;
       this.scene.add(this.grid);
     }
+    // The floor at the original's lowest foot height (the API's `floor`, along +Y), so a viewer
+    // sees at once whether the character floats or sinks.
+    this.grid.position.y = Number.isFinite(clip.floor) ? clip.floor : 0;
     if (frameCamera || !this.framed) {
       const p = this.root(0);
       this.controls.target.set(p[0], p[1] * 0.8, p[2]);

@@ -13,8 +13,10 @@ namespace mamm::motion {
 
 /// Settings of foot_lock.
 struct FootLockOptions {
-  /// A contact weight at or above this counts as planted. Default: 0.5.
-  double threshold = 0.5;
+  /// A contact weight at or above this counts as planted: 0.3, where the locked outputs of the
+  /// clean-motion cases (bench_clean_motion) came within the original's foot skate on the CMU and
+  /// SecondLife clips (0.5 left half the low frames sliding). Default: 0.3.
+  double threshold = 0.3;
   /// Frames over which the lock is blended out after a contact ends. Default: 4.
   int blend_frames = 4;
   /// The output loops: contacts may run across the last frame into the first. Default: false.

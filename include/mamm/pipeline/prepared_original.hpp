@@ -8,6 +8,7 @@
 
 #include "mamm/control/keyframes.hpp"
 #include "mamm/motion/features.hpp"
+#include "mamm/motion/feet.hpp"
 #include "mamm/motion/motion.hpp"
 #include "mamm/pipeline/run_options.hpp"
 
@@ -25,8 +26,12 @@ struct PreparedOriginal {
   int trimmed = 0;           ///< leading frames dropped at the working rate (trim and range start)
   int trimmed_outliers = 0;  ///< of which leading outliers (RunOptions::trim)
   motion::Motion motion;     ///< at the working rate, trimmed and cut: what X encodes
-  motion::FeatureLayout layout;
+  motion::FeatureLayout layout;  ///< with the up axis (RunOptions::up, else read from the file)
   Eigen::MatrixXd X;  ///< #frames by C features of `motion` (ALGORITHM.md §1)
+  motion::Feet feet;  ///< the legs (motion::find_feet); none found: no foot lock, no foot skate
+  double floor = 0.0;  ///< the clip's floor height along the up axis (motion::floor_height), file units
+  /// #frames by feet.contact_joints().size(): 1 where that joint is planted (motion::detect_contacts).
+  Eigen::MatrixXd contacts;
 
   int frames() const { return static_cast<int>(X.rows()); }
   /// How keyframe fields map onto X's frames (the output side is filled by the control).

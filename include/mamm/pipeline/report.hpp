@@ -15,15 +15,22 @@ namespace mamm::pipeline {
 /// {"structure", "spread", "fidelity", "static", "jitter"} (ALGORITHM.md §7).
 nlohmann::json quality_json(const align::Quality& q);
 
+/// quality_json(outcome.quality) plus what a viewer sees (§7): {"pops", "flips",
+/// "largest_turn_degrees", "height_outside": {"root", "lowest"} (fractions of the skeleton
+/// height), "foot_skate": {"output", "original", "ratio"} (skeleton heights per second),
+/// "blend_worst_degrees"} and "foot_lock" (whether the feet were locked).
+nlohmann::json quality_json(const Outcome& outcome, bool foot_locked);
+
 /// {"gw", "w", "kl", "entropy", "objective"}.
 nlohmann::json terms_json(const ot::FsugwTerms& t);
 
 /// The whole report: {"mamm_version", "status", "message", "inputs": {"motion", "motion_frames",
-/// "motion_fps", "leading_frames_dropped", "frames_used", "control", "control_type",
-/// "control_frames", "control_dims", "labels"}, "options": options_json(options), "keyframes":
+/// "motion_fps", "leading_frames_dropped", "frames_used", "up" (the axis used: "y", "-z", ...),
+/// "feet": {"found", "how", "legs"}, "control", "control_type", "control_frames", "control_dims",
+/// "labels"}, "options": options_json(options), "keyframes":
 /// {"soft", "hard", "negative"} counts, "stages": [{"frames_x", "frames_y", "patches_x",
 /// "patches_y", "seconds", "solves", "gw_evaluations", "losses"}], "seconds", "gw_evaluations",
-/// "warm_started", "quality", "output": {"frames", "fps"}}.
+/// "warm_started", "quality" (quality_json of the outcome), "output": {"frames", "fps"}}.
 nlohmann::json report_json(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
                            const align::Constraints& constraints, const Outcome& outcome);
 

@@ -6,7 +6,9 @@
 #include "mamm/align/align.hpp"
 #include "mamm/align/constraints.hpp"
 #include "mamm/align/metrics.hpp"
+#include "mamm/motion/features.hpp"
 #include "mamm/motion/motion.hpp"
+#include "mamm/motion/physical_quality.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/run_options.hpp"
@@ -16,8 +18,15 @@ namespace mamm::pipeline {
 /// What a run produced.
 struct Outcome {
   align::AlignResult result;  ///< status, output features (#frames_y by C), plan, stages
-  motion::Motion output;      ///< result.output decoded on the original's skeleton at the working rate (empty unless ok)
-  align::Quality quality;     ///< ALGORITHM.md §7 figures of the output (unless ok: zeros)
+  /// result.output decoded on the original's skeleton at the working rate, its planted feet
+  /// locked (RunOptions::foot_lock); empty unless ok.
+  motion::Motion output;
+  align::Quality quality;            ///< ALGORITHM.md §7 figures of the output features (unless ok: zeros)
+  motion::PhysicalQuality physical;  ///< pops, flips, height and foot skate of `output` (§7)
+  motion::DecodeReport blend;        ///< how far apart the blended rotations were (the flip check)
+  /// #frames_y by original.feet.contact_joints().size(): each output frame's contacts, the plan's
+  /// weighted vote of the original frames it blends (empty without feet).
+  Eigen::MatrixXd contacts;
 
   bool ok() const { return result.ok(); }
 };
@@ -26,6 +35,12 @@ struct Outcome {
 /// ranges leave at least patch + 2 consecutive original frames usable; else the message.
 std::string check_constraints(const align::Constraints& constraints, const PreparedOriginal& original,
                               const PreparedControl& control, int patch);
+
+/// Output contacts from the original's (#frames_x by K) through a plan (#patches_y by #patches_x,
+/// rows = output patches) of sequences of frames_y and frames_x frames: each output frame gets
+/// the mean, over the output patches covering it, of the plan-weighted contacts of the original
+/// frames at the same place in the patches they blend. #frames_y by K, values in [0, 1].
+Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& original_contacts, int frames_y, int patch, bool loop);
 
 /// Aligns `original` to `control` under options.align with `constraints` (already mapped to the
 /// working frames, see control::keyframes_from_json); with `warm`, align::realign from it. An

@@ -14,6 +14,7 @@
 
 #include "mamm/align/align_options.hpp"
 #include "mamm/control/load.hpp"
+#include "mamm/motion/up_axis.hpp"
 
 namespace mamm::pipeline {
 
@@ -50,6 +51,12 @@ struct RunOptions {
   std::optional<SecondsRange> control_range;
   /// Stretch the control to this many seconds, 0.1 to 36000. Default: nullopt (its own length).
   std::optional<double> seconds;
+  /// The original's up axis; nullopt reads it from the file (motion::guess_up_axis: CMU files are
+  /// Y-up, Blender exports Z-up). Default: nullopt.
+  std::optional<motion::UpAxis> up;
+  /// Feet planted in the original frames the plan blends into an output frame stay planted there
+  /// (motion::foot_lock, a two-bone IK per leg). Default: true.
+  bool foot_lock = true;
 
   /// How control::load reads the control under these options.
   control::LoadOptions load_options() const;
