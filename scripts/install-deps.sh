@@ -18,5 +18,6 @@ packages=(
   libsndfile1-dev libsoxr-dev                        # audio controls (WAV, FLAC, OGG; resampling)
   sox libsox-fmt-all                                 # tests: reference audio decoding
   clang libclang-rt-14-dev                           # the fuzz targets (libFuzzer, clang's ASan/UBSan)
+  clang-format                                       # scripts/check-format.sh (CI checks the formatting)
 )
 apt_install_missing install-deps "${packages[@]}"

@@ -98,6 +98,16 @@ SecondsRange seconds_range(const json& v, const std::string& key) {
   return *r;
 }
 
+// An optional option: null clears it, anything else is parsed by `parse`.
+template <class T, class Parse>
+void set_or_clear(std::optional<T>& member, const json& v, Parse parse) {
+  if (v.is_null()) {
+    member.reset();
+  } else {
+    member = parse();
+  }
+}
+
 struct Entry {
   OptionInfo info;
   std::function<void(RunOptions&, const json&, const std::string&)> set;
@@ -205,13 +215,7 @@ const std::vector<Entry>& entries() {
         },
         [](const R& o) { return o.trim < 0 ? json("auto") : o.trim == 0 ? json("none") : json(std::to_string(o.trim)); });
     add("range", "S0:S1", "use only seconds S0 to S1 of the original (default: all of it)",
-        [](R& o, const json& v, const std::string& k) {
-          if (v.is_null()) {
-            o.range.reset();
-          } else {
-            o.range = seconds_range(v, k);
-          }
-        },
+        [](R& o, const json& v, const std::string& k) { set_or_clear(o.range, v, [&] { return seconds_range(v, k); }); },
         [](const R& o) { return o.range ? json(to_string(*o.range)) : json(nullptr); });
     add("control_type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the file)",
         [](R& o, const json& v, const std::string& k) {
@@ -230,11 +234,7 @@ const std::vector<Entry>& entries() {
         [](const R& o) { return o.control_type ? json(control::to_string(*o.control_type)) : json(nullptr); });
     add("control_fps", "F", "rate of a control stored as plain CSV, labels or untimed sketch points, 0.001..10000 (default: the working rate)",
         [](R& o, const json& v, const std::string& k) {
-          if (v.is_null()) {
-            o.control_fps.reset();
-          } else {
-            o.control_fps = number_in(v, k, 0.001, 10000.0);
-          }
+          set_or_clear(o.control_fps, v, [&] { return number_in(v, k, 0.001, 10000.0); });
         },
         [](const R& o) { return o.control_fps ? json(*o.control_fps) : json(nullptr); });
     add("sigma", "S", "sketches: Gaussian smoothing in frames, 0..1000 (default " + num(defaults.sigma) + ")",
@@ -244,22 +244,10 @@ const std::vector<Entry>& entries() {
         [](R& o, const json& v, const std::string& k) { o.standardize = boolean(v, k); },
         [](const R& o) { return json(o.standardize); });
     add("control_range", "S0:S1", "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of it)",
-        [](R& o, const json& v, const std::string& k) {
-          if (v.is_null()) {
-            o.control_range.reset();
-          } else {
-            o.control_range = seconds_range(v, k);
-          }
-        },
+        [](R& o, const json& v, const std::string& k) { set_or_clear(o.control_range, v, [&] { return seconds_range(v, k); }); },
         [](const R& o) { return o.control_range ? json(to_string(*o.control_range)) : json(nullptr); });
     add("seconds", "S", "stretch the control to S seconds, 0.1..36000 (default: its own length)",
-        [](R& o, const json& v, const std::string& k) {
-          if (v.is_null()) {
-            o.seconds.reset();
-          } else {
-            o.seconds = number_in(v, k, 0.1, 36000.0);
-          }
-        },
+        [](R& o, const json& v, const std::string& k) { set_or_clear(o.seconds, v, [&] { return number_in(v, k, 0.1, 36000.0); }); },
         [](const R& o) { return o.seconds ? json(*o.seconds) : json(nullptr); });
     add("up", "auto|x|y|z|-x|-y|-z", "the original's up axis (default auto: read from the file, Y for CMU files, Z for Blender exports)",
         [](R& o, const json& v, const std::string& k) {

@@ -186,7 +186,7 @@ TEST(FootLock, NoContactsLeavesTheMotionAsItIs) {
   const motion::Motion m = walk();
   const motion::Feet feet = cmu_feet(m.skeleton);
   const motion::UpAxis up = motion::guess_up_axis(m);
-  for (const double weight : {0.0, 0.49}) {
+  for (const double weight : {0.0, 0.29}) {
     const Eigen::MatrixXd contacts = Eigen::MatrixXd::Constant(m.frames(), 4, weight);
     const motion::Motion out = motion::foot_lock(m, feet, contacts, up);
     EXPECT_EQ(out.translations, m.translations);

@@ -23,14 +23,16 @@ struct FootLockOptions {
   bool loop = false;
 };
 
-/// `motion` with every planted foot held still: for each leg and each run of frames whose ankle
-/// contact weight (contacts column of the leg's ankle, in Feet::contact_joints() order) is at or
-/// above options.threshold, the ankle's target is its position at the run's first frame projected
-/// to the ground plane, at its own height per frame (so heel lifts remain); hip and knee rotations
-/// are solved by a two-bone IK (knee bends in the plane it already bends in, bone lengths kept
-/// exactly), and the ankle's global orientation is kept, so the foot does not tilt (also in the
-/// blends). Root motion and every other joint are unchanged. Out-of-reach targets are approached as
-/// far as the leg reaches (the leg straightens, never flips). Pure.
+/// `motion` with every planted foot held still: for each leg and each run of frames whose ankle or
+/// toe contact weight (contacts columns of the leg's ankle and toe, in Feet::contact_joints()
+/// order) is at or above options.threshold, the run pins the joint planted more of the run (the
+/// toe: heel lifted or flat foot; the ankle: heel strike), whose target is its position at the
+/// run's first frame projected to the ground plane, at its own height per frame (so heel lifts
+/// remain); the ankle moves by the pin's correction. Hip and knee rotations are solved by a
+/// two-bone IK (knee bends in the plane it already bends in, bone lengths kept exactly), and the
+/// ankle's global orientation is kept, so the foot does not tilt (also in the blends) and the toe
+/// moves with the ankle. Root motion and every other joint are unchanged. Out-of-reach targets are
+/// approached as far as the leg reaches (the leg straightens, never flips). Pure.
 ///
 /// Blending: a run's lock starts where the input's ankle is, so frames before a run are left as
 /// they are. After a run the ankle's target is the input's ankle moved by the offset the run ended
