@@ -1,6 +1,7 @@
 // The whole MAMM pipeline (6 stages x 20 rounds, the default schedule) on real CMU motion:
-//   300x300: CMU 07_04 walk (112 frames at 30 fps, looped to 300) x a 300-frame 2-D sketch-like curve
-//   594x1441: CMU 01_01 (first 594 frames at 30 fps) x the first 1441 MFCC frames (48.03 s) of a real
+//   300x300: CMU 07_04 walk (112 frames at 30 fps, looped to 300) x a 300-frame 2-D sketch-like
+//   curve 594x1441: CMU 01_01 (first 594 frames at 30 fps) x the first 1441 MFCC frames (48.03 s)
+//   of a real
 //             music track (../shared/data/audio/music/solarwolf_h2.ogg), decoding included
 //   1200x1200: CMU 01_01 (688 frames at 30 fps, played forwards then backwards to 1200) x a
 //              1200-frame sketch-like curve
@@ -67,7 +68,8 @@ Eigen::MatrixXd sketch(int frames) {
 Eigen::MatrixXd wide_control(int frames) {
   Eigen::MatrixXd y(frames, 40);
   for (int t = 0; t < frames; ++t) {
-    for (int d = 0; d < 40; ++d) y(t, d) = std::sin(t * (0.02 + 0.013 * d) + d) * (1.0 + 0.5 * std::sin(t / 150.0 + d));
+    for (int d = 0; d < 40; ++d)
+      y(t, d) = std::sin(t * (0.02 + 0.013 * d) + d) * (1.0 + 0.5 * std::sin(t / 150.0 + d));
   }
   return y;
 }
@@ -109,7 +111,8 @@ double gw_flops(const align::AlignOptions& o, double ly, double lx) {
   return 4 * rx * ly * lx + 2 * ly * lx + 4 * ly * ry * rx;
 }
 
-void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps, double extra_seconds = 0.0) {
+void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int reps,
+         double extra_seconds = 0.0) {
   std::vector<double> totals;
   std::vector<std::vector<double>> stage_s;
   align::AlignResult last;
@@ -126,24 +129,30 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
     if (stage_s.empty()) stage_s.resize(last.stages.size());
     for (size_t k = 0; k < last.stages.size(); ++k) stage_s[k].push_back(last.stages[k].seconds);
   }
-  std::printf("%s: %ld original frames x %ld control frames (%ld dims), %s schedule, %d thread(s), median of %d\n",
-              name, X.rows(), Y.rows(), Y.cols(), align::to_string(o.schedule), o.thread_count(), reps);
+  std::printf(
+      "%s: %ld original frames x %ld control frames (%ld dims), %s schedule, %d thread(s), median "
+      "of %d\n",
+      name, X.rows(), Y.rows(), Y.cols(), align::to_string(o.schedule), o.thread_count(), reps);
   double flops = 0;
   for (size_t k = 0; k < stage_s.size(); ++k) {
     const align::StageReport& s = last.stages[k];
     const double f = static_cast<double>(s.gw_evaluations) * gw_flops(o, s.patches_y, s.patches_x);
     flops += f;
-    std::printf("  stage %zu  %4d x %4d patches  %8.3f s  %5lld GW gradients  %6.2f GFLOP in them\n", k + 1, s.patches_y,
-                s.patches_x, median(stage_s[k]), s.gw_evaluations, f / 1e9);
+    std::printf(
+        "  stage %zu  %4d x %4d patches  %8.3f s  %5lld GW gradients  %6.2f GFLOP in them\n", k + 1,
+        s.patches_y, s.patches_x, median(stage_s[k]), s.gw_evaluations, f / 1e9);
   }
   const double total = median(totals);
   const align::Quality q = align::quality(X, last.output, Y, 11, false);
   std::printf("  total %.3f s alignment", total);
-  if (extra_seconds > 0) std::printf(" + %.3f s audio decoding and MFCC = %.3f s", extra_seconds, total + extra_seconds);
-  std::printf(", %lld GW-gradient evaluations, %.2f GFLOP in them (%.2f GFLOP/s of the total time), peak RSS %ld MiB\n",
-              last.gw_evaluations, flops / 1e9, flops / 1e9 / total, peak_rss_mib());
-  std::printf("  quality: structure %.3f spread %.3f fidelity %.3f static %.3f jitter %.3f\n", q.structure, q.spread,
-              q.fidelity, q.static_frames, q.jitter);
+  if (extra_seconds > 0)
+    std::printf(" + %.3f s audio decoding and MFCC = %.3f s", extra_seconds, total + extra_seconds);
+  std::printf(
+      ", %lld GW-gradient evaluations, %.2f GFLOP in them (%.2f GFLOP/s of the total time), peak "
+      "RSS %ld MiB\n",
+      last.gw_evaluations, flops / 1e9, flops / 1e9 / total, peak_rss_mib());
+  std::printf("  quality: structure %.3f spread %.3f fidelity %.3f static %.3f jitter %.3f\n",
+              q.structure, q.spread, q.fidelity, q.static_frames, q.jitter);
 }
 
 }  // namespace
@@ -168,10 +177,13 @@ int main(int argc, char** argv) {
   if (!pos.empty()) which = pos[0];
   if (pos.size() > 1) reps = std::max(1, std::atoi(pos[1].c_str()));
   const std::string data = MAMM_SHARED_DATA;
-  std::printf("bench_align: Eigen GEMM rate in this run %.1f GFLOP/s float, %.1f double (1 thread, 1024^3)\n",
-              gemm_gflops<Eigen::MatrixXf>(), gemm_gflops<Eigen::MatrixXd>());
+  std::printf(
+      "bench_align: Eigen GEMM rate in this run %.1f GFLOP/s float, %.1f double (1 thread, "
+      "1024^3)\n",
+      gemm_gflops<Eigen::MatrixXf>(), gemm_gflops<Eigen::MatrixXd>());
   if (which == "300" || which == "all") {
-    run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300), sketch(300), reps);
+    run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300),
+        sketch(300), reps);
   }
   if (which == "594" || which == "all") {
     Eigen::MatrixXd mfcc = wide_control(1441);
@@ -183,13 +195,15 @@ int main(int argc, char** argv) {
       std::vector<double> t;
       for (int r = 0; r < std::max(reps, 1); ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        mfcc = control::load_audio(data + "/audio/music/solarwolf_h2.ogg", 30.0, false, 0.0, 48.0).values;
+        mfcc = control::load_audio(data + "/audio/music/solarwolf_h2.ogg", 30.0, false, 0.0, 48.0)
+                   .values;
         t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
       decode = median(t);
       what = "594x1441 CMU 01_01 x 1441 MFCC frames of the first 48 s of solarwolf_h2.ogg";
     }
-    if (mfcc.rows() != 1441) std::printf("note: %lld MFCC frames, not 1441\n", static_cast<long long>(mfcc.rows()));
+    if (mfcc.rows() != 1441)
+      std::printf("note: %lld MFCC frames, not 1441\n", static_cast<long long>(mfcc.rows()));
     run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, decode);
   }
   if (which == "1200" || which == "all") {

@@ -19,7 +19,8 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string path = argc > 1 ? argv[1] : std::string(MAMM_SHARED_DATA) + "/motion/cmu_mb/01_01.bvh";
+  std::string path =
+      argc > 1 ? argv[1] : std::string(MAMM_SHARED_DATA) + "/motion/cmu_mb/01_01.bvh";
   if (!std::filesystem::exists(path)) path = "/usr/share/assimp/models/BVH/01_01.bvh";
   const int reps = argc > 2 ? std::atoi(argv[2]) : 21;
   const std::string out = (std::filesystem::temp_directory_path() / "mamm-bench-bvh.bvh").string();
@@ -43,8 +44,8 @@ int main(int argc, char** argv) {
     write_ms.push_back(std::chrono::duration<double, std::milli>(t4 - t3).count());
   }
   std::filesystem::remove(out);
-  std::printf("bench_bvh: %s (%d frames, %d joints, %zu bytes), median of %d runs\n", path.c_str(), m.frames(),
-              m.joints(), text.size(), reps);
+  std::printf("bench_bvh: %s (%d frames, %d joints, %zu bytes), median of %d runs\n", path.c_str(),
+              m.frames(), m.joints(), text.size(), reps);
   std::printf("  parse (in memory)      %8.2f ms\n", median(parse_ms));
   std::printf("  read_bvh (file+parse)  %8.2f ms\n", median(parse_file_ms));
   std::printf("  format_bvh (in memory) %8.2f ms\n", median(format_ms));

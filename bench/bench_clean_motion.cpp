@@ -36,7 +36,9 @@ int main(int argc, char** argv) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(shared / "motion")) {
     if (e.path().extension() != ".bvh") continue;
     const std::string p = e.path().string();
-    if (filters.empty() || std::any_of(filters.begin(), filters.end(), [&](const std::string& f) { return p.find(f) != std::string::npos; })) {
+    if (filters.empty() || std::any_of(filters.begin(), filters.end(), [&](const std::string& f) {
+          return p.find(f) != std::string::npos;
+        })) {
       clips.push_back(e.path());
     }
   }
@@ -44,7 +46,8 @@ int main(int argc, char** argv) {
   int runs = 0, bad = 0;
   double worst_height = 0, worst_ratio = 0;
   int worst_pops = 0, worst_flips = 0;
-  std::printf("%-32s %-12s %4s %5s %5s %8s %8s %7s %7s %6s\n", "clip", "control", "loop", "pops", "flips", "root_h", "low_h", "skate", "orig", "ratio");
+  std::printf("%-32s %-12s %4s %5s %5s %8s %8s %7s %7s %6s\n", "clip", "control", "loop", "pops",
+              "flips", "root_h", "low_h", "skate", "orig", "ratio");
   for (const auto& clip : clips) {
     pipeline::PreparedOriginal original;
     try {
@@ -60,26 +63,31 @@ int main(int argc, char** argv) {
         const pipeline::Outcome out = pipeline::run_alignment(original, c.control, o);
         ++runs;
         if (!out.ok()) {
-          std::printf("%-32s %-12s %4s failed: %s\n", clip.filename().string().c_str(), c.name.c_str(), loop ? "yes" : "no", out.result.message.c_str());
+          std::printf("%-32s %-12s %4s failed: %s\n", clip.filename().string().c_str(),
+                      c.name.c_str(), loop ? "yes" : "no", out.result.message.c_str());
           ++bad;
           continue;
         }
         const motion::PhysicalQuality& p = out.physical;
-        const bool clean = p.pops == 0 && p.flips == 0 && p.root_height_outside <= 0.02 && p.lowest_height_outside <= 0.02 &&
-                           p.foot_skate_ratio <= 1.2;
+        const bool clean = p.pops == 0 && p.flips == 0 && p.root_height_outside <= 0.02 &&
+                           p.lowest_height_outside <= 0.02 && p.foot_skate_ratio <= 1.2;
         bad += clean ? 0 : 1;
         worst_pops = std::max(worst_pops, p.pops);
         worst_flips = std::max(worst_flips, p.flips);
         worst_height = std::max({worst_height, p.root_height_outside, p.lowest_height_outside});
         if (original.feet.found()) worst_ratio = std::max(worst_ratio, p.foot_skate_ratio);
-        std::printf("%-32s %-12s %4s %5d %5d %8.4f %8.4f %7.4f %7.4f %6.2f%s\n", (clip.parent_path().filename() / clip.filename()).string().c_str(),
-                    c.name.c_str(), loop ? "yes" : "no", p.pops, p.flips, p.root_height_outside, p.lowest_height_outside, p.foot_skate,
-                    p.original_foot_skate, p.foot_skate_ratio, clean ? "" : "  <-- not clean");
+        std::printf("%-32s %-12s %4s %5d %5d %8.4f %8.4f %7.4f %7.4f %6.2f%s\n",
+                    (clip.parent_path().filename() / clip.filename()).string().c_str(),
+                    c.name.c_str(), loop ? "yes" : "no", p.pops, p.flips, p.root_height_outside,
+                    p.lowest_height_outside, p.foot_skate, p.original_foot_skate,
+                    p.foot_skate_ratio, clean ? "" : "  <-- not clean");
         std::fflush(stdout);
       }
     }
   }
-  std::printf("%d alignments, %d not clean; worst: pops %d, flips %d, height outside %.4f, foot skate ratio %.2f\n", runs, bad, worst_pops,
-              worst_flips, worst_height, worst_ratio);
+  std::printf(
+      "%d alignments, %d not clean; worst: pops %d, flips %d, height outside %.4f, foot skate "
+      "ratio %.2f\n",
+      runs, bad, worst_pops, worst_flips, worst_height, worst_ratio);
   return 0;
 }

@@ -37,20 +37,25 @@ Eigen::MatrixXd sine(int n, double period) {
   return y;
 }
 
-void line(const char* what, const align::AlignOptions& o, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
-          const align::AlignResult& r, const std::string& extra) {
+void line(const char* what, const align::AlignOptions& o, const Eigen::MatrixXd& X,
+          const Eigen::MatrixXd& Y, const align::AlignResult& r, const std::string& extra) {
   const align::Quality q = align::quality(X, r.output, Y, 11, false);
-  const std::string s = std::string(align::to_string(o.schedule)) + (o.single_precision() ? "/single" : "/double");
-  std::printf("%-28s %-12s %6.2f s  structure %.3f  spread %.3f  fidelity %.3f  static %+.3f  jitter %.3f  %s\n", what,
-              s.c_str(), r.seconds, q.structure, q.spread, q.fidelity, q.static_frames, q.jitter, extra.c_str());
+  const std::string s =
+      std::string(align::to_string(o.schedule)) + (o.single_precision() ? "/single" : "/double");
+  std::printf(
+      "%-28s %-12s %6.2f s  structure %.3f  spread %.3f  fidelity %.3f  static %+.3f  jitter %.3f  "
+      "%s\n",
+      what, s.c_str(), r.seconds, q.structure, q.spread, q.fidelity, q.static_frames, q.jitter,
+      extra.c_str());
 }
 }  // namespace
 
 int main() {
   // The reference (exact, double), the fast schedule in double, and the default (fast, single).
-  const std::pair<align::Schedule, align::Precision> runs[] = {{align::Schedule::Exact, align::Precision::Auto},
-                                                               {align::Schedule::Fast, align::Precision::Double},
-                                                               {align::Schedule::Fast, align::Precision::Auto}};
+  const std::pair<align::Schedule, align::Precision> runs[] = {
+      {align::Schedule::Exact, align::Precision::Auto},
+      {align::Schedule::Fast, align::Precision::Double},
+      {align::Schedule::Fast, align::Precision::Auto}};
   for (const auto& [s, p] : runs) {
     align::AlignOptions o;
     o.schedule = s;
@@ -60,7 +65,8 @@ int main() {
       const Eigen::MatrixXd Y = sine(300, period);
       const align::AlignResult r = align::align(walk, Y, o);
       char extra[64];
-      std::snprintf(extra, sizeof(extra), "period %.1f (control %.0f)", align::dominant_period(r.output), period);
+      std::snprintf(extra, sizeof(extra), "period %.1f (control %.0f)",
+                    align::dominant_period(r.output), period);
       line(period > 50 ? "walk x slow sine" : "walk x fast sine", o, walk, Y, r, extra);
     }
     // Labels A B A over a walk joined to punches.
@@ -84,7 +90,8 @@ int main() {
       }
       pure += std::max(walkish, total - walkish);
     }
-    line("labels A-B-A (walk|punch)", o, X, L, rl, "purity " + std::to_string(pure / 300.0).substr(0, 5));
+    line("labels A-B-A (walk|punch)", o, X, L, rl,
+         "purity " + std::to_string(pure / 300.0).substr(0, 5));
     // Motion to motion through a known warp (as tests/align).
     int dropped = 0;
     const Eigen::MatrixXd mb = clip("cmu_mb/01_01.bvh", 240, &dropped);
@@ -105,7 +112,8 @@ int main() {
     std::vector<double> err(n);
     for (int t = 0; t < n; ++t) err[t] = std::abs(nw[t] - w[t]);
     std::nth_element(err.begin(), err.begin() + n / 2, err.end());
-    line("01_01 (31 j.) x warped 100 j.", o, mb, Y, rw, "median warp error " + std::to_string(err[n / 2]).substr(0, 4) + " frames");
+    line("01_01 (31 j.) x warped 100 j.", o, mb, Y, rw,
+         "median warp error " + std::to_string(err[n / 2]).substr(0, 4) + " frames");
   }
   return 0;
 }

@@ -24,7 +24,8 @@ struct Control {
 
 /// The five controls at options.fps: "circle 20 s", "sine 12 s", "labels", "music", "motion"
 /// (the music and the motion from the shared data folder; skipped when it is absent).
-inline std::vector<Control> controls(const pipeline::RunOptions& options, const std::filesystem::path& shared_data) {
+inline std::vector<Control> controls(const pipeline::RunOptions& options,
+                                     const std::filesystem::path& shared_data) {
   std::vector<Control> out;
   const double fps = options.fps;
   {
@@ -55,7 +56,8 @@ inline std::vector<Control> controls(const pipeline::RunOptions& options, const 
     s.fps = fps;
     const int n = static_cast<int>(std::lround(12.0 * fps));
     s.values = Eigen::MatrixXd::Zero(n, 2);
-    for (int f = 0; f < n; ++f) s.values(f, (f / static_cast<int>(3 * fps)) % 2) = 1.0;  // A B A B, 3 s each
+    for (int f = 0; f < n; ++f)
+      s.values(f, (f / static_cast<int>(3 * fps)) % 2) = 1.0;  // A B A B, 3 s each
     s.labels = {"A", "B"};
     out.push_back({"labels", pipeline::prepare_control(s, options, "labels")});
   }

@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const bool ok = fuzz::expect_success_or_io_error([&] { m = io::parse_bvh(text, "fuzz.bvh"); });
   if (!ok) return 0;
   if (m.frames() < 1 || m.joints() < 1) fuzz::fail("parse_bvh returned an empty motion");
-  if (!(m.fps > 0.0) || !std::isfinite(m.fps)) fuzz::fail("parse_bvh returned a motion without a finite rate");
+  if (!(m.fps > 0.0) || !std::isfinite(m.fps))
+    fuzz::fail("parse_bvh returned a motion without a finite rate");
   // What the motion control loader (control::load_motion) does with a parsed file.
   fuzz::expect_success_or_io_error([&] { (void)motion::encode(m, motion::feature_layout(m)); },
                                    fuzz::Allow::IoErrorOrInvalidArgument);
@@ -32,9 +33,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::fail(std::string("format_bvh wrote a file parse_bvh refuses: ") + e.what());
   }
   if (back.frames() != m.frames() || back.joints() != m.joints()) {
-    fuzz::fail("format_bvh round trip changed the frame or joint count: " + std::to_string(m.frames()) + "x" +
-               std::to_string(m.joints()) + " -> " + std::to_string(back.frames()) + "x" +
-               std::to_string(back.joints()));
+    fuzz::fail("format_bvh round trip changed the frame or joint count: " +
+               std::to_string(m.frames()) + "x" + std::to_string(m.joints()) + " -> " +
+               std::to_string(back.frames()) + "x" + std::to_string(back.joints()));
   }
   // The Frame Time is written with at least 8 significant digits; reading it back may snap the rate
   // to a whole one within 0.01 % (parse_bvh's rule for rounded exporters' values).

@@ -18,14 +18,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!fuzz::expect_success_or_io_error([&] { strokes = control::read_sketch(path); })) return 0;
   long long points = 0;
   for (const control::Stroke& s : strokes) points += s.rows();
-  if (points < 1 || points > 1000000) fuzz::fail("read_sketch returned " + std::to_string(points) + " points");
+  if (points < 1 || points > 1000000)
+    fuzz::fail("read_sketch returned " + std::to_string(points) + " points");
   const control::SketchOptions options;
   // load_sketch's own test for arc-length timing on a file without the .svg extension.
   const bool svg = std::string_view(reinterpret_cast<const char*>(data), size).find('<') < 8;
   control::Sequence s;
-  if (!fuzz::expect_success_or_io_error([&] { s = control::sketch_to_sequence(strokes, options, svg, path); })) return 0;
-  if (s.values.rows() < 1 || s.values.cols() != 2) fuzz::fail("sketch_to_sequence returned a bad shape");
-  if (s.values.rows() > control::kMaxControlFrames) fuzz::fail("sketch_to_sequence exceeded kMaxControlFrames");
+  if (!fuzz::expect_success_or_io_error(
+          [&] { s = control::sketch_to_sequence(strokes, options, svg, path); }))
+    return 0;
+  if (s.values.rows() < 1 || s.values.cols() != 2)
+    fuzz::fail("sketch_to_sequence returned a bad shape");
+  if (s.values.rows() > control::kMaxControlFrames)
+    fuzz::fail("sketch_to_sequence exceeded kMaxControlFrames");
   if (!s.values.allFinite()) fuzz::fail("sketch_to_sequence returned a value that is not finite");
   return 0;
 }

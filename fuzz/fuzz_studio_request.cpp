@@ -3,10 +3,9 @@
 // throws json::parse_error (the server's 400 "body: invalid JSON ..."); the request is either
 // accepted (a control within the studio's limits) or refused with studio::BadRequest or io::IoError
 // (400 naming the field). Anything else would be a 500 or a crash.
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string_view>
 
 #include "fuzz_util.hpp"
@@ -43,12 +42,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const io::IoError&) {
     return 0;
   } catch (const std::exception& e) {
-    fuzz::fail(std::string("parse_align_request let ") + typeid(e).name() + " escape (a 500): " + e.what());
+    fuzz::fail(std::string("parse_align_request let ") + typeid(e).name() +
+               " escape (a 500): " + e.what());
   }
   if (r.control.frames() < 1 || r.control.frames() > studio::kMaxRequestControlFrames) {
     fuzz::fail("accepted a control of " + std::to_string(r.control.frames()) + " frames");
   }
-  if (!r.control.y.values.allFinite()) fuzz::fail("accepted a control with values that are not finite");
-  if (const std::string m = r.options.validate(); !m.empty()) fuzz::fail("accepted invalid options: " + m);
+  if (!r.control.y.values.allFinite())
+    fuzz::fail("accepted a control with values that are not finite");
+  if (const std::string m = r.options.validate(); !m.empty())
+    fuzz::fail("accepted invalid options: " + m);
   return 0;
 }

@@ -39,7 +39,8 @@ bool expect_success_or_io_error(F&& f, Allow allow = Allow::IoErrorOnly) {
     if (std::string_view(e.what()).empty()) fail("io::IoError with an empty message");
     return false;
   } catch (const std::invalid_argument& e) {
-    if (allow != Allow::IoErrorOrInvalidArgument) fail(std::string("std::invalid_argument escaped: ") + e.what());
+    if (allow != Allow::IoErrorOrInvalidArgument)
+      fail(std::string("std::invalid_argument escaped: ") + e.what());
     return false;
   } catch (const std::exception& e) {
     fail(std::string("unexpected exception ") + typeid(e).name() + " escaped: " + e.what());

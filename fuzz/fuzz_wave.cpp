@@ -13,7 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   control::Sequence s;
   if (!fuzz::expect_success_or_io_error([&] { s = control::load_wave(path, 30.0); })) return 0;
   if (s.values.rows() < 1 || s.values.cols() != 1) fuzz::fail("load_wave returned a bad shape");
-  if (s.values.rows() > control::kMaxControlFrames) fuzz::fail("load_wave exceeded kMaxControlFrames");
+  if (s.values.rows() > control::kMaxControlFrames)
+    fuzz::fail("load_wave exceeded kMaxControlFrames");
   if (!s.values.allFinite()) fuzz::fail("load_wave returned a value that is not finite");
   if (!(s.fps > 0.0) || !std::isfinite(s.fps)) fuzz::fail("load_wave returned a bad rate");
   return 0;

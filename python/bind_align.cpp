@@ -57,7 +57,8 @@ json to_json(const py::handle& v, const std::string& key) {
     return a;
   }
   if (py::hasattr(v, "__float__")) return v.cast<double>();
-  throw py::type_error(key + ": expected a number, a bool, a str or None, got " + std::string(py::str(v.get_type().attr("__name__"))));
+  throw py::type_error(key + ": expected a number, a bool, a str or None, got " +
+                       std::string(py::str(v.get_type().attr("__name__"))));
 }
 
 // The run's options from keyword arguments: the keys of pipeline::option_table ("lam" stands for
@@ -70,7 +71,9 @@ pl::RunOptions options_from(const py::kwargs& kwargs) {
     try {
       pl::set_option(o, key, to_json(v, key));
     } catch (const pl::OptionError& e) {
-      if (e.detail().rfind("unknown option", 0) == 0) throw py::type_error("align() got an unexpected keyword argument '" + k.cast<std::string>() + "' (" + e.detail() + ")");
+      if (e.detail().rfind("unknown option", 0) == 0)
+        throw py::type_error("align() got an unexpected keyword argument '" +
+                             k.cast<std::string>() + "' (" + e.detail() + ")");
       throw py::value_error(e.what());
     }
   }
@@ -83,15 +86,16 @@ py::object to_python(const json& j) { return py::module_::import("json").attr("l
 
 // Keyframe tuples on the keyframe timing of this run: frames of the given motion's own rate,
 // output frames at the working rate, control values through the control's normalisation.
-al::Constraints constraints_from(const py::iterable& soft, const py::iterable& hard, const py::iterable& negative,
-                                 const ctl::KeyframeTiming& t) {
+al::Constraints constraints_from(const py::iterable& soft, const py::iterable& hard,
+                                 const py::iterable& negative, const ctl::KeyframeTiming& t) {
   al::Constraints c;
   for (const py::handle item : soft) {
     if (PySequence_Check(item.ptr()) == 0 || py::isinstance<py::str>(item)) {
       throw py::value_error("soft keyframes are (control, frame) or (control, frame, weight)");
     }
     const auto s = py::reinterpret_borrow<py::sequence>(item);
-    if (s.size() != 2 && s.size() != 3) throw py::value_error("soft keyframes are (control, frame) or (control, frame, weight)");
+    if (s.size() != 2 && s.size() != 3)
+      throw py::value_error("soft keyframes are (control, frame) or (control, frame, weight)");
     al::SoftKeyframe k;
     // An int (or numpy integer scalar) is an output frame; numpy arrays also pass PyIndex_Check.
     if (PyIndex_Check(s[0].ptr()) != 0 && !py::isinstance<py::array>(s[0])) {
@@ -99,7 +103,9 @@ al::Constraints constraints_from(const py::iterable& soft, const py::iterable& h
       if (k.control_frame < 0) throw py::value_error("soft keyframe control frame must be >= 0");
     } else {
       const auto v = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(s[0]);
-      if (!v || v.ndim() != 1) throw py::value_error("a soft keyframe's control is a control frame (int) or a 1-D control value");
+      if (!v || v.ndim() != 1)
+        throw py::value_error(
+            "a soft keyframe's control is a control frame (int) or a 1-D control value");
       k.control_value = t.control_value(Eigen::Map<const Eigen::VectorXd>(v.data(), v.shape(0)));
     }
     k.frame = t.original_frame(static_cast<double>(s[1].cast<long long>()));
@@ -112,7 +118,8 @@ al::Constraints constraints_from(const py::iterable& soft, const py::iterable& h
   }
   for (const py::handle item : negative) {
     const auto p = item.cast<std::pair<long long, long long>>();
-    c.negative.push_back({t.original_frame(static_cast<double>(p.first)), t.original_frame(static_cast<double>(p.second))});
+    c.negative.push_back({t.original_frame(static_cast<double>(p.first)),
+                          t.original_frame(static_cast<double>(p.second))});
   }
   return c;
 }
@@ -123,10 +130,13 @@ void append(al::Constraints& to, const al::Constraints& from) {
   to.negative.insert(to.negative.end(), from.negative.begin(), from.negative.end());
 }
 
-py::tuple run_align(const py::object& motion, const py::object& control, const py::iterable& soft, const py::iterable& hard,
-                    const py::iterable& negative, const py::object& keyframes, const py::object& progress, const py::kwargs& kwargs) {
+py::tuple run_align(const py::object& motion, const py::object& control, const py::iterable& soft,
+                    const py::iterable& hard, const py::iterable& negative,
+                    const py::object& keyframes, const py::object& progress,
+                    const py::kwargs& kwargs) {
   const pl::RunOptions opt = options_from(kwargs);
-  if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw py::type_error("progress must be callable or None");
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw py::type_error("progress must be callable or None");
 
   // The original as the CLI prepares it.
   std::optional<std::string> motion_path;
@@ -152,7 +162,9 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
   pl::PreparedControl y;
   try {
     if (py::isinstance<mo::Motion>(control)) {
-      if (opt.control_fps) throw py::value_error("control_fps does not apply to a motion control (a Motion has its own rate)");
+      if (opt.control_fps)
+        throw py::value_error(
+            "control_fps does not apply to a motion control (a Motion has its own rate)");
       const mo::Motion& c = control.cast<const mo::Motion&>();
       ctl::Sequence s;
       s.kind = "motion";
@@ -165,7 +177,9 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
       ctl::Sequence s;
       s.values = frames_matrix(control, "control");
       s.fps = opt.control_fps.value_or(opt.fps);
-      s.kind = opt.control_type ? ctl::to_string(*opt.control_type) : s.dims() == 1 ? "wave" : "matrix";
+      s.kind = opt.control_type ? ctl::to_string(*opt.control_type)
+               : s.dims() == 1  ? "wave"
+                                : "matrix";
       y = pl::prepare_control(s, opt, "control");
     }
   } catch (const io::IoError& e) {
@@ -180,12 +194,17 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
       append(cons, ctl::load_keyframes(*kpath, timing));
     } else if (py::isinstance<py::dict>(keyframes)) {
       try {
-        append(cons, ctl::keyframes_from_json(json::parse(py::module_::import("json").attr("dumps")(keyframes).cast<std::string>()), timing));
+        append(cons,
+               ctl::keyframes_from_json(
+                   json::parse(
+                       py::module_::import("json").attr("dumps")(keyframes).cast<std::string>()),
+                   timing));
       } catch (const ctl::KeyframeError& e) {
         throw py::value_error(std::string("keyframes.") + e.what());
       }
     } else {
-      throw py::type_error("keyframes must be the path of a keyframes file or a dict of the same form");
+      throw py::type_error(
+          "keyframes must be the path of a keyframes file or a dict of the same form");
     }
   }
 
@@ -254,17 +273,17 @@ void bind_align(py::module_& m) {
   m.attr("Cancelled") = py::handle(g_cancelled);
   m.attr("NumericalIssue") = py::handle(g_numerical);
   // By value: pybind11 takes a plain void(*)(std::exception_ptr).
-  py::register_local_exception_translator([](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param)
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const io::IoError& e) {
-      py::object exc = py::reinterpret_borrow<py::object>(g_io_error)(e.what());
-      exc.attr("file") = e.file();
-      exc.attr("line") = e.line();
-      PyErr_SetObject(g_io_error, exc.ptr());
-    }
-  });
-
+  py::register_local_exception_translator(
+      [](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param)
+        try {
+          if (p) std::rethrow_exception(p);
+        } catch (const io::IoError& e) {
+          py::object exc = py::reinterpret_borrow<py::object>(g_io_error)(e.what());
+          exc.attr("file") = e.file();
+          exc.attr("line") = e.line();
+          PyErr_SetObject(g_io_error, exc.ptr());
+        }
+      });
 
   // The run options' defaults, as the CLI's --help and the report print them (precision "auto",
   // threads 0: not yet resolved for a run).
@@ -272,7 +291,8 @@ void bind_align(py::module_& m) {
   m.attr("ALIGN_DEFAULTS") = defaults;
   std::string option_doc;
   for (const pl::OptionInfo& o : pl::option_table()) {
-    option_doc += "  " + (o.key == "lambda" ? std::string("lam (lambda)") : o.key) + ": " + o.help + "\n";
+    option_doc +=
+        "  " + (o.key == "lambda" ? std::string("lam (lambda)") : o.key) + ": " + o.help + "\n";
   }
 
   py::class_<al::Progress>(m, "Progress",
@@ -290,7 +310,8 @@ void bind_align(py::module_& m) {
                std::to_string(p.rounds) + " " + num(100.0 * p.fraction) + "%>";
       });
 
-  const std::string doc = R"doc(align(motion, control, *, soft=(), hard=(), negative=(), keyframes=None, progress=None, **options)
+  const std::string doc =
+      R"doc(align(motion, control, *, soft=(), hard=(), negative=(), keyframes=None, progress=None, **options)
 
 Metric-Aligning Motion Matching: re-times and re-composes `motion` to follow `control`, through the
 library's pipeline, the same calls as `mamm align` (mamm::pipeline): the motion is resampled to
@@ -316,7 +337,8 @@ progress: callable(mamm.Progress) called after every solve (with the GIL); retur
   cancel (raises mamm.Cancelled); an exception it raises stops the alignment and propagates.
 options: any of the run options below, by the names the report uses (`lam` for lambda); defaults
   in mamm.ALIGN_DEFAULTS (read from the C++ structs):
-)doc" + option_doc + R"doc(
+)doc" +
+      option_doc + R"doc(
 Returns (output, plan, report): output is a mamm.Motion of F_y frames at fps on the original
 skeleton; plan is the final (#patches_y, #patches_x) plan (rows = output patches, columns =
 original patches, each row summing to 1/#patches_y); report is the dict of `mamm align
@@ -324,8 +346,9 @@ original patches, each row summing to 1/#patches_y); report is the dict of `mamm
 warm_started, quality, output) plus features {original: X, control: Y, output: X'} as arrays.
 Raises TypeError for an unknown option, ValueError for an invalid option or input (the library's
 message), mamm.IoError for bad files, mamm.Cancelled, mamm.NumericalIssue.)doc";
-  m.def("align", &run_align, py::arg("motion"), py::arg("control"), py::kw_only(), py::arg("soft") = py::tuple(),
-        py::arg("hard") = py::tuple(), py::arg("negative") = py::tuple(), py::arg("keyframes") = py::none(),
+  m.def("align", &run_align, py::arg("motion"), py::arg("control"), py::kw_only(),
+        py::arg("soft") = py::tuple(), py::arg("hard") = py::tuple(),
+        py::arg("negative") = py::tuple(), py::arg("keyframes") = py::none(),
         py::arg("progress") = py::none(), doc.c_str());
 
   const al::AlignOptions d;

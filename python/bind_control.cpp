@@ -1,5 +1,5 @@
-// Controls in Python: mamm.load_control, through the library's pipeline (pipeline::prepare_control),
-// so a control loads as `mamm align --control` loads it.
+// Controls in Python: mamm.load_control, through the library's pipeline
+// (pipeline::prepare_control), so a control loads as `mamm align --control` loads it.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -19,7 +19,8 @@ using namespace mamm::python;
 void bind_control(py::module_& m) {
   m.def(
       "load_control",
-      [](const py::object& path, const std::optional<std::string>& type, double fps, std::optional<double> control_fps) {
+      [](const py::object& path, const std::optional<std::string>& type, double fps,
+         std::optional<double> control_fps) {
         const std::optional<std::string> p = as_path(path);
         if (!p) throw py::type_error("load_control takes a path (str or os.PathLike)");
         mamm::pipeline::RunOptions o;
@@ -33,7 +34,8 @@ void bind_control(py::module_& m) {
         const mamm::control::Sequence y = mamm::pipeline::load_control(*p, o);
         return py::make_tuple(y.values, y.fps, y.kind, y.labels);
       },
-      py::arg("path"), py::arg("type") = py::none(), py::arg("fps") = 30.0, py::arg("control_fps") = py::none(),
+      py::arg("path"), py::arg("type") = py::none(), py::arg("fps") = 30.0,
+      py::arg("control_fps") = py::none(),
       R"doc(Loads a control file at the working rate `fps`, as `mamm align --control` does.
 
 type: 'wave', 'labels', 'matrix', 'motion', 'sketch' or 'audio'; None infers it from the file

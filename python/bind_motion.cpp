@@ -25,7 +25,6 @@ namespace io = mamm::io;
 namespace mo = mamm::motion;
 using namespace mamm::python;
 
-
 py::array rotations_array(const mo::Motion& m) {
   py::array_t<double> a(
       {static_cast<py::ssize_t>(m.frames()), static_cast<py::ssize_t>(m.joints()), py::ssize_t{4}});
@@ -149,7 +148,8 @@ properties are read-only copies.)doc")
           "(F, 4 + 9R) heading-invariant frame features X of ALGORITHM.md section 1, R = joints "
           "with rotation channels: [root height, ground-plane step in the previous frame's heading "
           "frame (2), heading change x 30, root rotation without its heading (9), each other "
-          "joint's local rotation matrix row-major (9) ...] (lengths times 1 / ceil(max |OFFSET|)); "
+          "joint's local rotation matrix row-major (9) ...] (lengths times 1 / ceil(max "
+          "|OFFSET|)); "
           "the up axis read from the file (mamm::motion::guess_up_axis).")
       .def(
           "decode",
@@ -212,5 +212,4 @@ void bind_motion(py::module_& m) {
       "Writes a motion as BVH (through a temporary file and a rename): 6 channels on the root, 3 "
       "rotation channels elsewhere in each joint's original order, End Sites kept.");
   m.def("format_bvh", &io::format_bvh, py::arg("motion"), "The BVH text write_bvh would write.");
-
 }

@@ -1,6 +1,5 @@
 // The Python module `mamm`: thin numpy <-> Eigen bindings of the library. Each stage's bindings
 // live in their own bind_<stage>() function, called from the module definition at the bottom.
-#include "py_terms.hpp"
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -14,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "py_terms.hpp"
 
 namespace py = pybind11;
 

@@ -14,7 +14,8 @@ Args::Args(const std::vector<std::string>& words, const std::vector<FlagSpec>& s
       help_ = true;
       continue;
     }
-    if (w.size() > 1 && w[0] == '-' && !(w.size() > 1 && (std::isdigit(static_cast<unsigned char>(w[1])) || w[1] == '.'))) {
+    if (w.size() > 1 && w[0] == '-' &&
+        !(w.size() > 1 && (std::isdigit(static_cast<unsigned char>(w[1])) || w[1] == '.'))) {
       std::string name = w;
       std::optional<std::string> inline_value;
       if (const size_t eq = w.find('='); eq != std::string::npos) {
@@ -33,7 +34,8 @@ Args::Args(const std::vector<std::string>& words, const std::vector<FlagSpec>& s
       } else if (inline_value) {
         values_[name] = *inline_value;
       } else {
-        if (i + 1 >= words.size()) throw UsageError("option '" + name + "' needs a value (" + spec->value + ")");
+        if (i + 1 >= words.size())
+          throw UsageError("option '" + name + "' needs a value (" + spec->value + ")");
         values_[name] = words[++i];
       }
       continue;
@@ -70,8 +72,10 @@ std::string format_flags(const std::vector<FlagSpec>& specs) {
   std::string out;
   for (const FlagSpec& s : specs) {
     std::string left = "  " + s.name + (s.value.empty() ? "" : " " + s.value);
-    if (left.size() < 24) left.resize(24, ' ');
-    else left += "  ";
+    if (left.size() < 24)
+      left.resize(24, ' ');
+    else
+      left += "  ";
     out += left + s.help + "\n";
   }
   out += "  -h, --help              show this help\n";

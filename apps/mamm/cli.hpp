@@ -25,9 +25,9 @@ class UsageError : public std::runtime_error {
 };
 
 struct FlagSpec {
-  std::string name;     ///< "--fps"
-  std::string value;    ///< metavariable ("F"); empty for a switch
-  std::string help;     ///< one line
+  std::string name;   ///< "--fps"
+  std::string value;  ///< metavariable ("F"); empty for a switch
+  std::string help;   ///< one line
 };
 
 /// Parsed arguments of one subcommand.

@@ -1,20 +1,18 @@
 // mamm align: motion + control -> a new motion that follows the control.
-#include <nlohmann/json.hpp>
-#include <algorithm>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "option_flags.hpp"
-#include "memory_estimate.hpp"
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/control/keyframes.hpp"
@@ -29,6 +27,8 @@
 #include "mamm/pipeline/run_alignment.hpp"
 #include "mamm/pipeline/run_options.hpp"
 #include "mamm/report/heatmap.hpp"
+#include "memory_estimate.hpp"
+#include "option_flags.hpp"
 
 namespace mamm::cli {
 namespace {
@@ -46,22 +46,26 @@ std::string mb_text(double mb) {
   return buf;
 }
 
-
-const std::string kAlignUsage = "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n";
+const std::string kAlignUsage =
+    "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n";
 
 std::vector<FlagSpec> align_flags() {
   std::vector<FlagSpec> f = {
       {"--motion", "M.bvh", "the original motion (any BVH skeleton)"},
-      {"--control", "FILE", "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch (.json, .svg, .csv), audio (.wav, .flac, .ogg)"},
+      {"--control", "FILE",
+       "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch "
+       "(.json, .svg, .csv), audio (.wav, .flac, .ogg)"},
       {"--out", "OUT.bvh", "the output motion (written atomically)"},
-      {"--report", "R.json", "write a JSON report: options used, per-stage losses and seconds, quality"},
+      {"--report", "R.json",
+       "write a JSON report: options used, per-stage losses and seconds, quality"},
       {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
       {"--keyframes", "K.json", "soft, hard and negative keyframes (format in the README)"},
   };
   // Every alignment option, from the library's one table (pipeline::option_table).
   for (FlagSpec& o : option_flags()) f.push_back(std::move(o));
   f.push_back({"--max-memory", "SIZE",
-               "refuse a run whose estimated peak memory is larger: MB, or with a unit (512M, 2G) (default: half of the physical memory, here " +
+               "refuse a run whose estimated peak memory is larger: MB, or with a unit (512M, 2G) "
+               "(default: half of the physical memory, here " +
                    mb_text(default_max_memory_mb()) + " MB)"});
   return f;
 }
@@ -84,8 +88,8 @@ class SignalsAsCancellation {
       sa.sa_handler = record_signal;
       sigemptyset(&sa.sa_mask);
       sa.sa_flags = SA_RESETHAND;
-      installed_[i] = ::sigaction(kSignals[i], nullptr, &old_[i]) == 0 && old_[i].sa_handler != SIG_IGN &&
-                      ::sigaction(kSignals[i], &sa, nullptr) == 0;
+      installed_[i] = ::sigaction(kSignals[i], nullptr, &old_[i]) == 0 &&
+                      old_[i].sa_handler != SIG_IGN && ::sigaction(kSignals[i], &sa, nullptr) == 0;
     }
   }
   ~SignalsAsCancellation() {
@@ -104,7 +108,9 @@ class SignalsAsCancellation {
   bool installed_[2] = {false, false};
 };
 
-const char* signal_name(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"; }
+const char* signal_name(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+}
 
 // A progress bar on a terminal, plain lines otherwise.
 class ProgressPrinter {
@@ -114,12 +120,13 @@ class ProgressPrinter {
     if (tty_) {
       const int width = 30;
       const int filled = static_cast<int>(p.fraction * width + 0.5);
-      std::fprintf(stderr, "\r[%s%s] stage %d/%d round %2d/%d %3.0f%%", std::string(filled, '#').c_str(),
-                   std::string(width - filled, ' ').c_str(), p.stage + 1, p.stages, std::max(p.round + 1, 0), p.rounds,
-                   100.0 * p.fraction);
+      std::fprintf(stderr, "\r[%s%s] stage %d/%d round %2d/%d %3.0f%%",
+                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                   p.stage + 1, p.stages, std::max(p.round + 1, 0), p.rounds, 100.0 * p.fraction);
       if (p.fraction >= 1.0) std::fprintf(stderr, "\n");
     } else if (p.round == p.rounds - 1) {
-      std::fprintf(stderr, "stage %d/%d done (%3.0f%%)\n", p.stage + 1, p.stages, 100.0 * p.fraction);
+      std::fprintf(stderr, "stage %d/%d done (%3.0f%%)\n", p.stage + 1, p.stages,
+                   100.0 * p.fraction);
     }
     return true;
   }
@@ -136,16 +143,21 @@ int run_align(const std::vector<std::string>& words) {
   return guarded("align", usage, [&] {
     const Args args(words, flags);
     if (args.help()) {
-      std::printf("%s\nRe-times and re-composes the motion so that it follows the control (Metric-Aligning\n"
-                  "Motion Matching): the output has the control's length at the working rate, and each of\n"
-                  "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
-                  "exit codes: 0 success, 1 bad input (or over --max-memory), 2 bad usage; SIGINT (Ctrl-C) or\n"
-                  "SIGTERM: the run stops after the solve in progress, writes nothing and ends by that signal\n"
-                  "(a shell shows 130 or 143)\n",
-                  kAlignUsage.c_str(), format_flags(flags).c_str());
+      std::printf(
+          "%s\nRe-times and re-composes the motion so that it follows the control "
+          "(Metric-Aligning\n"
+          "Motion Matching): the output has the control's length at the working rate, and each of\n"
+          "its patches is a blend of the original's patches.\n\noptions:\n%s\n"
+          "exit codes: 0 success, 1 bad input (or over --max-memory), 2 bad usage; SIGINT (Ctrl-C) "
+          "or\n"
+          "SIGTERM: the run stops after the solve in progress, writes nothing and ends by that "
+          "signal\n"
+          "(a shell shows 130 or 143)\n",
+          kAlignUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
-    if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional()[0] + "'");
+    if (!args.positional().empty())
+      throw UsageError("unexpected argument '" + args.positional()[0] + "'");
     for (const char* required : {"--motion", "--control", "--out"}) {
       if (!args.has(required)) throw UsageError(std::string("missing ") + required);
     }
@@ -163,7 +175,8 @@ int run_align(const std::vector<std::string>& words) {
     if (args.has("--report")) {
       const std::string rp = *args.get("--report");
       if (same_file(rp, out_path)) throw UsageError("--report and --out name the same file");
-      if (same_file(rp, motion_path) || same_file(rp, control_path)) throw UsageError("--report " + rp + " would overwrite an input");
+      if (same_file(rp, motion_path) || same_file(rp, control_path))
+        throw UsageError("--report " + rp + " would overwrite an input");
     }
 
     const pipeline::RunOptions opt = options_from_flags(args);
@@ -172,8 +185,12 @@ int run_align(const std::vector<std::string>& words) {
     double max_memory_mb = default_max_memory_mb();
     if (auto s = args.get("--max-memory")) {
       const std::optional<double> v = parse_megabytes(*s);
-      if (!v) throw UsageError("option '--max-memory' expects a size in MB (512) or with a unit (512M, 2G), got '" + *s + "'");
-      if (!(*v > 0)) throw UsageError("option '--max-memory' must be more than 0 MB, got '" + *s + "'");
+      if (!v)
+        throw UsageError(
+            "option '--max-memory' expects a size in MB (512) or with a unit (512M, 2G), got '" +
+            *s + "'");
+      if (!(*v > 0))
+        throw UsageError("option '--max-memory' must be more than 0 MB, got '" + *s + "'");
       max_memory_mb = *v;
     }
 
@@ -193,7 +210,8 @@ int run_align(const std::vector<std::string>& words) {
     };
 
     // The original and the control as every front end prepares them (pipeline::prepare_*).
-    const pipeline::PreparedOriginal original = pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
+    const pipeline::PreparedOriginal original =
+        pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
     const pipeline::PreparedControl control = pipeline::prepare_control(control_path, opt);
     const Eigen::MatrixXd& X = original.X;
     const control::Sequence& y = control.y;
@@ -201,35 +219,39 @@ int run_align(const std::vector<std::string>& words) {
     align::Constraints cons;
     if (auto k = args.get("--keyframes")) {
       cons = control::load_keyframes(*k, control.keyframe_timing(original, fps));
-      if (const std::string msg = pipeline::check_constraints(cons, original, control, aopt.patch); !msg.empty()) {
+      if (const std::string msg = pipeline::check_constraints(cons, original, control, aopt.patch);
+          !msg.empty()) {
         throw io::IoError(*k, 0, msg);
       }
     }
 
     std::fprintf(stderr, "mamm align: %d original frames x %d control frames (%d dims) at %s fps\n",
                  static_cast<int>(X.rows()), y.frames(), y.dims(), num(fps).c_str());
-    const MemoryEstimate memory = estimate_peak_memory({static_cast<int>(X.rows()), y.frames(), aopt.patch,
-                                                        static_cast<int>(cons.soft.size()), aopt.loop,
-                                                        aopt.schedule == align::Schedule::Exact});
+    const MemoryEstimate memory = estimate_peak_memory(
+        {static_cast<int>(X.rows()), y.frames(), aopt.patch, static_cast<int>(cons.soft.size()),
+         aopt.loop, aopt.schedule == align::Schedule::Exact});
     const double need_mb = std::ceil(memory.peak_bytes / kBytesPerMB);
     if (memory.peak_bytes / kBytesPerMB > max_memory_mb) {
       std::fprintf(stderr,
-                   "mamm align: the alignment needs about %.0f MB, more than --max-memory %s MB; use fewer frames "
+                   "mamm align: the alignment needs about %.0f MB, more than --max-memory %s MB; "
+                   "use fewer frames "
                    "(--range, --fps) or raise --max-memory\n",
                    need_mb, mb_text(max_memory_mb).c_str());
       return kExitBadInput;
     }
-    std::fprintf(stderr, "mamm align: estimated peak memory %.0f MB (--max-memory %s MB)\n", need_mb,
-                 mb_text(max_memory_mb).c_str());
+    std::fprintf(stderr, "mamm align: estimated peak memory %.0f MB (--max-memory %s MB)\n",
+                 need_mb, mb_text(max_memory_mb).c_str());
     if (signals.received()) return interrupted("; nothing written");
     ProgressPrinter printer;
-    const pipeline::Outcome outcome = pipeline::run_alignment(original, control, opt, cons, [&](const align::Progress& p) {
-      return printer(p) && !signals.received();
-    });
+    const pipeline::Outcome outcome = pipeline::run_alignment(
+        original, control, opt, cons,
+        [&](const align::Progress& p) { return printer(p) && !signals.received(); });
     const align::AlignResult& r = outcome.result;
-    if (r.status == align::AlignStatus::Cancelled && signals.received()) return interrupted("; nothing written");
+    if (r.status == align::AlignStatus::Cancelled && signals.received())
+      return interrupted("; nothing written");
     if (!r.ok()) {
-      std::fprintf(stderr, "mamm align: the alignment failed (%s): %s\n", align::to_string(r.status), r.message.c_str());
+      std::fprintf(stderr, "mamm align: the alignment failed (%s): %s\n",
+                   align::to_string(r.status), r.message.c_str());
       return kExitBadInput;
     }
     const motion::Motion& out = outcome.output;
@@ -243,8 +265,10 @@ int run_align(const std::vector<std::string>& words) {
       fs::create_directories(*dir, ec);
       if (ec) throw io::IoError(*dir, 0, "cannot create the plots folder: " + ec.message());
       const patch::PatchSpec sy{aopt.patch, aopt.loop};
-      report::write_heatmap((fs::path(*dir) / "D_Y.png").string(), patch::self_distances(y.values, sy));
-      report::write_heatmap((fs::path(*dir) / "D_Xout.png").string(), patch::self_distances(r.output, sy));
+      report::write_heatmap((fs::path(*dir) / "D_Y.png").string(),
+                            patch::self_distances(y.values, sy));
+      report::write_heatmap((fs::path(*dir) / "D_Xout.png").string(),
+                            patch::self_distances(r.output, sy));
       report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan);
     }
     if (auto rp = args.get("--report")) {
@@ -253,11 +277,14 @@ int run_align(const std::vector<std::string>& words) {
       io::write_file_atomically(*rp, j.dump(2) + "\n");
     }
     const motion::PhysicalQuality& ph = outcome.physical;
-    std::printf("wrote %s: %d frames at %s fps (%.2f s of alignment; structure %.3f, fidelity %.3f, static %.3f; pops %d, flips %d, "
-                "height outside %.3f, foot skate %.2fx the original's%s)\n",
-                out_path.c_str(), out.frames(), num(fps).c_str(), r.seconds, q.structure, q.fidelity, q.static_frames, ph.pops, ph.flips,
-                std::max(ph.root_height_outside, ph.lowest_height_outside), ph.foot_skate_ratio,
-                original.feet.found() ? (opt.foot_lock ? ", feet locked" : "") : "; no feet found");
+    std::printf(
+        "wrote %s: %d frames at %s fps (%.2f s of alignment; structure %.3f, fidelity %.3f, static "
+        "%.3f; pops %d, flips %d, "
+        "height outside %.3f, foot skate %.2fx the original's%s)\n",
+        out_path.c_str(), out.frames(), num(fps).c_str(), r.seconds, q.structure, q.fidelity,
+        q.static_frames, ph.pops, ph.flips,
+        std::max(ph.root_height_outside, ph.lowest_height_outside), ph.foot_skate_ratio,
+        original.feet.found() ? (opt.foot_lock ? ", feet locked" : "") : "; no feet found");
     if (signals.received()) return interrupted(" while writing; the outputs were written in full");
     return kExitOk;
   });

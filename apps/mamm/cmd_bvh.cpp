@@ -1,19 +1,18 @@
 // mamm inspect, mamm convert.
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "cli.hpp"
 #include "commands.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
+#include "mamm/motion/feet.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
-#include "mamm/motion/feet.hpp"
 #include "mamm/motion/up_axis.hpp"
 
 namespace mamm::cli {
@@ -28,9 +27,10 @@ int run_inspect(const std::vector<std::string>& words) {
   return guarded("inspect", kInspectUsage, [&] {
     const Args args(words, kInspectFlags);
     if (args.help()) {
-      std::printf("%s\nDescribes a BVH file: joints, channels, frames, fps, duration, root height\n"
-                  "range and a guess of the up axis.\n\noptions:\n%s",
-                  kInspectUsage.c_str(), format_flags(kInspectFlags).c_str());
+      std::printf(
+          "%s\nDescribes a BVH file: joints, channels, frames, fps, duration, root height\n"
+          "range and a guess of the up axis.\n\noptions:\n%s",
+          kInspectUsage.c_str(), format_flags(kInspectFlags).c_str());
       return kExitOk;
     }
     if (args.positional().size() != 1) throw UsageError("expected one BVH file");
@@ -44,7 +44,9 @@ int run_inspect(const std::vector<std::string>& words) {
     int with_position = 0;
     for (const motion::Joint& j : m.skeleton.joints) {
       std::string o;
-      for (motion::Channel c : j.channels) o += std::string(motion::channel_name(c)).substr(0, 1) + (motion::is_rotation(c) ? "r" : "p");
+      for (motion::Channel c : j.channels)
+        o += std::string(motion::channel_name(c)).substr(0, 1) +
+             (motion::is_rotation(c) ? "r" : "p");
       orders[o.empty() ? "(none)" : o]++;
       if (j.has_position()) ++with_position;
     }
@@ -52,12 +54,19 @@ int run_inspect(const std::vector<std::string>& words) {
     const std::string up_text = std::string(up.positive ? "+" : "-") + axis_name[up.axis];
     // The legs the foot lock and the foot-skate figure use (motion::find_feet).
     const motion::Feet feet = motion::find_feet(m.skeleton, up);
-    auto name_of = [&](int j) { return j >= 0 ? m.skeleton.joints[static_cast<size_t>(j)].name : std::string("-"); };
+    auto name_of = [&](int j) {
+      return j >= 0 ? m.skeleton.joints[static_cast<size_t>(j)].name : std::string("-");
+    };
     nlohmann::json legs = nlohmann::json::array();
     std::string legs_text;
     for (const motion::Leg& l : feet.legs) {
-      legs.push_back({{"side", l.side}, {"hip", name_of(l.hip)}, {"knee", name_of(l.knee)}, {"ankle", name_of(l.ankle)}, {"toe", name_of(l.toe)}});
-      legs_text += "\n            " + l.side + ": " + name_of(l.hip) + " > " + name_of(l.knee) + " > " + name_of(l.ankle) + " > " + name_of(l.toe);
+      legs.push_back({{"side", l.side},
+                      {"hip", name_of(l.hip)},
+                      {"knee", name_of(l.knee)},
+                      {"ankle", name_of(l.ankle)},
+                      {"toe", name_of(l.toe)}});
+      legs_text += "\n            " + l.side + ": " + name_of(l.hip) + " > " + name_of(l.knee) +
+                   " > " + name_of(l.ankle) + " > " + name_of(l.toe);
     }
     if (args.has("--json")) {
       nlohmann::json j;
@@ -83,7 +92,8 @@ int run_inspect(const std::vector<std::string>& words) {
     std::printf("joints      %d (%d channels; %d joint%s with position channels)\n", m.joints(),
                 m.skeleton.channel_count(), with_position, with_position == 1 ? "" : "s");
     std::printf("frames      %d at %.4g fps (%.3f s)\n", m.frames(), m.fps, m.duration());
-    std::printf("root height %.4g to %.4g along %s (file units)\n", root_lo, root_hi, up_text.c_str());
+    std::printf("root height %.4g to %.4g along %s (file units)\n", root_lo, root_hi,
+                up_text.c_str());
     std::printf("up axis     %s (guess)\n", up_text.c_str());
     std::printf("rest extent %.4g (file units)\n", m.skeleton.rest_extent());
     std::printf("feet        %s%s\n", feet.how.c_str(), legs_text.c_str());
@@ -97,17 +107,19 @@ int run_inspect(const std::vector<std::string>& words) {
 namespace {
 const std::string kConvertUsage = "usage: mamm convert IN.bvh OUT.bvh [--fps F]\n";
 const std::vector<FlagSpec> kConvertFlags = {
-    {"--fps", "F", "resample to F frames per second (slerp of rotations); default: keep every frame"}};
+    {"--fps", "F",
+     "resample to F frames per second (slerp of rotations); default: keep every frame"}};
 }  // namespace
 
 int run_convert(const std::vector<std::string>& words) {
   return guarded("convert", kConvertUsage, [&] {
     const Args args(words, kConvertFlags);
     if (args.help()) {
-      std::printf("%s\nRe-writes a BVH file in the subset that Blender and three.js read the same way:\n"
-                  "6 channels on the root, 3 rotation channels elsewhere in each joint's own order.\n"
-                  "The output is written to a temporary file and renamed into place.\n\noptions:\n%s",
-                  kConvertUsage.c_str(), format_flags(kConvertFlags).c_str());
+      std::printf(
+          "%s\nRe-writes a BVH file in the subset that Blender and three.js read the same way:\n"
+          "6 channels on the root, 3 rotation channels elsewhere in each joint's own order.\n"
+          "The output is written to a temporary file and renamed into place.\n\noptions:\n%s",
+          kConvertUsage.c_str(), format_flags(kConvertFlags).c_str());
       return kExitOk;
     }
     if (args.positional().size() != 2) throw UsageError("expected an input and an output BVH file");
@@ -115,7 +127,8 @@ int run_convert(const std::vector<std::string>& words) {
     motion::Motion m = io::read_bvh(args.positional()[0]);
     if (fps) m = motion::resample(m, *fps);
     io::write_bvh(args.positional()[1], m);
-    std::printf("wrote %s: %d frames at %.4g fps\n", args.positional()[1].c_str(), m.frames(), m.fps);
+    std::printf("wrote %s: %d frames at %.4g fps\n", args.positional()[1].c_str(), m.frames(),
+                m.fps);
     return kExitOk;
   });
 }

@@ -24,7 +24,9 @@ int run_studio(const std::vector<std::string>& words) {
   return kExitBadInput;
 #else
   (void)words;
-  std::fprintf(stderr, "mamm studio: not built (install libcpp-httplib-dev: bash scripts/install-studio-deps.sh)\n");
+  std::fprintf(
+      stderr,
+      "mamm studio: not built (install libcpp-httplib-dev: bash scripts/install-studio-deps.sh)\n");
   return kExitBadInput;
 #endif
 }

@@ -15,14 +15,20 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    {"align", "re-time a motion so that it follows a control (sketch, waveform, labels, audio, motion, matrix)",
+    {"align",
+     "re-time a motion so that it follows a control (sketch, waveform, labels, audio, motion, "
+     "matrix)",
      mamm::cli::run_align},
-    {"control", "write a control file as the aligner sees it (CSV, optional PNG plot)", mamm::cli::run_control},
-    {"make-control", "generate a waveform (Fig. 6 of the paper) or a label strip", mamm::cli::run_make_control},
-    {"studio", "the local web studio (runs mamm-studio; mamm studio --help)", mamm::cli::run_studio},
+    {"control", "write a control file as the aligner sees it (CSV, optional PNG plot)",
+     mamm::cli::run_control},
+    {"make-control", "generate a waveform (Fig. 6 of the paper) or a label strip",
+     mamm::cli::run_make_control},
+    {"studio", "the local web studio (runs mamm-studio; mamm studio --help)",
+     mamm::cli::run_studio},
     {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",
      mamm::cli::run_inspect},
-    {"convert", "re-write a BVH file in the safe subset, optionally resampled", mamm::cli::run_convert},
+    {"convert", "re-write a BVH file in the safe subset, optionally resampled",
+     mamm::cli::run_convert},
 };
 
 void print_usage(std::FILE* to) {

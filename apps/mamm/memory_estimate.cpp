@@ -15,13 +15,16 @@ MemoryEstimate estimate_peak_memory(const AlignSize& s) {
   const double lx = px + s.soft;
   const double ly = py + s.soft;
   MemoryEstimate e;
-  e.solver_bytes = 8.0 * (s.exact ? 6.0 * ly * lx + 2.0 * lx * lx + 2.0 * ly * ly : 8.0 * ly * lx + 2.0 * lx * lx + ly * ly);
+  e.solver_bytes = 8.0 * (s.exact ? 6.0 * ly * lx + 2.0 * lx * lx + 2.0 * ly * ly
+                                  : 8.0 * ly * lx + 2.0 * lx * lx + ly * ly);
   // patch::distances holds 4 matrices of its output's size at its peak (frame distances, the
   // patch sums, their square roots, the symmetrised copy), 3 for cross distances.
-  e.distances_bytes = 8.0 * std::max({4.0 * px * px + py * px,  // D_X: make_stage, quality_reference (final plan alive)
-                                      px * px + 4.0 * py * py,  // D_Y beside D_X in make_stage
-                                      4.5 * py * py + py * px,  // quality: D_Y beside D_X's upper triangle
-                                      py * py + 4.0 * py * px});  // quality: the cross distances
+  e.distances_bytes =
+      8.0 *
+      std::max({4.0 * px * px + py * px,    // D_X: make_stage, quality_reference (final plan alive)
+                px * px + 4.0 * py * py,    // D_Y beside D_X in make_stage
+                4.5 * py * py + py * px,    // quality: D_Y beside D_X's upper triangle
+                py * py + 4.0 * py * px});  // quality: the cross distances
   e.peak_bytes = kBaseBytes + kAllocatorSlack * std::max(e.solver_bytes, e.distances_bytes);
   return e;
 }
@@ -51,7 +54,8 @@ double default_max_memory_mb() {
   const long pages = ::sysconf(_SC_PHYS_PAGES);
   const long page_size = ::sysconf(_SC_PAGE_SIZE);
   if (pages <= 0 || page_size <= 0) return 8192.0;
-  return std::floor(static_cast<double>(pages) * static_cast<double>(page_size) / kBytesPerMB / 2.0);
+  return std::floor(static_cast<double>(pages) * static_cast<double>(page_size) / kBytesPerMB /
+                    2.0);
 }
 
 }  // namespace mamm::cli

@@ -10,18 +10,19 @@ namespace mamm::cli {
 
 /// What the peak depends on: the frames at the working rate after --range/--trim/--seconds.
 struct AlignSize {
-  int frames_x = 0;     ///< the original's frames (Nx)
-  int frames_y = 0;     ///< the control's frames (Ny): the output's length
+  int frames_x = 0;  ///< the original's frames (Nx)
+  int frames_y = 0;  ///< the control's frames (Ny): the output's length
   int patch = 11;
-  int soft = 0;         ///< soft keyframes (each adds one example patch to both sides)
-  bool loop = false;    ///< circular control patches: Ny of them instead of Ny - patch + 1
-  bool exact = false;   ///< the exact schedule (else fast)
+  int soft = 0;        ///< soft keyframes (each adds one example patch to both sides)
+  bool loop = false;   ///< circular control patches: Ny of them instead of Ny - patch + 1
+  bool exact = false;  ///< the exact schedule (else fast)
 };
 
 /// Bytes of one MB as printed and parsed here (2^20, as /usr/bin/time's kbytes are 2^10).
 constexpr double kBytesPerMB = 1024.0 * 1024.0;
 
-/// What a run holds besides the plans and distance matrices: the process, the clip and its features.
+/// What a run holds besides the plans and distance matrices: the process, the clip and its
+/// features.
 constexpr double kBaseBytes = 18.0 * kBytesPerMB;
 
 /// glibc keeps freed plan-sized blocks of the earlier stages in its heap: measured peak RSS was up

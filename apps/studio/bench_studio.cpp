@@ -66,7 +66,9 @@ int main(int argc, char** argv) {
     } else if (a == "--full-reps" && i + 1 < argc) {
       full_reps = std::max(0, std::atoi(argv[++i]));
     } else {
-      std::fprintf(stderr, "usage: bench_studio [--motion M.bvh] [--reps N] [--full-reps N] [--warm-only]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_studio [--motion M.bvh] [--reps N] [--full-reps N] [--warm-only]\n");
       return 2;
     }
   }
@@ -83,8 +85,8 @@ int main(int argc, char** argv) {
         "%d rounds, "
         "preview %d stages x %d rounds (%d iterations) on 3x shorter sequences\n",
         original->prepared.frames(), first.control.frames(), mamm::studio::kFps,
-        first.options.align.stages, first.options.align.rounds, first.preview.stages, first.preview.rounds,
-        first.preview.solver_iterations);
+        first.options.align.stages, first.options.align.rounds, first.preview.stages,
+        first.preview.rounds, first.preview.solver_iterations);
     std::fflush(stdout);
     mamm::studio::AlignOutput out, first_out;
     std::vector<double> full;
@@ -113,7 +115,8 @@ int main(int argc, char** argv) {
       ws.control = out.control;
     }
     std::printf(
-        "re-alignment after an edit, warm start (parse + realign + decode + encode): median %.1f ms "
+        "re-alignment after an edit, warm start (parse + realign + decode + encode): median %.1f "
+        "ms "
         "over %d runs (realign %.1f ms)\n",
         median(warm), reps, median(warm_align));
     if (warm_only) return 0;

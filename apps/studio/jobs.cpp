@@ -164,8 +164,9 @@ std::optional<align::WarmStart> JobQueue::warm_start_for(const Job& job) const {
   const AlignRequest& req = job.request;
   const Last& l = last_;
   if (!req.warm || !l.output || l.original != job.original || l.control_type != req.control_type ||
-      l.output->control.cols() != req.control.y.values.cols() || l.options.patch != req.options.align.patch ||
-      l.options.loop != req.options.align.loop || l.output->plan.size() == 0)
+      l.output->control.cols() != req.control.y.values.cols() ||
+      l.options.patch != req.options.align.patch || l.options.loop != req.options.align.loop ||
+      l.output->plan.size() == 0)
     return std::nullopt;
   align::WarmStart w;
   w.plan = l.output->plan;

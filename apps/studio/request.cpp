@@ -1,7 +1,5 @@
 #include "request.hpp"
 
-#include "studio_core.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,6 +10,7 @@
 #include "mamm/control/sketch.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/pipeline/preview.hpp"
+#include "studio_core.hpp"
 
 namespace mamm::studio {
 namespace {
@@ -23,7 +22,6 @@ std::string num(double v) {
   s << v;
   return s.str();
 }
-
 
 // A short, printable rendering of a JSON value for error messages.
 // Containers are described, never dumped (dump() recurses: a deeply nested body must not
@@ -41,9 +39,10 @@ std::string show(const json& v) {
 // A member name in a message: as it is when it is plain printable ASCII of at most 40 characters,
 // else quoted and escaped like a value ("\u0000x" for a NUL, which would otherwise end what()).
 std::string show_key(const std::string& key) {
-  const bool plain = !key.empty() && key.size() <= 40 && std::all_of(key.begin(), key.end(), [](char c) {
-    return c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
-  });
+  const bool plain =
+      !key.empty() && key.size() <= 40 && std::all_of(key.begin(), key.end(), [](char c) {
+        return c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+      });
   return plain ? key : show(json(key));
 }
 
@@ -215,12 +214,12 @@ control::Sequence parse_labels(const json& c) {
 // The alignment options a page may set, parsed by the library (pipeline::set_option: the same
 // ranges and messages as the CLI and Python), plus the studio's own refine and warm.
 void parse_options(const json& o, AlignRequest& r) {
-  static const std::initializer_list<const char*> kShared = {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch",
-                                                              "iterations", "normalize", "schedule", "precision", "seconds",
-                                                              "foot_lock"};
+  static const std::initializer_list<const char*> kShared = {
+      "alpha",      "lambda",    "epsilon",  "loop",      "stages",  "rounds",   "patch",
+      "iterations", "normalize", "schedule", "precision", "seconds", "foot_lock"};
   only_keys(o, "options",
-            {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize", "schedule", "precision",
-             "seconds", "foot_lock", "refine", "warm"});
+            {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations",
+             "normalize", "schedule", "precision", "seconds", "foot_lock", "refine", "warm"});
   for (const char* key : kShared) {
     if (!o.contains(key)) continue;
     try {
@@ -242,16 +241,20 @@ align::Constraints parse_keyframes(const json& kf, const Original& orig, const A
   constexpr size_t kMaxEach = 64;
   for (const char* name : {"soft", "hard", "negative"}) {
     if (kf.contains(name) && kf[name].is_array() && kf[name].size() > kMaxEach) {
-      throw BadRequest(std::string("keyframes.") + name + ": more than " + std::to_string(kMaxEach));
+      throw BadRequest(std::string("keyframes.") + name + ": more than " +
+                       std::to_string(kMaxEach));
     }
   }
   align::Constraints c;
   try {
-    c = control::keyframes_from_json(kf, r.control.keyframe_timing(orig.prepared, kFps), control::KeyframeNames::Studio);
+    c = control::keyframes_from_json(kf, r.control.keyframe_timing(orig.prepared, kFps),
+                                     control::KeyframeNames::Studio);
   } catch (const control::KeyframeError& e) {
     throw BadRequest(std::string("keyframes.") + e.what());
   }
-  if (const std::string m = pipeline::check_constraints(c, orig.prepared, r.control, r.options.align.patch); !m.empty()) {
+  if (const std::string m =
+          pipeline::check_constraints(c, orig.prepared, r.control, r.options.align.patch);
+      !m.empty()) {
     throw BadRequest("keyframes: " + m);
   }
   return c;
@@ -279,11 +282,13 @@ AlignRequest parse_align_request(const json& body, const Original& original) {
   } else if (r.control_type == "labels") {
     seq = parse_labels(c);
   } else {
-    throw BadRequest("control.type: expected \"sketch\", \"wave\" or \"labels\", got " + show(c["type"]));
+    throw BadRequest("control.type: expected \"sketch\", \"wave\" or \"labels\", got " +
+                     show(c["type"]));
   }
   if (body.contains("options")) parse_options(body["options"], r);
   if (r.options.seconds && *r.options.seconds * kFps > kMaxRequestControlFrames) {
-    throw BadRequest("options.seconds: expected at most " + num(kMaxRequestControlFrames / kFps) + " s, got " + num(*r.options.seconds));
+    throw BadRequest("options.seconds: expected at most " + num(kMaxRequestControlFrames / kFps) +
+                     " s, got " + num(*r.options.seconds));
   }
   // The drawing as the CLI would read the same control from a file (pipeline::prepare_control).
   try {
@@ -294,10 +299,11 @@ AlignRequest parse_align_request(const json& body, const Original& original) {
     throw BadRequest(m);
   }
   if (r.control.frames() > kMaxRequestControlFrames) {
-    throw BadRequest("control: " + std::to_string(r.control.frames()) + " frames at " + num(kFps) + " fps, more than the limit of " +
-                     std::to_string(kMaxRequestControlFrames));
+    throw BadRequest("control: " + std::to_string(r.control.frames()) + " frames at " + num(kFps) +
+                     " fps, more than the limit of " + std::to_string(kMaxRequestControlFrames));
   }
-  if (body.contains("keyframes") && !body["keyframes"].is_null()) r.constraints = parse_keyframes(body["keyframes"], original, r);
+  if (body.contains("keyframes") && !body["keyframes"].is_null())
+    r.constraints = parse_keyframes(body["keyframes"], original, r);
   r.preview = pipeline::preview_options(r.options.align);
   return r;
 }

@@ -35,7 +35,7 @@ class BadRequest : public std::runtime_error {
 
 /// Everything one POST /api/align asks for, checked against the original.
 struct AlignRequest {
-  std::string control_type;          ///< "sketch", "wave" or "labels"
+  std::string control_type;           ///< "sketch", "wave" or "labels"
   pipeline::PreparedControl control;  ///< at kFps, stretched when options.seconds is given
   pipeline::RunOptions options;       ///< the full (refining) run: fps kFps, trim auto
   align::Constraints constraints;     ///< frames at the working rate
@@ -46,7 +46,8 @@ struct AlignRequest {
   /// Off by default, so that a scripted client's result never depends on earlier requests; the
   /// page asks for it on every edit.
   bool warm = false;
-  align::AlignOptions preview;  ///< the preview's schedule (pipeline::preview_options; used when refine)
+  align::AlignOptions
+      preview;  ///< the preview's schedule (pipeline::preview_options; used when refine)
 };
 
 /// Parses and validates the JSON body of POST /api/align (format in docs/studio.md). Throws

@@ -91,7 +91,8 @@ json defaults_json() {
   // The options a page may set, with the library's defaults (pipeline::options_json).
   const json all = pipeline::options_json(pipeline::RunOptions{}, false);
   json options = json::object();
-  for (const char* key : {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize", "schedule", "precision", "foot_lock"}) {
+  for (const char* key : {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch",
+                          "iterations", "normalize", "schedule", "precision", "foot_lock"}) {
     options[key] = all[key];
   }
   return {{"fps", kFps},

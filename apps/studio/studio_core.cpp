@@ -49,10 +49,13 @@ json positions_json(const motion::Motion& m) {
           {"frames", std::move(frames)}};
 }
 
-std::shared_ptr<const Original> make_original(const std::string& bvh_text, const std::string& name) {
+std::shared_ptr<const Original> make_original(const std::string& bvh_text,
+                                              const std::string& name) {
   auto o = std::make_shared<Original>();
   const motion::Motion src = io::parse_bvh(bvh_text, name);
-  if (src.frames() < 2) throw io::IoError(name, 0, "has " + std::to_string(src.frames()) + " frame(s); the studio needs a motion");
+  if (src.frames() < 2)
+    throw io::IoError(
+        name, 0, "has " + std::to_string(src.frames()) + " frame(s); the studio needs a motion");
   pipeline::RunOptions options;
   options.fps = kFps;
   o->prepared = pipeline::prepare_original(src, options, name);
@@ -61,7 +64,8 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text, const
   j["name"] = name;
   j["source"] = {{"frames", p.source_frames}, {"fps", p.source_fps}, {"trimmed", p.trimmed}};
   j["floor"] = p.floor;  // along the up axis: the clip's lowest foot height (2nd percentile)
-  j["up"] = std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
+  j["up"] =
+      std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
   o->json = j.dump();
   o->quality_ref = align::quality_reference(p.X, options.align.patch);
   return o;
@@ -69,8 +73,9 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text, const
 
 // ---- one alignment ------------------------------------------------------------------------------
 
-bool run_alignment(const Original& orig, const AlignRequest& req, bool final, const align::ProgressCallback& progress,
-                   AlignOutput& out, const align::WarmStart* warm) {
+bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
+                   const align::ProgressCallback& progress, AlignOutput& out,
+                   const align::WarmStart* warm) {
   const pipeline::PreparedOriginal& po = orig.prepared;
   const Eigen::MatrixXd& Y = req.control.y.values;
   const int fy = static_cast<int>(Y.rows());
@@ -80,14 +85,17 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final, co
   pipeline::Preview preview;
   pipeline::Outcome full;
   if (final) {
-    full = pipeline::run_alignment(po, req.control, req.options, req.constraints, progress, warm, &orig.quality_ref);
+    full = pipeline::run_alignment(po, req.control, req.options, req.constraints, progress, warm,
+                                   &orig.quality_ref);
   } else {
     preview = pipeline::run_preview(po, req.control, options, req.constraints, progress);
   }
   const pipeline::Outcome& outcome = final ? full : preview.outcome;
   const align::AlignResult& r = outcome.result;
   if (r.status == align::AlignStatus::Cancelled) return false;
-  if (!r.ok()) throw std::runtime_error(std::string("alignment failed (") + align::to_string(r.status) + "): " + r.message);
+  if (!r.ok())
+    throw std::runtime_error(std::string("alignment failed (") + align::to_string(r.status) +
+                             "): " + r.message);
   const bool scaled = !final && preview.scaled;
   const int gx = final ? fx : preview.frames_x;
   const int gy = final ? fy : preview.frames_y;
@@ -137,7 +145,8 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final, co
     sugg.push_back(std::move(e));
   }
   j["suggestions"] = std::move(sugg);
-  if (final) j["quality"] = pipeline::quality_json(outcome, req.options.foot_lock && po.feet.found());
+  if (final)
+    j["quality"] = pipeline::quality_json(outcome, req.options.foot_lock && po.feet.found());
   out.json = j.dump();
   return true;
 }

@@ -51,7 +51,8 @@ struct AlignOutput {
 /// pipeline::run_alignment (the CLI's path; with `warm`, align::realign from it), otherwise the
 /// preview (pipeline::run_preview with request.preview). Returns false when the progress callback
 /// cancelled it; throws std::runtime_error with the library's message when the alignment failed.
-bool run_alignment(const Original& original, const AlignRequest& request, bool final, const align::ProgressCallback& progress,
-                   AlignOutput& out, const align::WarmStart* warm = nullptr);
+bool run_alignment(const Original& original, const AlignRequest& request, bool final,
+                   const align::ProgressCallback& progress, AlignOutput& out,
+                   const align::WarmStart* warm = nullptr);
 
 }  // namespace mamm::studio

@@ -19,7 +19,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using patch::PatchSpec;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // Normaliser of a distance matrix: its max, or the mean of its off-diagonal entries.
 double normaliser(const Eigen::MatrixXd& D, Normalization how) {
@@ -41,14 +43,14 @@ int map_frame(int f, int from, int to) {
 
 // Everything one stage's solves share: the stage's sequences, distances and constraint hooks.
 struct StageProblem {
-  Eigen::MatrixXd Xk, Yk;          // stage-length original and control frames
+  Eigen::MatrixXd Xk, Yk;  // stage-length original and control frames
   PatchSpec spec_x, spec_y;
-  int lx = 0, ly = 0, ne = 0;      // original patches, control patches, soft-keyframe examples
-  double n_x = 1.0;                // D_X's normaliser (also scales the W cost)
-  Eigen::MatrixXd D_X, D_Y;        // (lx+ne)^2 and (ly+ne)^2, normalised
-  Eigen::MatrixXd C_examples;      // ne x ne W cost among the examples
+  int lx = 0, ly = 0, ne = 0;  // original patches, control patches, soft-keyframe examples
+  double n_x = 1.0;            // D_X's normaliser (also scales the W cost)
+  Eigen::MatrixXd D_X, D_Y;    // (lx+ne)^2 and (ly+ne)^2, normalised
+  Eigen::MatrixXd C_examples;  // ne x ne W cost among the examples
   Eigen::VectorXd a, b;
-  ot::PlanMask mask;               // empty when there is nothing to mask
+  ot::PlanMask mask;  // empty when there is nothing to mask
   std::vector<ot::FixedRow> fixed;
   std::vector<std::pair<int, int>> hard_patches;  // (output patch, original patch)
 };
@@ -139,7 +141,8 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
   for (const HardKeyframe& h : cons.hard) {
     const int row = s.spec_y.patch_at(map_frame(h.control_frame, fy, len_y), len_y);
     const int col = s.spec_x.patch_at(map_frame(h.frame, fx, len_x), len_x);
-    if (std::none_of(s.hard_patches.begin(), s.hard_patches.end(), [&](const auto& p) { return p.first == row; })) {
+    if (std::none_of(s.hard_patches.begin(), s.hard_patches.end(),
+                     [&](const auto& p) { return p.first == row; })) {
       s.hard_patches.emplace_back(row, col);
       s.fixed.push_back({row, col});
     }
@@ -155,7 +158,8 @@ using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 // Blends the ordinary block of a plan into output frames (Xk: the stage's original frames in the
 // plan's precision) and pins the hard keyframes' frames.
 template <typename S>
-Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y, int threads = 1) {
+Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y,
+                            int threads = 1) {
   Eigen::MatrixXd out;
   if constexpr (std::is_same_v<S, double>) {
     out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y, threads);
@@ -163,10 +167,12 @@ Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S
     // Without examples the plan is its ordinary block: blended in place, no 3 MB copy per round.
     const bool whole = plan.rows() == s.ly && plan.cols() == s.lx;
     const Mat<S> part = whole ? Mat<S>() : Mat<S>(plan.topLeftCorner(s.ly, s.lx));
-    out = patch::blend(whole ? plan : part, Xk, s.spec_x, len_y, s.spec_y, threads).template cast<double>();
+    out = patch::blend(whole ? plan : part, Xk, s.spec_x, len_y, s.spec_y, threads)
+              .template cast<double>();
   }
   for (const auto& [row, col] : s.hard_patches) {
-    for (int t = 0; t < s.spec_x.size; ++t) out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
+    for (int t = 0; t < s.spec_x.size; ++t)
+      out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
   }
   return out;
 }
@@ -207,8 +213,10 @@ SolverInputs<S> solver_inputs(const StageProblem& s, bool fast, const AlignOptio
   in.a = s.a.cast<S>();
   in.b = s.b.cast<S>();
   if (fast) {  // each factorisation's products with D by row blocks on the threads
-    ot::low_rank_symmetric<S>(in.D_X, opt.rank_x, in.factors.U_X, in.factors.W_X, 12345, opt.thread_count());
-    ot::low_rank_symmetric<S>(in.D_Y, opt.rank_y, in.factors.U_Y, in.factors.W_Y, 12345, opt.thread_count());
+    ot::low_rank_symmetric<S>(in.D_X, opt.rank_x, in.factors.U_X, in.factors.W_X, 12345,
+                              opt.thread_count());
+    ot::low_rank_symmetric<S>(in.D_Y, opt.rank_y, in.factors.U_Y, in.factors.W_Y, 12345,
+                              opt.thread_count());
   }
   return in;
 }
@@ -230,7 +238,8 @@ Mat<S> stage_cost(const StageProblem& s, const Eigen::MatrixXd& Xp, int threads)
   return full;
 }
 
-// Hard keyframes' rows of a plan made exactly a_row at their original patch (as the solver pins them).
+// Hard keyframes' rows of a plan made exactly a_row at their original patch (as the solver pins
+// them).
 void pin_fixed_rows(const StageProblem& s, Eigen::MatrixXd& plan) {
   for (const ot::FixedRow& f : s.fixed) {
     plan.row(f.row).setZero();
@@ -261,7 +270,7 @@ Eigen::MatrixXd principal_coordinates(const Eigen::MatrixXd& X, int dims) {
   };
   Eigen::MatrixXd Q = orthonormal(centred * omega);
   for (int it = 0; it < 2; ++it) Q = orthonormal(centred * (centred.transpose() * Q));
-  const Eigen::MatrixXd B = Q.transpose() * centred;  // probes x C
+  const Eigen::MatrixXd B = Q.transpose() * centred;                      // probes x C
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(B * B.transpose());  // U S^2 U^T, ascending
   const Eigen::Index d = std::min<Eigen::Index>(dims, probes);
   const Eigen::MatrixXd U = eig.eigenvectors().rightCols(d).rowwise().reverse();
@@ -270,14 +279,15 @@ Eigen::MatrixXd principal_coordinates(const Eigen::MatrixXd& X, int dims) {
 }
 
 // realign(): the previous plan's rows mapped to this control's patches, with the examples' block.
-Eigen::MatrixXd warm_plan_for(const StageProblem& s, const Eigen::MatrixXd& Y, const WarmStart& warm,
-                              const AlignOptions& opt) {
+Eigen::MatrixXd warm_plan_for(const StageProblem& s, const Eigen::MatrixXd& Y,
+                              const WarmStart& warm, const AlignOptions& opt) {
   // The previous plan's rows mapped to this control's patches (nearest previous control patch
   // when the previous control is given, else resampled in time like frames), each row scaled
   // to its marginal a_i.
   Eigen::MatrixXd p;
   const Eigen::MatrixXd& prev_y = warm.control;
-  const int prev_ly = prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
+  const int prev_ly =
+      prev_y.rows() >= opt.patch ? s.spec_y.count(static_cast<int>(prev_y.rows())) : 0;
   if (prev_y.cols() == Y.cols() && prev_ly == warm.plan.rows() && prev_y.allFinite()) {
     // Each new control patch takes the row of the nearest previous control patch.
     const Eigen::MatrixXd d = patch::distances(s.Yk, s.spec_y, prev_y, s.spec_y);  // ly x prev_ly
@@ -318,7 +328,8 @@ std::vector<int> pyramid(int length, int stages, int min_length) {
     cur = std::nearbyint(lengths.back() / 0.75);
   }
   lengths.push_back(length);
-  if (static_cast<int>(lengths.size()) > stages) lengths.erase(lengths.begin(), lengths.end() - stages);
+  if (static_cast<int>(lengths.size()) > stages)
+    lengths.erase(lengths.begin(), lengths.end() - stages);
   for (int& l : lengths) l = std::min(std::max(l, min_length), std::max(length, min_length));
   return lengths;
 }
@@ -360,17 +371,19 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   };
   if (const std::string m = opt.validate(); !m.empty()) return invalid(m);
   if (X.rows() < opt.patch) {
-    return invalid("the original has " + std::to_string(X.rows()) + " frames, fewer than one patch of " +
-                   std::to_string(opt.patch));
+    return invalid("the original has " + std::to_string(X.rows()) +
+                   " frames, fewer than one patch of " + std::to_string(opt.patch));
   }
   if (Y.rows() < opt.patch) {
-    return invalid("the control has " + std::to_string(Y.rows()) + " frames, fewer than one patch of " +
-                   std::to_string(opt.patch));
+    return invalid("the control has " + std::to_string(Y.rows()) +
+                   " frames, fewer than one patch of " + std::to_string(opt.patch));
   }
-  if (X.cols() < 1 || Y.cols() < 1) return invalid("the original and the control need at least one channel");
+  if (X.cols() < 1 || Y.cols() < 1)
+    return invalid("the original and the control need at least one channel");
   if (!X.allFinite()) return invalid("the original's features contain NaN or infinity");
   if (!Y.allFinite()) return invalid("the control contains NaN or infinity");
-  if (const std::string m = cons.validate(static_cast<int>(X.rows()), static_cast<int>(Y.rows()), static_cast<int>(Y.cols()));
+  if (const std::string m = cons.validate(static_cast<int>(X.rows()), static_cast<int>(Y.rows()),
+                                          static_cast<int>(Y.cols()));
       !m.empty()) {
     return invalid(m);
   }
@@ -430,10 +443,13 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     // progress.
     auto publish = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& plan, int round) -> bool {
       // The fast schedule blends the final output from the full frames after the last round.
-      if (!(fast && k == stages - 1 && round == rounds - 1)) Xp = blend_stage<S>(s, in.Xk, plan, lys[k], so.threads);
-      if (round == rounds - 1) res.plan = plan_in_double<S>(plan.topLeftCorner(s.ly, s.lx), s.a.head(s.ly));
+      if (!(fast && k == stages - 1 && round == rounds - 1))
+        Xp = blend_stage<S>(s, in.Xk, plan, lys[k], so.threads);
+      if (round == rounds - 1)
+        res.plan = plan_in_double<S>(plan.topLeftCorner(s.ly, s.lx), s.a.head(s.ly));
       ++solves_done;
-      if (progress && !progress({k, stages, round, rounds, static_cast<double>(solves_done) / total_solves})) {
+      if (progress &&
+          !progress({k, stages, round, rounds, static_cast<double>(solves_done) / total_solves})) {
         res.status = AlignStatus::Cancelled;
         res.message = "cancelled";
         return false;
@@ -441,21 +457,24 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
       return true;
     };
 
-    auto solve = [&]<typename S>(SolverInputs<S>& in, const ot::FsugwOptions& stage_options, const Mat<S>& C,
-                                 int round) -> bool {
+    auto solve = [&]<typename S>(SolverInputs<S>& in, const ot::FsugwOptions& stage_options,
+                                 const Mat<S>& C, int round) -> bool {
       ot::FsugwOptions o = stage_options;
       o.check_distances = !distances_checked;
       Mat<S> init;
       if (warm_plan.size() > 0) init = warm_plan.cast<S>();
-      ot::FsugwResult<S> r = ot::solve_fsugw<S>(in.D_Y, in.D_X, C, in.a, in.b, o, init.size() > 0 ? &init : nullptr,
-                                                mask, s.fixed, fast ? &in.factors : nullptr);
+      ot::FsugwResult<S> r =
+          ot::solve_fsugw<S>(in.D_Y, in.D_X, C, in.a, in.b, o, init.size() > 0 ? &init : nullptr,
+                             mask, s.fixed, fast ? &in.factors : nullptr);
       warm_plan.resize(0, 0);  // only the first solve starts from it
       distances_checked = true;
       res.gw_evaluations += r.iterations;
       rep.gw_evaluations += r.iterations;
       ++rep.solves;
-      if (r.status == ot::FsugwStatus::InvalidInput || r.status == ot::FsugwStatus::NumericalIssue || r.plan.size() == 0) {
-        res.status = r.status == ot::FsugwStatus::InvalidInput ? AlignStatus::InvalidInput : AlignStatus::NumericalIssue;
+      if (r.status == ot::FsugwStatus::InvalidInput ||
+          r.status == ot::FsugwStatus::NumericalIssue || r.plan.size() == 0) {
+        res.status = r.status == ot::FsugwStatus::InvalidInput ? AlignStatus::InvalidInput
+                                                               : AlignStatus::NumericalIssue;
         res.message = "stage " + std::to_string(k + 1) + ": " + r.message;
         return false;
       }
@@ -475,12 +494,13 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     // the cost, with no GW evaluation.
     auto reuse = [&]<typename S>(SolverInputs<S>& in, const Mat<S>& C, int round) -> bool {
       Mat<S> plan = ot::plan_from_factors<S>(in.reuse, in.factors.W_X, C, in.a,
-                                             in.reuse_init.size() > 0 ? &in.reuse_init : nullptr, mask, s.fixed,
-                                             so.threads);
+                                             in.reuse_init.size() > 0 ? &in.reuse_init : nullptr,
+                                             mask, s.fixed, so.threads);
       // x * 0 sums to 0 exactly when every entry is finite (vectorised; allFinite is not).
       if (plan.size() == 0 || !std::isfinite((plan.array() * S(0)).sum())) {
         res.status = AlignStatus::NumericalIssue;
-        res.message = "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";
+        res.message =
+            "stage " + std::to_string(k + 1) + ": the reused plan has a row with no finite entry";
         return false;
       }
       ++rep.solves;
@@ -528,8 +548,8 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   res.seconds = seconds_since(t_start);
   res.status = AlignStatus::Success;
   res.warm_started = warm != nullptr;
-  res.message = "aligned " + std::to_string(X.rows()) + " original frames to " + std::to_string(Y.rows()) +
-                " control frames in " +
+  res.message = "aligned " + std::to_string(X.rows()) + " original frames to " +
+                std::to_string(Y.rows()) + " control frames in " +
                 (warm ? std::to_string(rounds) + " warm-started rounds at the final stage"
                       : std::to_string(stages) + " stages");
   return res;
@@ -543,24 +563,27 @@ AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Alig
 }
 
 AlignResult realign(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const WarmStart& warm,
-                    const AlignOptions& opt, const Constraints& cons, const ProgressCallback& progress) {
+                    const AlignOptions& opt, const Constraints& cons,
+                    const ProgressCallback& progress) {
   std::string why;
   if (warm.rounds < 1 || warm.rounds > 1000) {
     AlignResult res;
-    res.message = "warm start rounds must be from 1 to 1000 (got " + std::to_string(warm.rounds) + ")";
+    res.message =
+        "warm start rounds must be from 1 to 1000 (got " + std::to_string(warm.rounds) + ")";
     return res;
   }
   if (warm.iterations < 1 || warm.iterations > 10000) {
     AlignResult res;
-    res.message = "warm start iterations must be from 1 to 10000 (got " + std::to_string(warm.iterations) + ")";
+    res.message = "warm start iterations must be from 1 to 10000 (got " +
+                  std::to_string(warm.iterations) + ")";
     return res;
   }
   const int patches_x = PatchSpec{opt.patch, false}.count(static_cast<int>(X.rows()));
   if (warm.plan.size() == 0) {
     why = "no previous plan";
   } else if (warm.plan.cols() != patches_x) {
-    why = "the previous plan has " + std::to_string(warm.plan.cols()) + " columns, the original has " +
-          std::to_string(patches_x) + " patches";
+    why = "the previous plan has " + std::to_string(warm.plan.cols()) +
+          " columns, the original has " + std::to_string(patches_x) + " patches";
   } else if (!warm.plan.allFinite() || warm.plan.minCoeff() < 0.0) {
     why = "the previous plan has negative or non-finite entries";
   } else if (!(warm.plan.sum() > 0.0)) {

@@ -50,7 +50,8 @@ Eigen::VectorXd speeds(const Eigen::MatrixXd& X) {
 
 double mean_second_difference(const Eigen::MatrixXd& X) {
   if (X.rows() < 3) return 0.0;
-  const Eigen::MatrixXd d2 = X.bottomRows(X.rows() - 2) - 2.0 * X.middleRows(1, X.rows() - 2) + X.topRows(X.rows() - 2);
+  const Eigen::MatrixXd d2 =
+      X.bottomRows(X.rows() - 2) - 2.0 * X.middleRows(1, X.rows() - 2) + X.topRows(X.rows() - 2);
   return d2.rowwise().squaredNorm().mean();
 }
 
@@ -60,10 +61,12 @@ QualityReference quality_reference(const Eigen::MatrixXd& X, int p) {
   QualityReference r;
   r.X = X;
   r.patch = p;
-  const std::vector<double> ux = upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}));
+  const std::vector<double> ux =
+      upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}));
   r.mean_distance = mean(ux);
   std::vector<double> sorted = ux;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                   sorted.end());
   r.median_distance = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
   const Eigen::VectorXd so = speeds(X);
   if (so.size() > 0) {
@@ -76,7 +79,8 @@ QualityReference quality_reference(const Eigen::MatrixXd& X, int p) {
   return r;
 }
 
-Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, bool loop) {
+Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
+                bool loop) {
   Quality q;
   const patch::PatchSpec sx{ref.patch, false};
   const patch::PatchSpec sy{ref.patch, loop};
@@ -85,7 +89,8 @@ Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Ei
   q.structure = pearson(uxp, uy);
   q.spread = ref.mean_distance > 0 ? mean(uxp) / ref.mean_distance : 0.0;
   const Eigen::MatrixXd cross = patch::distances(Xp, sy, ref.X, sx);
-  q.fidelity = ref.median_distance > 0 ? cross.rowwise().minCoeff().mean() / ref.median_distance : 0.0;
+  q.fidelity =
+      ref.median_distance > 0 ? cross.rowwise().minCoeff().mean() / ref.median_distance : 0.0;
   const Eigen::VectorXd sp = speeds(Xp);
   if (ref.X.rows() >= 2 && sp.size() > 0) {
     q.static_frames = (sp.array() < ref.still_threshold).cast<double>().mean() - ref.still_fraction;
@@ -94,7 +99,8 @@ Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Ei
   return q;
 }
 
-Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, int p, bool loop) {
+Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
+                int p, bool loop) {
   return quality(quality_reference(X, p), Xp, Y, loop);
 }
 
@@ -105,7 +111,8 @@ double dominant_period(const Eigen::MatrixXd& X) {
   const Eigen::Index max_lag = n / 2;
   Eigen::VectorXd ac(max_lag + 1);
   for (Eigen::Index lag = 0; lag <= max_lag; ++lag) {
-    ac[lag] = (Z.topRows(n - lag).array() * Z.bottomRows(n - lag).array()).sum() / static_cast<double>(n - lag);
+    ac[lag] = (Z.topRows(n - lag).array() * Z.bottomRows(n - lag).array()).sum() /
+              static_cast<double>(n - lag);
   }
   std::vector<Eigen::Index> peaks;
   for (Eigen::Index l = 1; l < max_lag; ++l) {

@@ -15,8 +15,8 @@
 #include "mamm/io/error.hpp"
 
 #if MAMM_WITH_AUDIO
-#include <soxr.h>
 #include <sndfile.h>
+#include <soxr.h>
 #endif
 
 namespace mamm::control {
@@ -145,17 +145,21 @@ AudioClip read_audio(const std::string& path, double start_seconds, double end_s
     throw std::invalid_argument("read_audio: the range must have 0 <= start < end");
   }
   const sf_count_t first = static_cast<sf_count_t>(std::floor(start_seconds * rate));
-  const sf_count_t last = std::isinf(end_seconds)
-                              ? info.frames
-                              : std::min<sf_count_t>(info.frames, static_cast<sf_count_t>(std::ceil(end_seconds * rate)));
+  const sf_count_t last =
+      std::isinf(end_seconds)
+          ? info.frames
+          : std::min<sf_count_t>(info.frames,
+                                 static_cast<sf_count_t>(std::ceil(end_seconds * rate)));
   if (first >= info.frames || last <= first) {
     throw IoError(path, 0,
-                  "the range from " + fmt_seconds(start_seconds) + " starts at or after the end of the audio (" +
+                  "the range from " + fmt_seconds(start_seconds) +
+                      " starts at or after the end of the audio (" +
                       fmt_seconds(static_cast<double>(info.frames) / rate) + ")");
   }
   if (first > 0 && sf_seek(file.get(), first, SEEK_SET) != first) {
     throw IoError(path, 0,
-                  "cannot seek to " + fmt_seconds(start_seconds) + " (" + plain_message(sf_strerror(file.get())) + ")");
+                  "cannot seek to " + fmt_seconds(start_seconds) + " (" +
+                      plain_message(sf_strerror(file.get())) + ")");
   }
   const sf_count_t wanted = last - first;
 
@@ -168,12 +172,13 @@ AudioClip read_audio(const std::string& path, double start_seconds, double end_s
   std::vector<float> block(static_cast<size_t>(kBlock) * static_cast<size_t>(channels));
   const double inv = 1.0 / channels;
   for (;;) {
-    const sf_count_t got = sf_readf_float(
-        file.get(), block.data(), std::min<sf_count_t>(kBlock, wanted - clip.frames()));
+    const sf_count_t got = sf_readf_float(file.get(), block.data(),
+                                          std::min<sf_count_t>(kBlock, wanted - clip.frames()));
     if (sf_error(file.get()) != SF_ERR_NO_ERROR) {
       throw IoError(path, 0,
-                    "truncated or corrupt: decoding failed after " + std::to_string(first + clip.frames()) +
-                        " of the " + std::to_string(info.frames) + " frames the header declares (" +
+                    "truncated or corrupt: decoding failed after " +
+                        std::to_string(first + clip.frames()) + " of the " +
+                        std::to_string(info.frames) + " frames the header declares (" +
                         plain_message(sf_strerror(file.get())) + ")");
     }
     if (got <= 0) break;
@@ -213,8 +218,9 @@ std::vector<double> resample_audio(const std::vector<float>& samples, double fro
   const soxr_runtime_spec_t runtime = soxr_runtime_spec(1);
   std::vector<double> out(want + 1, 0.0);
   size_t done = 0;
-  const soxr_error_t err = soxr_oneshot(from_rate, to_rate, 1, samples.data(), samples.size(), nullptr,
-                                        out.data(), out.size(), &done, &io, &quality, &runtime);
+  const soxr_error_t err =
+      soxr_oneshot(from_rate, to_rate, 1, samples.data(), samples.size(), nullptr, out.data(),
+                   out.size(), &done, &io, &quality, &runtime);
   if (err != nullptr) throw std::runtime_error(std::string("resample_audio: ") + err);
   out.resize(want);  // zero-pads should the converter give fewer (soxr gives round(size * ratio))
   return out;

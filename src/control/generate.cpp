@@ -11,7 +11,8 @@ WaveShape parse_wave_shape(const std::string& name) {
   if (name == "sine") return WaveShape::Sine;
   if (name == "square") return WaveShape::Square;
   if (name == "triangle") return WaveShape::Triangle;
-  throw std::invalid_argument("unknown wave shape '" + name + "' (expected sine, square or triangle)");
+  throw std::invalid_argument("unknown wave shape '" + name +
+                              "' (expected sine, square or triangle)");
 }
 
 std::string WaveSpec::validate() const {
@@ -44,14 +45,21 @@ Sequence make_wave(const WaveSpec& spec) {
     const double c = phase - std::floor(phase);
     double v = 0.0;
     switch (spec.shape) {
-      case WaveShape::Sine: v = std::sin(2 * std::numbers::pi * c); break;
-      case WaveShape::Square: v = c < 0.5 ? 1.0 : -1.0; break;
-      case WaveShape::Triangle: v = c < 0.25 ? 4 * c : (c < 0.75 ? 2 - 4 * c : 4 * c - 4); break;
+      case WaveShape::Sine:
+        v = std::sin(2 * std::numbers::pi * c);
+        break;
+      case WaveShape::Square:
+        v = c < 0.5 ? 1.0 : -1.0;
+        break;
+      case WaveShape::Triangle:
+        v = c < 0.25 ? 4 * c : (c < 0.75 ? 2 - 4 * c : 4 * c - 4);
+        break;
     }
-    const double centre = spec.center_alternate == 0.0
-                              ? 0.0
-                              : (static_cast<long long>(std::floor(t / spec.center_period)) % 2 == 0 ? 1.0 : -1.0) *
-                                    spec.center_alternate;
+    const double centre =
+        spec.center_alternate == 0.0
+            ? 0.0
+            : (static_cast<long long>(std::floor(t / spec.center_period)) % 2 == 0 ? 1.0 : -1.0) *
+                  spec.center_alternate;
     s.values(i, 0) = centre + spec.amplitude * v;
     phase += spec.frequencies[k] / spec.fps;
   }
@@ -84,7 +92,9 @@ std::string labels_text(const Sequence& labels) {
     labels.values.row(i).maxCoeff(&id);
     Eigen::Index j = i;
     while (j < n && labels.values(j, id) == 1.0) ++j;
-    const std::string name = id < static_cast<Eigen::Index>(labels.labels.size()) ? labels.labels[id] : std::to_string(id);
+    const std::string name = id < static_cast<Eigen::Index>(labels.labels.size())
+                                 ? labels.labels[id]
+                                 : std::to_string(id);
     if (!out.empty()) out += ' ';
     out += name;
     out += ':';

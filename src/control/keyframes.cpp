@@ -1,9 +1,8 @@
 #include "mamm/control/keyframes.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "mamm/control/load.hpp"
@@ -15,7 +14,9 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void fail(const std::string& field, const std::string& msg) { throw KeyframeError(field + ": " + msg); }
+[[noreturn]] void fail(const std::string& field, const std::string& msg) {
+  throw KeyframeError(field + ": " + msg);
+}
 
 double number(const json& v, const std::string& field) {
   if (!v.is_number() || !std::isfinite(v.get<double>())) fail(field, "expected a number");
@@ -44,10 +45,12 @@ struct Name {
 
 class Reader {
  public:
-  Reader(const KeyframeTiming& t, KeyframeNames names) : t_(t), studio_(names == KeyframeNames::Studio) {}
+  Reader(const KeyframeTiming& t, KeyframeNames names)
+      : t_(t), studio_(names == KeyframeNames::Studio) {}
 
   // Refuses fields this entry kind does not know (a typo would otherwise be ignored).
-  static void known_fields(const json& o, const std::vector<const char*>& names, const std::string& field) {
+  static void known_fields(const json& o, const std::vector<const char*>& names,
+                           const std::string& field) {
     for (const auto& item : o.items()) {
       const std::string key = item.key();  // a plain variable: lambdas may capture it (clang 14)
       if (std::none_of(names.begin(), names.end(), [&](const char* n) { return key == n; })) {
@@ -59,11 +62,13 @@ class Reader {
   }
 
   // The one of `names` that `o` has; fails when it has none (`what` describes them) or several.
-  static Name pick(const json& o, const std::vector<Name>& names, const std::string& field, const std::string& what) {
+  static Name pick(const json& o, const std::vector<Name>& names, const std::string& field,
+                   const std::string& what) {
     const Name* found = nullptr;
     for (const Name& n : names) {
       if (!o.contains(n.key)) continue;
-      if (found != nullptr) fail(field, std::string("give only one of \"") + found->key + "\" and \"" + n.key + "\"");
+      if (found != nullptr)
+        fail(field, std::string("give only one of \"") + found->key + "\" and \"" + n.key + "\"");
       found = &n;
     }
     if (found == nullptr) fail(field, "needs " + what);
@@ -93,12 +98,25 @@ class Reader {
   }
 
   std::vector<Name> original_names() const {
-    if (studio_) return {{"original_frame", Unit::FileFrame}, {"original_time", Unit::FileSeconds}, {"frame", Unit::WorkingFrame}};
-    return {{"original_frame", Unit::FileFrame}, {"original_time", Unit::FileSeconds}, {"frame", Unit::FileFrame}, {"time", Unit::FileSeconds}};
+    if (studio_)
+      return {{"original_frame", Unit::FileFrame},
+              {"original_time", Unit::FileSeconds},
+              {"frame", Unit::WorkingFrame}};
+    return {{"original_frame", Unit::FileFrame},
+            {"original_time", Unit::FileSeconds},
+            {"frame", Unit::FileFrame},
+            {"time", Unit::FileSeconds}};
   }
   std::vector<Name> output_names() const {
-    if (studio_) return {{"output_frame", Unit::OutputFrame}, {"output_time", Unit::OutputSeconds}, {"control_frame", Unit::OutputFrame}, {"time", Unit::GivenSeconds}};
-    return {{"output_frame", Unit::OutputFrame}, {"output_time", Unit::OutputSeconds}, {"control_frame", Unit::OutputFrame}, {"control_time", Unit::OutputSeconds}};
+    if (studio_)
+      return {{"output_frame", Unit::OutputFrame},
+              {"output_time", Unit::OutputSeconds},
+              {"control_frame", Unit::OutputFrame},
+              {"time", Unit::GivenSeconds}};
+    return {{"output_frame", Unit::OutputFrame},
+            {"output_time", Unit::OutputSeconds},
+            {"control_frame", Unit::OutputFrame},
+            {"control_time", Unit::OutputSeconds}};
   }
   std::vector<const char*> value_names() const {
     if (studio_) return {"control", "point", "value"};
@@ -106,12 +124,15 @@ class Reader {
   }
 
   int original(const json& o, const std::string& field) const {
-    const Name n = pick(o, original_names(), field, "\"original_frame\" (a frame of the original file) or \"original_time\" (seconds)");
+    const Name n =
+        pick(o, original_names(), field,
+             "\"original_frame\" (a frame of the original file) or \"original_time\" (seconds)");
     return frame(o[n.key], n.unit, field + "." + n.key);
   }
 
   int output(const json& o, const std::string& field) const {
-    const Name n = pick(o, output_names(), field, "\"output_frame\" (a frame of the output) or \"output_time\" (seconds)");
+    const Name n = pick(o, output_names(), field,
+                        "\"output_frame\" (a frame of the output) or \"output_time\" (seconds)");
     return frame(o[n.key], n.unit, field + "." + n.key);
   }
 
@@ -127,20 +148,23 @@ class Reader {
     const char* value_key = nullptr;
     for (const char* n : value_names()) {
       if (o.contains(n)) {
-        if (value_key != nullptr) fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n + "\"");
+        if (value_key != nullptr)
+          fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n + "\"");
         value_key = n;
       }
     }
     if (value_key != nullptr) {
       for (const Name& n : output_names()) {
-        if (o.contains(n.key)) fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n.key + "\"");
+        if (o.contains(n.key))
+          fail(field, std::string("give only one of \"") + value_key + "\" and \"" + n.key + "\"");
       }
       const json& v = o[value_key];
       const std::string f = field + "." + value_key;
       if (!v.is_array() || v.empty()) fail(f, "expected an array of numbers");
       Eigen::VectorXd raw(static_cast<Eigen::Index>(v.size()));
       for (size_t d = 0; d < v.size(); ++d) {
-        if (!v[d].is_number() || !std::isfinite(v[d].get<double>())) fail(f, "expected an array of numbers");
+        if (!v[d].is_number() || !std::isfinite(v[d].get<double>()))
+          fail(f, "expected an array of numbers");
         raw[static_cast<Eigen::Index>(d)] = v[d].get<double>();
       }
       k.control_value = t_.control_value(raw);
@@ -184,8 +208,11 @@ class Reader {
     const Unit frames = studio_ ? Unit::WorkingFrame : Unit::FileFrame;
     auto end = [&](const char* frame_key, const char* time_key) {
       if (o.contains(frame_key)) return frame(o[frame_key], frames, field + "." + frame_key);
-      if (!studio_ && o.contains(time_key)) return frame(o[time_key], Unit::FileSeconds, field + "." + time_key);
-      fail(field, "needs \"original_frames\": [first, last] (frames of the original file) or \"original_times\": [from, to] (seconds)");
+      if (!studio_ && o.contains(time_key))
+        return frame(o[time_key], Unit::FileSeconds, field + "." + time_key);
+      fail(field,
+           "needs \"original_frames\": [first, last] (frames of the original file) or "
+           "\"original_times\": [from, to] (seconds)");
     };
     const int first = end("first", "from_time");
     return {first, end("last", "to_time")};
@@ -202,20 +229,27 @@ int KeyframeTiming::original_frame(double file_frame) const {
   return static_cast<int>(std::lround(file_frame / original_fps * fps)) - trimmed;
 }
 
-int KeyframeTiming::original_frame_of_time(double seconds) const { return static_cast<int>(std::lround(seconds * fps)) - trimmed; }
+int KeyframeTiming::original_frame_of_time(double seconds) const {
+  return static_cast<int>(std::lround(seconds * fps)) - trimmed;
+}
 
-int KeyframeTiming::output_frame_of_time(double seconds) const { return static_cast<int>(std::lround(seconds * fps)); }
+int KeyframeTiming::output_frame_of_time(double seconds) const {
+  return static_cast<int>(std::lround(seconds * fps));
+}
 
 Eigen::VectorXd KeyframeTiming::control_value(const Eigen::VectorXd& raw) const {
   if (control_offset.size() != raw.size()) return raw;
   return ((raw.transpose() - control_offset) * control_scale).transpose();
 }
 
-align::Constraints keyframes_from_json(const json& root, const KeyframeTiming& timing, KeyframeNames names) {
+align::Constraints keyframes_from_json(const json& root, const KeyframeTiming& timing,
+                                       KeyframeNames names) {
   const Reader r(timing, names);
-  if (!root.is_object()) fail("(top level)", "expected an object with \"soft\", \"hard\" and \"negative\" arrays");
+  if (!root.is_object())
+    fail("(top level)", "expected an object with \"soft\", \"hard\" and \"negative\" arrays");
   for (const auto& [key, value] : root.items()) {
-    if (key != "soft" && key != "hard" && key != "negative") fail(key, "unknown field (expected \"soft\", \"hard\" or \"negative\")");
+    if (key != "soft" && key != "hard" && key != "negative")
+      fail(key, "unknown field (expected \"soft\", \"hard\" or \"negative\")");
   }
   auto array = [&](const char* key) -> const json& {
     const json& a = root.at(key);
@@ -225,15 +259,18 @@ align::Constraints keyframes_from_json(const json& root, const KeyframeTiming& t
   align::Constraints c;
   if (root.contains("soft")) {
     const json& a = array("soft");
-    for (size_t i = 0; i < a.size(); ++i) c.soft.push_back(r.soft(a[i], "soft[" + std::to_string(i) + "]"));
+    for (size_t i = 0; i < a.size(); ++i)
+      c.soft.push_back(r.soft(a[i], "soft[" + std::to_string(i) + "]"));
   }
   if (root.contains("hard")) {
     const json& a = array("hard");
-    for (size_t i = 0; i < a.size(); ++i) c.hard.push_back(r.hard(a[i], "hard[" + std::to_string(i) + "]"));
+    for (size_t i = 0; i < a.size(); ++i)
+      c.hard.push_back(r.hard(a[i], "hard[" + std::to_string(i) + "]"));
   }
   if (root.contains("negative")) {
     const json& a = array("negative");
-    for (size_t i = 0; i < a.size(); ++i) c.negative.push_back(r.negative(a[i], "negative[" + std::to_string(i) + "]"));
+    for (size_t i = 0; i < a.size(); ++i)
+      c.negative.push_back(r.negative(a[i], "negative[" + std::to_string(i) + "]"));
   }
   return c;
 }
@@ -244,8 +281,9 @@ align::Constraints load_keyframes(const std::string& path, const KeyframeTiming&
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw io::IoError(path, json_error_line(text, e.byte),
-                      "invalid JSON (expected {\"soft\": [...], \"hard\": [...], \"negative\": [...]})");
+    throw io::IoError(
+        path, json_error_line(text, e.byte),
+        "invalid JSON (expected {\"soft\": [...], \"hard\": [...], \"negative\": [...]})");
   } catch (const json::exception& e) {  // e.g. a number too large for a double
     throw io::IoError(path, 0, std::string("invalid JSON: ") + e.what());
   }

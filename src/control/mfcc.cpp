@@ -132,7 +132,8 @@ Eigen::MatrixXd mel_power(const std::vector<double>& samples, const MfccOptions&
   // keeps its plan in the object) and buffers per thread. The same values for any thread count.
   constexpr long long kChunk = 64;
   const int chunks = static_cast<int>((frames + kChunk - 1) / kChunk);
-  const int threads = std::min(o.threads > 0 ? o.threads : parallel::default_thread_count(), chunks);
+  const int threads =
+      std::min(o.threads > 0 ? o.threads : parallel::default_thread_count(), chunks);
   struct Scratch {
     Eigen::FFT<double> fft;
     std::vector<double> frame;
@@ -155,14 +156,17 @@ Eigen::MatrixXd mel_power(const std::vector<double>& samples, const MfccOptions&
       for (long long i = 0; i < nfft; ++i) {
         const long long s = start + i;
         sc.frame[static_cast<size_t>(i)] =
-            (s >= 0 && s < n) ? samples[static_cast<size_t>(s)] * window[static_cast<size_t>(i)] : 0.0;
+            (s >= 0 && s < n) ? samples[static_cast<size_t>(s)] * window[static_cast<size_t>(i)]
+                              : 0.0;
       }
       sc.fft.fwd(sc.spec, sc.frame);
-      for (Eigen::Index k = 0; k < sc.power.size(); ++k) sc.power[k] = std::norm(sc.spec[static_cast<size_t>(k)]);
+      for (Eigen::Index k = 0; k < sc.power.size(); ++k)
+        sc.power[k] = std::norm(sc.spec[static_cast<size_t>(k)]);
       for (int b = 0; b < o.n_mels; ++b) {
         const size_t u = static_cast<size_t>(b);
         const Eigen::Index lo = bands.first[u], len = bands.last[u] - lo;
-        mel(t, b) = len > 0 ? bands.weights.row(b).segment(lo, len).dot(sc.power.segment(lo, len)) : 0.0;
+        mel(t, b) =
+            len > 0 ? bands.weights.row(b).segment(lo, len).dot(sc.power.segment(lo, len)) : 0.0;
       }
     }
   });

@@ -29,12 +29,14 @@ Eigen::MatrixXd sample(const Eigen::MatrixXd& v, int frames, bool nearest, Pos p
 }  // namespace
 
 Sequence resample(const Sequence& seq, double fps) {
-  if (!(fps > 0.0) || !std::isfinite(fps)) throw std::invalid_argument("control::resample: fps must be positive");
+  if (!(fps > 0.0) || !std::isfinite(fps))
+    throw std::invalid_argument("control::resample: fps must be positive");
   Sequence out = seq;
   out.fps = fps;
   if (seq.frames() == 0 || fps == seq.fps) return out;
   const int n = static_cast<int>(std::floor(seq.duration() * fps + 1e-6)) + 1;
-  out.values = sample(seq.values, n, seq.kind == "labels", [&](int j) { return j / fps * seq.fps; });
+  out.values =
+      sample(seq.values, n, seq.kind == "labels", [&](int j) { return j / fps * seq.fps; });
   return out;
 }
 

@@ -1,12 +1,11 @@
 #include "mamm/control/sketch.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "mamm/control/load.hpp"
@@ -21,7 +20,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr long long kMaxPoints = 1000000;  // sketch length limit (points over all strokes)
 
 bool parse_double(std::string_view tok, double& v) {
-  while (!tok.empty() && std::isspace(static_cast<unsigned char>(tok.front()))) tok.remove_prefix(1);
+  while (!tok.empty() && std::isspace(static_cast<unsigned char>(tok.front())))
+    tok.remove_prefix(1);
   while (!tok.empty() && std::isspace(static_cast<unsigned char>(tok.back()))) tok.remove_suffix(1);
   if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
   if (tok.empty()) return false;
@@ -38,15 +38,18 @@ Stroke to_stroke(const std::vector<Eigen::Vector3d>& pts) {
 // ---- JSON -------------------------------------------------------------------------------------
 
 Stroke json_stroke(const std::string& path, const nlohmann::json& a, const std::string& field) {
-  if (!a.is_array()) throw IoError(path, 0, field + ": expected an array of [x, y] or [x, y, t] points");
+  if (!a.is_array())
+    throw IoError(path, 0, field + ": expected an array of [x, y] or [x, y, t] points");
   std::vector<Eigen::Vector3d> pts;
   for (size_t i = 0; i < a.size(); ++i) {
     const auto& p = a[i];
     const std::string f = field + "[" + std::to_string(i) + "]";
-    if (!p.is_array() || (p.size() != 2 && p.size() != 3)) throw IoError(path, 0, f + ": expected [x, y] or [x, y, t]");
+    if (!p.is_array() || (p.size() != 2 && p.size() != 3))
+      throw IoError(path, 0, f + ": expected [x, y] or [x, y, t]");
     Eigen::Vector3d v(kNaN, kNaN, kNaN);
     for (size_t c = 0; c < p.size(); ++c) {
-      if (!p[c].is_number() || !std::isfinite(p[c].get<double>())) throw IoError(path, 0, f + ": expected finite numbers");
+      if (!p[c].is_number() || !std::isfinite(p[c].get<double>()))
+        throw IoError(path, 0, f + ": expected finite numbers");
       v[static_cast<Eigen::Index>(c)] = p[c].get<double>();
     }
     pts.push_back(v);
@@ -59,11 +62,14 @@ std::vector<Stroke> read_json(const std::string& path, const std::string& text) 
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    throw IoError(path, json_error_line(text, e.byte), "invalid JSON (expected {\"points\": [[x, y, t], ...]})");
+    throw IoError(path, json_error_line(text, e.byte),
+                  "invalid JSON (expected {\"points\": [[x, y, t], ...]})");
   } catch (const nlohmann::json::exception& e) {
     throw IoError(path, 0, std::string("invalid JSON: ") + e.what());
   }
-  if (!j.is_object()) throw IoError(path, 0, "expected a JSON object {\"points\": [...]} or {\"strokes\": [[...], ...]}");
+  if (!j.is_object())
+    throw IoError(path, 0,
+                  "expected a JSON object {\"points\": [...]} or {\"strokes\": [[...], ...]}");
   std::vector<Stroke> strokes;
   if (j.contains("points")) {
     strokes.push_back(json_stroke(path, j["points"], "points"));
@@ -111,17 +117,21 @@ std::vector<Stroke> read_csv(const std::string& path, const std::string& text) {
     }
     seen_data = true;
     if (fields.size() != 2 && fields.size() != 3) {
-      throw IoError(path, line_no, "expected x,y or x,y,t, found " + std::to_string(fields.size()) + " values");
+      throw IoError(path, line_no,
+                    "expected x,y or x,y,t, found " + std::to_string(fields.size()) + " values");
     }
     if (width == 0) width = fields.size();
     if (fields.size() != width) {
-      throw IoError(path, line_no, "expected " + std::to_string(width) + " values (as on the first row), found " +
-                                       std::to_string(fields.size()));
+      throw IoError(path, line_no,
+                    "expected " + std::to_string(width) + " values (as on the first row), found " +
+                        std::to_string(fields.size()));
     }
     Eigen::Vector3d v(kNaN, kNaN, kNaN);
     for (size_t c = 0; c < fields.size(); ++c) {
       if (!parse_double(fields[c], v[static_cast<Eigen::Index>(c)])) {
-        throw IoError(path, line_no, "value " + std::to_string(c + 1) + " ('" + fields[c] + "') is not a finite number");
+        throw IoError(
+            path, line_no,
+            "value " + std::to_string(c + 1) + " ('" + fields[c] + "') is not a finite number");
       }
     }
     cur.push_back(v);
@@ -133,8 +143,8 @@ std::vector<Stroke> read_csv(const std::string& path, const std::string& text) {
 // ---- SVG --------------------------------------------------------------------------------------
 
 // The value of attribute `name` in the first element `tag`, or npos-empty if absent.
-bool svg_attribute(const std::string& text, const std::string& tag, const std::string& name, std::string& value,
-                   size_t& element_pos) {
+bool svg_attribute(const std::string& text, const std::string& tag, const std::string& name,
+                   std::string& value, size_t& element_pos) {
   size_t pos = 0;
   while ((pos = text.find("<" + tag, pos)) != std::string::npos) {
     const char after = pos + tag.size() + 1 < text.size() ? text[pos + tag.size() + 1] : '\0';
@@ -144,7 +154,8 @@ bool svg_attribute(const std::string& text, const std::string& tag, const std::s
   if (pos == std::string::npos) return false;
   element_pos = pos;
   const size_t end = text.find('>', pos);
-  const std::string element = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+  const std::string element =
+      text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
   size_t a = 0;
   while ((a = element.find(name, a)) != std::string::npos) {
     const bool boundary = a > 0 && std::isspace(static_cast<unsigned char>(element[a - 1]));
@@ -167,7 +178,8 @@ bool svg_attribute(const std::string& text, const std::string& tag, const std::s
 }
 
 int line_of(const std::string& text, size_t pos) {
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(std::min(pos, text.size())), '\n'));
+  return 1 + static_cast<int>(std::count(
+                 text.begin(), text.begin() + static_cast<long>(std::min(pos, text.size())), '\n'));
 }
 
 // Tokeniser for path data and point lists: numbers (with exponents, signs, "1.5.5" = 1.5 .5) and
@@ -176,7 +188,8 @@ class PathLexer {
  public:
   explicit PathLexer(const std::string& d) : d_(d) {}
   void skip() {
-    while (i_ < d_.size() && (std::isspace(static_cast<unsigned char>(d_[i_])) || d_[i_] == ',')) ++i_;
+    while (i_ < d_.size() && (std::isspace(static_cast<unsigned char>(d_[i_])) || d_[i_] == ','))
+      ++i_;
   }
   bool at_end() {
     skip();
@@ -184,7 +197,8 @@ class PathLexer {
   }
   bool at_number() {
     skip();
-    return i_ < d_.size() && (std::isdigit(static_cast<unsigned char>(d_[i_])) || d_[i_] == '-' || d_[i_] == '+' || d_[i_] == '.');
+    return i_ < d_.size() && (std::isdigit(static_cast<unsigned char>(d_[i_])) || d_[i_] == '-' ||
+                              d_[i_] == '+' || d_[i_] == '.');
   }
   char command() {
     skip();
@@ -196,7 +210,8 @@ class PathLexer {
     const size_t s = i_;
     if (i_ < d_.size() && (d_[i_] == '-' || d_[i_] == '+')) ++i_;
     bool dot = false;
-    while (i_ < d_.size() && (std::isdigit(static_cast<unsigned char>(d_[i_])) || (!dot && d_[i_] == '.'))) {
+    while (i_ < d_.size() &&
+           (std::isdigit(static_cast<unsigned char>(d_[i_])) || (!dot && d_[i_] == '.'))) {
       dot = dot || d_[i_] == '.';
       ++i_;
     }
@@ -230,7 +245,8 @@ std::vector<Stroke> read_svg(const std::string& path, const std::string& text) {
     cur.clear();
   };
   auto add = [&](double x, double y) {
-    if (static_cast<long long>(cur.size()) >= kMaxPoints) throw IoError(path, 0, "more than 1000000 points (the sketch limit)");
+    if (static_cast<long long>(cur.size()) >= kMaxPoints)
+      throw IoError(path, 0, "more than 1000000 points (the sketch limit)");
     cur.emplace_back(x, y, kNaN);
   };
   if (has_poly && (!has_path || at_poly < at)) {
@@ -238,7 +254,9 @@ std::vector<Stroke> read_svg(const std::string& path, const std::string& text) {
     while (!lx.at_end()) {
       double x = 0, y = 0;
       if (!lx.number(x) || !lx.number(y)) {
-        throw IoError(path, line_of(text, at_poly), "polyline points: expected pairs of numbers (at character " + std::to_string(lx.pos()) + ")");
+        throw IoError(path, line_of(text, at_poly),
+                      "polyline points: expected pairs of numbers (at character " +
+                          std::to_string(lx.pos()) + ")");
       }
       add(x, y);
     }
@@ -252,15 +270,18 @@ std::vector<Stroke> read_svg(const std::string& path, const std::string& text) {
   char cmd = 0;
   auto need = [&](double& v) {
     if (!lx.number(v)) {
-      throw IoError(path, line, std::string("path d: command '") + cmd + "' expects a number at character " + std::to_string(lx.pos()));
+      throw IoError(path, line,
+                    std::string("path d: command '") + cmd + "' expects a number at character " +
+                        std::to_string(lx.pos()));
     }
   };
   while (!lx.at_end()) {
     if (!lx.at_number()) {
       cmd = lx.command();
       if (std::string("MmLlHhVvCcQqZz").find(cmd) == std::string::npos) {
-        throw IoError(path, line, std::string("path d: unsupported command '") + cmd + "' at character " +
-                                      std::to_string(lx.pos() - 1) + " (supported: M L H V C Q Z)");
+        throw IoError(path, line,
+                      std::string("path d: unsupported command '") + cmd + "' at character " +
+                          std::to_string(lx.pos() - 1) + " (supported: M L H V C Q Z)");
       }
     } else if (cmd == 0) {
       throw IoError(path, line, "path d: must start with a command (M)");
@@ -319,7 +340,8 @@ std::vector<Stroke> read_svg(const std::string& path, const std::string& text) {
             add(u * u * u * x + 3 * u * u * t * c[0] + 3 * u * t * t * c[2] + t * t * t * c[4],
                 u * u * u * y + 3 * u * u * t * c[1] + 3 * u * t * t * c[3] + t * t * t * c[5]);
           } else {
-            add(u * u * x + 2 * u * t * c[0] + t * t * c[2], u * u * y + 2 * u * t * c[1] + t * t * c[3]);
+            add(u * u * x + 2 * u * t * c[0] + t * t * c[2],
+                u * u * y + 2 * u * t * c[1] + t * t * c[3]);
           }
         }
         x = cubic ? c[4] : c[2];
@@ -369,7 +391,8 @@ std::string SketchOptions::validate() const {
 std::vector<Stroke> read_sketch(const std::string& path) {
   const std::string text = io::read_file(path);
   std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const auto first = text.find_first_not_of(" \t\r\n");
   std::vector<Stroke> strokes;
   if (ext == ".svg" || (first != std::string::npos && text[first] == '<')) {
@@ -380,7 +403,8 @@ std::vector<Stroke> read_sketch(const std::string& path) {
     strokes = read_csv(path, text);
   }
   // Empty strokes carry nothing (a pen put down and lifted at once).
-  strokes.erase(std::remove_if(strokes.begin(), strokes.end(), [](const Stroke& st) { return st.rows() == 0; }),
+  strokes.erase(std::remove_if(strokes.begin(), strokes.end(),
+                               [](const Stroke& st) { return st.rows() == 0; }),
                 strokes.end());
   long long total = 0;
   for (const Stroke& s : strokes) total += s.rows();
@@ -392,10 +416,14 @@ std::vector<Stroke> read_sketch(const std::string& path) {
   for (size_t s = 0; s < strokes.size(); ++s) {
     for (Eigen::Index i = 0; i < strokes[s].rows(); ++i) {
       const double t = strokes[s](i, 2);
-      const std::string where = "stroke " + std::to_string(s + 1) + " point " + std::to_string(i + 1);
-      if (std::isnan(t) == timed) throw IoError(path, 0, where + ": either every point has a time t or none does");
+      const std::string where =
+          "stroke " + std::to_string(s + 1) + " point " + std::to_string(i + 1);
+      if (std::isnan(t) == timed)
+        throw IoError(path, 0, where + ": either every point has a time t or none does");
       if (timed && t < last) {
-        throw IoError(path, 0, where + ": time " + std::to_string(t) + " s goes back (previous " + std::to_string(last) + " s)");
+        throw IoError(path, 0,
+                      where + ": time " + std::to_string(t) + " s goes back (previous " +
+                          std::to_string(last) + " s)");
       }
       if (timed) last = t;
     }
@@ -403,8 +431,8 @@ std::vector<Stroke> read_sketch(const std::string& path) {
   return strokes;
 }
 
-Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOptions& opt, bool arc_length_timing,
-                            const std::string& name) {
+Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOptions& opt,
+                            bool arc_length_timing, const std::string& name) {
   if (const std::string m = opt.validate(); !m.empty()) throw std::invalid_argument("sketch: " + m);
   // One polyline with a time per point.
   std::vector<Eigen::Vector3d> pts;
@@ -416,7 +444,8 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
   // divided by a power of two p that brings them below 2: exact, so the normalised curve is the
   // same as for reasonable units, and offset and scale are given back in the file's units.
   double largest = 0;
-  for (const Eigen::Vector3d& q : pts) largest = std::max({largest, std::abs(q[0]), std::abs(q[1])});
+  for (const Eigen::Vector3d& q : pts)
+    largest = std::max({largest, std::abs(q[0]), std::abs(q[1])});
   double prescale = 1.0;
   if (largest > 1e150) {
     prescale = std::ldexp(1.0, std::ilogb(largest));  // <= 2^1023, so largest / prescale < 2
@@ -427,8 +456,11 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
     if (arc_length_timing) {
       double total = 0;
       std::vector<double> cum(pts.size(), 0.0);
-      for (size_t i = 1; i < pts.size(); ++i) cum[i] = total += (pts[i].head<2>() - pts[i - 1].head<2>()).norm();
-      for (size_t i = 0; i < pts.size(); ++i) pts[i][2] = total > 0 ? opt.svg_seconds * cum[i] / total : static_cast<double>(i) / opt.point_rate;
+      for (size_t i = 1; i < pts.size(); ++i)
+        cum[i] = total += (pts[i].head<2>() - pts[i - 1].head<2>()).norm();
+      for (size_t i = 0; i < pts.size(); ++i)
+        pts[i][2] =
+            total > 0 ? opt.svg_seconds * cum[i] / total : static_cast<double>(i) / opt.point_rate;
     } else {
       for (size_t i = 0; i < pts.size(); ++i) pts[i][2] = static_cast<double>(i) / opt.point_rate;
     }
@@ -469,7 +501,8 @@ Sequence sketch_to_sequence(const std::vector<Stroke>& strokes, const SketchOpti
 Sequence load_sketch(const std::string& path, const SketchOptions& options) {
   const std::vector<Stroke> strokes = read_sketch(path);
   std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const bool svg = ext == ".svg" || io::read_file(path).find('<') < 8;
   return sketch_to_sequence(strokes, options, svg, path);
 }

@@ -27,7 +27,8 @@ void write_file_atomically(const std::string& path, std::string_view content) {
   tmpl.insert(tmpl.end(), suffix, suffix + sizeof(suffix));  // includes the terminating NUL
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) {
-    throw IoError(path, 0, std::string("cannot create a temporary file beside it: ") + std::strerror(errno));
+    throw IoError(path, 0,
+                  std::string("cannot create a temporary file beside it: ") + std::strerror(errno));
   }
   const std::string tmp(tmpl.data());
   auto fail = [&](const char* what) {
@@ -60,13 +61,15 @@ void write_file_atomically(const std::string& path, std::string_view content) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
-    throw IoError(path, 0, std::string("cannot rename the temporary file into place: ") + std::strerror(err));
+    throw IoError(
+        path, 0, std::string("cannot rename the temporary file into place: ") + std::strerror(err));
   }
 }
 
 std::string read_file(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  if (::stat(path.c_str(), &st) != 0)
+    throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) throw IoError(path, 0, "cannot open: not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));

@@ -1,3 +1,5 @@
+#include "mamm/io/read_bvh.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -6,7 +8,6 @@
 
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
-#include "mamm/io/read_bvh.hpp"
 #include "mamm/motion/rotation.hpp"
 
 namespace mamm::io {
@@ -105,7 +106,9 @@ class Parser {
 
  private:
   [[noreturn]] void fail(const std::string& msg) const { throw IoError(name_, lines_.line(), msg); }
-  [[noreturn]] void fail_at(int line, const std::string& msg) const { throw IoError(name_, line, msg); }
+  [[noreturn]] void fail_at(int line, const std::string& msg) const {
+    throw IoError(name_, line, msg);
+  }
 
   double number(std::string_view tok, const std::string& what) const {
     double v = 0.0;
@@ -136,7 +139,9 @@ class Parser {
 
   // Handles "ROOT name", "JOINT name" (a trailing '{' on the same line opens the block).
   void start_joint(std::string_view keyword, std::string_view line) {
-    if (pending_.active) fail("expected '{' after the line " + std::to_string(pending_.line) + " item, found " + std::string(keyword));
+    if (pending_.active)
+      fail("expected '{' after the line " + std::to_string(pending_.line) + " item, found " +
+           std::string(keyword));
     const bool root = keyword == "ROOT";
     if (root && !skel_.joints.empty()) fail("a second ROOT: only one ROOT hierarchy is supported");
     if (!root && skel_.joints.empty()) fail("JOINT before any ROOT");
@@ -154,7 +159,8 @@ class Parser {
     }
     if (rest.empty()) fail(std::string(keyword) + " without a name");
     if (rest.find_first_of("{}") != std::string_view::npos) {
-      fail(std::string(keyword) + " name '" + std::string(rest) + "' contains a brace (expected the name, then '{')");
+      fail(std::string(keyword) + " name '" + std::string(rest) +
+           "' contains a brace (expected the name, then '{')");
     }
     Joint j;
     j.name = std::string(rest);
@@ -167,7 +173,8 @@ class Parser {
   void parse_hierarchy() {
     std::string_view line;
     if (!lines_.next_nonblank(line)) fail_at(0, "empty file (expected 'HIERARCHY')");
-    if (trim(line) != "HIERARCHY") fail("expected 'HIERARCHY', found '" + std::string(trim(line)) + "'");
+    if (trim(line) != "HIERARCHY")
+      fail("expected 'HIERARCHY', found '" + std::string(trim(line)) + "'");
     while (lines_.next_nonblank(line)) {
       const std::vector<std::string_view> tok = split(line);
       const std::string_view k = tok[0];
@@ -181,13 +188,16 @@ class Parser {
       } else if (k == "{") {
         open_pending();
       } else if (k == "}") {
-        if (pending_.active) fail("expected '{' after line " + std::to_string(pending_.line) + ", found '}'");
+        if (pending_.active)
+          fail("expected '{' after line " + std::to_string(pending_.line) + ", found '}'");
         if (stack_.empty()) fail("unbalanced braces: '}' without a matching '{'");
         stack_.pop_back();
       } else if (k == "OFFSET") {
-        if (pending_.active) fail("expected '{' after line " + std::to_string(pending_.line) + ", found OFFSET");
+        if (pending_.active)
+          fail("expected '{' after line " + std::to_string(pending_.line) + ", found OFFSET");
         if (stack_.empty()) fail("OFFSET outside a joint's braces");
-        if (tok.size() != 4) fail("OFFSET needs 3 numbers, found " + std::to_string(tok.size() - 1));
+        if (tok.size() != 4)
+          fail("OFFSET needs 3 numbers, found " + std::to_string(tok.size() - 1));
         Eigen::Vector3d o;
         for (int a = 0; a < 3; ++a) o[a] = number(tok[a + 1], "OFFSET value");
         const Block& b = stack_.back();
@@ -197,16 +207,19 @@ class Parser {
           skel_.joints[b.joint].offset = o;
         }
       } else if (k == "CHANNELS") {
-        if (pending_.active) fail("expected '{' after line " + std::to_string(pending_.line) + ", found CHANNELS");
+        if (pending_.active)
+          fail("expected '{' after line " + std::to_string(pending_.line) + ", found CHANNELS");
         if (stack_.empty() || stack_.back().end_site) fail("CHANNELS outside a joint's braces");
         parse_channels(tok);
       } else if (k == "MOTION") {
         if (skel_.joints.empty()) fail("MOTION before any ROOT (expected a HIERARCHY with a ROOT)");
-        if (pending_.active) fail("expected '{' after line " + std::to_string(pending_.line) + ", found MOTION");
+        if (pending_.active)
+          fail("expected '{' after line " + std::to_string(pending_.line) + ", found MOTION");
         if (!stack_.empty()) {
           const Block& b = stack_.back();
           fail_at(b.line, std::string("unbalanced braces: the block of ") +
-                              (b.end_site ? "the End Site of '" : "'") + skel_.joints[b.joint].name +
+                              (b.end_site ? "the End Site of '" : "'") +
+                              skel_.joints[b.joint].name +
                               "' opened here is not closed before MOTION");
         }
         return;
@@ -232,7 +245,8 @@ class Parser {
     }
     const size_t n = static_cast<size_t>(count);
     if (tok.size() - 2 != n) {
-      fail("CHANNELS declares " + std::to_string(n) + " channels but lists " + std::to_string(tok.size() - 2));
+      fail("CHANNELS declares " + std::to_string(n) + " channels but lists " +
+           std::to_string(tok.size() - 2));
     }
     Joint& j = skel_.joints[stack_.back().joint];
     if (!j.channels.empty()) fail("a second CHANNELS line for joint '" + j.name + "'");
@@ -275,7 +289,8 @@ class Parser {
     // end, so the rest of the file bounds how many frames it can really hold.
     const double room = static_cast<double>(lines_.remaining()) / (2.0 * channels) + 1.0;
     if (frames_d > room || frames_d > static_cast<double>(limits_.max_frames)) {
-      fail("'Frames: " + std::string(fv) + "' is too large to be real (the rest of the file has room for at most " +
+      fail("'Frames: " + std::string(fv) +
+           "' is too large to be real (the rest of the file has room for at most " +
            std::to_string(static_cast<long long>(room)) + " frame lines, the reader's limit is " +
            std::to_string(limits_.max_frames) + ")");
     }
@@ -283,12 +298,15 @@ class Parser {
     if (!lines_.next_nonblank(line)) fail("file ends after 'Frames:' (expected 'Frame Time: T')");
     const std::string_view tv = header_value(line, "Frame Time:");
     double dt = 0.0;
-    if (!to_double(tv, dt) || !std::isfinite(dt)) fail("'Frame Time: " + std::string(tv) + "' is not a number");
+    if (!to_double(tv, dt) || !std::isfinite(dt))
+      fail("'Frame Time: " + std::string(tv) + "' is not a number");
     if (dt <= 0.0) fail("'Frame Time: " + std::string(tv) + "' must be positive");
-    static_assert(kMinFrameTime == 1e-6 && kMaxFrameTime == 3600.0, "the message below names the range");
+    static_assert(kMinFrameTime == 1e-6 && kMaxFrameTime == 3600.0,
+                  "the message below names the range");
     if (dt < kMinFrameTime || dt > kMaxFrameTime) {
       fail("'Frame Time: " + std::string(tv) +
-           "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an hour)");
+           "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an "
+           "hour)");
     }
 
     motion::Motion m;
@@ -296,7 +314,8 @@ class Parser {
     m.fps = 1.0 / dt;
     // Exporters round Frame Time (".0083333" for 120 fps); read such a value as the whole rate it
     // stands for when it is within 0.01 % of one.
-    if (const double whole = std::round(m.fps); whole >= 1.0 && std::abs(m.fps - whole) <= 1e-4 * whole) {
+    if (const double whole = std::round(m.fps);
+        whole >= 1.0 && std::abs(m.fps - whole) <= 1e-4 * whole) {
       m.fps = whole;
     }
     m.resize(frames);
@@ -308,7 +327,8 @@ class Parser {
     std::vector<double> angles;
     for (int f = 0; f < frames; ++f) {
       if (!lines_.next_nonblank(line)) {
-        fail("file ends after " + std::to_string(f) + " frame lines, but 'Frames:' declares " + std::to_string(frames));
+        fail("file ends after " + std::to_string(f) + " frame lines, but 'Frames:' declares " +
+             std::to_string(frames));
       }
       read_frame_line(line, f, values);
       size_t v = 0;
@@ -344,20 +364,20 @@ class Parser {
         const std::string_view tok = line.substr(start, i - start);
         double x = 0.0;
         if (!to_double(tok, x)) {
-          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) + " ('" +
-               std::string(tok) + "') is not a number");
+          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) +
+               " ('" + std::string(tok) + "') is not a number");
         }
         if (!std::isfinite(x)) {
-          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) + " is not finite ('" +
-               std::string(tok) + "')");
+          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) +
+               " is not finite ('" + std::string(tok) + "')");
         }
         values[count] = x;
       }
       ++count;
     }
     if (count != values.size()) {
-      fail("expected " + std::to_string(values.size()) + " values on frame line " + std::to_string(frame + 1) +
-           ", found " + std::to_string(count));
+      fail("expected " + std::to_string(values.size()) + " values on frame line " +
+           std::to_string(frame + 1) + ", found " + std::to_string(count));
     }
   }
 

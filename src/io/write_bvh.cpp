@@ -1,3 +1,5 @@
+#include "mamm/io/write_bvh.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -8,7 +10,6 @@
 
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/read_bvh.hpp"
-#include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/rotation.hpp"
 
 namespace mamm::io {
@@ -23,7 +24,8 @@ void append_number(std::string& out, double v) {
   out.append(buf, res.ptr);
 }
 
-// The joint's rotation axes in its original order, completed with the missing ones in Z, Y, X order.
+// The joint's rotation axes in its original order, completed with the missing ones in Z, Y, X
+// order.
 std::array<int, 3> write_order(const motion::Joint& j) {
   std::vector<int> axes = j.rotation_axes();
   for (int a : {2, 1, 0}) {
@@ -42,9 +44,10 @@ bool animated_translation(const Motion& m, int j) {
 }
 
 // "Frame Time: T\n" for a rate, T in fixed notation: 10 decimals ("0.0333333333", the usual form of
-// the common rates), one more per decade below 1 ms down to 13 at kMinFrameTime, so T keeps at least
-// 8 significant digits. Throws std::invalid_argument unless the printed T is in the range parse_bvh
-// reads (a NaN, zero, negative or huge rate), so the writer never writes a file the reader refuses.
+// the common rates), one more per decade below 1 ms down to 13 at kMinFrameTime, so T keeps at
+// least 8 significant digits. Throws std::invalid_argument unless the printed T is in the range
+// parse_bvh reads (a NaN, zero, negative or huge rate), so the writer never writes a file the
+// reader refuses.
 void append_frame_time(std::string& out, double fps) {
   const double dt = 1.0 / fps;
   int decimals = 10;
@@ -53,13 +56,15 @@ void append_frame_time(std::string& out, double fps) {
   // to_chars, not printf: no locale's decimal comma.
   const auto res = std::to_chars(buf, buf + sizeof(buf), dt, std::chars_format::fixed, decimals);
   double back = 0.0;
-  const bool fits = res.ec == std::errc() && std::from_chars(buf, res.ptr, back).ec == std::errc() &&
+  const bool fits = res.ec == std::errc() &&
+                    std::from_chars(buf, res.ptr, back).ec == std::errc() &&
                     back >= kMinFrameTime && back <= kMaxFrameTime;
   if (!fits) {
     char rate[32];
     std::snprintf(rate, sizeof(rate), "%g", fps);
-    throw std::invalid_argument(std::string("format_bvh: a rate of ") + rate +
-                                " fps is outside the Frame Time range that parse_bvh reads (0.000001 to 3600 s)");
+    throw std::invalid_argument(
+        std::string("format_bvh: a rate of ") + rate +
+        " fps is outside the Frame Time range that parse_bvh reads (0.000001 to 3600 s)");
   }
   out += "Frame Time: ";
   out.append(buf, res.ptr);

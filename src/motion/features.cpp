@@ -19,11 +19,14 @@ double wrap(double a) {
   return a - kPi;
 }
 
-Eigen::Quaterniond yaw(double psi, const UpAxis& up) { return Eigen::Quaterniond(Eigen::AngleAxisd(psi, up.vector())); }
+Eigen::Quaterniond yaw(double psi, const UpAxis& up) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, up.vector()));
+}
 
 }  // namespace
 
-double heading_of(const Eigen::Quaterniond& q, const UpAxis& up, int forward_axis, double fallback) {
+double heading_of(const Eigen::Quaterniond& q, const UpAxis& up, int forward_axis,
+                  double fallback) {
   const Eigen::Vector3d u = up.vector();
   const Eigen::Vector3d f = q * Eigen::Vector3d::Unit(forward_axis);
   const Eigen::Vector3d e0 = Eigen::Vector3d::Unit((up.axis + 1) % 3);
@@ -47,7 +50,9 @@ FeatureLayout feature_layout(const Motion& motion, std::optional<UpAxis> up) {
     double best = 2.0;
     for (int a = 0; a < 3; ++a) {
       double mean = 0.0;
-      for (int f = 0; f < motion.frames(); ++f) mean += std::abs((motion.rotation(f, 0) * Eigen::Vector3d::Unit(a)).dot(layout.up.vector()));
+      for (int f = 0; f < motion.frames(); ++f)
+        mean +=
+            std::abs((motion.rotation(f, 0) * Eigen::Vector3d::Unit(a)).dot(layout.up.vector()));
       mean /= motion.frames();
       if (mean < best - 1e-12) {
         best = mean;
@@ -72,23 +77,28 @@ Eigen::MatrixXd encode(const Motion& motion, const FeatureLayout& layout) {
   std::vector<double> psi(static_cast<size_t>(nf), 0.0);
   for (int f = 0; f < nf; ++f) {
     const double previous = f > 0 ? psi[static_cast<size_t>(f - 1)] : layout.start_heading;
-    if (root_rotates) psi[static_cast<size_t>(f)] = heading_of(motion.rotation(f, 0), layout.up, layout.forward_axis, previous);
+    if (root_rotates)
+      psi[static_cast<size_t>(f)] =
+          heading_of(motion.rotation(f, 0), layout.up, layout.forward_axis, previous);
   }
   for (int f = 0; f < nf; ++f) {
     const Eigen::Vector3d root = motion.translation(f, 0);
     x(f, 0) = s * root.dot(u);
     if (f > 0) {
-      const Eigen::Vector3d d = yaw(psi[static_cast<size_t>(f - 1)], layout.up).conjugate() * (root - motion.translation(f - 1, 0));
+      const Eigen::Vector3d d = yaw(psi[static_cast<size_t>(f - 1)], layout.up).conjugate() *
+                                (root - motion.translation(f - 1, 0));
       x(f, 1) = s * d[ga];
       x(f, 2) = s * d[gb];
-      x(f, 3) = layout.heading_weight * wrap(psi[static_cast<size_t>(f)] - psi[static_cast<size_t>(f - 1)]);
+      x(f, 3) = layout.heading_weight *
+                wrap(psi[static_cast<size_t>(f)] - psi[static_cast<size_t>(f - 1)]);
     }
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
       const int j = layout.rotation_joints[r];
       Eigen::Quaterniond q = motion.rotation(f, j);
       if (j == 0) q = yaw(psi[static_cast<size_t>(f)], layout.up).conjugate() * q;  // the tilt P_t
       const Eigen::Matrix3d m = q.toRotationMatrix();
-      for (int a = 0; a < 3; ++a) x.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a) = m.row(a);
+      for (int a = 0; a < 3; ++a)
+        x.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a) = m.row(a);
     }
   }
   if (nf > 1) {
@@ -99,9 +109,11 @@ Eigen::MatrixXd encode(const Motion& motion, const FeatureLayout& layout) {
   return x;
 }
 
-Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like, DecodeReport* report) {
+Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like,
+              DecodeReport* report) {
   if (features.cols() != layout.channels()) {
-    throw std::invalid_argument("decode: feature matrix has " + std::to_string(features.cols()) + " columns, the layout expects " +
+    throw std::invalid_argument("decode: feature matrix has " + std::to_string(features.cols()) +
+                                " columns, the layout expects " +
                                 std::to_string(layout.channels()));
   }
   Motion out;
@@ -127,10 +139,12 @@ Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, cons
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
       const int j = layout.rotation_joints[r];
       Eigen::Matrix3d m;
-      for (int a = 0; a < 3; ++a) m.row(a) = features.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a);
+      for (int a = 0; a < 3; ++a)
+        m.row(a) = features.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a);
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
       eig.computeDirect(m.transpose() * m, Eigen::EigenvaluesOnly);
-      const double smallest = std::clamp(std::sqrt(std::max(eig.eigenvalues()[0], 0.0)), 0.0, 1.0);  // σ_min
+      const double smallest =
+          std::clamp(std::sqrt(std::max(eig.eigenvalues()[0], 0.0)), 0.0, 1.0);  // σ_min
       const double spread = 2.0 * std::acos(smallest) * 180.0 / std::numbers::pi;
       if (rep.worst_frame < 0 || spread > rep.worst_blend_degrees) {
         rep.worst_blend_degrees = spread;

@@ -187,12 +187,14 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     const Eigen::Index c = col - columns.begin();
     // The toe's column, when the leg has one: a foot is planted when its ankle or its toe is (a
     // lifted heel on planted toes is the commonest contact of a walk or a jump).
-    const auto tcol = leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
+    const auto tcol =
+        leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
     const Eigen::Index ct = tcol == columns.end() ? -1 : tcol - columns.begin();
     auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
     std::vector<char> planted(static_cast<size_t>(nf));
     for (int f = 0; f < nf; ++f) {
-      planted[static_cast<size_t>(f)] = std::max(weight(f, c), weight(f, ct)) >= options.threshold ? 1 : 0;
+      planted[static_cast<size_t>(f)] =
+          std::max(weight(f, c), weight(f, ct)) >= options.threshold ? 1 : 0;
     }
     std::vector<int> run_of, unwrapped;
     const std::vector<Run> runs = find_runs(planted, loop, run_of, unwrapped);

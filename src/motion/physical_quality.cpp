@@ -136,7 +136,9 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   if (seam && nf >= 3) {
     const FeatureLayout layout = feature_layout(output, up);
     const bool turns = output.skeleton.joints[0].has_rotation();
-    auto psi = [&](int f) { return turns ? heading_of(output.rotation(f, 0), up, layout.forward_axis) : 0.0; };
+    auto psi = [&](int f) {
+      return turns ? heading_of(output.rotation(f, 0), up, layout.forward_axis) : 0.0;
+    };
     auto yaw = [&](double a) { return Eigen::AngleAxisd(a, up.vector()).toRotationMatrix(); };
     const double last_turn = std::remainder(psi(nf - 1) - psi(nf - 2), 2.0 * std::numbers::pi);
     const Eigen::Vector3d last_step = ground(at(fk, nf - 1, 0) - at(fk, nf - 2, 0), up);
@@ -145,7 +147,8 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
     const Eigen::Vector3d first_root = ground(at(fk, 0, 0), up);
     Eigen::MatrixXd carried(1, fk.cols());
     for (int j = 0; j < output.joints(); ++j) {
-      carried.block<1, 3>(0, 3 * j) = (seam_turn * (at(fk, 0, j) - first_root) + next_root).transpose();
+      carried.block<1, 3>(0, 3 * j) =
+          (seam_turn * (at(fk, 0, j) - first_root) + next_root).transpose();
     }
     if (mean_step(fk, nf - 1, carried, 0) > pop_limit) ++q.pops;
   }

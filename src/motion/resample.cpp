@@ -7,7 +7,8 @@
 namespace mamm::motion {
 
 Motion resample(const Motion& motion, double fps) {
-  if (!(fps > 0.0) || !std::isfinite(fps)) throw std::invalid_argument("resample: fps must be positive");
+  if (!(fps > 0.0) || !std::isfinite(fps))
+    throw std::invalid_argument("resample: fps must be positive");
   Motion out;
   out.skeleton = motion.skeleton;
   out.fps = fps;
@@ -26,8 +27,8 @@ Motion resample(const Motion& motion, double fps) {
     const int f1 = std::min(f0 + 1, n_in - 1);
     const double w = src - f0;
     // a + w·(b − a) is exactly a where a == b, so constant translations (OFFSETs) stay exact.
-    out.translations.row(k) =
-        motion.translations.row(f0) + w * (motion.translations.row(f1) - motion.translations.row(f0));
+    out.translations.row(k) = motion.translations.row(f0) +
+                              w * (motion.translations.row(f1) - motion.translations.row(f0));
     for (int j = 0; j < nj; ++j) {
       out.rotation(k, j) = w == 0.0 ? motion.rotation(f0, j)
                                     : motion.rotation(f0, j).slerp(w, motion.rotation(f1, j));

@@ -49,7 +49,8 @@ Eigen::Vector3d quaternion_to_euler(const Eigen::Quaterniond& q, const std::arra
     // Gimbal lock: only a ± c is determined. Keep c from the previous frame, solve a from
     // R_i(a) = R · R_k(c)^T · R_j(b)^T.
     c = prev[2];
-    const Eigen::Matrix3d m = r * Eigen::AngleAxisd(c, unit_axis(k)).toRotationMatrix().transpose() *
+    const Eigen::Matrix3d m = r *
+                              Eigen::AngleAxisd(c, unit_axis(k)).toRotationMatrix().transpose() *
                               Eigen::AngleAxisd(b, unit_axis(j)).toRotationMatrix().transpose();
     const int u = (i + 1) % 3, w = (i + 2) % 3;
     a = std::atan2(m(w, u), m(u, u));

@@ -10,12 +10,18 @@ namespace mamm::motion {
 
 const char* channel_name(Channel c) {
   switch (c) {
-    case Channel::Xposition: return "Xposition";
-    case Channel::Yposition: return "Yposition";
-    case Channel::Zposition: return "Zposition";
-    case Channel::Xrotation: return "Xrotation";
-    case Channel::Yrotation: return "Yrotation";
-    case Channel::Zrotation: return "Zrotation";
+    case Channel::Xposition:
+      return "Xposition";
+    case Channel::Yposition:
+      return "Yposition";
+    case Channel::Zposition:
+      return "Zposition";
+    case Channel::Xrotation:
+      return "Xrotation";
+    case Channel::Yrotation:
+      return "Yrotation";
+    case Channel::Zrotation:
+      return "Zrotation";
   }
   return "?";
 }
@@ -27,16 +33,21 @@ bool is_rotation(Channel c) {
 int channel_axis(Channel c) {
   switch (c) {
     case Channel::Xposition:
-    case Channel::Xrotation: return 0;
+    case Channel::Xrotation:
+      return 0;
     case Channel::Yposition:
-    case Channel::Yrotation: return 1;
+    case Channel::Yrotation:
+      return 1;
     case Channel::Zposition:
-    case Channel::Zrotation: return 2;
+    case Channel::Zrotation:
+      return 2;
   }
   return 0;
 }
 
-bool Joint::has_rotation() const { return std::any_of(channels.begin(), channels.end(), is_rotation); }
+bool Joint::has_rotation() const {
+  return std::any_of(channels.begin(), channels.end(), is_rotation);
+}
 
 bool Joint::has_position() const {
   return std::any_of(channels.begin(), channels.end(), [](Channel c) { return !is_rotation(c); });

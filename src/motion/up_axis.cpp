@@ -9,8 +9,8 @@
 namespace mamm::motion {
 
 // Guess: the axis along which the body's extent is largest in the median frame; its sign is the
-// side on which the pelvis (the top branching joint: the first with two or more children) is farther
-// from the lowest joint: hips sit higher above the feet than the head sits above the hips.
+// side on which the pelvis (the top branching joint: the first with two or more children) is
+// farther from the lowest joint: hips sit higher above the feet than the head sits above the hips.
 UpAxis guess_up_axis(const Skeleton& skel, const Eigen::MatrixXd& fk) {
   std::vector<int> children(skel.joints.size(), 0);
   for (const Joint& j : skel.joints) {
@@ -55,7 +55,8 @@ UpAxis guess_up_axis(const Skeleton& skel, const Eigen::MatrixXd& fk) {
   return up;
 }
 
-
-UpAxis guess_up_axis(const Motion& motion) { return guess_up_axis(motion.skeleton, forward_kinematics(motion)); }
+UpAxis guess_up_axis(const Motion& motion) {
+  return guess_up_axis(motion.skeleton, forward_kinematics(motion));
+}
 
 }  // namespace mamm::motion

@@ -14,7 +14,8 @@ namespace mamm::ot {
 template <typename S>
 void low_rank_symmetric(const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& D, int rank,
                         Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& U,
-                        Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& W, std::uint64_t seed, int threads) {
+                        Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& W, std::uint64_t seed,
+                        int threads) {
   using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
   const Eigen::Index n = D.rows();
   // D M by fixed blocks of 128 rows (D symmetric: a block of rows is a block of columns
@@ -48,7 +49,7 @@ void low_rank_symmetric(const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& 
   };
   Mat Q = orthonormal(times_d(omega));
   for (int it = 0; it < 2; ++it) Q = orthonormal(times_d(times_d(Q)));  // D symmetric: (D D^T)^q D
-  const Mat B = times_d(Q).transpose() * Q;  // Q^T D Q
+  const Mat B = times_d(Q).transpose() * Q;                             // Q^T D Q
   Eigen::SelfAdjointEigenSolver<Mat> eig(0.5 * (B + B.transpose()));
   // The r eigenvalues of largest magnitude (distance matrices are indefinite).
   std::vector<Eigen::Index> order(static_cast<size_t>(probes));
@@ -67,9 +68,9 @@ void low_rank_symmetric(const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& 
   W = QV.transpose();
 }
 
-template void low_rank_symmetric<float>(const Eigen::MatrixXf&, int, Eigen::MatrixXf&, Eigen::MatrixXf&, std::uint64_t,
-                                        int);
-template void low_rank_symmetric<double>(const Eigen::MatrixXd&, int, Eigen::MatrixXd&, Eigen::MatrixXd&,
-                                         std::uint64_t, int);
+template void low_rank_symmetric<float>(const Eigen::MatrixXf&, int, Eigen::MatrixXf&,
+                                        Eigen::MatrixXf&, std::uint64_t, int);
+template void low_rank_symmetric<double>(const Eigen::MatrixXd&, int, Eigen::MatrixXd&,
+                                         Eigen::MatrixXd&, std::uint64_t, int);
 
 }  // namespace mamm::ot

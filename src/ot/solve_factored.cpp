@@ -4,7 +4,8 @@
 // W_Y r_Y x L_Y, U_X L_X x r_X, W_X r_X x L_X with D_Y ~= U_Y W_Y, D_X ~= U_X W_X. The state is
 // g (L_X), A (L_Y x r_X), beta and gamma, with, on the entries the mask allows,
 //
-//   z = 1 g^T + A W_X + beta C + gamma log(initial_plan),   T = diag(a / rowsum(e)) e,  e = exp(z - rowmax z).
+//   z = 1 g^T + A W_X + beta C + gamma log(initial_plan),   T = diag(a / rowsum(e)) e,  e = exp(z -
+//   rowmax z).
 //
 // One mirror step (ALGORITHM.md §3) on log T = z + (row terms) is, row terms dropped because the
 // row projection removes them:
@@ -19,20 +20,20 @@
 // same arithmetic as the stored-log-T path up to rounding (tested against it).
 #include <algorithm>
 #include <atomic>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
 #include "fsugw_internal.hpp"
-#include "shifted_exp.hpp"
 #include "parallel/workers.hpp"
+#include "shifted_exp.hpp"
 
 namespace mamm::ot {
 namespace {
-using Eigen::Index;
 using detail::Mat;
 using detail::Vec;
+using Eigen::Index;
 }  // namespace
 
 namespace detail {
@@ -65,7 +66,8 @@ struct PassInputs {
   bool may_have_zeros = true;   // an entry of z may be -infinity
   // The solver's form of A: A = U_Y B (every step adds a multiple of UG = U_Y (W_Y T U_X) to A,
   // which starts at 0), each block forming its rows U_Y[rows] B and, with marginals, its share
-  // W_Y[:, rows] (T U_X)[rows] of M = W_Y T U_X. Null: A is read from the state (plan_from_factors).
+  // W_Y[:, rows] (T U_X)[rows] of M = W_Y T U_X. Null: A is read from the state
+  // (plan_from_factors).
   const Mat<S>* U_Y = nullptr;  // L_Y x r_Y
   const Mat<S>* W_Y = nullptr;  // r_Y x L_Y
   const Mat<S>* B = nullptr;    // r_Y x r_X
@@ -93,8 +95,8 @@ int block_count(Index ny) { return static_cast<int>((ny + kBlock - 1) / kBlock);
 // time for full blocks (the columns are then unrolled packets). Returns false when a row has no
 // finite entry. With `xe`, also xe_i = sum_k e_ik x_ik, x = z - rowmax (shifted_exp.hpp).
 template <int N, typename S>
-bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z, Mat<S>& ab,
-               Vec<S>& sum, Vec<S>* xe) {
+bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Index n, Mat<S>& z,
+               Mat<S>& ab, Vec<S>& sum, Vec<S>* xe) {
   using Col = Eigen::Array<S, N, 1>;
   using ColMap = Eigen::Map<Col>;
   using ConstColMap = Eigen::Map<const Col>;
@@ -127,7 +129,8 @@ bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Ind
   Col acc = Col::Zero(n);
   if (xe != nullptr) xe->setZero(n);
   for (Index k = 0; k < nx; ++k) {
-    shifted_exp(z.col(k).data(), mx.data(), acc.data(), n, in.may_have_zeros, xe != nullptr ? xe->data() : nullptr);
+    shifted_exp(z.col(k).data(), mx.data(), acc.data(), n, in.may_have_zeros,
+                xe != nullptr ? xe->data() : nullptr);
   }
   sum = acc.matrix();
   return true;
@@ -136,8 +139,8 @@ bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Ind
 // One pass over the plan of state `st`. Returns false when a row has no finite entry or a sum
 // is not finite (the caller reports a NumericalIssue).
 template <typename S>
-bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S>& out, Workers& workers,
-               std::vector<PassScratch<S>>& scratch) {
+bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S>& out,
+               Workers& workers, std::vector<PassScratch<S>>& scratch) {
   const Index ny = in.layout->ny, nx = in.layout->nx, r = in.W_X->rows();
   const int blocks = block_count(ny);
   if (out.marginals) {
@@ -162,8 +165,9 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     z_full.resize(fn, nx);
     Vec<S> sum_full, xe_full;
     Vec<S>* want_xe = terms ? &xe_full : nullptr;
-    if (!(fn == kBlock ? exp_block<kBlock>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe)
-                       : exp_block<Eigen::Dynamic>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe))) {
+    if (!(fn == kBlock
+              ? exp_block<kBlock>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe)
+              : exp_block<Eigen::Dynamic>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe))) {
       ok = false;
       return;
     }
@@ -190,7 +194,8 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
       // entry; sum_k T = w rowsum(e).
       double tc = 0, tlogt = 0, mass = 0;
       if (out.C_terms != nullptr) {
-        for (Index k = 0; k < nx; ++k) tc += static_cast<double>(T.col(k).dot(out.C_terms->col(k).segment(r0, n)));
+        for (Index k = 0; k < nx; ++k)
+          tc += static_cast<double>(T.col(k).dot(out.C_terms->col(k).segment(r0, n)));
       }
       for (Index i = 0; i < n; ++i) {
         const double wi = static_cast<double>(w(i)), si = static_cast<double>(sum(i));
@@ -210,8 +215,9 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
 // the free entries the mask allows (the first step's size, ALGORITHM.md §3), UG = U_Y M. -1 when
 // there is none.
 template <typename S>
-S smooth_range(const PassInputs<S>& in, const Mat<S>& M, const Vec<S>& row_term, const Vec<S>& col_term,
-               S gemm_weight, S c_weight, const Mat<S>* C, Workers& workers, std::vector<PassScratch<S>>& scratch) {
+S smooth_range(const PassInputs<S>& in, const Mat<S>& M, const Vec<S>& row_term,
+               const Vec<S>& col_term, S gemm_weight, S c_weight, const Mat<S>* C, Workers& workers,
+               std::vector<PassScratch<S>>& scratch) {
   const Layout& layout = *in.layout;
   const Index ny = layout.ny;
   const int blocks = block_count(ny);
@@ -249,9 +255,10 @@ S smooth_range(const PassInputs<S>& in, const Mat<S>& M, const Vec<S>& row_term,
 }  // namespace
 
 template <typename S>
-void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a, const Vec<S>& b,
-                    const FsugwOptions& options, const Mat<S>* initial_plan, const LowRankFactors<S>& factors,
-                    const Layout& layout, FsugwResult<S>& result) {
+void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const Vec<S>& a,
+                    const Vec<S>& b, const FsugwOptions& options, const Mat<S>* initial_plan,
+                    const LowRankFactors<S>& factors, const Layout& layout,
+                    FsugwResult<S>& result) {
   const Index ny = layout.ny, nx = layout.nx, rank_x = factors.U_X.cols();
   const bool has_c = C.size() > 0;
   const bool use_c = has_c && options.alpha < 1.0;
@@ -329,7 +336,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   auto marginal_terms = [&]() {
     nu = out.nu_part.rowwise().sum();
     M = out.M_part.leftCols(rank_x);
-    for (Index p = 1; p * rank_x < out.M_part.cols(); ++p) M += out.M_part.middleCols(p * rank_x, rank_x);
+    for (Index p = 1; p * rank_x < out.M_part.cols(); ++p)
+      M += out.M_part.middleCols(p * rank_x, rank_x);
   };
   // c_true = (D_X .* D_X) nu by row blocks on the workers (the same sums for any thread count).
   auto dx2_times = [&](const Vec<S>& v, Vec<S>& out_v) {
@@ -347,8 +355,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     if (it == 0) {
       const S range = options.step_rule == StepRule::InverseEpsilon
                           ? S(-1)
-                          : smooth_range(in, M, row_term, col_term, gemm_weight, c_weight, use_c ? &C : nullptr,
-                                         workers, scratch);
+                          : smooth_range(in, M, row_term, col_term, gemm_weight, c_weight,
+                                         use_c ? &C : nullptr, workers, scratch);
       step = sw.first_step(options.step_rule, range);
       if (!(step > S(0)) || !std::isfinite(step)) {
         fail("the step size is not positive and finite");
@@ -369,7 +377,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     st.gamma *= keep;
     // An overflow in the step is reported as such, from the few hundred numbers of g and B,
     // before it reaches the pass.
-    if (!all_finite(st.g) || !all_finite(B) || !std::isfinite(st.beta) || !std::isfinite(st.gamma)) {
+    if (!all_finite(st.g) || !all_finite(B) || !std::isfinite(st.beta) ||
+        !std::isfinite(st.gamma)) {
       fail("non-finite mirror-descent state at iteration " + std::to_string(it));
       return;
     }
@@ -387,7 +396,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   dx2_times(nu, c_true);
   const Eigen::VectorXd sums = out.sums.rowwise().sum();
   const Mat<S> UG = factors.U_Y * M;
-  const double cross = (UG.template cast<double>().array() * out.Q.template cast<double>().array()).sum();
+  const double cross =
+      (UG.template cast<double>().array() * out.Q.template cast<double>().array()).sum();
   terms.gw = static_cast<double>(a.dot(r)) + static_cast<double>(nu.dot(c_true)) - 2.0 * cross;
   terms.w = sums(0);
   for (Index k = 0; k < nx; ++k) {
@@ -395,9 +405,9 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
     terms.kl += (nk > 0 ? nk * std::log(nk / bk) : 0.0) - nk + bk;
   }
   terms.entropy = sums(2) - sums(1);
-  terms.objective =
-      kappa * (options.alpha * terms.gw + (1.0 - options.alpha) * terms.w + options.lambda * terms.kl) -
-      options.epsilon * terms.entropy;
+  terms.objective = kappa * (options.alpha * terms.gw + (1.0 - options.alpha) * terms.w +
+                             options.lambda * terms.kl) -
+                    options.epsilon * terms.entropy;
   result.trace.push_back(terms.objective);
   if (!all_finite(plan) || !std::isfinite(terms.objective)) {
     fail("non-finite final plan or objective");
@@ -410,26 +420,29 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   result.message = "ran every iteration";
 }
 
-template void solve_factored<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&, const Vec<float>&,
-                                    const Vec<float>&, const FsugwOptions&, const Mat<float>*,
-                                    const LowRankFactors<float>&, const Layout&, FsugwResult<float>&);
-template void solve_factored<double>(const Mat<double>&, const Mat<double>&, const Mat<double>&, const Vec<double>&,
-                                     const Vec<double>&, const FsugwOptions&, const Mat<double>*,
-                                     const LowRankFactors<double>&, const Layout&, FsugwResult<double>&);
+template void solve_factored<float>(const Mat<float>&, const Mat<float>&, const Mat<float>&,
+                                    const Vec<float>&, const Vec<float>&, const FsugwOptions&,
+                                    const Mat<float>*, const LowRankFactors<float>&, const Layout&,
+                                    FsugwResult<float>&);
+template void solve_factored<double>(const Mat<double>&, const Mat<double>&, const Mat<double>&,
+                                     const Vec<double>&, const Vec<double>&, const FsugwOptions&,
+                                     const Mat<double>*, const LowRankFactors<double>&,
+                                     const Layout&, FsugwResult<double>&);
 
 }  // namespace detail
 
 template <typename S>
-Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, const Mat<S>& C, const Vec<S>& a,
-                         const Mat<S>* initial_plan, const PlanMask* mask, std::span<const FixedRow> fixed_rows,
-                         int threads) {
+Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, const Mat<S>& C,
+                         const Vec<S>& a, const Mat<S>* initial_plan, const PlanMask* mask,
+                         std::span<const FixedRow> fixed_rows, int threads) {
   using detail::Layout;
   const Index ny = factored.A.rows(), nx = factored.g.size();
-  const bool shapes_ok = !factored.empty() && W_X.cols() == nx && W_X.rows() == factored.A.cols() && a.size() == ny &&
-                         (factored.beta == S(0) || (C.rows() == ny && C.cols() == nx)) &&
-                         (factored.gamma == S(0) ||
-                          (initial_plan != nullptr && initial_plan->rows() == ny && initial_plan->cols() == nx)) &&
-                         (mask == nullptr || (mask->rows() == ny && mask->cols() == nx));
+  const bool shapes_ok =
+      !factored.empty() && W_X.cols() == nx && W_X.rows() == factored.A.cols() && a.size() == ny &&
+      (factored.beta == S(0) || (C.rows() == ny && C.cols() == nx)) &&
+      (factored.gamma == S(0) ||
+       (initial_plan != nullptr && initial_plan->rows() == ny && initial_plan->cols() == nx)) &&
+      (mask == nullptr || (mask->rows() == ny && mask->cols() == nx));
   if (!shapes_ok) return {};
   Layout layout;
   layout.ny = ny;
@@ -466,11 +479,13 @@ Mat<S> plan_from_factors(const FactoredPlan<S>& factored, const Mat<S>& W_X, con
   return plan;
 }
 
-template Mat<float> plan_from_factors<float>(const FactoredPlan<float>&, const Mat<float>&, const Mat<float>&,
-                                             const Vec<float>&, const Mat<float>*, const PlanMask*,
+template Mat<float> plan_from_factors<float>(const FactoredPlan<float>&, const Mat<float>&,
+                                             const Mat<float>&, const Vec<float>&,
+                                             const Mat<float>*, const PlanMask*,
                                              std::span<const FixedRow>, int);
-template Mat<double> plan_from_factors<double>(const FactoredPlan<double>&, const Mat<double>&, const Mat<double>&,
-                                               const Vec<double>&, const Mat<double>*, const PlanMask*,
+template Mat<double> plan_from_factors<double>(const FactoredPlan<double>&, const Mat<double>&,
+                                               const Mat<double>&, const Vec<double>&,
+                                               const Mat<double>*, const PlanMask*,
                                                std::span<const FixedRow>, int);
 
 }  // namespace mamm::ot

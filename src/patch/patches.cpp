@@ -35,7 +35,7 @@ void parallel_chunks(int chunks, int threads, F&& f) {
 }
 
 // Fixed chunk sizes of the threaded single-precision paths.
-constexpr Eigen::Index kCostColumns = 128;  // output patch columns per chunk of the W cost
+constexpr Eigen::Index kCostColumns = 128;   // output patch columns per chunk of the W cost
 constexpr Eigen::Index kBlendColumns = 128;  // original frames per chunk of the blend weights
 constexpr Eigen::Index kBlendRows = 128;     // output frames per chunk of the blend product
 // Below this many entries waking the pool's threads costs more than their share of the work.
@@ -65,7 +65,8 @@ Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::M
   const Eigen::VectorXd nb = B.rowwise().squaredNorm();
   Eigen::MatrixXd d(A.rows(), B.rows());
   d.noalias() = -2.0 * A * B.transpose();
-  for (Eigen::Index k = 0; k < d.cols(); ++k) d.col(k) = ((d.col(k) + na).array() + nb[k]).cwiseMax(0.0).matrix();
+  for (Eigen::Index k = 0; k < d.cols(); ++k)
+    d.col(k) = ((d.col(k) + na).array() + nb[k]).cwiseMax(0.0).matrix();
   return d;
 }
 
@@ -75,8 +76,9 @@ namespace {
 // reads the p frame columns k .. k+p-1, which stay in cache for the next output columns (one pass
 // over d2 instead of p). The sum runs over t in order, in d2's precision.
 template <typename In, typename Out>
-void diagonal_sums(const Eigen::Matrix<In, Eigen::Dynamic, Eigen::Dynamic>& d2, int p, Eigen::Index la,
-                   Eigen::Index lb, In scale, Eigen::Matrix<Out, Eigen::Dynamic, Eigen::Dynamic>& out) {
+void diagonal_sums(const Eigen::Matrix<In, Eigen::Dynamic, Eigen::Dynamic>& d2, int p,
+                   Eigen::Index la, Eigen::Index lb, In scale,
+                   Eigen::Matrix<Out, Eigen::Dynamic, Eigen::Dynamic>& out) {
   out.resize(la, lb);
   Eigen::Matrix<In, Eigen::Dynamic, 1> col(la);
   for (Eigen::Index k = 0; k < lb; ++k) {
@@ -90,8 +92,10 @@ void diagonal_sums(const Eigen::Matrix<In, Eigen::Dynamic, Eigen::Dynamic>& d2, 
   }
 }
 
-void check_pair(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B, const PatchSpec& spec_b) {
-  if (spec_a.size != spec_b.size) throw std::invalid_argument("patch::distances: patch sizes differ");
+void check_pair(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+                const PatchSpec& spec_b) {
+  if (spec_a.size != spec_b.size)
+    throw std::invalid_argument("patch::distances: patch sizes differ");
   if (A.cols() != B.cols()) throw std::invalid_argument("patch::distances: channel counts differ");
 }
 
@@ -106,9 +110,9 @@ namespace {
 // rounded once before the sums (p nonnegative terms lose nothing to float's range or
 // cancellation).
 template <typename S>
-Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
-                                                                  const Eigen::MatrixXd& B, const PatchSpec& spec_b,
-                                                                  bool same, double scale, int threads) {
+Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(
+    const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
+    const PatchSpec& spec_b, bool same, double scale, int threads) {
   check_pair(A, spec_a, B, spec_b);
   const int p = spec_a.size;
   const int la = spec_a.count(static_cast<int>(A.rows()));
@@ -121,9 +125,11 @@ Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(const Eigen::
     const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
     Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> part;
     if constexpr (std::is_same_v<S, double>) {
-      diagonal_sums(squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)), p, la, w, scale, part);
+      diagonal_sums(squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)), p, la, w, scale,
+                    part);
     } else {
-      const Eigen::MatrixXf d2 = squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
+      const Eigen::MatrixXf d2 =
+          squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
       diagonal_sums(d2, p, la, w, static_cast<float>(scale), part);
     }
     d.middleCols(k0, w) = part;
@@ -133,8 +139,9 @@ Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(const Eigen::
 
 }  // namespace
 
-Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                          const PatchSpec& spec_b, bool same, int threads) {
+Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
+                          const Eigen::MatrixXd& B, const PatchSpec& spec_b, bool same,
+                          int threads) {
   Eigen::MatrixXd d = chunked_distances<double>(A, spec_a, B, spec_b, same, 1.0, threads);
   if (same) {
     d = 0.5 * (d + d.transpose()).eval();
@@ -143,8 +150,9 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, con
   return d;
 }
 
-Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                                   const PatchSpec& spec_b, double scale, int threads) {
+Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
+                                   const Eigen::MatrixXd& B, const PatchSpec& spec_b, double scale,
+                                   int threads) {
   return chunked_distances<float>(A, spec_a, B, spec_b, false, scale, threads);
 }
 
@@ -154,13 +162,14 @@ template <typename S>
 using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 
 template <typename S>
-Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, int frames_out, const PatchSpec& spec_out,
-                       int threads = 1) {
+Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, int frames_out,
+                       const PatchSpec& spec_out, int threads = 1) {
   using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
   const int p = spec_x.size;
   const Eigen::Index lo = W.rows();
   const Eigen::Index lx = W.cols();
-  if (spec_x.circular || spec_out.size != p || lx != spec_x.count(frames_x) || lo != spec_out.count(frames_out)) {
+  if (spec_x.circular || spec_out.size != p || lx != spec_x.count(frames_x) ||
+      lo != spec_out.count(frames_out)) {
     throw std::invalid_argument("patch::blend: plan shape does not match the patch specs");
   }
   // Row-normalised plan: each output patch is a convex combination of original patches.
@@ -171,7 +180,8 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
   // plan columns c - t, which stay in cache), the additions to each entry in order of t.
   const int unrolled_rows = spec_out.circular ? frames_out + p - 1 : frames_out;
   Vec cover = Vec::Zero(unrolled_rows);
-  for (int t = 0; t < p; ++t) cover.segment(t, lo) += (rs.array() > S(0)).template cast<S>().matrix();
+  for (int t = 0; t < p; ++t)
+    cover.segment(t, lo) += (rs.array() > S(0)).template cast<S>().matrix();
   // Circular outputs fold the unrolled rows onto the frames: n = the covers folded likewise.
   Vec n = Vec::Zero(frames_out);
   if (spec_out.circular) {
@@ -186,9 +196,11 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
   // Every column of F is independent: by chunks of kBlendColumns frames.
   const int chunks = static_cast<int>((frames_x + kBlendColumns - 1) / kBlendColumns);
   parallel_chunks(chunks, lo * lx >= kThreadedEntries ? threads : 1, [&](int chunk) {
-    const Eigen::Index c0 = chunk * kBlendColumns, w = std::min<Eigen::Index>(kBlendColumns, frames_x - c0);
+    const Eigen::Index c0 = chunk * kBlendColumns,
+                       w = std::min<Eigen::Index>(kBlendColumns, frames_x - c0);
     // The plan columns this chunk reads, c0 - p + 1 .. c0 + w - 1, normalised once each.
-    const Eigen::Index k_lo = std::max<Eigen::Index>(c0 - p + 1, 0), k_hi = std::min<Eigen::Index>(c0 + w, lx);
+    const Eigen::Index k_lo = std::max<Eigen::Index>(c0 - p + 1, 0),
+                       k_hi = std::min<Eigen::Index>(c0 + w, lx);
     const Mat<S> rw = rs.asDiagonal() * W.middleCols(k_lo, std::max<Eigen::Index>(k_hi - k_lo, 0));
     // Linear outputs accumulate straight into F's columns (the unrolled rows are the frames).
     Mat<S> acc(spec_out.circular ? unrolled_rows : 0, spec_out.circular ? w : 0);
@@ -223,7 +235,8 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
     auto Fc = F.middleCols(c0, w);
     if (spec_out.circular) {
       Fc.setZero();
-      for (int e = 0; e < unrolled_rows; ++e) Fc.row(spec_out.frame(0, e, frames_out)) += acc.row(e);
+      for (int e = 0; e < unrolled_rows; ++e)
+        Fc.row(spec_out.frame(0, e, frames_out)) += acc.row(e);
     }
     Fc = inv_count.asDiagonal() * Fc;
   });
@@ -245,26 +258,28 @@ Mat<S> blend_product(const Mat<S>& F, const Mat<S>& X, int threads) {
 
 }  // namespace
 
-Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
-                              const PatchSpec& spec_out) {
+Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x,
+                              int frames_out, const PatchSpec& spec_out) {
   return blend_weights_t<double>(W, frames_x, spec_x, frames_out, spec_out);
 }
 
-Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x, int frames_out,
-                              const PatchSpec& spec_out) {
+Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x,
+                              int frames_out, const PatchSpec& spec_out) {
   return blend_weights_t<float>(W, frames_x, spec_x, frames_out, spec_out);
 }
 
-Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x, int frames_out,
-                      const PatchSpec& spec_out, int threads) {
+Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x,
+                      int frames_out, const PatchSpec& spec_out, int threads) {
   return blend_product<double>(
-      blend_weights_t<double>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads), X, threads);
+      blend_weights_t<double>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads),
+      X, threads);
 }
 
-Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x, int frames_out,
-                      const PatchSpec& spec_out, int threads) {
+Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x,
+                      int frames_out, const PatchSpec& spec_out, int threads) {
   return blend_product<float>(
-      blend_weights_t<float>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads), X, threads);
+      blend_weights_t<float>(W, static_cast<int>(X.rows()), spec_x, frames_out, spec_out, threads),
+      X, threads);
 }
 
 }  // namespace mamm::patch

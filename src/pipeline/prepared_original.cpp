@@ -1,10 +1,9 @@
 #include "mamm/pipeline/prepared_original.hpp"
 
-#include "format_number.hpp"
-
 #include <algorithm>
 #include <cmath>
 
+#include "format_number.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
@@ -35,12 +34,14 @@ control::KeyframeTiming PreparedOriginal::keyframe_timing(double fps) const {
   return t;
 }
 
-PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions& options, const std::string& name) {
+PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions& options,
+                                  const std::string& name) {
   if (const std::string m = options.validate(); !m.empty()) throw std::invalid_argument(m);
   if (const std::string v = source.skeleton.validate(); !v.empty()) throw io::IoError(name, 0, v);
   const int patch = options.align.patch;
   const int need = min_frames(patch);
-  const std::string need_text = "need at least " + std::to_string(need) + " (two patches of " + std::to_string(patch) + ")";
+  const std::string need_text =
+      "need at least " + std::to_string(need) + " (two patches of " + std::to_string(patch) + ")";
   PreparedOriginal o;
   o.name = name;
   o.source_frames = source.frames();
@@ -49,19 +50,25 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
   motion::Motion m = motion::resample(source, options.fps);
   const int trimmed = options.trim < 0 ? motion::leading_outliers(m) : options.trim;
   if (m.frames() - trimmed < need) {
-    throw io::IoError(name, 0, "too short: " + std::to_string(m.frames()) + " frames at " + num(options.fps) + " fps after trimming " +
-                                   std::to_string(trimmed) + ", " + need_text);
+    throw io::IoError(name, 0,
+                      "too short: " + std::to_string(m.frames()) + " frames at " +
+                          num(options.fps) + " fps after trimming " + std::to_string(trimmed) +
+                          ", " + need_text);
   }
   m = motion::drop_leading(m, trimmed);
   o.trimmed = o.trimmed_outliers = trimmed;
   if (options.range) {
     // Seconds of the original on its own clock (before trimming).
-    const int f0 = std::max(0, static_cast<int>(std::lround(options.range->start * options.fps)) - trimmed);
-    const int f1 = std::min(static_cast<int>(std::lround(options.range->end * options.fps)) - trimmed, m.frames() - 1);
+    const int f0 =
+        std::max(0, static_cast<int>(std::lround(options.range->start * options.fps)) - trimmed);
+    const int f1 = std::min(
+        static_cast<int>(std::lround(options.range->end * options.fps)) - trimmed, m.frames() - 1);
     if (f1 - f0 + 1 < need) {
-      throw io::IoError(name, 0, "the range " + to_string(*options.range) + " s leaves " + std::to_string(std::max(f1 - f0 + 1, 0)) +
-                                     " frames at " + num(options.fps) + " fps after trimming " + std::to_string(trimmed) + ", " +
-                                     need_text);
+      throw io::IoError(name, 0,
+                        "the range " + to_string(*options.range) + " s leaves " +
+                            std::to_string(std::max(f1 - f0 + 1, 0)) + " frames at " +
+                            num(options.fps) + " fps after trimming " + std::to_string(trimmed) +
+                            ", " + need_text);
     }
     m = cut(m, f0, f1 - f0 + 1);
     o.trimmed += f0;
@@ -69,7 +76,8 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
   o.motion = std::move(m);
   o.layout = motion::feature_layout(o.motion, options.up);
   o.X = motion::encode(o.motion, o.layout);
-  if (!o.X.allFinite()) throw io::IoError(name, 0, "the motion's values give NaN or infinite features");
+  if (!o.X.allFinite())
+    throw io::IoError(name, 0, "the motion's values give NaN or infinite features");
   o.feet = motion::find_feet(o.motion.skeleton, o.layout.up);
   if (o.feet.found()) {
     const Eigen::MatrixXd fk = motion::forward_kinematics(o.motion);

@@ -20,8 +20,9 @@ int map_frame(int f, int n, int m) {
   return std::clamp(static_cast<int>(std::lround(pos)), 0, m - 1);
 }
 
-Preview run_preview(const PreparedOriginal& original, const PreparedControl& control, const align::AlignOptions& options,
-                    const align::Constraints& constraints, const align::ProgressCallback& progress) {
+Preview run_preview(const PreparedOriginal& original, const PreparedControl& control,
+                    const align::AlignOptions& options, const align::Constraints& constraints,
+                    const align::ProgressCallback& progress) {
   const Eigen::MatrixXd& X = original.X;
   const Eigen::MatrixXd& Y = control.y.values;
   const int fx = static_cast<int>(X.rows()), fy = static_cast<int>(Y.rows());
@@ -44,7 +45,9 @@ Preview run_preview(const PreparedOriginal& original, const PreparedControl& con
     for (align::HardKeyframe h : cons.hard) {
       h.frame = map_frame(h.frame, fx, gx);
       h.control_frame = map_frame(h.control_frame, fy, gy);
-      if (std::none_of(hard.begin(), hard.end(), [&](const align::HardKeyframe& o) { return o.control_frame == h.control_frame; })) {
+      if (std::none_of(hard.begin(), hard.end(), [&](const align::HardKeyframe& o) {
+            return o.control_frame == h.control_frame;
+          })) {
         hard.push_back(h);
       }
     }
@@ -56,9 +59,12 @@ Preview run_preview(const PreparedOriginal& original, const PreparedControl& con
   }
   p.outcome.result = align::align(Xa, Ya, options, cons, progress);
   if (!p.outcome.result.ok()) return p;
-  Eigen::MatrixXd features = p.scaled ? align::resample_frames(p.outcome.result.output, fy, options.loop) : p.outcome.result.output;
+  Eigen::MatrixXd features = p.scaled
+                                 ? align::resample_frames(p.outcome.result.output, fy, options.loop)
+                                 : p.outcome.result.output;
   // Pin hard keyframes exactly, as the full schedule does.
-  for (const align::HardKeyframe& h : constraints.hard) features.row(h.control_frame) = X.row(h.frame);
+  for (const align::HardKeyframe& h : constraints.hard)
+    features.row(h.control_frame) = X.row(h.frame);
   p.outcome.output = motion::decode(features, original.layout, original.motion);
   return p;
 }

@@ -5,7 +5,11 @@ namespace mamm::pipeline {
 using nlohmann::json;
 
 json quality_json(const align::Quality& q) {
-  return {{"structure", q.structure}, {"spread", q.spread}, {"fidelity", q.fidelity}, {"static", q.static_frames}, {"jitter", q.jitter}};
+  return {{"structure", q.structure},
+          {"spread", q.spread},
+          {"fidelity", q.fidelity},
+          {"static", q.static_frames},
+          {"jitter", q.jitter}};
 }
 
 json quality_json(const Outcome& o, bool foot_locked) {
@@ -15,35 +19,35 @@ json quality_json(const Outcome& o, bool foot_locked) {
   j["flips"] = p.flips;
   j["largest_turn_degrees"] = p.largest_turn_degrees;
   j["height_outside"] = {{"root", p.root_height_outside}, {"lowest", p.lowest_height_outside}};
-  j["foot_skate"] = {{"output", p.foot_skate}, {"original", p.original_foot_skate}, {"ratio", p.foot_skate_ratio}};
+  j["foot_skate"] = {
+      {"output", p.foot_skate}, {"original", p.original_foot_skate}, {"ratio", p.foot_skate_ratio}};
   j["blend_worst_degrees"] = o.blend.worst_blend_degrees;
   j["foot_lock"] = foot_locked;
   return j;
 }
 
 json terms_json(const ot::FsugwTerms& t) {
-  return {{"gw", t.gw}, {"w", t.w}, {"kl", t.kl}, {"entropy", t.entropy}, {"objective", t.objective}};
+  return {
+      {"gw", t.gw}, {"w", t.w}, {"kl", t.kl}, {"entropy", t.entropy}, {"objective", t.objective}};
 }
 
-json report_json(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
-                 const align::Constraints& constraints, const Outcome& outcome) {
+json report_json(const PreparedOriginal& original, const PreparedControl& control,
+                 const RunOptions& options, const align::Constraints& constraints,
+                 const Outcome& outcome) {
   const align::AlignResult& r = outcome.result;
   json j;
   j["mamm_version"] = MAMM_VERSION;
   j["status"] = align::to_string(r.status);
   j["message"] = r.message;
-  j["inputs"] = {{"motion", original.name},
-                 {"motion_frames", original.source_frames},
-                 {"motion_fps", original.source_fps},
-                 {"leading_frames_dropped", original.trimmed},
-                 {"frames_used", original.frames()},
-                 {"control", control.name},
-                 {"control_type", control.y.kind},
-                 {"control_frames", control.frames()},
-                 {"control_dims", control.y.dims()},
-                 {"labels", control.y.labels}};
+  j["inputs"] = {{"motion", original.name},           {"motion_frames", original.source_frames},
+                 {"motion_fps", original.source_fps}, {"leading_frames_dropped", original.trimmed},
+                 {"frames_used", original.frames()},  {"control", control.name},
+                 {"control_type", control.y.kind},    {"control_frames", control.frames()},
+                 {"control_dims", control.y.dims()},  {"labels", control.y.labels}};
   j["options"] = options_json(options);
-  j["keyframes"] = {{"soft", constraints.soft.size()}, {"hard", constraints.hard.size()}, {"negative", constraints.negative.size()}};
+  j["keyframes"] = {{"soft", constraints.soft.size()},
+                    {"hard", constraints.hard.size()},
+                    {"negative", constraints.negative.size()}};
   json stages = json::array();
   for (const align::StageReport& s : r.stages) {
     stages.push_back({{"frames_x", s.frames_x},
@@ -62,7 +66,9 @@ json report_json(const PreparedOriginal& original, const PreparedControl& contro
   j["quality"] = quality_json(outcome, options.foot_lock && original.feet.found());
   const motion::UpAxis& up = original.layout.up;
   j["inputs"]["up"] = std::string(up.positive ? "" : "-") + static_cast<char>('x' + up.axis);
-  j["inputs"]["feet"] = {{"found", original.feet.found()}, {"how", original.feet.how}, {"legs", original.feet.legs.size()}};
+  j["inputs"]["feet"] = {{"found", original.feet.found()},
+                         {"how", original.feet.how},
+                         {"legs", original.feet.legs.size()}};
   j["output"] = {{"frames", outcome.output.frames()}, {"fps", options.fps}};
   return j;
 }

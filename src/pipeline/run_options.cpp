@@ -1,7 +1,5 @@
 #include "mamm/pipeline/run_options.hpp"
 
-#include "format_number.hpp"
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -9,6 +7,8 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+
+#include "format_number.hpp"
 
 namespace mamm::pipeline {
 namespace {
@@ -62,12 +62,15 @@ std::optional<std::string> as_text(const json& v) {
 }
 
 // lo <= v <= hi (lo < v with lo_open).
-double number_in(const json& v, const std::string& key, double lo, double hi, bool lo_open = false) {
+double number_in(const json& v, const std::string& key, double lo, double hi,
+                 bool lo_open = false) {
   const std::optional<double> d = as_number(v);
   const bool ok = d && std::isfinite(*d) && (lo_open ? *d > lo : *d >= lo) && *d <= hi;
   if (!ok) {
-    throw OptionError(key, "expected a number " + (lo_open ? "above " + num(lo) + " and up to " : "from " + num(lo) + " to ") +
-                               num(hi) + ", got " + shown(v));
+    throw OptionError(
+        key, "expected a number " +
+                 (lo_open ? "above " + num(lo) + " and up to " : "from " + num(lo) + " to ") +
+                 num(hi) + ", got " + shown(v));
   }
   return *d;
 }
@@ -75,7 +78,8 @@ double number_in(const json& v, const std::string& key, double lo, double hi, bo
 int whole_in(const json& v, const std::string& key, int lo, int hi) {
   const std::optional<double> d = as_number(v);
   if (!d || !std::isfinite(*d) || *d != std::floor(*d) || *d < lo || *d > hi) {
-    throw OptionError(key, "expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " + shown(v));
+    throw OptionError(key, "expected a whole number from " + std::to_string(lo) + " to " +
+                               std::to_string(hi) + ", got " + shown(v));
   }
   return static_cast<int>(*d);
 }
@@ -90,7 +94,8 @@ SecondsRange seconds_range(const json& v, const std::string& key) {
   std::optional<SecondsRange> r;
   if (v.is_array() && v.size() == 2 && v[0].is_number() && v[1].is_number()) {
     const SecondsRange candidate{v[0].get<double>(), v[1].get<double>()};
-    if (candidate.start >= 0 && candidate.end > candidate.start && std::isfinite(candidate.end)) r = candidate;
+    if (candidate.start >= 0 && candidate.end > candidate.start && std::isfinite(candidate.end))
+      r = candidate;
   } else if (v.is_string()) {
     r = parse_seconds_range(v.get<std::string>());
   }
@@ -123,36 +128,59 @@ const std::vector<Entry>& entries() {
       table_.push_back({{std::move(key), std::move(value), std::move(help)}, set, get});
     };
     using R = RunOptions;
-    add("alpha", "A", "GW weight vs. fidelity to the original, 0..1 (default " + num(a.alpha) + ")",
-        [](R& o, const json& v, const std::string& k) { o.align.alpha = number_in(v, k, 0.0, 1.0); },
+    add(
+        "alpha", "A", "GW weight vs. fidelity to the original, 0..1 (default " + num(a.alpha) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.align.alpha = number_in(v, k, 0.0, 1.0);
+        },
         [](const R& o) { return json(o.align.alpha); });
-    add("lambda", "L", "weight of the soft column marginal, 0..1e6, 'inf' for balanced (default " + num(a.lambda) + ")",
+    add(
+        "lambda", "L",
+        "weight of the soft column marginal, 0..1e6, 'inf' for balanced (default " + num(a.lambda) +
+            ")",
         [](R& o, const json& v, const std::string& k) {
           const std::optional<double> d = as_number(v);
-          const bool inf = (v.is_string() && (v == "inf" || v == "infinity")) || (d && std::isinf(*d) && *d > 0);
-          o.align.lambda = inf ? std::numeric_limits<double>::infinity() : number_in(v, k, 0.0, 1e6);
+          const bool inf =
+              (v.is_string() && (v == "inf" || v == "infinity")) || (d && std::isinf(*d) && *d > 0);
+          o.align.lambda =
+              inf ? std::numeric_limits<double>::infinity() : number_in(v, k, 0.0, 1e6);
         },
         [](const R& o) { return std::isinf(o.align.lambda) ? json("inf") : json(o.align.lambda); });
-    add("epsilon", "E", "entropy weight per control patch, above 0 and up to 1e6 (default " + num(a.epsilon) + ")",
-        [](R& o, const json& v, const std::string& k) { o.align.epsilon = number_in(v, k, 0.0, 1e6, true); },
+    add(
+        "epsilon", "E",
+        "entropy weight per control patch, above 0 and up to 1e6 (default " + num(a.epsilon) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.align.epsilon = number_in(v, k, 0.0, 1e6, true);
+        },
         [](const R& o) { return json(o.align.epsilon); });
-    add("stages", "N", "coarse-to-fine stages, 1..12 (default " + std::to_string(a.stages) + ")",
+    add(
+        "stages", "N", "coarse-to-fine stages, 1..12 (default " + std::to_string(a.stages) + ")",
         [](R& o, const json& v, const std::string& k) { o.align.stages = whole_in(v, k, 1, 12); },
         [](const R& o) { return json(o.align.stages); });
-    add("rounds", "M", "extract-solve-blend rounds per stage, 1..1000 (default " + std::to_string(a.rounds) + ")",
+    add(
+        "rounds", "M",
+        "extract-solve-blend rounds per stage, 1..1000 (default " + std::to_string(a.rounds) + ")",
         [](R& o, const json& v, const std::string& k) { o.align.rounds = whole_in(v, k, 1, 1000); },
         [](const R& o) { return json(o.align.rounds); });
-    add("patch", "P", "frames per patch, odd, 3..61 (default " + std::to_string(a.patch) + ")",
+    add(
+        "patch", "P", "frames per patch, odd, 3..61 (default " + std::to_string(a.patch) + ")",
         [](R& o, const json& v, const std::string& k) {
           const int p = whole_in(v, k, 3, 61);
           if (p % 2 == 0) throw OptionError(k, "expected an odd number, got " + std::to_string(p));
           o.align.patch = p;
         },
         [](const R& o) { return json(o.align.patch); });
-    add("iterations", "K", "mirror-descent iterations per solve, 1..10000 (default " + std::to_string(a.solver_iterations) + ")",
-        [](R& o, const json& v, const std::string& k) { o.align.solver_iterations = whole_in(v, k, 1, 10000); },
+    add(
+        "iterations", "K",
+        "mirror-descent iterations per solve, 1..10000 (default " +
+            std::to_string(a.solver_iterations) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.align.solver_iterations = whole_in(v, k, 1, 10000);
+        },
         [](const R& o) { return json(o.align.solver_iterations); });
-    add("normalize", "max|mean", std::string("patch-distance normalisation (default ") + align::to_string(a.normalize) + ")",
+    add(
+        "normalize", "max|mean",
+        std::string("patch-distance normalisation (default ") + align::to_string(a.normalize) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
           const auto n = t ? parse_normalization(*t) : std::nullopt;
@@ -160,11 +188,15 @@ const std::vector<Entry>& entries() {
           o.align.normalize = *n;
         },
         [](const R& o) { return json(align::to_string(o.align.normalize)); });
-    add("loop", "", "make the output an infinite loop: circular patches, seamless root motion (default off)",
+    add(
+        "loop", "",
+        "make the output an infinite loop: circular patches, seamless root motion (default off)",
         [](R& o, const json& v, const std::string& k) { o.align.loop = boolean(v, k); },
         [](const R& o) { return json(o.align.loop); });
-    add("schedule", "fast|exact",
-        std::string("fast (low-rank GW, plan reuse) or the paper's exact schedule (default ") + align::to_string(a.schedule) + ")",
+    add(
+        "schedule", "fast|exact",
+        std::string("fast (low-rank GW, plan reuse) or the paper's exact schedule (default ") +
+            align::to_string(a.schedule) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
           const auto s = t ? parse_schedule(*t) : std::nullopt;
@@ -172,8 +204,10 @@ const std::vector<Entry>& entries() {
           o.align.schedule = *s;
         },
         [](const R& o) { return json(align::to_string(o.align.schedule)); });
-    add("precision", "auto|single|double",
-        std::string("the solver's floating point: auto is single with the fast schedule, double with the exact one (default ") +
+    add(
+        "precision", "auto|single|double",
+        std::string("the solver's floating point: auto is single with the fast schedule, double "
+                    "with the exact one (default ") +
             align::to_string(a.precision) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
@@ -182,24 +216,43 @@ const std::vector<Entry>& entries() {
           o.align.precision = *p;
         },
         [](const R& o) { return json(o.align.single_precision() ? "single" : "double"); });
-    add("threads", "N",
-        "alignment threads (solver, W cost, blend, set-up), 1..64, or 0 for one per core (here " + std::to_string(a.thread_count()) +
+    add(
+        "threads", "N",
+        "alignment threads (solver, W cost, blend, set-up), 1..64, or 0 for one per core (here " +
+            std::to_string(a.thread_count()) +
             "); the output is bit-identical for any count (default 0)",
         [](R& o, const json& v, const std::string& k) { o.align.threads = whole_in(v, k, 0, 64); },
         [](const R& o) { return json(o.align.thread_count()); });
-    add("rank_x", "R", "fast schedule: rank of the factors of D_X, 1..256 (default " + std::to_string(a.rank_x) + ")",
+    add(
+        "rank_x", "R",
+        "fast schedule: rank of the factors of D_X, 1..256 (default " + std::to_string(a.rank_x) +
+            ")",
         [](R& o, const json& v, const std::string& k) { o.align.rank_x = whole_in(v, k, 1, 256); },
         [](const R& o) { return json(o.align.rank_x); });
-    add("rank_y", "R", "fast schedule: rank of the factors of D_Y, 1..256 (default " + std::to_string(a.rank_y) + ")",
+    add(
+        "rank_y", "R",
+        "fast schedule: rank of the factors of D_Y, 1..256 (default " + std::to_string(a.rank_y) +
+            ")",
         [](R& o, const json& v, const std::string& k) { o.align.rank_y = whole_in(v, k, 1, 256); },
         [](const R& o) { return json(o.align.rank_y); });
-    add("pca_dims", "N", "fast schedule: principal coordinates of the original's frames, 1..1024 (default " + std::to_string(a.pca_dims) + ")",
-        [](R& o, const json& v, const std::string& k) { o.align.pca_dims = whole_in(v, k, 1, 1024); },
+    add(
+        "pca_dims", "N",
+        "fast schedule: principal coordinates of the original's frames, 1..1024 (default " +
+            std::to_string(a.pca_dims) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.align.pca_dims = whole_in(v, k, 1, 1024);
+        },
         [](const R& o) { return json(o.align.pca_dims); });
-    add("fps", "F", "working rate of the original, the control and the output, 1..1000 (default " + num(defaults.fps) + ")",
+    add(
+        "fps", "F",
+        "working rate of the original, the control and the output, 1..1000 (default " +
+            num(defaults.fps) + ")",
         [](R& o, const json& v, const std::string& k) { o.fps = number_in(v, k, 1.0, 1000.0); },
         [](const R& o) { return json(o.fps); });
-    add("trim", "auto|none|N", "leading outlier frames of the original to drop (a T-pose): auto, none or a count (default auto)",
+    add(
+        "trim", "auto|none|N",
+        "leading outlier frames of the original to drop (a T-pose): auto, none or a count (default "
+        "auto)",
         [](R& o, const json& v, const std::string& k) {
           if (v == "auto") {
             o.trim = -1;
@@ -208,16 +261,26 @@ const std::vector<Entry>& entries() {
           } else {
             const std::optional<double> d = as_number(v);
             if (!d || *d != std::floor(*d) || *d < 0 || *d > 1000000) {
-              throw OptionError(k, "expected auto, none or a frame count from 0 to 1000000, got " + shown(v));
+              throw OptionError(
+                  k, "expected auto, none or a frame count from 0 to 1000000, got " + shown(v));
             }
             o.trim = static_cast<int>(*d);
           }
         },
-        [](const R& o) { return o.trim < 0 ? json("auto") : o.trim == 0 ? json("none") : json(std::to_string(o.trim)); });
-    add("range", "S0:S1", "use only seconds S0 to S1 of the original (default: all of it)",
-        [](R& o, const json& v, const std::string& k) { set_or_clear(o.range, v, [&] { return seconds_range(v, k); }); },
+        [](const R& o) {
+          return o.trim < 0    ? json("auto")
+                 : o.trim == 0 ? json("none")
+                               : json(std::to_string(o.trim));
+        });
+    add(
+        "range", "S0:S1", "use only seconds S0 to S1 of the original (default: all of it)",
+        [](R& o, const json& v, const std::string& k) {
+          set_or_clear(o.range, v, [&] { return seconds_range(v, k); });
+        },
         [](const R& o) { return o.range ? json(to_string(*o.range)) : json(nullptr); });
-    add("control_type", "T", "wave, labels, motion, matrix, sketch or audio (default: from the file)",
+    add(
+        "control_type", "T",
+        "wave, labels, motion, matrix, sketch or audio (default: from the file)",
         [](R& o, const json& v, const std::string& k) {
           if (v.is_null()) {
             o.control_type.reset();
@@ -228,28 +291,51 @@ const std::vector<Entry>& entries() {
             if (!t) throw std::invalid_argument("");
             o.control_type = control::parse_kind(*t);
           } catch (const std::invalid_argument&) {
-            throw OptionError(k, "expected wave, labels, matrix, motion, sketch or audio, got " + shown(v));
+            throw OptionError(
+                k, "expected wave, labels, matrix, motion, sketch or audio, got " + shown(v));
           }
         },
-        [](const R& o) { return o.control_type ? json(control::to_string(*o.control_type)) : json(nullptr); });
-    add("control_fps", "F", "rate of a control stored as plain CSV, labels or untimed sketch points, 0.001..10000 (default: the working rate)",
+        [](const R& o) {
+          return o.control_type ? json(control::to_string(*o.control_type)) : json(nullptr);
+        });
+    add(
+        "control_fps", "F",
+        "rate of a control stored as plain CSV, labels or untimed sketch points, 0.001..10000 "
+        "(default: the working rate)",
         [](R& o, const json& v, const std::string& k) {
           set_or_clear(o.control_fps, v, [&] { return number_in(v, k, 0.001, 10000.0); });
         },
         [](const R& o) { return o.control_fps ? json(*o.control_fps) : json(nullptr); });
-    add("sigma", "S", "sketches: Gaussian smoothing in frames, 0..1000 (default " + num(defaults.sigma) + ")",
+    add(
+        "sigma", "S",
+        "sketches: Gaussian smoothing in frames, 0..1000 (default " + num(defaults.sigma) + ")",
         [](R& o, const json& v, const std::string& k) { o.sigma = number_in(v, k, 0.0, 1000.0); },
         [](const R& o) { return json(o.sigma); });
-    add("standardize", "", "audio: standardise each MFCC coefficient to zero mean and unit variance (default off)",
+    add(
+        "standardize", "",
+        "audio: standardise each MFCC coefficient to zero mean and unit variance (default off)",
         [](R& o, const json& v, const std::string& k) { o.standardize = boolean(v, k); },
         [](const R& o) { return json(o.standardize); });
-    add("control_range", "S0:S1", "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of it)",
-        [](R& o, const json& v, const std::string& k) { set_or_clear(o.control_range, v, [&] { return seconds_range(v, k); }); },
-        [](const R& o) { return o.control_range ? json(to_string(*o.control_range)) : json(nullptr); });
-    add("seconds", "S", "stretch the control to S seconds, 0.1..36000 (default: its own length)",
-        [](R& o, const json& v, const std::string& k) { set_or_clear(o.seconds, v, [&] { return number_in(v, k, 0.1, 36000.0); }); },
+    add(
+        "control_range", "S0:S1",
+        "use only seconds S0 to S1 of the control (audio: only they are decoded; default: all of "
+        "it)",
+        [](R& o, const json& v, const std::string& k) {
+          set_or_clear(o.control_range, v, [&] { return seconds_range(v, k); });
+        },
+        [](const R& o) {
+          return o.control_range ? json(to_string(*o.control_range)) : json(nullptr);
+        });
+    add(
+        "seconds", "S", "stretch the control to S seconds, 0.1..36000 (default: its own length)",
+        [](R& o, const json& v, const std::string& k) {
+          set_or_clear(o.seconds, v, [&] { return number_in(v, k, 0.1, 36000.0); });
+        },
         [](const R& o) { return o.seconds ? json(*o.seconds) : json(nullptr); });
-    add("up", "auto|x|y|z|-x|-y|-z", "the original's up axis (default auto: read from the file, Y for CMU files, Z for Blender exports)",
+    add(
+        "up", "auto|x|y|z|-x|-y|-z",
+        "the original's up axis (default auto: read from the file, Y for CMU files, Z for Blender "
+        "exports)",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
           const std::string text = t ? *t : std::string();
@@ -258,7 +344,8 @@ const std::vector<Entry>& entries() {
             return;
           }
           const bool negative = !text.empty() && text[0] == '-';
-          const std::string name = negative || (!text.empty() && text[0] == '+') ? text.substr(1) : text;
+          const std::string name =
+              negative || (!text.empty() && text[0] == '+') ? text.substr(1) : text;
           if (name.size() != 1 || (name[0] != 'x' && name[0] != 'y' && name[0] != 'z')) {
             throw OptionError(k, "expected auto, x, y, z, -x, -y or -z, got " + shown(v));
           }
@@ -268,7 +355,9 @@ const std::vector<Entry>& entries() {
           if (!o.up) return json("auto");
           return json(std::string(o.up->positive ? "" : "-") + static_cast<char>('x' + o.up->axis));
         });
-    add("foot_lock", "on|off", "hold planted feet still with a two-bone IK on each leg (default on)",
+    add(
+        "foot_lock", "on|off",
+        "hold planted feet still with a two-bone IK on each leg (default on)",
         [](R& o, const json& v, const std::string& k) { o.foot_lock = boolean(v, k); },
         [](const R& o) { return json(o.foot_lock); });
     return table_;
@@ -279,7 +368,9 @@ const std::vector<Entry>& entries() {
 }  // namespace
 
 OptionError::OptionError(std::string key, std::string detail)
-    : std::invalid_argument(key + ": " + detail), key_(std::move(key)), detail_(std::move(detail)) {}
+    : std::invalid_argument(key + ": " + detail),
+      key_(std::move(key)),
+      detail_(std::move(detail)) {}
 
 const std::vector<OptionInfo>& option_table() {
   static const std::vector<OptionInfo> infos = [] {
@@ -334,11 +425,14 @@ std::string RunOptions::validate() const {
   if (control_fps && !(*control_fps >= 0.001 && *control_fps <= 10000.0)) {
     bad("control_fps must be from 0.001 to 10000 (got " + num(*control_fps) + ")");
   }
-  if (!(sigma >= 0.0 && sigma <= 1000.0)) bad("sigma must be from 0 to 1000 (got " + num(sigma) + ")");
-  if (seconds && !(*seconds >= 0.1 && *seconds <= 36000.0)) bad("seconds must be from 0.1 to 36000 (got " + num(*seconds) + ")");
+  if (!(sigma >= 0.0 && sigma <= 1000.0))
+    bad("sigma must be from 0 to 1000 (got " + num(sigma) + ")");
+  if (seconds && !(*seconds >= 0.1 && *seconds <= 36000.0))
+    bad("seconds must be from 0.1 to 36000 (got " + num(*seconds) + ")");
   for (const auto* r : {&range, &control_range}) {
     if (*r && !((*r)->start >= 0 && (*r)->end > (*r)->start && std::isfinite((*r)->end))) {
-      bad(std::string(r == &range ? "range" : "control_range") + " must be S0:S1 with 0 <= S0 < S1");
+      bad(std::string(r == &range ? "range" : "control_range") +
+          " must be S0:S1 with 0 <= S0 < S1");
     }
   }
   return m;
@@ -359,7 +453,8 @@ std::optional<align::Schedule> parse_schedule(std::string_view t) {
 }
 
 std::optional<align::Precision> parse_precision(std::string_view t) {
-  for (const auto p : {align::Precision::Auto, align::Precision::Single, align::Precision::Double}) {
+  for (const auto p :
+       {align::Precision::Auto, align::Precision::Single, align::Precision::Double}) {
     if (t == align::to_string(p)) return p;
   }
   return std::nullopt;

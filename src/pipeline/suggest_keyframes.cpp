@@ -8,8 +8,8 @@
 
 namespace mamm::pipeline {
 
-std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frames_y, int frames_x, const align::AlignOptions& opt,
-                                          int count) {
+std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frames_y, int frames_x,
+                                          const align::AlignOptions& opt, int count) {
   std::vector<Suggestion> all;
   const patch::PatchSpec sy{opt.patch, opt.loop};
   const patch::PatchSpec sx{opt.patch, false};
@@ -25,8 +25,10 @@ std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frame
       if (plan(r, c) > plan(r, best)) best = c;
     }
     Suggestion s;
-    s.output_frame = std::clamp(sy.frame(static_cast<int>(r), opt.patch / 2, frames_y), 0, frames_y - 1);
-    s.original_frame = std::clamp(sx.frame(static_cast<int>(best), opt.patch / 2, frames_x), 0, frames_x - 1);
+    s.output_frame =
+        std::clamp(sy.frame(static_cast<int>(r), opt.patch / 2, frames_y), 0, frames_y - 1);
+    s.original_frame =
+        std::clamp(sx.frame(static_cast<int>(best), opt.patch / 2, frames_x), 0, frames_x - 1);
     s.entropy = h;
     all.push_back(s);
   }
@@ -36,7 +38,9 @@ std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frame
   std::vector<Suggestion> out;
   for (const Suggestion& s : all) {
     if (static_cast<int>(out.size()) >= count) break;
-    const bool near = std::any_of(out.begin(), out.end(), [&](const Suggestion& o) { return std::abs(o.output_frame - s.output_frame) < opt.patch; });
+    const bool near = std::any_of(out.begin(), out.end(), [&](const Suggestion& o) {
+      return std::abs(o.output_frame - s.output_frame) < opt.patch;
+    });
     if (!near) out.push_back(s);
   }
   return out;

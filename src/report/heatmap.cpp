@@ -13,13 +13,15 @@ namespace mamm::report {
 namespace {
 
 // A few control points of a viridis-like map (dark blue -> green -> yellow).
-constexpr std::array<std::array<double, 3>, 5> kMap = {{{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}}};
+constexpr std::array<std::array<double, 3>, 5> kMap = {
+    {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}}};
 
 void colour(double v, unsigned char* rgb) {
   v = std::clamp(v, 0.0, 1.0) * (kMap.size() - 1);
   const size_t i = std::min(static_cast<size_t>(v), kMap.size() - 2);
   const double w = v - static_cast<double>(i);
-  for (int c = 0; c < 3; ++c) rgb[c] = static_cast<unsigned char>(std::lround((1 - w) * kMap[i][c] + w * kMap[i + 1][c]));
+  for (int c = 0; c < 3; ++c)
+    rgb[c] = static_cast<unsigned char>(std::lround((1 - w) * kMap[i][c] + w * kMap[i + 1][c]));
 }
 
 void append_bytes(void* ctx, void* data, int size) {

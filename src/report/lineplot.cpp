@@ -12,13 +12,15 @@
 namespace mamm::report {
 namespace {
 
-constexpr unsigned char kColours[8][3] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40},
-                                          {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+constexpr unsigned char kColours[8][3] = {{31, 119, 180},  {255, 127, 14},  {44, 160, 44},
+                                          {214, 39, 40},   {148, 103, 189}, {140, 86, 75},
+                                          {227, 119, 194}, {127, 127, 127}};
 
 struct Canvas {
   int w, h;
   std::vector<unsigned char> px;
-  Canvas(int width, int height) : w(width), h(height), px(static_cast<size_t>(width) * height * 3, 255) {}
+  Canvas(int width, int height)
+      : w(width), h(height), px(static_cast<size_t>(width) * height * 3, 255) {}
   void set(int x, int y, const unsigned char* c) {
     if (x < 0 || y < 0 || x >= w || y >= h) return;
     unsigned char* p = &px[(static_cast<size_t>(y) * w + x) * 3];
@@ -67,12 +69,17 @@ std::string line_plot_png(const Eigen::MatrixXd& Y, int width, int height) {
       hi += 1;
     }
     auto px = [&](Eigen::Index f) {
-      return m + static_cast<int>(std::lround((width - 2.0 * m) * static_cast<double>(f) / std::max<double>(1.0, static_cast<double>(Y.rows() - 1))));
+      return m + static_cast<int>(
+                     std::lround((width - 2.0 * m) * static_cast<double>(f) /
+                                 std::max<double>(1.0, static_cast<double>(Y.rows() - 1))));
     };
-    auto py = [&](double v) { return height - m - static_cast<int>(std::lround((height - 2.0 * m) * (v - lo) / (hi - lo))); };
+    auto py = [&](double v) {
+      return height - m - static_cast<int>(std::lround((height - 2.0 * m) * (v - lo) / (hi - lo)));
+    };
     if (lo < 0 && hi > 0) c.line(m, py(0.0), width - m, py(0.0), grey);
     for (Eigen::Index d = 0; d < Y.cols(); ++d) {
-      for (Eigen::Index f = 1; f < Y.rows(); ++f) c.line(px(f - 1), py(Y(f - 1, d)), px(f), py(Y(f, d)), kColours[d % 8]);
+      for (Eigen::Index f = 1; f < Y.rows(); ++f)
+        c.line(px(f - 1), py(Y(f - 1, d)), px(f), py(Y(f, d)), kColours[d % 8]);
     }
   }
   std::string out;
@@ -80,6 +87,8 @@ std::string line_plot_png(const Eigen::MatrixXd& Y, int width, int height) {
   return out;
 }
 
-void write_line_plot(const std::string& path, const Eigen::MatrixXd& Y) { io::write_file_atomically(path, line_plot_png(Y)); }
+void write_line_plot(const std::string& path, const Eigen::MatrixXd& Y) {
+  io::write_file_atomically(path, line_plot_png(Y));
+}
 
 }  // namespace mamm::report

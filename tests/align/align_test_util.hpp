@@ -16,7 +16,8 @@ namespace mamm::test {
 
 /// A shared clip at 30 fps, leading outlier frames dropped, optionally cut to `max_frames`.
 inline motion::Motion clip(const std::string& rel, int max_frames = 0) {
-  motion::Motion m = motion::resample(io::read_bvh((shared_data() / "motion" / rel).string()), 30.0);
+  motion::Motion m =
+      motion::resample(io::read_bvh((shared_data() / "motion" / rel).string()), 30.0);
   m = motion::drop_leading(m, motion::leading_outliers(m));
   if (max_frames > 0 && m.frames() > max_frames) {
     m.translations.conservativeResize(max_frames, Eigen::NoChange);
@@ -25,7 +26,9 @@ inline motion::Motion clip(const std::string& rel, int max_frames = 0) {
   return m;
 }
 
-inline Eigen::MatrixXd features(const motion::Motion& m) { return motion::encode(m, motion::feature_layout(m)); }
+inline Eigen::MatrixXd features(const motion::Motion& m) {
+  return motion::encode(m, motion::feature_layout(m));
+}
 
 inline Eigen::MatrixXd sine(int frames, double period) {
   Eigen::MatrixXd y(frames, 1);
@@ -33,7 +36,8 @@ inline Eigen::MatrixXd sine(int frames, double period) {
   return y;
 }
 
-#define MAMM_REQUIRE_SHARED()                                                            \
-  if (!std::filesystem::exists(::mamm::test::shared_data() / "motion")) GTEST_SKIP() << "../shared/data absent"
+#define MAMM_REQUIRE_SHARED()                                           \
+  if (!std::filesystem::exists(::mamm::test::shared_data() / "motion")) \
+  GTEST_SKIP() << "../shared/data absent"
 
 }  // namespace mamm::test

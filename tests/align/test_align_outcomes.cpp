@@ -16,8 +16,11 @@ class AlignOutcomes : public ::testing::TestWithParam<align::Schedule> {
     return o;
   }
 };
-INSTANTIATE_TEST_SUITE_P(Schedules, AlignOutcomes, ::testing::Values(align::Schedule::Exact, align::Schedule::Fast),
-                         [](const auto& test_param) { return std::string(align::to_string(test_param.param)); });
+INSTANTIATE_TEST_SUITE_P(Schedules, AlignOutcomes,
+                         ::testing::Values(align::Schedule::Exact, align::Schedule::Fast),
+                         [](const auto& test_param) {
+                           return std::string(align::to_string(test_param.param));
+                         });
 
 TEST_P(AlignOutcomes, WalkFollowsASlowAndAFastSine) {
   MAMM_REQUIRE_SHARED();
@@ -80,8 +83,10 @@ TEST_P(AlignOutcomes, MotionToMotionFollowsAKnownTimeWarp) {
   // CMU 01_01 on the 31-joint skeleton, driven by the same take on the 100-joint skeleton played
   // through a smooth known warp w(t). Each output frame should come from original frame ~w(t).
   const motion::Motion mb = test::clip("cmu_mb/01_01.bvh");
-  const motion::Motion cc = motion::resample(io::read_bvh((test::shared_data() / "motion/cmu_cc/001_01.bvh").string()), 30.0);
-  const int trimmed_mb = motion::leading_outliers(motion::resample(io::read_bvh((test::shared_data() / "motion/cmu_mb/01_01.bvh").string()), 30.0));
+  const motion::Motion cc = motion::resample(
+      io::read_bvh((test::shared_data() / "motion/cmu_cc/001_01.bvh").string()), 30.0);
+  const int trimmed_mb = motion::leading_outliers(motion::resample(
+      io::read_bvh((test::shared_data() / "motion/cmu_mb/01_01.bvh").string()), 30.0));
   const int n = 240;
   const Eigen::MatrixXd X = test::features(mb).topRows(n);
   const Eigen::MatrixXd cc_feat = test::features(cc);
@@ -133,7 +138,8 @@ TEST_P(AlignOutcomes, PaperTrendsAlphaAndLambda) {
     const Eigen::VectorXd nu = plan.colwise().sum().transpose() / plan.sum();
     const double b = 1.0 / static_cast<double>(nu.size());
     double kl = 0;
-    for (Eigen::Index k = 0; k < nu.size(); ++k) kl += nu[k] > 0 ? nu[k] * std::log(nu[k] / b) : 0.0;
+    for (Eigen::Index k = 0; k < nu.size(); ++k)
+      kl += nu[k] > 0 ? nu[k] * std::log(nu[k] / b) : 0.0;
     return kl;
   };
   EXPECT_LT(column_kl(rbig.plan), column_kl(r08.plan));

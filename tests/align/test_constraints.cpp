@@ -16,7 +16,9 @@ align::AlignOptions quick() {
   o.rounds = 8;
   return o;
 }
-double frame_jump(const Eigen::MatrixXd& X, Eigen::Index a, Eigen::Index b) { return (X.row(a) - X.row(b)).norm(); }
+double frame_jump(const Eigen::MatrixXd& X, Eigen::Index a, Eigen::Index b) {
+  return (X.row(a) - X.row(b)).norm();
+}
 }  // namespace
 
 TEST(AlignConstraints, LoopClosesWithoutAPop) {
@@ -33,7 +35,10 @@ TEST(AlignConstraints, LoopClosesWithoutAPop) {
   EXPECT_LE(frame_jump(r.output, last, 0), largest);
   // Root displacement is part of the features: the seam is continuous in root velocity too.
   EXPECT_LE((r.output.row(last).head<3>() - r.output.row(0).head<3>()).norm(),
-            (X.topRows(X.rows() - 1).leftCols<3>() - X.bottomRows(X.rows() - 1).leftCols<3>()).rowwise().norm().maxCoeff());
+            (X.topRows(X.rows() - 1).leftCols<3>() - X.bottomRows(X.rows() - 1).leftCols<3>())
+                .rowwise()
+                .norm()
+                .maxCoeff());
 }
 
 TEST(AlignConstraints, HardKeyframeHoldsTheKeyedPose) {
@@ -62,7 +67,8 @@ TEST(AlignConstraints, SoftKeyframePullsTowardsItsPose) {
   ASSERT_TRUE(plain.ok() && keyed.ok()) << keyed.message;
   auto near = [&](const Eigen::MatrixXd& out) {
     double d = 0;
-    for (int t = keyed_time - 3; t <= keyed_time + 3; ++t) d += (out.row(t) - X.row(keyed_frame)).norm();
+    for (int t = keyed_time - 3; t <= keyed_time + 3; ++t)
+      d += (out.row(t) - X.row(keyed_frame)).norm();
     return d;
   };
   EXPECT_LT(near(keyed.output), near(plain.output));
@@ -88,11 +94,12 @@ TEST(AlignConstraints, CancellationStopsTheRun) {
   MAMM_REQUIRE_SHARED();
   const Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
   int calls = 0;
-  const align::AlignResult r = align::align(X, test::sine(100, 30.0), quick(), {}, [&](const align::Progress& p) {
-    EXPECT_GE(p.fraction, 0.0);
-    EXPECT_LE(p.fraction, 1.0);
-    return ++calls < 3;
-  });
+  const align::AlignResult r =
+      align::align(X, test::sine(100, 30.0), quick(), {}, [&](const align::Progress& p) {
+        EXPECT_GE(p.fraction, 0.0);
+        EXPECT_LE(p.fraction, 1.0);
+        return ++calls < 3;
+      });
   EXPECT_EQ(r.status, align::AlignStatus::Cancelled);
   EXPECT_EQ(calls, 3);
 }
@@ -105,7 +112,8 @@ TEST(AlignConstraints, InvalidInputIsAStatusWithAMessage) {
   o.patch = 4;
   align::AlignResult r = align::align(X, Y, o);
   EXPECT_EQ(r.status, align::AlignStatus::InvalidInput);
-  EXPECT_EQ(r.message, "alpha must be in [0, 1] (got 2.000000); patch must be odd, from 3 to 61 (got 4)");
+  EXPECT_EQ(r.message,
+            "alpha must be in [0, 1] (got 2.000000); patch must be odd, from 3 to 61 (got 4)");
   r = align::align(X, Y.topRows(5));
   EXPECT_EQ(r.message, "the control has 5 frames, fewer than one patch of 11");
   align::Constraints c;
@@ -177,8 +185,11 @@ TEST(AlignPrecision, SingleKeepsJointPositionsWithin1e3OfDouble) {
     const Eigen::MatrixXd pd = motion::forward_kinematics(motion::decode(d.output, layout, m));
     const Eigen::MatrixXd pf = motion::forward_kinematics(motion::decode(f.output, layout, m));
     const double worst = (pd - pf).cwiseAbs().maxCoeff() / height;
-    EXPECT_LT(worst, 1e-3) << "largest joint-position difference " << worst << " of the skeleton height";
-    std::printf("%s: largest joint-position difference single vs double %.2e of the skeleton height\n", align::to_string(s), worst);
+    EXPECT_LT(worst, 1e-3) << "largest joint-position difference " << worst
+                           << " of the skeleton height";
+    std::printf(
+        "%s: largest joint-position difference single vs double %.2e of the skeleton height\n",
+        align::to_string(s), worst);
     EXPECT_FALSE(pd == pf);  // it did run in single precision
   }
 }

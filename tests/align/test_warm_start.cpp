@@ -18,7 +18,8 @@ Eigen::MatrixXd edited(const Eigen::MatrixXd& y, double bump) {
   return e;
 }
 
-align::WarmStart ws(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& control = {}, int rounds = 3) {
+align::WarmStart ws(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& control = {},
+                    int rounds = 3) {
   align::WarmStart w;
   w.plan = plan;
   w.control = control;
@@ -26,7 +27,9 @@ align::WarmStart ws(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& control 
   return w;
 }
 
-double rms(const Eigen::MatrixXd& a) { return std::sqrt(a.squaredNorm() / static_cast<double>(a.size())); }
+double rms(const Eigen::MatrixXd& a) {
+  return std::sqrt(a.squaredNorm() / static_cast<double>(a.size()));
+}
 
 }  // namespace
 
@@ -56,8 +59,10 @@ TEST(WarmStart, SmallEditStaysAsGoodAsAFullAlignmentAtAFractionOfTheWork) {
   const align::Quality qw = align::quality(X, warm.output, Y1, 11, false);
   // Heading-invariant features: 0.814 warm vs 0.875 cold on this case (0.06 apart; 0.03 with the
   // first feature convention).
-  EXPECT_GE(qw.structure, qc.structure - 0.07) << "warm " << qw.structure << " cold " << qc.structure;
-  EXPECT_LE(qw.fidelity, qc.fidelity * 1.2 + 0.01) << "warm " << qw.fidelity << " cold " << qc.fidelity;
+  EXPECT_GE(qw.structure, qc.structure - 0.07)
+      << "warm " << qw.structure << " cold " << qc.structure;
+  EXPECT_LE(qw.fidelity, qc.fidelity * 1.2 + 0.01)
+      << "warm " << qw.fidelity << " cold " << qc.fidelity;
   EXPECT_GT(qw.spread, 0.3);
   const double period = align::dominant_period(warm.output);
   EXPECT_NEAR(period, 60.0, 6.0);
@@ -132,7 +137,8 @@ TEST(WarmStart, AnUnusablePlanFallsBackToTheFullAlignment) {
   const align::AlignResult r = align::realign(X, Y, ws(wrong), {});
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_FALSE(r.warm_started);
-  EXPECT_EQ(r.warm_message, "full alignment: the previous plan has 150 columns, the original has 102 patches");
+  EXPECT_EQ(r.warm_message,
+            "full alignment: the previous plan has 150 columns, the original has 102 patches");
   EXPECT_EQ(r.gw_evaluations, cold.gw_evaluations);
   EXPECT_EQ(r.output, cold.output);  // the same deterministic computation
   Eigen::MatrixXd bad = cold.plan;
@@ -145,7 +151,8 @@ TEST(WarmStart, AnUnusablePlanFallsBackToTheFullAlignment) {
   EXPECT_EQ(z.message, "warm start rounds must be from 1 to 1000 (got 0)");
   align::WarmStart w = ws(cold.plan);
   w.iterations = 0;
-  EXPECT_EQ(align::realign(X, Y, w, {}).message, "warm start iterations must be from 1 to 10000 (got 0)");
+  EXPECT_EQ(align::realign(X, Y, w, {}).message,
+            "warm start iterations must be from 1 to 10000 (got 0)");
 }
 
 TEST(WarmStart, LoopAndSoftKeyframesKeepTheirShape) {
@@ -166,7 +173,8 @@ TEST(WarmStart, LoopAndSoftKeyframesKeepTheirShape) {
   EXPECT_EQ(warm.output.rows(), 260);
   // Still a loop: the last frame leads into the first as smoothly as any two neighbours.
   double step = 0;
-  for (int t = 1; t < 260; ++t) step = std::max(step, (warm.output.row(t) - warm.output.row(t - 1)).norm());
+  for (int t = 1; t < 260; ++t)
+    step = std::max(step, (warm.output.row(t) - warm.output.row(t - 1)).norm());
   EXPECT_LE((warm.output.row(0) - warm.output.row(259)).norm(), 1.5 * step);
   EXPECT_NEAR(align::dominant_period(warm.output), 60.0, 6.0);
 }

@@ -205,7 +205,8 @@ TEST(AudioRead, RangeDecodesOnlyThoseSecondsAndMatchesTheWholeDecode) {
     const bool lossy = f.extension() == ".ogg";
     double worst = 0;
     for (long long i = 0; i < part.frames(); ++i) {
-      worst = std::max(worst, std::abs(double(part.samples[size_t(i)]) - double(whole.samples[size_t(first + i)])));
+      worst = std::max(worst, std::abs(double(part.samples[size_t(i)]) -
+                                       double(whole.samples[size_t(first + i)])));
     }
     EXPECT_LE(worst, lossy ? 1e-4 : 0.0) << f;
     // An end past the audio ends with it.
@@ -214,17 +215,22 @@ TEST(AudioRead, RangeDecodesOnlyThoseSecondsAndMatchesTheWholeDecode) {
   }
   EXPECT_GE(checked, 3);
   const std::string f = clips.front().string();
-  EXPECT_EQ(audio_error_of([&] { control::read_audio(f, 1e5); }).rfind(f + ": the range from 100000.0 s starts at or after the end of the audio (", 0), 0)
+  EXPECT_EQ(
+      audio_error_of([&] {
+        control::read_audio(f, 1e5);
+      }).rfind(f + ": the range from 100000.0 s starts at or after the end of the audio (", 0),
+      0)
       << audio_error_of([&] { control::read_audio(f, 1e5); });
   EXPECT_THROW(control::read_audio(f, 2.0, 1.0), std::invalid_argument);
   EXPECT_THROW(control::read_audio(f, -1.0), std::invalid_argument);
-  // The MFCC of a range: frame t centred at start + t / fps, as the whole file's frame start*fps + t
-  // away from the edges (librosa-style centred frames see the cut only within a window).
+  // The MFCC of a range: frame t centred at start + t / fps, as the whole file's frame start*fps +
+  // t away from the edges (librosa-style centred frames see the cut only within a window).
   const std::string music = (test::shared_data() / "audio/music/loop_tabla.flac").string();
   const control::Sequence all = control::load_audio(music, 30.0);
   const control::Sequence cut = control::load_audio(music, 30.0, false, 2.0, 6.0);
   EXPECT_EQ(cut.frames(), 1 + static_cast<int>(4.0 * 22050) / 735);
-  const Eigen::MatrixXd inner = cut.values.middleRows(5, cut.frames() - 10) - all.values.middleRows(60 + 5, cut.frames() - 10);
+  const Eigen::MatrixXd inner = cut.values.middleRows(5, cut.frames() - 10) -
+                                all.values.middleRows(60 + 5, cut.frames() - 10);
   EXPECT_LT(inner.cwiseAbs().maxCoeff(), 0.5) << "largest difference away from the cut";
 }
 

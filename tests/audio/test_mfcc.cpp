@@ -65,8 +65,10 @@ TEST(MfccOptions, ValidateNamesTheProblem) {
   EXPECT_EQ(msg([](MfccOptions& o) { o.fmin = 6000, o.fmax = 5000; }), "fmin must be below fmax");
   EXPECT_EQ(msg([](MfccOptions& o) { o.top_db = NAN; }),
             "top_db must be a number (0 or less keeps the full range)");
-  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = -1; }), "threads must be from 0 (one per core) to 64");
-  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = 65; }), "threads must be from 0 (one per core) to 64");
+  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = -1; }),
+            "threads must be from 0 (one per core) to 64");
+  EXPECT_EQ(msg([](MfccOptions& o) { o.threads = 65; }),
+            "threads must be from 0 (one per core) to 64");
   MfccOptions bad;
   bad.n_mfcc = 0;
   try {
@@ -106,7 +108,8 @@ TEST(MelFilterbank, ShapeNormalisationAndLibrosasDocumentedValue) {
 TEST(Mfcc, SameBitsForAnyThreadCount) {
   // 10 s of a chord and a sweep: 301 frames, five chunks of 64 and a partial one.
   std::vector<double> y = tone(440, 10.0);
-  for (size_t i = 0; i < y.size(); ++i) y[i] += 0.2 * std::sin(1e-5 * static_cast<double>(i) * static_cast<double>(i));
+  for (size_t i = 0; i < y.size(); ++i)
+    y[i] += 0.2 * std::sin(1e-5 * static_cast<double>(i) * static_cast<double>(i));
   MfccOptions o;
   o.threads = 1;
   const Eigen::MatrixXd one = control::mfcc(y, o);

@@ -19,7 +19,9 @@ double d_x(double lx, double ly) { return 4.0 * lx * lx + ly * lx; }
 double d_y_stage(double lx, double ly) { return lx * lx + 4.0 * ly * ly; }
 double d_y(double lx, double ly) { return 4.5 * ly * ly + ly * lx; }
 double cross(double lx, double ly) { return ly * ly + 4.0 * ly * lx; }
-double distances(double lx, double ly) { return std::max({d_x(lx, ly), d_y_stage(lx, ly), d_y(lx, ly), cross(lx, ly)}); }
+double distances(double lx, double ly) {
+  return std::max({d_x(lx, ly), d_y_stage(lx, ly), d_y(lx, ly), cross(lx, ly)});
+}
 
 TEST(MemoryEstimate, FastScheduleCountsFourPlansAndTheDistances) {
   // Nx 687, Ny 600, 11-frame patches: Lx 677, Ly 590; the solver holds the most.
@@ -31,7 +33,8 @@ TEST(MemoryEstimate, FastScheduleCountsFourPlansAndTheDistances) {
 
 TEST(MemoryEstimate, ExactScheduleKeepsNoFullPlan) {
   const auto e = estimate_peak_memory({2059, 2400, 11, 0, false, true});
-  EXPECT_DOUBLE_EQ(e.solver_bytes, 8.0 * (6.0 * 2390 * 2049 + 2.0 * 2049 * 2049 + 2.0 * 2390 * 2390));
+  EXPECT_DOUBLE_EQ(e.solver_bytes,
+                   8.0 * (6.0 * 2390 * 2049 + 2.0 * 2049 * 2049 + 2.0 * 2390 * 2390));
   EXPECT_DOUBLE_EQ(e.peak_bytes, kBaseBytes + mamm::cli::kAllocatorSlack * e.solver_bytes);
 }
 
@@ -77,7 +80,8 @@ TEST(MaxMemory, ParsesMegabytesWithOptionalUnits) {
 }
 
 TEST(MaxMemory, RefusesWhatIsNotASize) {
-  for (const char* bad : {"", "abc", "G", "2X", "2 G", "2GiB", " 2G", "nan", "inf", "1e400", "2G "}) {
+  for (const char* bad :
+       {"", "abc", "G", "2X", "2 G", "2GiB", " 2G", "nan", "inf", "1e400", "2G "}) {
     EXPECT_FALSE(parse_megabytes(bad).has_value()) << "'" << bad << "'";
   }
 }

@@ -57,7 +57,8 @@ TEST(ControlGenerate, WaveJsonAndLabelsTextRoundTripExactly) {
   control::WaveSpec spec;
   spec.frequencies = {0.7, 2.3};
   const control::Sequence w = control::make_wave(spec);
-  const control::Sequence back = control::load_wave(dir.write("w.json", control::wave_json(w)), 99.0);
+  const control::Sequence back =
+      control::load_wave(dir.write("w.json", control::wave_json(w)), 99.0);
   EXPECT_EQ(back.fps, w.fps);
   EXPECT_EQ(back.values, w.values);  // shortest round-trip numbers: exact
   const control::Sequence l = control::parse_labels("walk:2s jump:15 walk:20", "pattern", 30.0);

@@ -2,12 +2,11 @@
 // the exact error texts ("FILE: field: message", "FILE:LINE: invalid JSON ...").
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "control_test_util.hpp"
 #include "mamm/control/keyframes.hpp"
-
-#include <nlohmann/json.hpp>
 
 using namespace mamm;
 using test::io_error_of;
@@ -109,21 +108,29 @@ TEST(ControlKeyframes, FieldErrors) {
       {R"({"hard": 3})", "hard: expected an array"},
       {R"({"hard": [3]})", "hard[0]: expected an object"},
       {R"({"soft": [{"control_frame": 1}]})",
-       "soft[0]: needs \"original_frame\" (a frame of the original file) or \"original_time\" (seconds)"},
+       "soft[0]: needs \"original_frame\" (a frame of the original file) or \"original_time\" "
+       "(seconds)"},
       {R"({"hard": [{"control_frame": 1, "frame": 2}, {"control_frame": 2}]})",
-       "hard[1]: needs \"original_frame\" (a frame of the original file) or \"original_time\" (seconds)"},
-      {R"({"hard": [{"frame": 1}]})", "hard[0]: needs \"output_frame\" (a frame of the output) or \"output_time\" (seconds)"},
-      {R"({"soft": [{"frame": 1}]})", "soft[0]: needs \"output_frame\" (a frame of the output) or \"output_time\" (seconds)"},
+       "hard[1]: needs \"original_frame\" (a frame of the original file) or \"original_time\" "
+       "(seconds)"},
+      {R"({"hard": [{"frame": 1}]})",
+       "hard[0]: needs \"output_frame\" (a frame of the output) or \"output_time\" (seconds)"},
+      {R"({"soft": [{"frame": 1}]})",
+       "soft[0]: needs \"output_frame\" (a frame of the output) or \"output_time\" (seconds)"},
       {R"({"hard": [{"output_frame": 1, "control_frame": 1, "frame": 2}]})",
        "hard[0]: give only one of \"output_frame\" and \"control_frame\""},
       {R"({"hard": [{"output_frame": 1, "original_frame": 2, "time": 1}]})",
        "hard[0]: give only one of \"original_frame\" and \"time\""},
       {R"({"soft": [{"control": [1], "output_frame": 1, "original_frame": 2}]})",
        "soft[0]: give only one of \"control\" and \"output_frame\""},
-      {R"({"negative": [{"original_frames": [1]}]})", "negative[0].original_frames: expected [first, last]"},
-      {R"({"negative": [{"original_frames": [1, 2], "first": 1}]})", "negative[0]: give \"original_frames\" alone"},
+      {R"({"negative": [{"original_frames": [1]}]})",
+       "negative[0].original_frames: expected [first, last]"},
+      {R"({"negative": [{"original_frames": [1, 2], "first": 1}]})",
+       "negative[0]: give \"original_frames\" alone"},
       {R"({"hard": [{"output_frame": 1, "original_frame": 2, "point": [1, 2]}]})",
-       "hard[0].point: unknown field (expected \"output_frame\", \"output_time\", \"control_frame\", \"control_time\", \"original_frame\", \"original_time\", \"frame\", \"time\")"},
+       "hard[0].point: unknown field (expected \"output_frame\", \"output_time\", "
+       "\"control_frame\", \"control_time\", \"original_frame\", \"original_time\", \"frame\", "
+       "\"time\")"},
       {R"({"hard": [{"control_frame": 1, "frame": 2.5}]})",
        "hard[0].frame: expected a whole number"},
       {R"({"hard": [{"control_frame": 1.5, "frame": 2}]})",
@@ -145,9 +152,11 @@ TEST(ControlKeyframes, FieldErrors) {
       {R"({"soft": [{"control": 0.5, "frame": 2}]})",
        "soft[0].control: expected an array of numbers"},
       {R"({"negative": [{"first": 1}]})",
-       "negative[0]: needs \"original_frames\": [first, last] (frames of the original file) or \"original_times\": [from, to] (seconds)"},
+       "negative[0]: needs \"original_frames\": [first, last] (frames of the original file) or "
+       "\"original_times\": [from, to] (seconds)"},
       {R"({"negative": [{"last": 1}]})",
-       "negative[0]: needs \"original_frames\": [first, last] (frames of the original file) or \"original_times\": [from, to] (seconds)"},
+       "negative[0]: needs \"original_frames\": [first, last] (frames of the original file) or "
+       "\"original_times\": [from, to] (seconds)"},
       {R"({"negative": [{"first": 1.5, "last": 4}]})",
        "negative[0].first: expected a whole number"},
   };
@@ -217,14 +226,16 @@ TEST(ControlKeyframes, ControlValueThroughTheCanvasMap) {
   t.control_offset = Eigen::RowVectorXd(2);
   t.control_offset << 100.0, 50.0;
   t.control_scale = 0.01;
-  const nlohmann::json j = nlohmann::json::parse(R"({"soft": [{"control": [300, 150], "original_frame": 12}]})");
+  const nlohmann::json j =
+      nlohmann::json::parse(R"({"soft": [{"control": [300, 150], "original_frame": 12}]})");
   const align::Constraints c = control::keyframes_from_json(j, t);
   ASSERT_EQ(c.soft.size(), 1u);
   ASSERT_EQ(c.soft[0].control_value.size(), 2);
   EXPECT_DOUBLE_EQ(c.soft[0].control_value[0], 2.0);
   EXPECT_DOUBLE_EQ(c.soft[0].control_value[1], 1.0);
   // Another width than the map's is left as given (Constraints::validate refuses it later).
-  const nlohmann::json k = nlohmann::json::parse(R"({"soft": [{"control": [0.5], "original_frame": 12}]})");
+  const nlohmann::json k =
+      nlohmann::json::parse(R"({"soft": [{"control": [0.5], "original_frame": 12}]})");
   EXPECT_EQ(control::keyframes_from_json(k, t).soft[0].control_value[0], 0.5);
 }
 
@@ -254,6 +265,8 @@ TEST(ControlKeyframes, StudioLegacyNames) {
   EXPECT_EQ(c.negative[0].first, 100);
   EXPECT_EQ(c.negative[0].last, 120);
   // The file's old names are not the studio's: "control_time" is unknown there.
-  const nlohmann::json bad = nlohmann::json::parse(R"({"hard": [{"control_time": 1, "frame": 2}]})");
-  EXPECT_THROW(control::keyframes_from_json(bad, t, control::KeyframeNames::Studio), control::KeyframeError);
+  const nlohmann::json bad =
+      nlohmann::json::parse(R"({"hard": [{"control_time": 1, "frame": 2}]})");
+  EXPECT_THROW(control::keyframes_from_json(bad, t, control::KeyframeNames::Studio),
+               control::KeyframeError);
 }

@@ -123,7 +123,8 @@ TEST(ControlWave, JsonFpsIsHonoured) {
 
 TEST(ControlWave, RangeKeepsTheFramesOfThoseSeconds) {
   TempDir t;
-  const std::string p = t.write("w.json", R"({"fps": 10, "values": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]})");
+  const std::string p =
+      t.write("w.json", R"({"fps": 10, "values": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]})");
   control::LoadOptions o;
   o.start = 0.2;
   o.end = 0.55;
@@ -403,8 +404,9 @@ TEST(ControlKind, ParseKind) {
     control::parse_kind("video");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(),
-                 "unknown control type 'video' (expected wave, labels, matrix, motion, sketch or audio)");
+    EXPECT_STREQ(
+        e.what(),
+        "unknown control type 'video' (expected wave, labels, matrix, motion, sketch or audio)");
   }
 }
 
@@ -458,7 +460,8 @@ TEST(ControlKind, LoadDispatchesOnTheKind) {
 
 TEST(ControlRegressions, CommentWithColonKeepsOneLabelPerLine) {
   const test::TempDir dir;
-  const std::string path = dir.write("l.txt", "# one label per line: walk then jump\nwalk\nwalk\njump\n");
+  const std::string path =
+      dir.write("l.txt", "# one label per line: walk then jump\nwalk\nwalk\njump\n");
   const control::Sequence s = control::load_labels(path, 30.0);
   EXPECT_EQ(s.frames(), 3);
   EXPECT_EQ(s.labels, (std::vector<std::string>{"walk", "jump"}));
@@ -468,9 +471,12 @@ TEST(ControlRegressions, FirstValueIsNeverDroppedSilently) {
   const test::TempDir dir;
   // A typo on the first line is an error, not a header.
   const std::string typo = dir.write("t.csv", "0.x1\n2\n3\n");
-  EXPECT_EQ(test::io_error_of([&] { control::load_wave(typo, 30.0); }), typo + ":1: value 1 ('0.x1') is not a number");
+  EXPECT_EQ(test::io_error_of([&] { control::load_wave(typo, 30.0); }),
+            typo + ":1: value 1 ('0.x1') is not a number");
   // A UTF-8 byte order mark is not part of the first value.
-  const std::string bom = dir.write("b.csv", "\xEF\xBB\xBF" "1\n2\n3\n");
+  const std::string bom = dir.write("b.csv",
+                                    "\xEF\xBB\xBF"
+                                    "1\n2\n3\n");
   const control::Sequence s = control::load_wave(bom, 30.0);
   ASSERT_EQ(s.frames(), 3);
   EXPECT_EQ(s.values(0, 0), 1.0);

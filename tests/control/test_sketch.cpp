@@ -35,7 +35,8 @@ TEST(ControlSketch, TimestampsAreHonoured) {
   // A straight stroke drawn slowly for 2 s (1 unit/s), then fast for 1 s (6 units/s).
   std::ostringstream json;
   json << "{\"points\": [";
-  for (int i = 0; i <= 20; ++i) json << (i ? "," : "") << "[" << i * 0.1 << ", 0, " << i * 0.1 << "]";
+  for (int i = 0; i <= 20; ++i)
+    json << (i ? "," : "") << "[" << i * 0.1 << ", 0, " << i * 0.1 << "]";
   for (int i = 1; i <= 10; ++i) json << ",[" << 2.0 + i * 0.6 << ", 0, " << 2.0 + i * 0.1 << "]";
   json << "]}";
   const TempDir dir;
@@ -56,7 +57,8 @@ TEST(ControlSketch, UntimedPointsUseThePointRate) {
   control::SketchOptions o;
   o.point_rate = 10;  // 11 points over 1 s
   o.sigma = 0;
-  const control::Sequence s = control::load_sketch(dir.write("s.csv", "x,y\n0,0\n1,0\n2,0\n3,0\n4,0\n5,0\n6,0\n7,0\n8,0\n9,0\n10,0\n"), o);
+  const control::Sequence s = control::load_sketch(
+      dir.write("s.csv", "x,y\n0,0\n1,0\n2,0\n3,0\n4,0\n5,0\n6,0\n7,0\n8,0\n9,0\n10,0\n"), o);
   EXPECT_EQ(s.frames(), 31);
   // Centred on its mean and scaled to a unit largest radius: x runs from -1 to 1.
   EXPECT_NEAR(s.values(0, 0), -1.0, 1e-12);
@@ -101,9 +103,11 @@ TEST(ControlSketch, PenLiftsJoinStrokesAcrossTheirTimeGap) {
 
 TEST(ControlSketch, SvgPathAndPolyline) {
   const TempDir dir;
-  const std::string path = dir.write(
-      "p.svg", "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\">\n"
-               "  <path fill=\"none\" d=\"M 10 10 L 110 10 l 0 100 H 10 Z M 200,200 c 10,0 20,10 20,20\"/>\n</svg>\n");
+  const std::string path =
+      dir.write("p.svg",
+                "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\">\n"
+                "  <path fill=\"none\" d=\"M 10 10 L 110 10 l 0 100 H 10 Z M 200,200 c 10,0 20,10 "
+                "20,20\"/>\n</svg>\n");
   const auto strokes = control::read_sketch(path);
   ASSERT_EQ(strokes.size(), 2u);
   EXPECT_EQ(strokes[0].rows(), 5);  // M L l H Z
@@ -115,7 +119,8 @@ TEST(ControlSketch, SvgPathAndPolyline) {
   control::SketchOptions o;
   o.svg_seconds = 4;
   EXPECT_EQ(control::load_sketch(path, o).frames(), 121);  // constant speed over 4 s
-  const auto poly = control::read_sketch(dir.write("q.svg", "<svg><polyline points=\"0,0 5,5 10,0\"/></svg>"));
+  const auto poly =
+      control::read_sketch(dir.write("q.svg", "<svg><polyline points=\"0,0 5,5 10,0\"/></svg>"));
   ASSERT_EQ(poly.size(), 1u);
   EXPECT_EQ(poly[0].rows(), 3);
 }
@@ -123,34 +128,43 @@ TEST(ControlSketch, SvgPathAndPolyline) {
 TEST(ControlSketch, ErrorsNameTheLineFieldOrCommand) {
   const TempDir dir;
   const std::string a = dir.write("a.json", "{\"points\": [[0, 0, 0], [1, 2], [3]]}");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(a); }), a + ": points[2]: expected [x, y] or [x, y, t]");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(a); }),
+            a + ": points[2]: expected [x, y] or [x, y, t]");
   const std::string b = dir.write("b.json", "{\"points\": [[0, 0, 0], [1, 0, 0.5], [2, 0, 0.25]]}");
   EXPECT_EQ(io_error_of([&] { control::read_sketch(b); }),
             b + ": stroke 1 point 3: time 0.250000 s goes back (previous 0.500000 s)");
   const std::string c = dir.write("c.json", "{\"points\": [[0, 0, 0], [1, 0]]}");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(c); }), c + ": stroke 1 point 2: either every point has a time t or none does");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(c); }),
+            c + ": stroke 1 point 2: either every point has a time t or none does");
   const std::string d = dir.write("d.json", "{\n \"points\": [[0, 0],\n [1, 0]\n");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(d); }), d + ":3: invalid JSON (expected {\"points\": [[x, y, t], ...]})");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(d); }),
+            d + ":3: invalid JSON (expected {\"points\": [[x, y, t], ...]})");
   const std::string e = dir.write("e.json", "{\"curve\": []}");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(e); }), e + ": expected a field \"points\" or \"strokes\"");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(e); }),
+            e + ": expected a field \"points\" or \"strokes\"");
   const std::string f = dir.write("f.csv", "x,y\n0,0\n1,zero\n");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(f); }), f + ":3: value 2 ('zero') is not a finite number");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(f); }),
+            f + ":3: value 2 ('zero') is not a finite number");
   const std::string g = dir.write("g.csv", "0,0\n1,1,1,1\n");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(g); }), g + ":2: expected x,y or x,y,t, found 4 values");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(g); }),
+            g + ":2: expected x,y or x,y,t, found 4 values");
   const std::string h = dir.write("h.svg", "<svg>\n<path d=\"M 0 0 A 5 5 0 0 1 10 10\"/>\n</svg>");
   EXPECT_EQ(io_error_of([&] { control::read_sketch(h); }),
             h + ":2: path d: unsupported command 'A' at character 6 (supported: M L H V C Q Z)");
   const std::string i = dir.write("i.svg", "<svg><rect width=\"3\"/></svg>");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(i); }), i + ": no <path d=\"...\"> or <polyline points=\"...\"> element");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(i); }),
+            i + ": no <path d=\"...\"> or <polyline points=\"...\"> element");
   const std::string j = dir.write("j.svg", "<svg><path d=\"M 0 0 L 5\"/></svg>");
-  EXPECT_EQ(io_error_of([&] { control::read_sketch(j); }), j + ":1: path d: command 'L' expects a number at character 9");
+  EXPECT_EQ(io_error_of([&] { control::read_sketch(j); }),
+            j + ":1: path d: command 'L' expects a number at character 9");
   const std::string k = dir.write("k.csv", "# nothing\n");
   EXPECT_EQ(io_error_of([&] { control::read_sketch(k); }), k + ": no points");
 }
 
 TEST(ControlSketch, KindIsInferredFromContent) {
   const TempDir dir;
-  EXPECT_EQ(control::infer_kind(dir.write("a.json", "{\"points\": [[0,0],[1,1]]}")), control::Kind::Sketch);
+  EXPECT_EQ(control::infer_kind(dir.write("a.json", "{\"points\": [[0,0],[1,1]]}")),
+            control::Kind::Sketch);
   EXPECT_EQ(control::infer_kind(dir.write("b.json", "{\"values\": [0, 1]}")), control::Kind::Wave);
   EXPECT_EQ(control::infer_kind(dir.write("c.svg", "<svg/>")), control::Kind::Sketch);
   EXPECT_EQ(control::parse_kind("sketch"), control::Kind::Sketch);
@@ -160,7 +174,8 @@ TEST(ControlSketch, HugeTimeSpansHitTheLimitNotACast) {
   // Found by fuzzing: a time span beyond the int range was undefined behaviour before the check.
   const TempDir dir;
   const std::string p = dir.write("h.json", "{\"points\": [[0, 0, 0], [1, 1, 1e308]]}");
-  EXPECT_EQ(io_error_of([&] { control::load_sketch(p, {}); }), p + ": the sketch lasts more than the control limit of 1000000 frames");
+  EXPECT_EQ(io_error_of([&] { control::load_sketch(p, {}); }),
+            p + ": the sketch lasts more than the control limit of 1000000 frames");
 }
 
 TEST(ControlSketch, CoordinatesNearTheTopOfTheRangeStayFinite) {
@@ -196,7 +211,8 @@ TEST(ControlSketch, CoordinatesNearTheTopOfTheRangeStayFinite) {
 TEST(ControlSketch, EmptyStrokesAreSkipped) {
   // Found by fuzzing: an empty first stroke was read out of bounds.
   const TempDir dir;
-  const auto strokes = control::read_sketch(dir.write("e.json", R"({"strokes": [[], [[0,0,0],[1,1,1]]]})"));
+  const auto strokes =
+      control::read_sketch(dir.write("e.json", R"({"strokes": [[], [[0,0,0],[1,1,1]]]})"));
   ASSERT_EQ(strokes.size(), 1u);
   EXPECT_EQ(strokes[0].rows(), 2);
   const std::string only_empty = dir.write("o.json", R"({"strokes": [[], []]})");

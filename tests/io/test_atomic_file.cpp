@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
@@ -40,7 +40,8 @@ TEST(AtomicFile, FailureLeavesThePreviousFile) {
     mamm::io::write_file_atomically((dir / "no/such/dir/f.bvh").string(), "x");
     FAIL() << "expected IoError";
   } catch (const mamm::io::IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("no/such/dir/f.bvh: cannot create a temporary file"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("no/such/dir/f.bvh: cannot create a temporary file"),
+              std::string::npos);
   }
   fs::remove_all(dir);
 }

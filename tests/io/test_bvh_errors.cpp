@@ -14,8 +14,10 @@ using namespace mamm;
 
 namespace {
 const char* kSmall =
-    "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
-    " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
+    "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation "
+    "Yrotation Xrotation\n"
+    " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   "
+    "OFFSET 0 2 0\n  }\n }\n}\n"
     "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3 90 0 0 0 0 90\n1 2 3 90 0 0 0 0 90\n";
 
 std::string error_of(const std::string& text, const io::BvhLimits& limits = {}) {
@@ -47,29 +49,36 @@ TEST(BvhErrors, JointAndFrameLimits) {
   EXPECT_EQ(error_of(kSmall, limits), "t.bvh:6: more than 1 joints (the reader's limit)");
   limits = {};
   limits.max_frames = 1;
-  EXPECT_EQ(error_of(kSmall, limits),
-            "t.bvh:17: 'Frames: 2' is too large to be real (the rest of the file has room for at most 4 "
-            "frame lines, the reader's limit is 1)");
+  EXPECT_EQ(
+      error_of(kSmall, limits),
+      "t.bvh:17: 'Frames: 2' is too large to be real (the rest of the file has room for at most 4 "
+      "frame lines, the reader's limit is 1)");
 }
 
-// Fuzz finding 8 (docs/robustness.md): a Frame Time of 8.3e305 s was read, and format_bvh then wrote a
-// file parse_bvh refused. The reader takes kMinFrameTime to kMaxFrameTime, both ends included.
+// Fuzz finding 8 (docs/robustness.md): a Frame Time of 8.3e305 s was read, and format_bvh then
+// wrote a file parse_bvh refused. The reader takes kMinFrameTime to kMaxFrameTime, both ends
+// included.
 TEST(BvhErrors, FrameTimeOutsideTheSupportedRange) {
   auto with_frame_time = [](const std::string& t) {
     std::string text = kSmall;
     text.replace(text.find("Frame Time: 0.1"), 15, "Frame Time: " + t);
     return text;
   };
-  const std::string range = "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an hour)";
-  EXPECT_EQ(error_of(with_frame_time("0.00833331e308")), "t.bvh:18: 'Frame Time: 0.00833331e308" + range);
-  EXPECT_EQ(error_of(with_frame_time("3600.0000001")), "t.bvh:18: 'Frame Time: 3600.0000001" + range);
+  const std::string range =
+      "' is outside the supported 0.000001 to 3600 s per frame (1000000 fps to one frame an hour)";
+  EXPECT_EQ(error_of(with_frame_time("0.00833331e308")),
+            "t.bvh:18: 'Frame Time: 0.00833331e308" + range);
+  EXPECT_EQ(error_of(with_frame_time("3600.0000001")),
+            "t.bvh:18: 'Frame Time: 3600.0000001" + range);
   EXPECT_EQ(error_of(with_frame_time("9.99e-7")), "t.bvh:18: 'Frame Time: 9.99e-7" + range);
-  EXPECT_EQ(error_of(with_frame_time("1e-320")), "t.bvh:18: 'Frame Time: 1e-320" + range);  // subnormal
+  EXPECT_EQ(error_of(with_frame_time("1e-320")),
+            "t.bvh:18: 'Frame Time: 1e-320" + range);  // subnormal
   EXPECT_EQ(error_of(with_frame_time("0")), "t.bvh:18: 'Frame Time: 0' must be positive");
   EXPECT_EQ(error_of(with_frame_time("1e-6")), "(no error)");
   EXPECT_EQ(error_of(with_frame_time("3600")), "(no error)");
   // The finding itself, with its CR line endings and bytes over 0x7f in the joint names.
-  const std::string finding = io::read_file((test::repo_data().parent_path() / "fuzz/regressions/bvh/huge_frame_time.bvh").string());
+  const std::string finding = io::read_file(
+      (test::repo_data().parent_path() / "fuzz/regressions/bvh/huge_frame_time.bvh").string());
   EXPECT_EQ(error_of(finding), "t.bvh:23: 'Frame Time: 0.00833331e308" + range);
 }
 
@@ -79,7 +88,8 @@ TEST(BvhErrors, DuplicateAndExtraLinesAreErrors) {
   EXPECT_EQ(error_of(dup), "t.bvh:5: channel Xrotation listed twice for joint 'r'");
   EXPECT_EQ(error_of(std::string(kSmall) + "1 2 3 90 0 0 0 0 90\n"),
             "t.bvh:21: more frame lines than 'Frames: 2' declares");
-  EXPECT_EQ(error_of(std::string(kSmall) + "\n\n  \n"), "(no error)");  // trailing blank lines are fine
+  EXPECT_EQ(error_of(std::string(kSmall) + "\n\n  \n"),
+            "(no error)");  // trailing blank lines are fine
 }
 
 TEST(BvhErrors, TruncatedAndMutatedRealFilesNeverCrash) {
@@ -110,7 +120,8 @@ TEST(BvhErrors, BraceInAJointNameIsRefused) {
   // wrote back as an unreadable file.
   std::string text = kSmall;
   text.replace(text.find("ROOT r\n{"), 8, "ROOT r{ {");
-  EXPECT_EQ(error_of(text), "t.bvh:2: ROOT name 'r{' contains a brace (expected the name, then '{')");
+  EXPECT_EQ(error_of(text),
+            "t.bvh:2: ROOT name 'r{' contains a brace (expected the name, then '{')");
   std::string ok = kSmall;
   ok.replace(ok.find("ROOT r\n{"), 8, "ROOT r {");
   EXPECT_EQ(error_of(ok), "(no error)");

@@ -100,8 +100,10 @@ TEST(BvhRead, LineEndingsAndBracesOnTheSameLine) {
 TEST(BvhRead, ForwardKinematicsOfAKnownPose) {
   // Root at (1,2,3) rotated 90° about Z: the child at OFFSET (1,0,0) lands at (1,3,3).
   const char* text =
-      "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
-      " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
+      "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation "
+      "Yrotation Xrotation\n"
+      " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n "
+      "  OFFSET 0 2 0\n  }\n }\n}\n"
       "MOTION\nFrames: 1\nFrame Time: 0.0333333\n1 2 3 90 0 0 0 0 90\n";
   const motion::Motion m = io::parse_bvh(text, "k.bvh");
   EXPECT_EQ(m.fps, 30.0);

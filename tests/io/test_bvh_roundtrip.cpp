@@ -59,7 +59,8 @@ TEST(BvhRoundTrip, WrittenFileUsesTheSafeSubset) {
 TEST(BvhRoundTrip, NonRootPositionChannelsAreKept) {
   const char* text =
       "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n"
-      " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 4 Xposition Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
+      " JOINT c\n {\n  OFFSET 1 0 0\n  CHANNELS 4 Xposition Zrotation Yrotation Xrotation\n  End "
+      "Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
       "MOTION\nFrames: 2\nFrame Time: 0.1\n10 20 30 1.5 0 0 45\n0 0 0 3 1 2 3\n";
   const motion::Motion m = io::parse_bvh(text, "p.bvh");
   const motion::Motion back = io::parse_bvh(io::format_bvh(m), "w.bvh");
@@ -81,8 +82,10 @@ TEST(BvhRoundTrip, ResampledWriteKeepsTheSkeleton) {
 // Every Frame Time the reader accepts is written so that it reads back (fuzz finding 8), with the
 // same rate to 8 significant digits; rates outside that range are refused rather than written.
 TEST(BvhRoundTrip, FrameTimeReadsBackAcrossTheSupportedRange) {
-  const std::string head = "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 1 Zrotation\n}\nMOTION\nFrames: 1\n";
-  for (const char* t : {"0.000001", "0.0000012345678", "0.00099", "0.0083333", "0.04", "1", "77.7", "3599.99999", "3600"}) {
+  const std::string head =
+      "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 1 Zrotation\n}\nMOTION\nFrames: 1\n";
+  for (const char* t : {"0.000001", "0.0000012345678", "0.00099", "0.0083333", "0.04", "1", "77.7",
+                        "3599.99999", "3600"}) {
     SCOPED_TRACE(t);
     const motion::Motion m = io::parse_bvh(head + "Frame Time: " + t + "\n45\n", "t.bvh");
     const std::string text = io::format_bvh(m);

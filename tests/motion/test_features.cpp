@@ -31,7 +31,8 @@ TEST(Features, LayoutAndScaleFollowAlgorithmDoc) {
   // The heading change is the change of the root's twist about Y, times 30.
   EXPECT_NE(layout.forward_axis, 1);  // a horizontal body axis of the root (X or Z for CMU)
   const int fa = layout.forward_axis;
-  const double h4 = motion::heading_of(m.rotation(4, 0), layout.up, fa), h5 = motion::heading_of(m.rotation(5, 0), layout.up, fa);
+  const double h4 = motion::heading_of(m.rotation(4, 0), layout.up, fa),
+               h5 = motion::heading_of(m.rotation(5, 0), layout.up, fa);
   EXPECT_NEAR(x(5, 3), 30.0 * (h5 - h4), 1e-9);
   // Each 3x3 block is a rotation matrix, row-major: other joints' local rotations as they are.
   Eigen::Matrix3d r;
@@ -71,7 +72,10 @@ TEST(Features, ZUpIsReadAsUp) {
   const motion::FeatureLayout lz = motion::feature_layout(z);
   EXPECT_EQ(lz.up.axis, 2);
   const motion::Motion back = motion::decode(motion::encode(z, lz), lz, z);
-  EXPECT_LT((motion::forward_kinematics(back) - motion::forward_kinematics(z)).cwiseAbs().maxCoeff() / z.skeleton.rest_extent(), 1e-6);
+  EXPECT_LT(
+      (motion::forward_kinematics(back) - motion::forward_kinematics(z)).cwiseAbs().maxCoeff() /
+          z.skeleton.rest_extent(),
+      1e-6);
   const Eigen::MatrixXd a = motion::encode(m, motion::feature_layout(m));
   const Eigen::MatrixXd b = motion::encode(z, lz);
   // Height, step, turn and every joint below the root are the same (the root's tilt differs by the
@@ -110,7 +114,8 @@ TEST(Features, DecodeProjectsBlendedMatricesToRotations) {
   // The root's ground-plane position integrates from the stored start; its height is as blended.
   EXPECT_NEAR(d.translation(0, 0).x(), m.translation(0, 0).x(), 1e-12);
   EXPECT_NEAR(d.translation(0, 0).z(), m.translation(0, 0).z(), 1e-12);
-  EXPECT_NEAR(d.translation(0, 0).y(), 0.5 * (m.translation(0, 0).y() + m.translation(300, 0).y()), 1e-9);
+  EXPECT_NEAR(d.translation(0, 0).y(), 0.5 * (m.translation(0, 0).y() + m.translation(300, 0).y()),
+              1e-9);
   // The blend check reports how far apart the blended rotations were; exact rotations give 0.
   motion::DecodeReport rep;
   (void)motion::decode(blend, layout, m, &rep);

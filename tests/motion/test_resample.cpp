@@ -32,7 +32,9 @@ TEST(Resample, UpsamplingSlerpsHalfway) {
       EXPECT_LT(mid.angularDistance(r.rotation(2 * f + 1, j)), 1e-9);
       EXPECT_LT(m.rotation(f, j).angularDistance(r.rotation(2 * f, j)), 1e-9);
     }
-    EXPECT_LT((r.translation(2 * f + 1, 0) - 0.5 * (m.translation(f, 0) + m.translation(f + 1, 0))).norm(), 1e-9);
+    EXPECT_LT((r.translation(2 * f + 1, 0) - 0.5 * (m.translation(f, 0) + m.translation(f + 1, 0)))
+                  .norm(),
+              1e-9);
   }
   // Offsets of joints without position channels stay exact.
   EXPECT_EQ(r.translation(17, 3), m.skeleton.joints[3].offset);

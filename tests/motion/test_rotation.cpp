@@ -7,7 +7,8 @@
 using namespace mamm::motion;
 
 namespace {
-const std::array<std::array<int, 3>, 6> kOrders = {{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
+const std::array<std::array<int, 3>, 6> kOrders = {
+    {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
 
 Eigen::Matrix3d axis_rotation(int axis, double deg) {
   return Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
@@ -18,7 +19,8 @@ TEST(Rotation, EulerIsIntrinsicInListedOrder) {
   // "Zrotation Yrotation Xrotation" with (30, 40, 50) means R = Rz(30) Ry(40) Rx(50).
   const std::array<int, 3> zyx = {2, 1, 0};
   const std::array<double, 3> deg = {30, 40, 50};
-  const Eigen::Matrix3d expected = axis_rotation(2, 30) * axis_rotation(1, 40) * axis_rotation(0, 50);
+  const Eigen::Matrix3d expected =
+      axis_rotation(2, 30) * axis_rotation(1, 40) * axis_rotation(0, 50);
   EXPECT_LT((euler_to_quaternion(zyx, deg).toRotationMatrix() - expected).norm(), 1e-12);
 }
 
@@ -31,7 +33,8 @@ TEST(Rotation, EulerRoundTripEveryOrder) {
       const Eigen::Quaterniond q = euler_to_quaternion(order, deg);
       const Eigen::Vector3d back = quaternion_to_euler(q, order);
       const std::array<double, 3> b = {back[0], back[1], back[2]};
-      EXPECT_LT((euler_to_quaternion(order, b).toRotationMatrix() - q.toRotationMatrix()).norm(), 1e-9);
+      EXPECT_LT((euler_to_quaternion(order, b).toRotationMatrix() - q.toRotationMatrix()).norm(),
+                1e-9);
     }
   }
 }
@@ -56,7 +59,8 @@ TEST(Rotation, GimbalLockStillReproducesTheRotation) {
     const Eigen::Quaterniond q = euler_to_quaternion(order, deg);
     const Eigen::Vector3d e = quaternion_to_euler(q, order, Eigen::Vector3d(20, 89, -40));
     const std::array<double, 3> b = {e[0], e[1], e[2]};
-    EXPECT_LT((euler_to_quaternion(order, b).toRotationMatrix() - q.toRotationMatrix()).norm(), 1e-7);
+    EXPECT_LT((euler_to_quaternion(order, b).toRotationMatrix() - q.toRotationMatrix()).norm(),
+              1e-7);
   }
 }
 

@@ -39,10 +39,13 @@ TEST(Patches, SinglePrecisionCostAndBlendMatchDouble) {
     EXPECT_LT((f.cast<double>() - ref).cwiseAbs().maxCoeff(), 1e-6 * ref.maxCoeff()) << circular;
     const Eigen::MatrixXd w = random_frames(sa.count(70), sb.count(55), 13).cwiseAbs();
     const Eigen::MatrixXd out = patch::blend(w, b, sb, 70, sa);
-    const Eigen::MatrixXf outf = patch::blend(Eigen::MatrixXf(w.cast<float>()), Eigen::MatrixXf(b.cast<float>()), sb, 70, sa);
-    EXPECT_LT((outf.cast<double>() - out).cwiseAbs().maxCoeff(), 1e-5 * b.cwiseAbs().maxCoeff()) << circular;
+    const Eigen::MatrixXf outf = patch::blend(Eigen::MatrixXf(w.cast<float>()),
+                                              Eigen::MatrixXf(b.cast<float>()), sb, 70, sa);
+    EXPECT_LT((outf.cast<double>() - out).cwiseAbs().maxCoeff(), 1e-5 * b.cwiseAbs().maxCoeff())
+        << circular;
   }
-  EXPECT_THROW(patch::scaled_distances_f(a, PatchSpec{11, false}, b, PatchSpec{9, false}, 1.0), std::invalid_argument);
+  EXPECT_THROW(patch::scaled_distances_f(a, PatchSpec{11, false}, b, PatchSpec{9, false}, 1.0),
+               std::invalid_argument);
 }
 
 }  // namespace

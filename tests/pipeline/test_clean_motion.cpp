@@ -1,9 +1,10 @@
 // Motion that looks right when played (ALGORITHM.md §1 and §7): one real clip of each skeleton
 // family aligned to each control kind, with and without a loop: no flips, root and lowest joint
 // within the original's height range ± 2 % of the skeleton height, no pops, and the foot lock
-// lowering the foot skate (within 1.2x the original's on the CMU/cgspeed clip). Under the first feature convention (world-frame root displacement,
-// global root rotation) these clips floated up to 0.48 of their height, flipped 95-180 degrees in
-// single frames and slid their feet 1.25-4.6x (the measurements).
+// lowering the foot skate (within 1.2x the original's on the CMU/cgspeed clip). Under the first
+// feature convention (world-frame root displacement, global root rotation) these clips floated up
+// to 0.48 of their height, flipped 95-180 degrees in single frames and slid their feet 1.25-4.6x
+// (the measurements).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -29,9 +30,11 @@ struct Expect {
 
 void expect_clean(const std::filesystem::path& clip, const Expect& e) {
   pipeline::RunOptions base;
-  base.align.stages = 3;  // a shorter schedule than the default, for CI's time; the properties hold for both
+  base.align.stages =
+      3;  // a shorter schedule than the default, for CI's time; the properties hold for both
   base.align.rounds = 8;
-  const pipeline::PreparedOriginal original = pipeline::prepare_original(io::read_bvh(clip.string()), base, clip.string());
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), base, clip.string());
   ASSERT_TRUE(original.feet.found()) << original.feet.how;
   for (const clean_motion::Control& c : clean_motion::controls(base, test::shared_data())) {
     for (const bool loop : {false, true}) {
@@ -61,7 +64,8 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
         EXPECT_LT(q.foot_skate, p.foot_skate) << "the lock must lower the skate";
       }
       if (e.skate_within) {
-        EXPECT_LE(q.foot_skate_ratio, 1.2) << "output " << q.foot_skate << ", original " << q.original_foot_skate;
+        EXPECT_LE(q.foot_skate_ratio, 1.2)
+            << "output " << q.foot_skate << ", original " << q.original_foot_skate;
       }
     }
   }
@@ -88,7 +92,8 @@ TEST(CleanMotion, SecondLife) {
 }
 
 TEST(CleanMotion, BundledWalk) {
-  expect_clean(test::repo_data() / "cmu_01_03_30fps_12s.bvh", {.no_pops = false, .lock_helps = false, .skate_within = false});
+  expect_clean(test::repo_data() / "cmu_01_03_30fps_12s.bvh",
+               {.no_pops = false, .lock_helps = false, .skate_within = false});
 }
 
 // The foot lock is what removes the skate (the blend causes it): off, the same alignment slides.
@@ -98,7 +103,8 @@ TEST(CleanMotion, FootLockRemovesTheSkate) {
   o.align.rounds = 8;
   const auto clip = test::shared_data() / "motion" / "cmu_mb" / "01_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  const pipeline::PreparedOriginal original = pipeline::prepare_original(io::read_bvh(clip.string()), o, "01_01");
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "01_01");
   const clean_motion::Control sine = clean_motion::controls(o, test::shared_data())[1];
   o.foot_lock = false;
   const pipeline::Outcome loose = pipeline::run_alignment(original, sine.control, o);

@@ -3,12 +3,11 @@
 // output byte-identical; SIGINT and SIGTERM cancel the run, which then writes nothing. Runs the
 // real CLI (MAMM_CLI) on the bundled CMU clip.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cctype>
@@ -51,9 +50,9 @@ const std::string kOldBvh = "previous output: not rewritten by an interrupted ru
 const std::string kOldReport = "{\"previous\": \"report\"}\n";
 
 struct ChildRun {
-  int status = 0;          // waitpid status
-  std::string err;         // stderr up to a SIGKILL, else to the end
-  bool killed = false;     // we sent the signal
+  int status = 0;       // waitpid status
+  std::string err;      // stderr up to a SIGKILL, else to the end
+  bool killed = false;  // we sent the signal
 };
 
 // A scratch folder per test holding the control and the outputs, removed at the end.
@@ -76,7 +75,8 @@ class OutputSafety : public ::testing::Test {
   // Starts `mamm align ARGS`; when `kill_after` is non-empty, sends it `sig` as soon as its stderr
   // contains that text (after SIGKILL stops reading, after any other signal reads stderr to the
   // end), and waits for it to end.
-  ChildRun spawn(const std::vector<std::string>& args, const std::string& kill_after = "", int sig = SIGKILL) {
+  ChildRun spawn(const std::vector<std::string>& args, const std::string& kill_after = "",
+                 int sig = SIGKILL) {
     std::vector<std::string> argv_s = {MAMM_CLI, "align"};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -133,7 +133,8 @@ class OutputSafety : public ::testing::Test {
 bool is_temporary_name(const std::string& f) {
   for (const std::string base : {"out.bvh.tmp-", "out.json.tmp-"}) {
     if (f.size() == base.size() + 6 && f.compare(0, base.size(), base) == 0 &&
-        std::all_of(f.begin() + static_cast<long>(base.size()), f.end(), [](unsigned char c) { return std::isalnum(c); })) {
+        std::all_of(f.begin() + static_cast<long>(base.size()), f.end(),
+                    [](unsigned char c) { return std::isalnum(c); })) {
       return true;
     }
   }
@@ -150,12 +151,14 @@ TEST_F(OutputSafety, KilledMidAlignmentLeavesThePreviousOutputsByteIdentical) {
   // 600 control frames: the full 6-stage schedule takes well over a second, so the kill, sent as
   // soon as stage 1 reports, lands while the aligner is running.
   spit(dir_ / "control.csv", sine_csv(600));
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                     "--report", report_.string(), "--plots", (dir_ / "plots").string()},
-                    "stage 1/6 done");
+  const ChildRun r =
+      spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out",
+             out_.string(), "--report", report_.string(), "--plots", (dir_ / "plots").string()},
+            "stage 1/6 done");
   ASSERT_TRUE(r.killed) << "the run ended before stage 1 reported; stderr:\n" << r.err;
   ASSERT_TRUE(WIFSIGNALED(r.status) && WTERMSIG(r.status) == SIGKILL)
-      << "the run finished before the kill landed (status " << r.status << "); stderr:\n" << r.err;
+      << "the run finished before the kill landed (status " << r.status << "); stderr:\n"
+      << r.err;
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
   // Killed while aligning, before any output was opened: nothing else may exist. (A SIGKILL that
@@ -173,17 +176,21 @@ void expect_cancelled_by(const ChildRun& r, int sig, const std::string& name) {
   ASSERT_TRUE(r.killed) << "the run ended before stage 1 reported; stderr:\n" << r.err;
   ASSERT_TRUE(WIFSIGNALED(r.status) && WTERMSIG(r.status) == sig)
       << "expected death by " << name << ", got " << (WIFEXITED(r.status) ? "exit " : "signal ")
-      << (WIFEXITED(r.status) ? WEXITSTATUS(r.status) : WTERMSIG(r.status)) << "; stderr:\n" << r.err;
+      << (WIFEXITED(r.status) ? WEXITSTATUS(r.status) : WTERMSIG(r.status)) << "; stderr:\n"
+      << r.err;
   const std::string message = "mamm align: interrupted (" + name + "); nothing written\n";
-  EXPECT_TRUE(r.err.size() >= message.size() && r.err.compare(r.err.size() - message.size(), message.size(), message) == 0)
-      << "stderr does not end with the message; stderr:\n" << r.err;
+  EXPECT_TRUE(r.err.size() >= message.size() &&
+              r.err.compare(r.err.size() - message.size(), message.size(), message) == 0)
+      << "stderr does not end with the message; stderr:\n"
+      << r.err;
 }
 
 TEST_F(OutputSafety, SigintMidAlignmentCancelsAndWritesNothing) {
   spit(dir_ / "control.csv", sine_csv(600));
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                            "--report", report_.string(), "--plots", (dir_ / "plots").string()},
-                           "stage 1/6 done", SIGINT);
+  const ChildRun r =
+      spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out",
+             out_.string(), "--report", report_.string(), "--plots", (dir_ / "plots").string()},
+            "stage 1/6 done", SIGINT);
   expect_cancelled_by(r, SIGINT, "SIGINT");
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
@@ -193,9 +200,10 @@ TEST_F(OutputSafety, SigintMidAlignmentCancelsAndWritesNothing) {
 
 TEST_F(OutputSafety, SigtermMidAlignmentCancelsAndWritesNothing) {
   spit(dir_ / "control.csv", sine_csv(600));
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                            "--report", report_.string(), "--plots", (dir_ / "plots").string()},
-                           "stage 1/6 done", SIGTERM);
+  const ChildRun r =
+      spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out",
+             out_.string(), "--report", report_.string(), "--plots", (dir_ / "plots").string()},
+            "stage 1/6 done", SIGTERM);
   expect_cancelled_by(r, SIGTERM, "SIGTERM");
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
@@ -205,14 +213,16 @@ TEST_F(OutputSafety, SigtermMidAlignmentCancelsAndWritesNothing) {
 
 TEST_F(OutputSafety, BadControlFailsWithoutTouchingTheOutputs) {
   spit(dir_ / "control.csv", "value\n0.1\n0.x2\n");
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                     "--report", report_.string()});
+  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(),
+                            "--out", out_.string(), "--report", report_.string()});
   ASSERT_TRUE(WIFEXITED(r.status));
   EXPECT_EQ(WEXITSTATUS(r.status), 1) << r.err;
-  EXPECT_NE(r.err.find("control.csv:3: value 1 ('0.x2') is not a number"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("control.csv:3: value 1 ('0.x2') is not a number"), std::string::npos)
+      << r.err;
   EXPECT_EQ(slurp(out_), kOldBvh);
   EXPECT_EQ(slurp(report_), kOldReport);
-  EXPECT_TRUE(strays({"control.csv", "out.bvh", "out.json"}).empty()) << joined(strays({"control.csv", "out.bvh", "out.json"}));
+  EXPECT_TRUE(strays({"control.csv", "out.bvh", "out.json"}).empty())
+      << joined(strays({"control.csv", "out.bvh", "out.json"}));
 }
 
 TEST_F(OutputSafety, FailedWriteRemovesItsTemporaryFile) {
@@ -221,11 +231,12 @@ TEST_F(OutputSafety, FailedWriteRemovesItsTemporaryFile) {
   spit(dir_ / "control.csv", sine_csv(60));
   fs::create_directory(dir_ / "taken");
   spit(dir_ / "taken" / "keep.txt", "inside\n");
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out",
-                     (dir_ / "taken").string(), "--stages", "1", "--rounds", "1"});
+  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(),
+                            "--out", (dir_ / "taken").string(), "--stages", "1", "--rounds", "1"});
   ASSERT_TRUE(WIFEXITED(r.status));
   EXPECT_EQ(WEXITSTATUS(r.status), 1) << r.err;
-  EXPECT_NE(r.err.find((dir_ / "taken").string() + ": cannot rename the temporary file into place: Is a directory"),
+  EXPECT_NE(r.err.find((dir_ / "taken").string() +
+                       ": cannot rename the temporary file into place: Is a directory"),
             std::string::npos)
       << r.err;
   EXPECT_EQ(slurp(dir_ / "taken" / "keep.txt"), "inside\n");
@@ -238,21 +249,26 @@ TEST_F(OutputSafety, FailedReportWriteLeavesNoTemporaryFile) {
   // The report path is a folder: the BVH is written, the report's rename fails, nothing is left.
   spit(dir_ / "control.csv", sine_csv(60));
   fs::create_directory(dir_ / "report_dir");
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                     "--report", (dir_ / "report_dir").string(), "--stages", "1", "--rounds", "1"});
+  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(),
+                            "--out", out_.string(), "--report", (dir_ / "report_dir").string(),
+                            "--stages", "1", "--rounds", "1"});
   ASSERT_TRUE(WIFEXITED(r.status));
   EXPECT_EQ(WEXITSTATUS(r.status), 1) << r.err;
-  EXPECT_NE(r.err.find("report_dir: cannot rename the temporary file into place: Is a directory"), std::string::npos)
+  EXPECT_NE(r.err.find("report_dir: cannot rename the temporary file into place: Is a directory"),
+            std::string::npos)
       << r.err;
-  EXPECT_NE(slurp(out_).rfind("HIERARCHY", 0), std::string::npos) << "the BVH was written before the report";
-  const std::vector<std::string> left = strays({"control.csv", "out.bvh", "out.json", "report_dir"});
+  EXPECT_NE(slurp(out_).rfind("HIERARCHY", 0), std::string::npos)
+      << "the BVH was written before the report";
+  const std::vector<std::string> left =
+      strays({"control.csv", "out.bvh", "out.json", "report_dir"});
   EXPECT_TRUE(left.empty()) << "left behind: " << joined(left);
 }
 
 TEST_F(OutputSafety, FinishedRunReplacesTheOutputAndLeavesNoTemporaryFile) {
   spit(dir_ / "control.csv", sine_csv(60));
-  const ChildRun r = spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out", out_.string(),
-                     "--report", report_.string(), "--stages", "1", "--rounds", "1"});
+  const ChildRun r =
+      spawn({"--motion", motion_, "--control", (dir_ / "control.csv").string(), "--out",
+             out_.string(), "--report", report_.string(), "--stages", "1", "--rounds", "1"});
   ASSERT_TRUE(WIFEXITED(r.status));
   ASSERT_EQ(WEXITSTATUS(r.status), 0) << r.err;
   EXPECT_EQ(slurp(out_).rfind("HIERARCHY\n", 0), 0u);

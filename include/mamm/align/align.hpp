@@ -17,11 +17,11 @@ const char* to_string(AlignStatus s);
 
 /// Where a running alignment is; passed to the progress callback after every solve.
 struct Progress {
-  int stage = 0;            ///< 0-based
+  int stage = 0;  ///< 0-based
   int stages = 0;
-  int round = 0;            ///< 0-based round within the stage (-1: the stage's GW-only start)
+  int round = 0;  ///< 0-based round within the stage (-1: the stage's GW-only start)
   int rounds = 0;
-  double fraction = 0.0;    ///< 0..1 of the whole alignment's solves
+  double fraction = 0.0;  ///< 0..1 of the whole alignment's solves
 };
 
 /// Called after every solve; return false to cancel (align then returns AlignStatus::Cancelled).
@@ -31,9 +31,9 @@ struct StageReport {
   int frames_x = 0, frames_y = 0;    ///< sequence lengths at this stage
   int patches_x = 0, patches_y = 0;  ///< plan columns / rows (without soft-keyframe examples)
   double seconds = 0.0;
-  int solves = 0;                    ///< solves, reuse rounds included
-  long long gw_evaluations = 0;      ///< GW gradients evaluated in this stage
-  ot::FsugwTerms terms;              ///< loss terms of the stage's last solve
+  int solves = 0;                ///< solves, reuse rounds included
+  long long gw_evaluations = 0;  ///< GW gradients evaluated in this stage
+  ot::FsugwTerms terms;          ///< loss terms of the stage's last solve
 };
 
 struct AlignResult {
@@ -65,8 +65,9 @@ Eigen::MatrixXd resample_frames(const Eigen::MatrixXd& X, int length, bool circu
 /// Aligns the original X (#frames_x by C features) to the control Y (#frames_y by #dims, same
 /// frame rate): the output has #frames_y frames whose patch-distance structure follows Y's while
 /// every patch is a blend of X's patches. Pure: matrices in, result out; no I/O, no printing.
-AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignOptions& options = {},
-                  const Constraints& constraints = {}, const ProgressCallback& progress = {});
+AlignResult align(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
+                  const AlignOptions& options = {}, const Constraints& constraints = {},
+                  const ProgressCallback& progress = {});
 
 /// How realign() continues from a previous alignment.
 struct WarmStart {
@@ -93,11 +94,12 @@ struct WarmStart {
 /// Re-alignment after an edit of the control (or of the constraints or weights): instead of the
 /// whole coarse-to-fine pyramid, starts at the final stage from `warm.plan` (its rows mapped to the
 /// new control's patches as WarmStart says) — the output is first blended from it, and the first
-/// solve's mirror descent starts from it — and runs `warm.rounds` rounds there. The result is the same kind as align()'s; for a small edit it stays close to
-/// what a full align() of the edited control gives (tests/align/test_warm_start.cpp measures how
-/// close) at a fraction of the cost. When the plan cannot be used (its column count is not X's
-/// final patch count, it is empty, negative or not finite) it runs align() instead and says why
-/// in `warm_message` (`warm_started` false). Pure, like align().
+/// solve's mirror descent starts from it — and runs `warm.rounds` rounds there. The result is the
+/// same kind as align()'s; for a small edit it stays close to what a full align() of the edited
+/// control gives (tests/align/test_warm_start.cpp measures how close) at a fraction of the cost.
+/// When the plan cannot be used (its column count is not X's final patch count, it is empty,
+/// negative or not finite) it runs align() instead and says why in `warm_message` (`warm_started`
+/// false). Pure, like align().
 AlignResult realign(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const WarmStart& warm,
                     const AlignOptions& options = {}, const Constraints& constraints = {},
                     const ProgressCallback& progress = {});

@@ -60,7 +60,8 @@ struct AlignOptions {
   Normalization normalize = Normalization::Max;
   /// Mirror-descent iterations per solve, >= 1. Default: 25.
   int solver_iterations = 25;
-  /// Infinite loop: circular patches for the output and the control, circular blend. Default: false.
+  /// Infinite loop: circular patches for the output and the control, circular blend. Default:
+  /// false.
   bool loop = false;
   /// Work schedule. Default: Schedule::Fast.
   Schedule schedule = Schedule::Fast;
@@ -76,7 +77,8 @@ struct AlignOptions {
   Precision precision = Precision::Auto;
   /// Whether solves run in single precision under these options.
   bool single_precision() const {
-    return precision == Precision::Single || (precision == Precision::Auto && schedule == Schedule::Fast);
+    return precision == Precision::Single ||
+           (precision == Precision::Auto && schedule == Schedule::Fast);
   }
   /// Threads for the solver's plan-sized work (FsugwOptions::threads), 0 to 64: 0 is one per
   /// core (std::thread::hardware_concurrency(), at most 8). The output is bit-identical for every

@@ -12,10 +12,10 @@ namespace mamm::align {
 /// vector, used as a static patch: e.g. a point on the sketch canvas away from the curve). Far
 /// from the control, a soft keyframe pushes its pose away (the paper's "negative keyframes").
 struct SoftKeyframe {
-  int control_frame = -1;          ///< control frame, or -1 when control_value is given
-  Eigen::VectorXd control_value;   ///< #dims control sample (used when control_frame < 0)
-  int frame = 0;                   ///< original frame whose patch is the example pose
-  double weight = 1.0;             ///< > 0; the example's mass is weight / #soft keyframes
+  int control_frame = -1;         ///< control frame, or -1 when control_value is given
+  Eigen::VectorXd control_value;  ///< #dims control sample (used when control_frame < 0)
+  int frame = 0;                  ///< original frame whose patch is the example pose
+  double weight = 1.0;            ///< > 0; the example's mass is weight / #soft keyframes
 };
 
 /// A hard keyframe: the output patch centred at control frame `control_frame` is exactly the

@@ -10,14 +10,14 @@ struct Quality {
   double spread = 0;     ///< mean D_X' / mean D_X (0 = frozen output)
   double fidelity = 0;   ///< mean nearest-original-patch distance / median original patch distance
   double static_frames = 0;  ///< fraction of near-still output frames minus the original's
-  double jitter = 0;     ///< mean squared 2nd difference of the output / of the original
+  double jitter = 0;         ///< mean squared 2nd difference of the output / of the original
 };
 
 /// Figures for original X (#frames_x by C), output Xp (#frames_y by C) and control Y (#frames_y by
 /// #dims), with unnormalised L2 patch distances of `patch` frames (circular for loops on the output
 /// and control sides).
-Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, int patch,
-                bool loop);
+Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
+                int patch, bool loop);
 
 /// The original's side of quality(), computed once for many outputs of the same X and patch
 /// (the studio scores every re-alignment against the same original).
@@ -32,7 +32,8 @@ struct QualityReference {
 };
 QualityReference quality_reference(const Eigen::MatrixXd& X, int patch);
 /// quality(X, Xp, Y, ref.patch, loop) with X's figures taken from `ref`; the same numbers.
-Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y, bool loop);
+Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
+                bool loop);
 
 /// Dominant period in frames: the first autocorrelation peak of the mean-removed rows (summed over
 /// channels) that reaches 0.7 of the highest peak; 0 when there is none.

@@ -1,6 +1,6 @@
 // Audio controls: WAV, FLAC and OGG/Vorbis files read through libsndfile, mixed to mono, resampled
-// with libsoxr (SOXR_HQ, librosa's default resampler) to 22050 Hz, and turned into 40 MFCC per motion
-// frame (mfcc.hpp). Every failure throws io::IoError "FILE: message".
+// with libsoxr (SOXR_HQ, librosa's default resampler) to 22050 Hz, and turned into 40 MFCC per
+// motion frame (mfcc.hpp). Every failure throws io::IoError "FILE: message".
 //
 // Built only when libsndfile and libsoxr were found (MAMM_WITH_AUDIO is then 1); without
 // them the functions here throw io::IoError saying so, and mfcc.hpp still works.
@@ -69,7 +69,8 @@ Sequence load_audio(const std::string& path, const MfccOptions& options, double 
 
 /// An audio control with the default MFCC options (40 MFCC of the 22050 Hz mono mix) at `fps`,
 /// each coefficient standardised over time when `standardize` is set.
-Sequence load_audio(const std::string& path, double fps, bool standardize = false, double start_seconds = 0.0,
+Sequence load_audio(const std::string& path, double fps, bool standardize = false,
+                    double start_seconds = 0.0,
                     double end_seconds = std::numeric_limits<double>::infinity());
 
 }  // namespace mamm::control

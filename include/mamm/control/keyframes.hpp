@@ -15,9 +15,10 @@ namespace mamm::control {
 /// original's frames after resampling to the working rate and trimming, and the output's frames
 /// at the working rate).
 struct KeyframeTiming {
-  double fps = 30.0;           ///< working rate: output frames and the resampled original
-  double original_fps = 30.0;  ///< the original file's own rate ("original_frame" counts its frames)
-  int trimmed = 0;             ///< leading original frames dropped at the working rate (trim + range start)
+  double fps = 30.0;  ///< working rate: output frames and the resampled original
+  double original_fps =
+      30.0;         ///< the original file's own rate ("original_frame" counts its frames)
+  int trimmed = 0;  ///< leading original frames dropped at the working rate (trim + range start)
   /// The control's frames as given, before it was stretched to `output_frames` (the studio's
   /// legacy "time" field is on that clock); 0 when it was not stretched.
   int control_frames_given = 0;
@@ -69,8 +70,8 @@ class KeyframeError : public std::invalid_argument {
 align::Constraints keyframes_from_json(const nlohmann::json& root, const KeyframeTiming& timing,
                                        KeyframeNames names = KeyframeNames::File);
 
-/// keyframes_from_json on a JSON file; throws io::IoError naming the file ("FILE: hard[1].output_frame:
-/// expected a whole number", "FILE:LINE: invalid JSON ...").
+/// keyframes_from_json on a JSON file; throws io::IoError naming the file ("FILE:
+/// hard[1].output_frame: expected a whole number", "FILE:LINE: invalid JSON ...").
 align::Constraints load_keyframes(const std::string& path, const KeyframeTiming& timing);
 
 }  // namespace mamm::control

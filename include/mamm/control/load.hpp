@@ -80,8 +80,8 @@ Sequence load(const std::string& path, Kind kind, const LoadOptions& options);
 
 /// What the aligner sees: load(), resampled to the working rate `fps` (linear; nearest for
 /// labels), then stretched to round(seconds · fps) frames when `seconds` is given.
-Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& options, double fps,
-                            std::optional<double> seconds = std::nullopt);
+Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& options,
+                            double fps, std::optional<double> seconds = std::nullopt);
 
 /// load() with `fps` as the rate of files that do not state one, other options at their defaults.
 inline Sequence load(const std::string& path, Kind kind, double fps) {

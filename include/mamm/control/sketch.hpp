@@ -37,8 +37,8 @@ struct SketchOptions {
 std::vector<Stroke> read_sketch(const std::string& path);
 
 /// Turns strokes into a control sequence: timed points keep their times; untimed ones are spaced
-/// 1/point_rate apart (or, for `arc_length_timing`, at constant speed over svg_seconds); strokes are
-/// joined in order — the pen-up gap lasts as long as the timestamps say (untimed: one point
+/// 1/point_rate apart (or, for `arc_length_timing`, at constant speed over svg_seconds); strokes
+/// are joined in order — the pen-up gap lasts as long as the timestamps say (untimed: one point
 /// interval), and across it the position moves in a straight line from the end of one stroke to
 /// the start of the next. The curve is resampled at constant time intervals (1/fps, linear),
 /// Gaussian-smoothed with sigma frames (edges: nearest), then centred on its mean and divided by

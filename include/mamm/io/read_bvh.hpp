@@ -15,7 +15,7 @@ inline constexpr double kMaxFrameTime = 3600.0;
 
 /// Limits on what a header may make the reader allocate.
 struct BvhLimits {
-  int max_joints = 10000;         ///< ROOT + JOINT entries allowed (default 10000)
+  int max_joints = 10000;           ///< ROOT + JOINT entries allowed (default 10000)
   long long max_frames = 10000000;  ///< frame lines allowed (default 10,000,000)
 };
 
@@ -23,11 +23,12 @@ struct BvhLimits {
 /// Every joint's own CHANNELS line drives the frame layout: 0 to 6 channels in any order, position
 /// channels on any joint, End Site blocks, names with spaces/colons/dots, tabs or spaces, LF, CRLF
 /// or CR line endings. Frame Time must lie in [kMinFrameTime, kMaxFrameTime]; one within 0.01 % of
-/// 1/N for a whole N is read as N fps (exporters round it: ".0083333"). Rotations are intrinsic in the order the CHANNELS line lists them (Blender's
-/// and three.js' convention); a joint's position channels replace its OFFSET for that frame.
-/// Throws IoError ("NAME:LINE: what was expected") on malformed input; never allocates from an
-/// unchecked header number.
-motion::Motion parse_bvh(std::string_view text, const std::string& name, const BvhLimits& limits = {});
+/// 1/N for a whole N is read as N fps (exporters round it: ".0083333"). Rotations are intrinsic in
+/// the order the CHANNELS line lists them (Blender's and three.js' convention); a joint's position
+/// channels replace its OFFSET for that frame. Throws IoError ("NAME:LINE: what was expected") on
+/// malformed input; never allocates from an unchecked header number.
+motion::Motion parse_bvh(std::string_view text, const std::string& name,
+                         const BvhLimits& limits = {});
 
 /// Reads and parses a BVH file (see parse_bvh).
 motion::Motion read_bvh(const std::string& path, const BvhLimits& limits = {});

@@ -29,10 +29,12 @@ namespace mamm::motion {
 /// A walk north and a walk south are then the same patches, and blends can neither float nor
 /// flip the character: height is absolute and headings are never blended, only their changes.
 struct FeatureLayout {
-  std::vector<int> rotation_joints;  ///< joints that contribute a 3×3 block (those with rotation channels)
-  double position_scale = 1.0;       ///< s = 1 / ceil(max |OFFSET|)
-  double heading_weight = 30.0;      ///< w: heading change per frame in radians times this (ALGORITHM.md §1)
-  UpAxis up;                         ///< the world's up axis
+  std::vector<int>
+      rotation_joints;  ///< joints that contribute a 3×3 block (those with rotation channels)
+  double position_scale = 1.0;  ///< s = 1 / ceil(max |OFFSET|)
+  double heading_weight =
+      30.0;   ///< w: heading change per frame in radians times this (ALGORITHM.md §1)
+  UpAxis up;  ///< the world's up axis
   Eigen::Vector3d start_position = Eigen::Vector3d::Zero();  ///< root translation of frame 0
   double start_heading = 0.0;                                ///< ψ_0, radians
   /// The root's local axis (0 = X, 1 = Y, 2 = Z) whose ground projection is the heading: the one
@@ -51,7 +53,8 @@ struct FeatureLayout {
 /// `forward_axis` projected on the ground plane, measured from ground_axes()[0] towards
 /// up × ground_axes()[0] (radians, in (−π, π]). `fallback` when that axis is within about 17° of
 /// vertical (the heading is then undefined; the caller passes the previous frame's).
-double heading_of(const Eigen::Quaterniond& q, const UpAxis& up, int forward_axis, double fallback = 0.0);
+double heading_of(const Eigen::Quaterniond& q, const UpAxis& up, int forward_axis,
+                  double fallback = 0.0);
 
 /// The layout of a motion: its rotation joints, scale, up axis (given, else guess_up_axis) and
 /// first root position and heading.
@@ -75,6 +78,7 @@ struct DecodeReport {
 /// position are integrated from layout.start_heading and layout.start_position, the height is
 /// written as given. Joints other than the root keep their OFFSET as translation; joints outside
 /// rotation_joints get the identity rotation. `report`, when given, receives the blend check.
-Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like, DecodeReport* report = nullptr);
+Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like,
+              DecodeReport* report = nullptr);
 
 }  // namespace mamm::motion

@@ -24,9 +24,15 @@ struct Motion {
   int frames() const { return static_cast<int>(translations.rows()); }
   int joints() const { return skeleton.size(); }
   double duration() const { return frames() > 1 ? (frames() - 1) / fps : 0.0; }
-  Eigen::Vector3d translation(int f, int j) const { return translations.block<1, 3>(f, 3 * j).transpose(); }
-  const Eigen::Quaterniond& rotation(int f, int j) const { return rotations[static_cast<size_t>(f) * joints() + j]; }
-  Eigen::Quaterniond& rotation(int f, int j) { return rotations[static_cast<size_t>(f) * joints() + j]; }
+  Eigen::Vector3d translation(int f, int j) const {
+    return translations.block<1, 3>(f, 3 * j).transpose();
+  }
+  const Eigen::Quaterniond& rotation(int f, int j) const {
+    return rotations[static_cast<size_t>(f) * joints() + j];
+  }
+  Eigen::Quaterniond& rotation(int f, int j) {
+    return rotations[static_cast<size_t>(f) * joints() + j];
+  }
   /// Allocates #frames frames of rest pose (translation = OFFSET, rotation = identity).
   void resize(int frame_count);
 };

@@ -19,10 +19,10 @@ bool is_rotation(Channel c);
 int channel_axis(Channel c);
 
 struct Joint {
-  std::string name;                       ///< as written after ROOT / JOINT (may contain spaces)
-  int parent = -1;                        ///< index of the parent joint, -1 for the root
+  std::string name;  ///< as written after ROOT / JOINT (may contain spaces)
+  int parent = -1;   ///< index of the parent joint, -1 for the root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< OFFSET, in the parent's frame (file units)
-  std::vector<Channel> channels;          ///< CHANNELS, in the order of the file's frame lines
+  std::vector<Channel> channels;            ///< CHANNELS, in the order of the file's frame lines
   std::optional<Eigen::Vector3d> end_site;  ///< OFFSET of an "End Site" child, if any
 
   bool has_rotation() const;
@@ -41,8 +41,8 @@ struct Skeleton {
   int channel_count() const;
   /// Joint index by exact name, or -1.
   int find(const std::string& name) const;
-  /// Extent (largest axis-aligned size) of the rest pose, end sites included, in file units. Used as
-  /// the "skeleton height" that position tolerances are relative to. Never below 1e-9.
+  /// Extent (largest axis-aligned size) of the rest pose, end sites included, in file units. Used
+  /// as the "skeleton height" that position tolerances are relative to. Never below 1e-9.
   double rest_extent() const;
   /// Largest |OFFSET| over all joints and end sites (file units).
   double max_offset_length() const;

@@ -15,7 +15,9 @@ struct PatchSpec {
   bool circular = false;  ///< wrap around the ends (loops). Default: false.
 
   /// Number of patches of a sequence of `frames` frames (0 if it is shorter than a linear patch).
-  int count(int frames) const { return circular ? frames : (frames >= size ? frames - size + 1 : 0); }
+  int count(int frames) const {
+    return circular ? frames : (frames >= size ? frames - size + 1 : 0);
+  }
   /// First frame of patch i (may be negative or wrap for circular specs; see frame()).
   int first(int i) const { return circular ? i - size / 2 : i; }
   /// Frame index of the t-th frame of patch i in a sequence of `frames` frames.
@@ -40,20 +42,23 @@ Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::M
 /// Both specs must have the same size. When `same` is true (B is A with the same spec) the result
 /// is exactly symmetric with a zero diagonal. threads: by chunks of 128 columns on up to this
 /// many threads from 2^15 entries (the same bits for any count); default 1.
-Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                          const PatchSpec& spec_b, bool same = false, int threads = 1);
+Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
+                          const Eigen::MatrixXd& B, const PatchSpec& spec_b, bool same = false,
+                          int threads = 1);
 
 /// scale times distances(A, spec_a, B, spec_b) in single precision (the fast schedule's W cost):
 /// the squared frame distances are computed in double (no cancellation for near frames) and
 /// rounded once; their sums along the patch diagonals, the square root and the scale in float.
 /// Computed by chunks of 128 columns on up to `threads` threads (the same result for any count;
 /// one thread below 2^15 entries).
-Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a, const Eigen::MatrixXd& B,
-                                   const PatchSpec& spec_b, double scale, int threads = 1);
+Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
+                                   const Eigen::MatrixXd& B, const PatchSpec& spec_b, double scale,
+                                   int threads = 1);
 
 /// Distances of A's patches among themselves (symmetric, zero diagonal), on up to `threads`
 /// threads as distances().
-inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec, int threads = 1) {
+inline Eigen::MatrixXd self_distances(const Eigen::MatrixXd& A, const PatchSpec& spec,
+                                      int threads = 1) {
   return distances(A, spec, A, spec, true, threads);
 }
 
@@ -76,10 +81,10 @@ Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const 
                       int frames_out, const PatchSpec& spec_out, int threads = 1);
 
 /// The #frames_out by #frames_x frame weight matrix F of blend(): blend(W, X, ...) = F · X.
-Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x, int frames_out,
-                              const PatchSpec& spec_out);
+Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x,
+                              int frames_out, const PatchSpec& spec_out);
 /// blend_weights() in single precision.
-Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x, int frames_out,
-                              const PatchSpec& spec_out);
+Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x,
+                              int frames_out, const PatchSpec& spec_out);
 
 }  // namespace mamm::patch

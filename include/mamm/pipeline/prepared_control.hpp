@@ -14,9 +14,9 @@ namespace mamm::pipeline {
 
 /// The control, ready to align.
 struct PreparedControl {
-  std::string name;          ///< the file (or "control", "<array>") named in messages and reports
-  control::Sequence y;       ///< #frames by #dims at the working rate; offset/scale: its canvas map
-  int frames_given = 0;      ///< frames at the working rate before RunOptions::seconds stretched it
+  std::string name;      ///< the file (or "control", "<array>") named in messages and reports
+  control::Sequence y;   ///< #frames by #dims at the working rate; offset/scale: its canvas map
+  int frames_given = 0;  ///< frames at the working rate before RunOptions::seconds stretched it
 
   int frames() const { return y.frames(); }
   /// `original`'s keyframe timing with this control's side filled in (output frames, the canvas
@@ -36,6 +36,7 @@ PreparedControl prepare_control(const std::string& path, const RunOptions& optio
 /// A control already in memory (a studio drawing, a Python array, an encoded motion) at any rate:
 /// resampled to the working rate (labels: nearest), stretched, checked. Throws io::IoError naming
 /// `name`.
-PreparedControl prepare_control(const control::Sequence& sequence, const RunOptions& options, const std::string& name);
+PreparedControl prepare_control(const control::Sequence& sequence, const RunOptions& options,
+                                const std::string& name);
 
 }  // namespace mamm::pipeline

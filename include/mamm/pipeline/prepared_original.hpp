@@ -27,10 +27,12 @@ struct PreparedOriginal {
   int trimmed_outliers = 0;  ///< of which leading outliers (RunOptions::trim)
   motion::Motion motion;     ///< at the working rate, trimmed and cut: what X encodes
   motion::FeatureLayout layout;  ///< with the up axis (RunOptions::up, else read from the file)
-  Eigen::MatrixXd X;  ///< #frames by C features of `motion` (ALGORITHM.md §1)
+  Eigen::MatrixXd X;             ///< #frames by C features of `motion` (ALGORITHM.md §1)
   motion::Feet feet;  ///< the legs (motion::find_feet); none found: no foot lock, no foot skate
-  double floor = 0.0;  ///< the clip's floor height along the up axis (motion::floor_height), file units
-  /// #frames by feet.contact_joints().size(): 1 where that joint is planted (motion::detect_contacts).
+  double floor =
+      0.0;  ///< the clip's floor height along the up axis (motion::floor_height), file units
+  /// #frames by feet.contact_joints().size(): 1 where that joint is planted
+  /// (motion::detect_contacts).
   Eigen::MatrixXd contacts;
 
   int frames() const { return static_cast<int>(X.rows()); }
@@ -42,6 +44,7 @@ struct PreparedOriginal {
 /// the minimum length). Throws io::IoError naming `name`: "NAME: too short: 5 frames at 30 fps
 /// after trimming 1, need at least 12 (two patches of 11)", a skeleton that does not validate, a
 /// range past the end, features that are not finite.
-PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions& options, const std::string& name);
+PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions& options,
+                                  const std::string& name);
 
 }  // namespace mamm::pipeline

@@ -27,7 +27,8 @@ struct Preview {
 
 /// Runs the preview of `original` to `control` with `preview` (preview_options of the full ones)
 /// and the full-length `constraints` (mapped to the short lengths, duplicates dropped).
-Preview run_preview(const PreparedOriginal& original, const PreparedControl& control, const align::AlignOptions& preview,
-                    const align::Constraints& constraints, const align::ProgressCallback& progress = {});
+Preview run_preview(const PreparedOriginal& original, const PreparedControl& control,
+                    const align::AlignOptions& preview, const align::Constraints& constraints,
+                    const align::ProgressCallback& progress = {});
 
 }  // namespace mamm::pipeline

@@ -31,7 +31,8 @@ nlohmann::json terms_json(const ot::FsugwTerms& t);
 /// {"soft", "hard", "negative"} counts, "stages": [{"frames_x", "frames_y", "patches_x",
 /// "patches_y", "seconds", "solves", "gw_evaluations", "losses"}], "seconds", "gw_evaluations",
 /// "warm_started", "quality" (quality_json of the outcome), "output": {"frames", "fps"}}.
-nlohmann::json report_json(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
-                           const align::Constraints& constraints, const Outcome& outcome);
+nlohmann::json report_json(const PreparedOriginal& original, const PreparedControl& control,
+                           const RunOptions& options, const align::Constraints& constraints,
+                           const Outcome& outcome);
 
 }  // namespace mamm::pipeline

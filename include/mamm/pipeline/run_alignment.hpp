@@ -21,7 +21,7 @@ struct Outcome {
   /// result.output decoded on the original's skeleton at the working rate, its planted feet
   /// locked (RunOptions::foot_lock); empty unless ok.
   motion::Motion output;
-  align::Quality quality;            ///< ALGORITHM.md §7 figures of the output features (unless ok: zeros)
+  align::Quality quality;  ///< ALGORITHM.md §7 figures of the output features (unless ok: zeros)
   motion::PhysicalQuality physical;  ///< pops, flips, height and foot skate of `output` (§7)
   motion::DecodeReport blend;        ///< how far apart the blended rotations were (the flip check)
   /// #frames_y by original.feet.contact_joints().size(): each output frame's contacts, the plan's
@@ -33,22 +33,26 @@ struct Outcome {
 
 /// Empty when `constraints` fit the two sides (align::Constraints::validate) and their negative
 /// ranges leave at least patch + 2 consecutive original frames usable; else the message.
-std::string check_constraints(const align::Constraints& constraints, const PreparedOriginal& original,
-                              const PreparedControl& control, int patch);
+std::string check_constraints(const align::Constraints& constraints,
+                              const PreparedOriginal& original, const PreparedControl& control,
+                              int patch);
 
 /// Output contacts from the original's (#frames_x by K) through a plan (#patches_y by #patches_x,
 /// rows = output patches) of sequences of frames_y and frames_x frames: each output frame gets
 /// the mean, over the output patches covering it, of the plan-weighted contacts of the original
 /// frames at the same place in the patches they blend. #frames_y by K, values in [0, 1].
-Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& original_contacts, int frames_y, int patch, bool loop);
+Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd& original_contacts,
+                              int frames_y, int patch, bool loop);
 
 /// Aligns `original` to `control` under options.align with `constraints` (already mapped to the
 /// working frames, see control::keyframes_from_json); with `warm`, align::realign from it. An
 /// alignment that does not succeed is returned as its status and message (nothing decoded); the
 /// front ends report it as the alignment's failure, not the control file's. `quality_ref`, when
 /// given, must be quality_reference(original.X, options.align.patch) (the studio keeps it).
-Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& control, const RunOptions& options,
-                      const align::Constraints& constraints = {}, const align::ProgressCallback& progress = {},
-                      const align::WarmStart* warm = nullptr, const align::QualityReference* quality_ref = nullptr);
+Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& control,
+                      const RunOptions& options, const align::Constraints& constraints = {},
+                      const align::ProgressCallback& progress = {},
+                      const align::WarmStart* warm = nullptr,
+                      const align::QualityReference* quality_ref = nullptr);
 
 }  // namespace mamm::pipeline

@@ -79,9 +79,10 @@ class OptionError : public std::invalid_argument {
 
 /// One option of the table.
 struct OptionInfo {
-  std::string key;         ///< the name in every front end and report ("alpha", "control_fps")
-  std::string value_name;  ///< what a value looks like in --help ("A", "fast|exact"); empty: a switch
-  std::string help;        ///< one line, ending with the default
+  std::string key;  ///< the name in every front end and report ("alpha", "control_fps")
+  std::string
+      value_name;    ///< what a value looks like in --help ("A", "fast|exact"); empty: a switch
+  std::string help;  ///< one line, ending with the default
 };
 
 /// Every option set_option knows, in the order --help lists them.

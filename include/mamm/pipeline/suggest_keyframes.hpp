@@ -18,7 +18,7 @@ struct Suggestion {
 /// Up to `count` output frames whose plan rows have the highest entropy, at least one patch
 /// apart (ties: the earlier frame). plan is #patches_y by #patches_x (rows = output patches) of
 /// sequences of frames_y and frames_x frames aligned under `options` (patch, loop).
-std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frames_y, int frames_x, const align::AlignOptions& options,
-                                          int count = 3);
+std::vector<Suggestion> suggest_keyframes(const Eigen::MatrixXd& plan, int frames_y, int frames_x,
+                                          const align::AlignOptions& options, int count = 3);
 
 }  // namespace mamm::pipeline
