@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 
 #include <cmath>
+#include <mamm/pipeline/format_number.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -25,11 +26,7 @@ inline PyObject* g_numerical = nullptr;
   throw py::error_already_set();
 }
 
-inline std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+inline std::string num(double v) { return mamm::pipeline::format_number(v); }
 
 // A numpy copy the caller cannot mistake for a view: writing to it raises.
 inline py::array frozen(py::array a) {

@@ -21,6 +21,7 @@
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/patch/patches.hpp"
+#include "mamm/pipeline/format_number.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/report.hpp"
@@ -33,11 +34,7 @@
 namespace mamm::cli {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+std::string num(double v) { return pipeline::format_number(v); }
 
 // "4096" for whole MB, "0.5" otherwise.
 std::string mb_text(double mb) {

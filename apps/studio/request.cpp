@@ -9,6 +9,7 @@
 #include "mamm/control/keyframes.hpp"
 #include "mamm/control/sketch.hpp"
 #include "mamm/io/error.hpp"
+#include "mamm/pipeline/format_number.hpp"
 #include "mamm/pipeline/preview.hpp"
 #include "studio_core.hpp"
 
@@ -17,11 +18,7 @@ namespace {
 
 using nlohmann::json;
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+std::string num(double v) { return pipeline::format_number(v); }
 
 // A short, printable rendering of a JSON value for error messages.
 // Containers are described, never dumped (dump() recurses: a deeply nested body must not

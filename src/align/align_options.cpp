@@ -23,6 +23,27 @@ const char* to_string(Precision p) {
   return "auto";
 }
 
+std::optional<Normalization> parse_normalization(std::string_view t) {
+  for (const auto n : {Normalization::Max, Normalization::Mean}) {
+    if (t == to_string(n)) return n;
+  }
+  return std::nullopt;
+}
+
+std::optional<Schedule> parse_schedule(std::string_view t) {
+  for (const auto s : {Schedule::Fast, Schedule::Exact}) {
+    if (t == to_string(s)) return s;
+  }
+  return std::nullopt;
+}
+
+std::optional<Precision> parse_precision(std::string_view t) {
+  for (const auto p : {Precision::Auto, Precision::Single, Precision::Double}) {
+    if (t == to_string(p)) return p;
+  }
+  return std::nullopt;
+}
+
 const char* to_string(AlignStatus s) {
   switch (s) {
     case AlignStatus::Success:

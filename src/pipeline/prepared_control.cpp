@@ -3,14 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
-#include "format_number.hpp"
 #include "mamm/control/load.hpp"
 #include "mamm/io/error.hpp"
+#include "mamm/pipeline/format_number.hpp"
 
 namespace mamm::pipeline {
 namespace {
 
-using detail::num;
+// Numbers in messages.
+const auto num = format_number;
 
 // At the working rate and stretched; `frames_given` the frames before stretching.
 control::Sequence to_working_rate(control::Sequence y, const RunOptions& options,

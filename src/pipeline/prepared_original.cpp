@@ -3,16 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
-#include "format_number.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/trim.hpp"
+#include "mamm/pipeline/format_number.hpp"
 
 namespace mamm::pipeline {
 namespace {
 
-using detail::num;
+// Numbers in messages.
+const auto num = format_number;
 
 // Frames [first, first + count) of a motion.
 motion::Motion cut(const motion::Motion& m, int first, int count) {

@@ -8,14 +8,15 @@
 #include <functional>
 #include <limits>
 
-#include "format_number.hpp"
+#include "mamm/pipeline/format_number.hpp"
 
 namespace mamm::pipeline {
 namespace {
 
 using nlohmann::json;
 
-using detail::num;
+// Numbers in messages.
+const auto num = format_number;
 
 // A value in a message: numbers as numbers, strings quoted (at most 40 characters, printable
 // ASCII only), containers described, never dumped.
@@ -183,7 +184,7 @@ const std::vector<Entry>& entries() {
         std::string("patch-distance normalisation (default ") + align::to_string(a.normalize) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
-          const auto n = t ? parse_normalization(*t) : std::nullopt;
+          const auto n = t ? align::parse_normalization(*t) : std::nullopt;
           if (!n) throw OptionError(k, "expected max or mean, got " + shown(v));
           o.align.normalize = *n;
         },
@@ -199,7 +200,7 @@ const std::vector<Entry>& entries() {
             align::to_string(a.schedule) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
-          const auto s = t ? parse_schedule(*t) : std::nullopt;
+          const auto s = t ? align::parse_schedule(*t) : std::nullopt;
           if (!s) throw OptionError(k, "expected fast or exact, got " + shown(v));
           o.align.schedule = *s;
         },
@@ -211,7 +212,7 @@ const std::vector<Entry>& entries() {
             align::to_string(a.precision) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
-          const auto p = t ? parse_precision(*t) : std::nullopt;
+          const auto p = t ? align::parse_precision(*t) : std::nullopt;
           if (!p) throw OptionError(k, "expected auto, single or double, got " + shown(v));
           o.align.precision = *p;
         },
@@ -436,28 +437,6 @@ std::string RunOptions::validate() const {
     }
   }
   return m;
-}
-
-std::optional<align::Normalization> parse_normalization(std::string_view t) {
-  for (const auto n : {align::Normalization::Max, align::Normalization::Mean}) {
-    if (t == align::to_string(n)) return n;
-  }
-  return std::nullopt;
-}
-
-std::optional<align::Schedule> parse_schedule(std::string_view t) {
-  for (const auto s : {align::Schedule::Fast, align::Schedule::Exact}) {
-    if (t == align::to_string(s)) return s;
-  }
-  return std::nullopt;
-}
-
-std::optional<align::Precision> parse_precision(std::string_view t) {
-  for (const auto p :
-       {align::Precision::Auto, align::Precision::Single, align::Precision::Double}) {
-    if (t == align::to_string(p)) return p;
-  }
-  return std::nullopt;
 }
 
 std::optional<SecondsRange> parse_seconds_range(std::string_view text) {

@@ -1,7 +1,9 @@
 // Options of the MAMM alignment (ALGORITHM.md §3-4).
 #pragma once
 
+#include <optional>
 #include <string>
+#include <string_view>
 
 namespace mamm::align {
 
@@ -13,6 +15,8 @@ enum class Normalization {
 
 /// "max" or "mean".
 const char* to_string(Normalization n);
+/// The normalisation named by to_string; nullopt for any other text.
+std::optional<Normalization> parse_normalization(std::string_view text);
 
 /// How much work the alignment does (ALGORITHM.md §8).
 enum class Schedule {
@@ -26,6 +30,8 @@ enum class Schedule {
 
 /// "exact" or "fast".
 const char* to_string(Schedule s);
+/// The schedule named by to_string; nullopt for any other text.
+std::optional<Schedule> parse_schedule(std::string_view text);
 
 /// The solver's floating-point type (distances, factors, costs and plans inside solve_fsugw; the
 /// patches, blends and output are always double).
@@ -38,6 +44,8 @@ enum class Precision {
 
 /// "auto", "single" or "double".
 const char* to_string(Precision p);
+/// The precision named by to_string; nullopt for any other text.
+std::optional<Precision> parse_precision(std::string_view text);
 
 /// Settings of align(). Every default here is the one the CLI's --help and the report print.
 struct AlignOptions {
@@ -80,8 +88,9 @@ struct AlignOptions {
     return precision == Precision::Single ||
            (precision == Precision::Auto && schedule == Schedule::Fast);
   }
-  /// Threads for the solver's plan-sized work (FsugwOptions::threads), 0 to 64: 0 is one per
-  /// core (std::thread::hardware_concurrency(), at most 8). The output is bit-identical for every
+  /// Threads for the whole alignment (the solver's plan-sized work, FsugwOptions::threads, the W
+  /// cost, the blend and each stage's set-up), 0 to 64: 0 is one per core
+  /// (std::thread::hardware_concurrency(), at most 8). The output is bit-identical for every
   /// count. Default: 0.
   int threads = 0;
   /// `threads`, with 0 resolved to the core count (at most 8).

@@ -99,12 +99,6 @@ void set_option(RunOptions& options, std::string_view key, const nlohmann::json&
 /// as given ("auto", 0): the defaults' form.
 nlohmann::json options_json(const RunOptions& options, bool resolved = true);
 
-/// "max"/"mean", "fast"/"exact", "auto"/"single"/"double", "auto"/"none"/N: the parsers beside
-/// align::to_string; nullopt when the text is none of them.
-std::optional<align::Normalization> parse_normalization(std::string_view text);
-std::optional<align::Schedule> parse_schedule(std::string_view text);
-std::optional<align::Precision> parse_precision(std::string_view text);
-
 /// "S0:S1" in seconds with 0 <= S0 < S1 < infinity; nullopt otherwise.
 std::optional<SecondsRange> parse_seconds_range(std::string_view text);
 /// "S0:S1" with 12 significant digits each (the report's form; parse_seconds_range reads it).
