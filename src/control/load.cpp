@@ -218,7 +218,7 @@ Sequence load_wave(const std::string& path, double csv_fps) {
   if (s.values.cols() != 1) {
     throw IoError(path, 0,
                   "a waveform has one value per line, this file has " +
-                      std::to_string(s.values.cols()) + " (use --control-type matrix)");
+                      std::to_string(s.values.cols()) + " (read it as the control type matrix)");
   }
   return s;
 }
@@ -398,7 +398,7 @@ Kind infer_kind(const std::string& path) {
   }
   throw IoError(path, 0,
                 "cannot tell the control type from the extension '" + e +
-                    "' (give --control-type wave, labels, matrix, motion, sketch or audio)");
+                    "' (give the control type: wave, labels, matrix, motion, sketch or audio)");
 }
 
 Sequence load_for_alignment(const std::string& path, Kind kind, const LoadOptions& o, double fps,

@@ -109,7 +109,7 @@ mamm_align_bad(ragged "${FIX}/align_ragged.csv:3: expected 2 values (as on the f
 mamm_align_bad(empty_control "${FIX}/align_empty.csv: no values (expected one row of numbers per frame)"
                --motion ${MOTION} --control ${FIX}/align_empty.csv)
 mamm_align_bad(wave_two_columns
-               "${FIX}/align_two_columns.csv: a waveform has one value per line, this file has 2 (use --control-type matrix)"
+               "${FIX}/align_two_columns.csv: a waveform has one value per line, this file has 2 (read it as the control type matrix)"
                --motion ${MOTION} --control ${FIX}/align_two_columns.csv --control-type wave)
 mamm_align_bad(control_range_past_end "${FIX}/align_wave.csv: the range from 2 s starts at or after the end of the control (1.33333 s)"
                ${OK_IN} --control-range 2:3)
@@ -129,7 +129,7 @@ mamm_align_bad(bad_json "${FIX}/align_bad_wave.json:3: invalid JSON (expected {\
 mamm_align_bad(json_no_values "${FIX}/align_no_values.json: field 'values' must be an array of numbers"
                --motion ${MOTION} --control ${FIX}/align_no_values.json)
 mamm_align_bad(unknown_extension
-               "${FIX}/align_control.dat: cannot tell the control type from the extension '.dat' (give --control-type wave, labels, matrix, motion, sketch or audio)"
+               "${FIX}/align_control.dat: cannot tell the control type from the extension '.dat' (give the control type: wave, labels, matrix, motion, sketch or audio)"
                --motion ${MOTION} --control ${FIX}/align_control.dat)
 mamm_align_bad(missing_control "${FIX}/align_missing.csv: cannot open: No such file or directory"
                --motion ${MOTION} --control ${FIX}/align_missing.csv)

@@ -86,7 +86,8 @@ TEST(ControlWave, CsvWithSeveralColumnsIsNotAWaveform) {
   TempDir t;
   const std::string p = t.write("two.csv", "1,2\n3,4\n");
   EXPECT_EQ(io_error_of([&] { control::load_wave(p, 30.0); }),
-            p + ": a waveform has one value per line, this file has 2 (use --control-type matrix)");
+            p + ": a waveform has one value per line, this file has 2 (read it as the control type "
+                "matrix)");
 }
 
 TEST(ControlWave, CsvBadRate) {
@@ -430,11 +431,11 @@ TEST(ControlKind, InferredFromTheExtension) {
 TEST(ControlKind, InferErrors) {
   TempDir t;
   EXPECT_EQ(io_error_of([] { control::infer_kind("c.dat"); }),
-            "c.dat: cannot tell the control type from the extension '.dat' (give --control-type "
+            "c.dat: cannot tell the control type from the extension '.dat' (give the control type: "
             "wave, labels, "
             "matrix, motion, sketch or audio)");
   EXPECT_EQ(io_error_of([] { control::infer_kind("control"); }),
-            "control: cannot tell the control type from the extension '' (give --control-type "
+            "control: cannot tell the control type from the extension '' (give the control type: "
             "wave, labels, "
             "matrix, motion, sketch or audio)");
   const std::string missing = t.path("missing.csv");
