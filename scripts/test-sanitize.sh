@@ -11,4 +11,6 @@ export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 cmake --preset asan
 cmake --build --preset asan
-ctest --preset asan -j2
+# Three of the clean-motion families run 20 alignments each and take 1.5-3 min under ASan; the
+# Character Creator family and the foot-lock case cover the same code (the normal suite runs all).
+ctest --preset asan -j2 -E '^test_pipeline\.CleanMotion\.(CmuCgspeed|SecondLife|BundledWalk)$'
