@@ -4,6 +4,10 @@
 #include <chrono>
 #include <exception>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace mamm::studio {
 
 const char* to_string(JobState s) {
@@ -22,7 +26,8 @@ const char* to_string(JobState s) {
   return "?";
 }
 
-JobQueue::JobQueue() : worker_([this] { run(); }) {}
+JobQueue::JobQueue(std::atomic<unsigned long long>* ids)
+    : ids_(ids ? ids : &own_ids_), worker_([this] { run(); }) {}
 
 JobQueue::~JobQueue() {
   {
@@ -38,18 +43,10 @@ std::string JobQueue::submit(std::shared_ptr<const Original> original, AlignRequ
   auto job = std::make_shared<Job>();
   job->original = std::move(original);
   job->request = std::move(request);
-  std::string id;
+  const std::string id = std::to_string(ids_->fetch_add(1));
   {
     std::lock_guard lock(mu_);
-    for (auto& j : jobs_) {
-      if (j->state == JobState::Queued) {
-        j->state = JobState::Cancelled;
-        j->error = "replaced by job " + std::to_string(next_id_);
-      } else if (j->state == JobState::Running) {
-        j->cancel = true;
-      }
-    }
-    id = std::to_string(next_id_++);
+    for (auto& j : jobs_) cancel_locked(*j, "replaced by job " + id);
     job->id = id;
     jobs_.push_back(job);
     trim_locked();
@@ -58,16 +55,43 @@ std::string JobQueue::submit(std::shared_ptr<const Original> original, AlignRequ
   return id;
 }
 
-void JobQueue::cancel_all() {
-  std::lock_guard lock(mu_);
-  for (auto& j : jobs_) {
-    if (j->state == JobState::Queued) {
-      j->state = JobState::Cancelled;
-      j->error = "cancelled";
-    } else if (j->state == JobState::Running) {
-      j->cancel = true;
-    }
+void JobQueue::cancel_locked(Job& j, const std::string& reason) {
+  if (j.state == JobState::Queued) {
+    j.state = JobState::Cancelled;
+    j.error = reason;
+    j.original.reset();  // never runs now
+  } else if (j.state == JobState::Running && !j.cancel) {
+    j.cancel_reason = reason;
+    j.cancel = true;
   }
+}
+
+void JobQueue::cancel_all(const std::string& reason) {
+  std::lock_guard lock(mu_);
+  for (auto& j : jobs_) cancel_locked(*j, reason);
+}
+
+std::optional<JobStatus> JobQueue::cancel(const std::string& id, const std::string& reason) {
+  {
+    std::lock_guard lock(mu_);
+    const auto j = find_locked(id);
+    if (!j) return std::nullopt;
+    cancel_locked(*j, reason);
+  }
+  return status(id);
+}
+
+size_t JobQueue::bytes() const {
+  auto output_bytes = [](const AlignOutput* o) -> size_t {
+    if (!o) return 0;
+    return o->bvh.size() + o->json.size() +
+           sizeof(double) * static_cast<size_t>(o->plan.size() + o->control.size());
+  };
+  std::lock_guard lock(mu_);
+  size_t n = 0;
+  for (const auto& j : jobs_) n += output_bytes(j->preview.get()) + output_bytes(j->final.get());
+  return n;  // the last plan is one of the kept finals, or of a job already forgotten:
+             // counted with its job, or not at all (it is replaced by the next full result)
 }
 
 std::shared_ptr<JobQueue::Job> JobQueue::find_locked(const std::string& id) const {
@@ -153,6 +177,11 @@ void JobQueue::run() {
       busy_ = false;
       trim_locked();
     }
+#if defined(__GLIBC__)
+    // An alignment frees tens of MB of matrices; glibc keeps freed memory in per-thread arenas,
+    // so a studio of many workspaces grows and wobbles in resident memory unless it is given back.
+    malloc_trim(0);
+#endif
     idle_cv_.notify_all();
   }
 }
@@ -191,13 +220,24 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
     job->error = error;
     job->finished = std::chrono::steady_clock::now();
     if (s == JobState::Done) job->progress = 1.0;
+    // A finished job keeps only its texts: its original may have been replaced by an upload,
+    // and the kept jobs would otherwise hold every replaced original alive.
+    job->original.reset();
   };
   // The full-length run (warm or the full schedule): it becomes the job's result and the next
   // warm start's source. False when cancelled.
+  auto cancelled = [&] {
+    std::string reason;
+    {
+      std::lock_guard lock(mu_);
+      reason = job->cancel_reason.empty() ? "cancelled" : job->cancel_reason;
+    }
+    finish(JobState::Cancelled, reason);
+  };
   auto run_final = [&](double lo, const align::WarmStart* warm) {
     auto out = std::make_shared<AlignOutput>();
     if (!run_alignment(*job->original, req, true, progress_from(lo, 1.0), *out, warm)) {
-      finish(JobState::Cancelled, "cancelled");
+      cancelled();
       return false;
     }
     last_ = {job->original, req.control_type, req.options.align, out};
@@ -224,7 +264,7 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
       }
       auto out = std::make_shared<AlignOutput>();
       if (!run_alignment(*job->original, req, false, progress_from(0.0, split), *out)) {
-        finish(JobState::Cancelled, "cancelled");
+        cancelled();
         return;
       }
       std::lock_guard lock(mu_);
@@ -236,7 +276,8 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
       if (job->cancel) {
         job->state = JobState::Cancelled;
         job->finished = std::chrono::steady_clock::now();
-        job->error = "cancelled";
+        job->error = job->cancel_reason.empty() ? "cancelled" : job->cancel_reason;
+        job->original.reset();
         return;
       }
     }

@@ -3,7 +3,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +16,10 @@
 
 #include "server.hpp"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 extern char** environ;
 
 namespace {
@@ -20,7 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 
 const char* kUsage =
-    "usage: mamm-studio [--motion M.bvh] [--port 8080] [--open] [--web DIR]\n"
+    "usage: mamm-studio [--motion M.bvh] [--port 8080] [--open] [--web DIR] [--token T]\n"
+    "                   [--max-workspaces 16] [--workspace-idle 1800]\n"
     "\n"
     "Serves the mamm studio (draw a curve, the character follows it) on http://127.0.0.1:PORT/ "
     "only.\n"
@@ -30,6 +38,11 @@ const char* kUsage =
     "  --port N        TCP port on 127.0.0.1, 0 for any free one (default 8080)\n"
     "  --open          open the page in the desktop's browser (xdg-open)\n"
     "  --web DIR       the repository's web/ folder (default: found beside the build)\n"
+    "  --token T       the token the API asks for (default: 128 random bits, printed in the\n"
+    "                  address at start); letters, digits and -._~ only\n"
+    "  --max-workspaces N   workspaces kept, one per open page; the least recently used\n"
+    "                  goes first (default 16)\n"
+    "  --workspace-idle S   seconds unused before a page's workspace expires (default 1800)\n"
     "  --help          this text\n"
     "\n"
     "exit codes: 0 stopped cleanly (SIGINT/SIGTERM), 1 bad motion or port, 2 bad usage\n";
@@ -66,6 +79,12 @@ void open_browser(const std::string& url) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // Many threads (the HTTP pool, one worker per workspace, the solver's) would each get a malloc
+  // arena that keeps what it freed; two arenas keep the resident memory of a long session steady
+  // (tests/studio/soak.mjs), at no measurable cost to the alignment's speed.
+  mallopt(M_ARENA_MAX, 2);
+#endif
   mamm::studio::ServerConfig config;
   bool open = false;
   std::string web;
@@ -92,6 +111,34 @@ int main(int argc, char** argv) {
       const char* v = value("--web");
       if (!v) return usage_error("option '--web' needs a folder");
       web = v;
+    } else if (a == "--token") {
+      const char* v = value("--token");
+      if (!v) return usage_error("option '--token' needs a value");
+      const std::string t = v;
+      const bool ok = !t.empty() && t.size() <= 256 && std::all_of(t.begin(), t.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' || c == '_' ||
+               c == '~';
+      });
+      if (!ok)
+        return usage_error(
+            "option '--token' expects 1 to 256 letters, digits or -._~ (it goes into a URL and "
+            "a cookie)");
+      config.token = t;
+    } else if (a == "--max-workspaces" || a == "--workspace-idle") {
+      const char* v = value(a.c_str());
+      const long max = a == "--max-workspaces" ? 1000 : 7 * 24 * 3600;
+      char* end = nullptr;
+      errno = 0;
+      const long n = v ? std::strtol(v, &end, 10) : 0;
+      if (!v || *v == '\0' || *end != '\0' || errno != 0 || n < 1 || n > max) {
+        return usage_error("option '" + a + "' expects a whole number from 1 to " +
+                           std::to_string(max) + (v ? std::string(", got '") + v + "'" : ""));
+      }
+      if (a == "--max-workspaces") {
+        config.workspaces.max_workspaces = static_cast<size_t>(n);
+      } else {
+        config.workspaces.idle = std::chrono::seconds(n);
+      }
     } else if (a == "--port") {
       const char* v = value("--port");
       if (!v) return usage_error("option '--port' needs a number");
@@ -131,8 +178,8 @@ int main(int argc, char** argv) {
     }
     config.motion_path = (fs::path(data) / "cmu_01_01_30fps.bvh").string();
   }
-  return mamm::studio::serve(config, [&](int port) {
-    const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/";
+  return mamm::studio::serve(config, [&](int port, const std::string& token) {
+    const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/?token=" + token;
     std::printf("mamm-studio: serving %s on %s (motion %s); Ctrl-C stops\n", config.web_dir.c_str(),
                 url.c_str(), config.motion_path.c_str());
     std::fflush(stdout);

@@ -3,8 +3,10 @@
 // clang-format off
 // Eigen before httplib.h: <resolv.h>, which httplib includes, defines a macro _res that breaks
 // Eigen's product kernels.
+#include "access.hpp"
 #include "jobs.hpp"
 #include "studio_core.hpp"
+#include "workspaces.hpp"
 #include "mamm/pipeline/run_options.hpp"
 #include <httplib.h>
 // clang-format on
@@ -12,11 +14,18 @@
 #include <signal.h>
 #include <unistd.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "mamm/control/load.hpp"
 #include "mamm/io/atomic_file.hpp"
@@ -55,27 +64,6 @@ std::string upload_name(const httplib::Request& req) {
   return clean.substr(0, 80);
 }
 
-class Studio {
- public:
-  explicit Studio(std::shared_ptr<const Original> original) : original_(std::move(original)) {}
-
-  std::shared_ptr<const Original> original() const {
-    std::lock_guard lock(mu_);
-    return original_;
-  }
-  void set_original(std::shared_ptr<const Original> o) {
-    jobs_.cancel_all();
-    std::lock_guard lock(mu_);
-    original_ = std::move(o);
-  }
-  JobQueue& jobs() { return jobs_; }
-
- private:
-  mutable std::mutex mu_;
-  std::shared_ptr<const Original> original_;
-  JobQueue jobs_;
-};
-
 json status_json(const JobStatus& s) {
   json j = {{"id", s.id},
             {"state", to_string(s.state)},
@@ -87,7 +75,7 @@ json status_json(const JobStatus& s) {
   return j;
 }
 
-json defaults_json() {
+json defaults_json(const WorkspaceLimits& limits) {
   // The options a page may set, with the library's defaults (pipeline::options_json).
   const json all = pipeline::options_json(pipeline::RunOptions{}, false);
   json options = json::object();
@@ -99,83 +87,299 @@ json defaults_json() {
           {"max_body_bytes", kMaxBodyBytes},
           {"max_control_frames", kMaxRequestControlFrames},
           {"kept_jobs", JobQueue::kKeepFinished},
+          {"workspaces",
+           {{"max", limits.max_workspaces},
+            {"idle_seconds", limits.idle.count()},
+            {"max_bytes", limits.max_bytes}}},
           {"options", options}};
 }
 
-// Runs a handler and turns every exception into a JSON error answer: the server never crashes on
-// a request.
+// ---- access (access.hpp; docs/studio.md "Access") ------------------------------------------
+
+bool has_body(const httplib::Request& req) {
+  if (req.has_header("Transfer-Encoding")) return true;
+  const std::string n = req.get_header_value("Content-Length");
+  return !n.empty() && n != "0";
+}
+
+struct Refusal {
+  int status;
+  std::string message;
+};
+
+// The media types each API route with a body accepts.
+std::vector<std::string> accepted_types(const httplib::Request& req) {
+  if (req.path == "/api/motion") return {"application/octet-stream", "application/x-bvh"};
+  if (req.path == "/api/align" || req.path == "/api/workspaces") return {"application/json"};
+  return {};
+}
+
+// Host, Origin, token and content type. A request that carries a body is checked after its
+// body is read (body_route), so that its bytes are never taken for the next request on the
+// connection; the others before routing (pre_route).
+std::optional<Refusal> refusal(const httplib::Request& req, int port, const std::string& token) {
+  const std::string own = "127.0.0.1:" + std::to_string(port);
+  const std::string host = req.get_header_value("Host");
+  if (!host_allowed(host, port)) {
+    return Refusal{403, "Host '" + host.substr(0, 100) + "' is not this studio's address (" + own +
+                            ", localhost:" + std::to_string(port) + " or [::1]:" +
+                            std::to_string(port) + "): the studio answers only its own page"};
+  }
+  const bool api = req.path.rfind("/api/", 0) == 0;
+  const bool safe = req.method == "GET" || req.method == "HEAD";
+  if (req.has_header("Origin") && (api || !safe) &&
+      !origin_allowed(req.get_header_value("Origin"), port)) {
+    return Refusal{403, "Origin '" + req.get_header_value("Origin").substr(0, 100) +
+                            "' is not this studio's page (http://" + own +
+                            "): requests from other sites are refused"};
+  }
+  if (!api && safe) return std::nullopt;  // static files load without the token
+  const auto given =
+      request_token(req.get_header_value("Authorization"), req.get_header_value("Cookie"), port);
+  if (!given || !token_equal(*given, token)) {
+    return Refusal{401, std::string(given ? "wrong" : "missing") +
+                            " token: open the address mamm-studio printed when it started "
+                            "(http://" +
+                            own + "/?token=...), or send the header 'Authorization: Bearer TOKEN'"};
+  }
+  if (!safe && req.method != "DELETE") {
+    const std::string type = media_type(req.get_header_value("Content-Type"));
+    const std::vector<std::string> accepted = accepted_types(req);
+    const bool empty_ok = req.path == "/api/workspaces" && !has_body(req);
+    if (!empty_ok && !accepted.empty() &&
+        std::find(accepted.begin(), accepted.end(), type) == accepted.end()) {
+      std::string list;
+      for (const std::string& a : accepted) list += (list.empty() ? "" : " or ") + a;
+      return Refusal{415,
+                     "Content-Type '" + (type.empty() ? std::string("none") : type.substr(0, 100)) +
+                         "' is not accepted by " + req.method + " " + req.path + ": send " + list};
+    }
+    if (accepted.empty() &&
+        (type == "application/x-www-form-urlencoded" || type == "multipart/form-data")) {
+      return Refusal{415, "Content-Type '" + type + "' is not accepted by the studio"};
+    }
+  }
+  return std::nullopt;
+}
+
+// Methods whose bodies httplib hands to a content-reader route (every such route of the studio is
+// one: body_route).
+bool has_reader_route(const httplib::Request& req) {
+  return req.method == "POST" || req.method == "PUT" || req.method == "PATCH" ||
+         (req.method == "DELETE" && has_body(req));
+}
+
+// Before routing: the page's ?token= (a cookie, then the address without it), and the checks of
+// every request that a content-reader route will not check itself.
+httplib::Server::HandlerResponse pre_route(const httplib::Request& req, httplib::Response& res,
+                                           int port, const std::string& token) {
+  if (has_reader_route(req)) return httplib::Server::HandlerResponse::Unhandled;
+  if (const auto r = refusal(req, port, token)) {
+    send_error(res, r->status, r->message);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  const bool api = req.path.rfind("/api/", 0) == 0;
+  if (!api && req.method == "GET" && req.has_param("token")) {
+    const std::string own = "127.0.0.1:" + std::to_string(port);
+    if (!token_equal(req.get_param_value("token"), token)) {
+      send_error(res, 401,
+                 "wrong token in the address: open the address mamm-studio printed when it "
+                 "started (http://" +
+                     own + "/?token=...)");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    res.set_header("Set-Cookie",
+                   token_cookie_name(port) + "=" + token + "; Path=/; HttpOnly; SameSite=Strict");
+    // the address as it came, less its token=... parameter
+    std::string location = req.path, sep = "?";
+    const size_t q = req.target.find('?');
+    std::string_view query =
+        q == std::string::npos ? std::string_view() : std::string_view(req.target).substr(q + 1);
+    while (!query.empty()) {
+      const size_t amp = query.find('&');
+      const std::string_view part = query.substr(0, amp);
+      if (!part.empty() && part.substr(0, 6) != "token=" && part != "token") {
+        location += sep + std::string(part);
+        sep = "&";
+      }
+      if (amp == std::string_view::npos) break;
+      query.remove_prefix(amp + 1);
+    }
+    res.status = 303;
+    res.set_header("Location", location);
+    res.set_header("Cache-Control", "no-store");
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  return httplib::Server::HandlerResponse::Unhandled;
+}
+
+// Runs a handler f(req, body, res) and turns every exception into a JSON error answer: the server
+// never crashes on a request.
+template <class F>
+void run_guarded(const F& f, const httplib::Request& req, const std::string& body,
+                 httplib::Response& res) {
+  try {
+    f(req, body, res);
+  } catch (const BadRequest& e) {
+    send_error(res, 400, e.what());
+  } catch (const io::IoError& e) {
+    send_error(res, 400, e.what());
+  } catch (const WorkspaceGone& e) {
+    send_error(res, 410, e.what());
+  } catch (const std::exception& e) {
+    send_error(res, 500, std::string("internal error: ") + e.what());
+  } catch (...) {
+    send_error(res, 500, "internal error");
+  }
+}
+
+// A route without a body (checked by pre_route).
 template <class F>
 httplib::Server::Handler guarded(F f) {
   return [f](const httplib::Request& req, httplib::Response& res) {
-    try {
-      f(req, res);
-    } catch (const BadRequest& e) {
-      send_error(res, 400, e.what());
-    } catch (const io::IoError& e) {
-      send_error(res, 400, e.what());
-    } catch (const std::exception& e) {
-      send_error(res, 500, std::string("internal error: ") + e.what());
-    } catch (...) {
-      send_error(res, 500, "internal error");
-    }
+    run_guarded(f, req, std::string(), res);
   };
 }
 
-void add_routes(httplib::Server& svr, Studio& studio) {
-  svr.Get("/api/defaults", guarded([](const httplib::Request&, httplib::Response& res) {
-            send_json(res, 200, defaults_json());
+// A route whose request carries a body: reads all of it (within kMaxBodyBytes, whatever its type;
+// httplib answers 413 past it), then checks access and runs f(req, body, res).
+template <class F>
+httplib::Server::HandlerWithContentReader body_route(const int& port, const std::string& token,
+                                                     F f) {
+  return [&port, &token, f](const httplib::Request& req, httplib::Response& res,
+                            const httplib::ContentReader& reader) {
+    std::string body;
+    bool read = true, too_big = false;
+    if (!has_body(req)) {
+      // no Content-Length and not chunked: an empty body (httplib would refuse to read it)
+    } else if (req.is_multipart_form_data()) {  // refused below; read and dropped
+      read = reader([](const httplib::MultipartFormData&) { return true; },
+                    [](const char*, size_t) { return true; });
+    } else {
+      // httplib skips a Content-Length body over the limit itself (413); a chunked one is read
+      // here and dropped past the limit (up to 8 x the limit, then the connection is given up),
+      // so that the connection stays in step.
+      size_t dropped = 0;
+      read = reader([&](const char* data, size_t n) {
+        if (too_big || body.size() + n > kMaxBodyBytes) {
+          too_big = true;
+          dropped += n;
+          return dropped <= 8 * kMaxBodyBytes;
+        }
+        body.append(data, n);
+        return true;
+      });
+    }
+    if (too_big || (!read && res.status == 413)) {  // whatever its type
+      return send_error(
+          res, 413,
+          "request body larger than the " + std::to_string(kMaxBodyBytes) + "-byte limit (8 MiB)");
+    }
+    if (const auto r = refusal(req, port, token)) return send_error(res, r->status, r->message);
+    if (!read) return send_error(res, 400, "body: could not be read");
+    run_guarded(f, req, body, res);
+  };
+}
+
+// The workspace a request names: the X-Mamm-Workspace header, or ?workspace= (download links);
+// none: the default workspace.
+std::shared_ptr<Workspace> workspace_of(Workspaces& spaces, const httplib::Request& req) {
+  std::string id = req.get_header_value("X-Mamm-Workspace");
+  if (id.empty() && req.has_param("workspace")) id = req.get_param_value("workspace");
+  return spaces.find(id);
+}
+
+void add_routes(httplib::Server& svr, Workspaces& spaces, const int& port,
+                const std::string& token) {
+  svr.Get("/api/defaults",
+          guarded([&spaces](const httplib::Request&, const std::string&, httplib::Response& res) {
+            send_json(res, 200, defaults_json(spaces.limits()));
           }));
 
-  svr.Get("/api/motion", guarded([&studio](const httplib::Request&, httplib::Response& res) {
+  auto new_workspace = [&spaces](const httplib::Request&, const std::string&,
+                                 httplib::Response& res) {
+    send_json(res, 201, {{"workspace", spaces.create()->id()}});
+  };
+  svr.Post("/api/workspaces", body_route(port, token, new_workspace));
+
+  svr.Get("/api/motion", guarded([&spaces](const httplib::Request& req, const std::string&,
+                                           httplib::Response& res) {
             res.status = 200;
-            res.set_content(studio.original()->json, kJson);
+            res.set_content(workspace_of(spaces, req)->original()->json, kJson);
           }));
 
-  svr.Post("/api/motion", guarded([&studio](const httplib::Request& req, httplib::Response& res) {
-             if (req.body.empty()) throw BadRequest("body: expected the text of a BVH file");
-             auto o = make_original(req.body, upload_name(req));
-             studio.set_original(o);
-             res.status = 200;
-             res.set_content(o->json, kJson);
-           }));
+  auto upload = [&spaces](const httplib::Request& req, const std::string& bvh,
+                          httplib::Response& res) {
+    const auto w = workspace_of(spaces, req);
+    if (bvh.empty()) throw BadRequest("body: expected the text of a BVH file");
+    auto o = make_original(bvh, upload_name(req));
+    w->set_original(o);
+    spaces.enforce(w.get());
+#if defined(__GLIBC__)
+    malloc_trim(0);  // parsing freed a few times the file's size, in an HTTP thread's arena
+#endif
+    res.status = 200;
+    res.set_content(o->json, kJson);
+  };
+  svr.Post("/api/motion", body_route(port, token, upload));
 
-  svr.Post("/api/align", guarded([&studio](const httplib::Request& req, httplib::Response& res) {
-             json body;
-             try {
-               body = json::parse(req.body);
-             } catch (const json::parse_error& e) {
-               throw BadRequest("body: invalid JSON at line " +
-                                std::to_string(control::json_error_line(req.body, e.byte)) +
-                                " (byte " + std::to_string(e.byte) + ")");
-             } catch (const json::exception& e) {  // e.g. a number too large for a double
-               throw BadRequest(std::string("body: invalid JSON: ") + e.what());
-             }
-             auto original = studio.original();
-             AlignRequest r = parse_align_request(body, *original);
-             const int frames = r.control.frames();
-             const std::string id = studio.jobs().submit(std::move(original), std::move(r));
-             send_json(res, 202, {{"id", id}, {"frames", frames}});
-           }));
+  svr.Post(
+      "/api/align",
+      body_route(
+          port, token,
+          [&spaces](const httplib::Request& req, const std::string& text, httplib::Response& res) {
+            const auto w = workspace_of(spaces, req);
+            json body;
+            try {
+              body = json::parse(text);
+            } catch (const json::parse_error& e) {
+              throw BadRequest("body: invalid JSON at line " +
+                               std::to_string(control::json_error_line(text, e.byte)) + " (byte " +
+                               std::to_string(e.byte) + ")");
+            } catch (const json::exception& e) {  // e.g. a number too large for a double
+              throw BadRequest(std::string("body: invalid JSON: ") + e.what());
+            }
+            auto original = w->original();
+            AlignRequest r = parse_align_request(body, *original);
+            const int frames = r.control.frames();
+            const std::string id = w->jobs().submit(std::move(original), std::move(r));
+            spaces.enforce(w.get());
+            send_json(res, 202, {{"id", id}, {"frames", frames}});
+          }));
 
+  auto no_job = [](const std::string& id) {
+    return "no job " + id +
+           " in this workspace (unknown, or forgotten: each workspace keeps its last " +
+           std::to_string(JobQueue::kKeepFinished) + " finished jobs)";
+  };
   svr.Get(R"(/api/jobs/([^/]+))",
-          guarded([&studio](const httplib::Request& req, httplib::Response& res) {
+          guarded([&spaces, no_job](const httplib::Request& req, const std::string&,
+                                    httplib::Response& res) {
             const std::string id = req.matches[1];
-            const auto s = studio.jobs().status(id);
-            if (!s)
-              return send_error(res, 404,
-                                "no job " + id +
-                                    " (unknown, or forgotten: the server keeps the last " +
-                                    std::to_string(JobQueue::kKeepFinished) + " finished jobs)");
+            const auto s = workspace_of(spaces, req)->jobs().status(id);
+            if (!s) return send_error(res, 404, no_job(id));
             send_json(res, 200, status_json(*s));
           }));
 
+  auto cancel = [&spaces, no_job](const httplib::Request& req, const std::string&,
+                                  httplib::Response& res) {
+    const std::string id = req.matches[1];
+    const auto s = workspace_of(spaces, req)->jobs().cancel(id, "cancelled by the client");
+    if (!s) return send_error(res, 404, no_job(id));
+    send_json(res, 200, status_json(*s));
+  };
+  svr.Delete(R"(/api/jobs/([^/]+))", guarded(cancel));
+  svr.Delete(R"(/api/jobs/([^/]+))", body_route(port, token, cancel));
+
   svr.Get(R"(/api/jobs/([^/]+)/result\.(bvh|json))",
-          guarded([&studio](const httplib::Request& req, httplib::Response& res) {
+          guarded([&spaces, no_job](const httplib::Request& req, const std::string&,
+                                    httplib::Response& res) {
             const std::string id = req.matches[1];
             const bool bvh = req.matches[2] == "bvh";
-            const auto s = studio.jobs().status(id);
-            if (!s) return send_error(res, 404, "no job " + id);
-            const auto out = studio.jobs().result(id);
+            JobQueue& jobs = workspace_of(spaces, req)->jobs();
+            const auto s = jobs.status(id);
+            if (!s) return send_error(res, 404, no_job(id));
+            const auto out = jobs.result(id);
             if (!out) {
               return send_error(res, 409,
                                 "job " + id + " has no result (state " + to_string(s->state) +
@@ -192,14 +396,17 @@ void add_routes(httplib::Server& svr, Studio& studio) {
             }
           }));
 
-  // Unknown API paths and methods: a JSON 404 rather than httplib's empty one.
-  auto not_found = guarded([](const httplib::Request& req, httplib::Response& res) {
+  // Unknown paths and methods: a JSON 404 rather than httplib's empty one. Every path takes a
+  // body through a content-reader route, so that body_route checks and reads it.
+  auto not_found = [](const httplib::Request& req, const std::string&, httplib::Response& res) {
     send_error(res, 404, "no route " + req.method + " " + req.path);
-  });
-  svr.Get(R"(/api/.*)", not_found);
-  svr.Post(R"(/api/.*)", not_found);
-  svr.Put(R"(/api/.*)", not_found);
-  svr.Delete(R"(/api/.*)", not_found);
+  };
+  svr.Get(R"(/api/.*)", guarded(not_found));
+  svr.Delete(R"(/api/.*)", guarded(not_found));
+  svr.Post(R"(.*)", body_route(port, token, not_found));
+  svr.Put(R"(.*)", body_route(port, token, not_found));
+  svr.Patch(R"(.*)", body_route(port, token, not_found));
+  svr.Delete(R"(.*)", body_route(port, token, not_found));
 
   // Errors httplib answers itself (413 body too large, 404 unknown file, 400 bad request line)
   // get a JSON body too.
@@ -220,7 +427,8 @@ void add_routes(httplib::Server& svr, Studio& studio) {
 
 }  // namespace
 
-int serve(const ServerConfig& config, const std::function<void(int)>& on_listening) {
+int serve(const ServerConfig& config,
+          const std::function<void(int, const std::string&)>& on_listening) {
   namespace fs = std::filesystem;
   std::shared_ptr<const Original> original;
   try {
@@ -254,11 +462,15 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  Studio studio(original);
+  Workspaces spaces(original, config.workspaces);
+  const std::string token = config.token.empty() ? make_token() : config.token;
   httplib::Server svr;
   svr.new_task_queue = [] { return new httplib::ThreadPool(16); };
   svr.set_payload_max_length(kMaxBodyBytes);
   svr.set_keep_alive_timeout(2);
+  // Headers and body go out in separate writes: without TCP_NODELAY, Nagle's algorithm holds the
+  // body until the client's delayed ACK, about 40 ms on every answer (the page polls its jobs).
+  svr.set_tcp_nodelay(true);
   svr.set_read_timeout(15, 0);
   svr.set_write_timeout(15, 0);
   for (const auto& [ext, mime] : {std::pair{"js", kJavaScript},
@@ -272,9 +484,12 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
   }
   svr.set_mount_point("/vendor/three", three.string(), {{"Cache-Control", "max-age=3600"}});
   svr.set_mount_point("/", app.string(), {{"Cache-Control", "no-cache"}});
-  add_routes(svr, studio);
-
   int port = config.port;
+  add_routes(svr, spaces, port, token);
+  svr.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
+    return pre_route(req, res, port, token);
+  });
+
   if (port == 0) {
     port = svr.bind_to_any_port("127.0.0.1");
   } else if (!svr.bind_to_port("127.0.0.1", port)) {
@@ -294,13 +509,13 @@ int serve(const ServerConfig& config, const std::function<void(int)>& on_listeni
     signalled = true;
     svr.stop();
   });
-  on_listening(port);
+  on_listening(port, token);
   const bool ok = svr.listen_after_bind();
   // If the server ended by itself, the stopper still waits for a signal: send it one (blocked
   // in every thread, so only sigwait takes it).
   if (!signalled) kill(getpid(), SIGTERM);
   stopper.join();
-  studio.jobs().cancel_all();
+  spaces.cancel_all("cancelled: the studio stopped");
   std::fprintf(stderr, "mamm-studio: stopped\n");
   return ok ? 0 : 1;
 }

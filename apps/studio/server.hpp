@@ -5,17 +5,22 @@
 #include <memory>
 #include <string>
 
+#include "workspaces.hpp"
+
 namespace mamm::studio {
 
 struct ServerConfig {
-  std::string web_dir;      ///< folder with app/ (the page) and node_modules/three
-  std::string motion_path;  ///< the original loaded at start
-  int port = 8080;          ///< 0: any free port
+  std::string web_dir;         ///< folder with app/ (the page) and node_modules/three
+  std::string motion_path;     ///< the original loaded at start
+  int port = 8080;             ///< 0: any free port
+  std::string token;           ///< the API's token; empty: a random one (access.hpp make_token)
+  WorkspaceLimits workspaces;  ///< how many page workspaces, for how long, in how much memory
 };
 
-/// Loads the motion, binds 127.0.0.1:port, calls on_listening(port) and serves until SIGINT or
-/// SIGTERM. Returns the process exit code (0 after a clean stop, 1 when the motion or the port is
-/// unusable; the message goes to stderr).
-int serve(const ServerConfig& config, const std::function<void(int port)>& on_listening);
+/// Loads the motion, binds 127.0.0.1:port, calls on_listening(port, token) and serves until
+/// SIGINT or SIGTERM. Returns the process exit code (0 after a clean stop, 1 when the motion or
+/// the port is unusable; the message goes to stderr).
+int serve(const ServerConfig& config,
+          const std::function<void(int port, const std::string& token)>& on_listening);
 
 }  // namespace mamm::studio

@@ -71,6 +71,13 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   return o;
 }
 
+size_t Original::bytes() const {
+  const auto doubles = [](const Eigen::MatrixXd& m) { return sizeof(double) * m.size(); };
+  return json.size() + doubles(prepared.X) + doubles(prepared.motion.translations) +
+         sizeof(Eigen::Quaterniond) * prepared.motion.rotations.size() +
+         doubles(prepared.contacts) + doubles(quality_ref.X);
+}
+
 // ---- one alignment ------------------------------------------------------------------------------
 
 bool run_alignment(const Original& orig, const AlignRequest& req, bool final,

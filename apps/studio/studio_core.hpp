@@ -24,6 +24,8 @@ struct Original {
   align::QualityReference quality_ref;  ///< X's side of align::quality at the default patch
 
   const Eigen::MatrixXd& X() const { return prepared.X; }
+  /// Bytes it holds (estimated from its matrices and texts), for the workspaces' memory bound.
+  size_t bytes() const;
 };
 
 /// Parses BVH text (throws io::IoError "NAME:LINE: message") and prepares it as the CLI would

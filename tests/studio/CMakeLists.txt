@@ -30,3 +30,19 @@ set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_S
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
 set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)
+
+# Load and soak: 4 clients with their own workspaces for 60 s (aligns, polls, uploads, cancels,
+# bad requests), every answer checked, no 5xx, resident memory steady after the warm-up; prints
+# p50/p99 latencies (docs/studio.md). Longer runs: node tests/studio/soak.mjs --seconds 300.
+# Under the sanitizers it runs 30 s for the memory errors under load; ASan's allocator (its
+# quarantine) makes resident memory meaningless there, so that check is off.
+if(MAMM_SANITIZE)
+  set(soak_args --seconds 30 --memory-check off)
+else()
+  set(soak_args --seconds 60)
+endif()
+add_test(NAME studio_soak
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/soak.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --data ${PROJECT_SOURCE_DIR}/data --clients 4
+                 ${soak_args})
+set_tests_properties(studio_soak PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)

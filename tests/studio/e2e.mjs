@@ -6,8 +6,12 @@
 // move between two played frames, places a hard keyframe through the UI and checks the output pose
 // at that time against the keyed original pose, downloads the BVH and parses it, uploads a bad
 // file and the downloaded one through the page, paints a waveform, and saves screenshots into
-// --out. Exits 77 (CTest: skipped) when chromium or playwright-core is not installed.
+// --out. Access: the page without the printed token says how to get in; with the printed address
+// it works; a second tab gets its own workspace (its upload and results are its own); a page of
+// another site (another loopback port) cannot change or read the studio. Exits 77 (CTest: skipped)
+// when chromium or playwright-core is not installed.
 import fs from 'node:fs';
+import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
 import { startServer } from './server_process.mjs';
@@ -47,6 +51,7 @@ const userDir = fs.mkdtempSync(path.join(os.tmpdir(), 'mamm-e2e-chromium-'));
 let ctx;
 const pageErrors = [];
 let expectHttp400 = false;  // the broken upload's 400 is logged by the browser as an error
+let expectRefusals = false;  // the 401s of the page without the token, the attacker's failures
 try {
   ctx = await chromium.launchPersistentContext(userDir, {
     executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 900 }, acceptDownloads: true,
@@ -54,24 +59,34 @@ try {
   const page = ctx.pages()[0] || await ctx.newPage();
   page.on('pageerror', (e) => pageErrors.push(String(e)));
   page.on('console', (m) => {
-    if (m.type() === 'error' && !(expectHttp400 && /status of 400/.test(m.text()))) pageErrors.push(m.text());
+    if (m.type() === 'error' && !(expectHttp400 && /status of 400/.test(m.text())) && !expectRefusals) pageErrors.push(m.text());
   });
   page.setDefaultTimeout(45000);
 
-  // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview.
-  await page.goto(`${srv.base}/?stages=2&rounds=3&refine=0`);
+  // 0. Without the token (no cookie yet) the page loads but says how to get in.
+  expectRefusals = true;
+  await page.goto(`${srv.base}/`);
+  await page.waitForFunction(() => /could not start/.test(document.getElementById('status-text').textContent));
+  const denied = await page.textContent('#status-text');
+  check(/open the address mamm-studio printed/.test(denied), `without the token: "${denied}"`);
+  expectRefusals = false;
+
+  // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview. The printed
+  // address (with ?token=) sets the cookie and comes back without the token.
+  await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0'));
+  check(!page.url().includes('token=') && page.url().includes('stages=2&rounds=3&refine=0'), `the token is gone from the address: ${page.url()}`);
   await page.waitForFunction(() => window.__mamm && window.__mamm.ready);
   const motion = await page.evaluate(() => ({ n: window.__mamm.motion.frame_count, extent: window.__mamm.motion.extent }));
   log(`page ready: original ${motion.n} frames`);
   check(await page.evaluate(() => window.__mamm.viewer.webgl), 'three.js renders with WebGL');
 
-  const waitDone = async (prevJob) => {
-    await page.waitForFunction((prev) => {
+  const waitDone = async (prevJob, pg = page) => {
+    await pg.waitForFunction((prev) => {
       const m = window.__mamm;
       return (m.error && m.jobId !== prev) || (m.jobId && m.jobId !== prev && m.status && m.status.state === 'done' &&
         m.resultJob === m.jobId && m.result && m.result.final);
     }, prevJob);
-    return page.evaluate(() => ({ job: window.__mamm.jobId, error: window.__mamm.error, frames: window.__mamm.result && window.__mamm.result.frame_count }));
+    return pg.evaluate(() => ({ job: window.__mamm.jobId, error: window.__mamm.error, frames: window.__mamm.result && window.__mamm.result.frame_count }));
   };
 
   // 1. Draw a circle with mouse events (about 2.5 s of drawing: an 75-frame control).
@@ -173,6 +188,64 @@ try {
   const type = await page.evaluate(() => window.__mamm.result.control.type);
   check(!wave.error && type === 'wave' && wave.frames === 8 * 30 + 1, `waveform mode: a ${type} control, ${wave.frames} output frames (error: ${wave.error})`);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e_wave.png') });
+
+  // 7. A second tab has its own workspace: the bundled original (not tab 1's upload), its own
+  //    upload and results, and tab 1 keeps its own.
+  const page2 = await ctx.newPage();
+  page2.on('pageerror', (e) => pageErrors.push(String(e)));
+  page2.setDefaultTimeout(45000);
+  await page2.goto(`${srv.base}/?stages=2&rounds=3&refine=0`);
+  await page2.waitForFunction(() => window.__mamm && window.__mamm.ready);
+  const ws = [await page.evaluate(() => window.__mamm.workspace), await page2.evaluate(() => window.__mamm.workspace)];
+  const n2 = await page2.evaluate(() => window.__mamm.motion.frame_count);
+  check(ws[0] && ws[1] && ws[0] !== ws[1] && n2 === motion.n, `tab 2: workspace ${ws[1]} (tab 1: ${ws[0]}), the bundled original of ${n2} frames`);
+  const sample = fs.readFileSync(path.join(path.dirname(webDir), 'data', 'cmu_01_01_30fps.bvh'), 'utf8').split('\n');
+  const ft = sample.findIndex((l) => l.startsWith('Frame Time'));
+  const clip = [...sample.slice(0, ft - 1), 'Frames: 150', sample[ft], ...sample.slice(ft + 1 + 200, ft + 1 + 350)].join('\n') + '\n';
+  await page2.setInputFiles('#upload', { name: 'clip150.bvh', mimeType: 'application/octet-stream', buffer: Buffer.from(clip) });
+  await page2.waitForFunction(() => /^loaded clip150/.test(document.getElementById('status-text').textContent));
+  const box2 = await page2.locator('#sketch').boundingBox();
+  const c2 = { x: box2.x + box2.width / 2, y: box2.y + box2.height / 2 };
+  await page2.mouse.move(c2.x + r, c2.y);
+  await page2.mouse.down();
+  for (let i = 1; i <= 48; ++i) {
+    await page2.mouse.move(c2.x + r * Math.cos((2 * Math.PI * i) / 48), c2.y + r * Math.sin((2 * Math.PI * i) / 48));
+    await page2.waitForTimeout(35);
+  }
+  await page2.mouse.up();
+  const done2 = await waitDone(null, page2);
+  const r2 = await page2.evaluate(() => ({ error: window.__mamm.error, n: window.__mamm.motion.frame_count, max: window.__mamm.result ? Math.max(...window.__mamm.result.matches) : -1 }));
+  r2.error = r2.error || done2.error;
+  check(!r2.error && r2.max < r2.n, `tab 2 aligned to its own ${r2.n}-frame upload (latest original frame used ${r2.max}; error: ${r2.error})`);
+  const t1 = await page.evaluate(() => ({ n: window.__mamm.motion.frame_count, name: window.__mamm.motion.name }));
+  check(t1.n === up && t1.name !== 'clip150.bvh', `tab 1 still has its own original: ${t1.name}, ${t1.n} frames`);
+  await page2.close();
+
+  // 8. A page of another site (another loopback port) cannot drive the studio: its requests
+  //    carry its own Origin and no token cookie (SameSite=Strict).
+  const evil = http.createServer((req, res) => {
+    res.writeHead(200, { 'Content-Type': 'text/html' });
+    res.end('<!doctype html><title>evil</title>');
+  });
+  await new Promise((ok) => evil.listen(0, '127.0.0.1', ok));
+  const evilPage = await ctx.newPage();
+  expectRefusals = true;
+  evilPage.on('console', () => {});
+  await evilPage.goto(`http://127.0.0.1:${evil.address().port}/`);
+  const attack = await evilPage.evaluate(async (base) => {
+    const out = {};
+    // a "simple" request that browsers send without a preflight
+    try { await fetch(`${base}/api/motion?name=evil.bvh`, { method: 'POST', mode: 'no-cors', credentials: 'include', headers: { 'Content-Type': 'text/plain' }, body: 'HIERARCHY' }); out.post = 'sent'; } catch (e) { out.post = String(e); }
+    try { const r = await fetch(`${base}/api/motion`, { credentials: 'include' }); out.read = r.status; } catch (e) { out.read = `blocked: ${e.message}`; }
+    return out;
+  }, srv.base);
+  expectRefusals = false;
+  await evilPage.close();
+  evil.close();
+  // its POST names no workspace: the default one, which still has the bundled original
+  const still = await page.evaluate(async () => (await fetch('/api/motion')).json());
+  check(/^blocked/.test(String(attack.read)) && still.name && still.name.endsWith('cmu_01_01_30fps.bvh'),
+    `another site's page: its read ${attack.read}; the default workspace's original still ${still.name}`);
 } catch (e) {
   failures++;
   log(`FAIL: ${e.stack || e}`);

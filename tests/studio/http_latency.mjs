@@ -32,18 +32,18 @@ const srv = await startServer(bin, ['--web', path.resolve(arg('--web', 'web'))])
 try {
   const run = async (bump, waitFull, warm = false) => {
     const t0 = performance.now();
-    const r = await fetch(`${srv.base}/api/align`, { method: 'POST', body: JSON.stringify({ control: { type: 'sketch', points: sketch(bump) }, options: { refine: true, warm } }) });
+    const r = await fetch(`${srv.base}/api/align`, { method: 'POST', headers: { ...srv.auth, 'Content-Type': 'application/json' }, body: JSON.stringify({ control: { type: 'sketch', points: sketch(bump) }, options: { refine: true, warm } }) });
     const { id } = await r.json();
     let preview = null;
     for (;;) {
-      const s = await (await fetch(`${srv.base}/api/jobs/${id}`)).json();
+      const s = await (await fetch(`${srv.base}/api/jobs/${id}`, { headers: srv.auth })).json();
       if (s.preview_ready && preview === null) {
-        await (await fetch(`${srv.base}/api/jobs/${id}/result.json`)).json();
+        await (await fetch(`${srv.base}/api/jobs/${id}/result.json`, { headers: srv.auth })).json();
         preview = performance.now() - t0;
         if (!waitFull) return { preview };
       }
       if (s.state === 'done') {
-        const j = await (await fetch(`${srv.base}/api/jobs/${id}/result.json`)).json();
+        const j = await (await fetch(`${srv.base}/api/jobs/${id}/result.json`, { headers: srv.auth })).json();
         return { preview, full: performance.now() - t0, warm: j.warm_started };
       }
       if (s.state === 'failed' || s.state === 'cancelled') throw new Error(`job ${id} ${s.state}: ${s.error}`);

@@ -1,11 +1,13 @@
 // Server tests on loopback: the real mamm-studio on a free port, every endpoint's success and
-// error answers, the body cap, a bounded burst of concurrent requests, and a clean shutdown.
+// error answers, access (Host, Origin, token, content types), workspaces, cancel, the body cap, a
+// bounded burst of concurrent requests, and a clean shutdown.
 //
 //   MAMM_STUDIO=build/.../mamm-studio MAMM_WEB=web MAMM_DATA=data node --test tests/studio/server.test.mjs
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
+import http from 'node:http';
 import path from 'node:path';
 import { startServer } from './server_process.mjs';
 
@@ -17,19 +19,37 @@ assert.ok(BIN, 'set MAMM_STUDIO to the mamm-studio binary');
 
 let srv;
 const url = (p) => `${srv.base}${p}`;
-async function get(p) {
-  const r = await fetch(url(p));
+async function get(p, headers = {}) {
+  const r = await fetch(url(p), { headers: { ...srv.auth, ...headers } });
   const text = await r.text();
   let json = null;
   try { json = JSON.parse(text); } catch { /* not JSON */ }
   return { status: r.status, text, json, headers: r.headers };
 }
-async function post(p, body, type = 'application/json') {
-  const r = await fetch(url(p), { method: 'POST', body: typeof body === 'string' || Buffer.isBuffer(body) ? body : JSON.stringify(body), headers: { 'Content-Type': type } });
+async function post(p, body, type = 'application/json', headers = {}) {
+  const r = await fetch(url(p), { method: 'POST', body: typeof body === 'string' || Buffer.isBuffer(body) ? body : JSON.stringify(body), headers: { ...srv.auth, 'Content-Type': type, ...headers } });
   const text = await r.text();
   let json = null;
   try { json = JSON.parse(text); } catch { /* not JSON */ }
   return { status: r.status, text, json };
+}
+// Any method and headers, Host and Origin included (fetch would set those itself).
+function raw(method, p, headers = {}, body = null, port = null) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({ host: '127.0.0.1', port: port || srv.port, path: p, method, headers }, (res) => {
+      let text = '';
+      res.setEncoding('utf8');
+      res.on('data', (d) => { text += d; });
+      res.on('end', () => {
+        let json = null;
+        try { json = JSON.parse(text); } catch { /* not JSON */ }
+        resolve({ status: res.statusCode, text, json, headers: res.headers });
+      });
+    });
+    req.on('error', reject);
+    if (body !== null) req.write(body);
+    req.end();
+  });
 }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 async function waitJob(id, { until = ['done', 'failed', 'cancelled'], timeoutMs = 60000 } = {}) {
@@ -127,20 +147,20 @@ describe('GET /api/defaults and /api/motion', () => {
 
 describe('POST /api/motion', () => {
   test('a malformed BVH: 400 with the parser\'s FILE:LINE: message', async () => {
-    const r = await post('/api/motion?name=broken.bvh', 'HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n', 'text/plain');
+    const r = await post('/api/motion?name=broken.bvh', 'HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n', 'application/octet-stream');
     assert.equal(r.status, 400);
     assert.equal(r.json.error, 'broken.bvh:4: OFFSET needs 3 numbers, found 2');
-    const unnamed = await post('/api/motion', 'not a bvh', 'text/plain');
+    const unnamed = await post('/api/motion', 'not a bvh', 'application/octet-stream');
     assert.equal(unnamed.status, 400);
     assert.match(unnamed.json.error, /^upload\.bvh:1: /);
   });
   test('an empty body and a motion too short to align are refused', async () => {
-    assert.match((await post('/api/motion', '', 'text/plain')).json.error, /body: expected the text of a BVH file/);
+    assert.match((await post('/api/motion', '', 'application/octet-stream')).json.error, /body: expected the text of a BVH file/);
     const text = fs.readFileSync(SAMPLE, 'utf8');
     const head = text.slice(0, text.indexOf('MOTION'));
     const line = text.slice(text.indexOf('Frame Time')).split('\n')[1];
     const short = `${head}MOTION\nFrames: 3\nFrame Time: 0.0333333\n${line}\n${line}\n${line}\n`;
-    const r = await post('/api/motion?name=short.bvh', short, 'text/plain');
+    const r = await post('/api/motion?name=short.bvh', short, 'application/octet-stream');
     assert.equal(r.status, 400);
     assert.match(r.json.error, /^short\.bvh: too short/);
   });
@@ -149,12 +169,12 @@ describe('POST /api/motion', () => {
     const lines = text.split('\n');
     const start = lines.findIndex((l) => l.startsWith('Frame Time'));
     const cut = [...lines.slice(0, start - 1), 'Frames: 200', lines[start], ...lines.slice(start + 1, start + 201)].join('\n') + '\n';
-    const r = await post('/api/motion?name=cut.bvh', cut, 'text/plain');
+    const r = await post('/api/motion?name=cut.bvh', cut, 'application/octet-stream');
     assert.equal(r.status, 200, r.text);
     assert.equal(r.json.name, 'cut.bvh');
     assert.equal((await get('/api/motion')).json.frame_count, r.json.frame_count);
     // back to the full sample for the other tests
-    assert.equal((await post('/api/motion?name=cmu_01_01_30fps.bvh', text, 'text/plain')).status, 200);
+    assert.equal((await post('/api/motion?name=cmu_01_01_30fps.bvh', text, 'application/octet-stream')).status, 200);
   });
 });
 
@@ -208,7 +228,7 @@ describe('the body cap (8 MiB)', () => {
     const r = await post('/api/align', big);
     assert.equal(r.status, 413);
     assert.match(r.json.error, /larger than the 8388608-byte limit/);
-    const m = await post('/api/motion', 'x'.repeat(cap + 1), 'text/plain');
+    const m = await post('/api/motion', 'x'.repeat(cap + 1), 'application/octet-stream');
     assert.equal(m.status, 413);
   });
   test('a body just under the cap is read', async () => {
@@ -329,6 +349,7 @@ describe('jobs', () => {
     const next = await post('/api/align', quick());
     const s = await waitJob(slow.json.id);
     assert.equal(s.state, 'cancelled');
+    assert.equal(s.error, `replaced by job ${next.json.id}`);
     assert.ok(Date.now() - t0 < 5000, `cancelled within ${Date.now() - t0} ms`);
     assert.equal((await get(`/api/jobs/${slow.json.id}/result.bvh`)).status, 409);
     assert.equal((await waitJob(next.json.id)).state, 'done');
@@ -342,6 +363,209 @@ describe('jobs', () => {
     assert.equal((await get(`/api/jobs/${ids[ids.length - 1]}`)).json.state, 'done');
     const states = await Promise.all(ids.slice(-10, -1).map(async (id) => (await get(`/api/jobs/${id}`)).json.state));
     assert.ok(states.every((x) => x === 'cancelled' || x === 'done'), states.join(','));
+  });
+});
+
+describe('access: Host, Origin, token and content types', () => {
+  const own = () => ({ Host: `127.0.0.1:${srv.port}`, ...srv.auth });
+  test('a foreign Host is refused (403), on the API and the page alike', async () => {
+    for (const p of ['/api/defaults', '/api/motion', '/']) {
+      const r = await raw('GET', p, { ...own(), Host: `attacker.test:${srv.port}` });
+      assert.equal(r.status, 403, p);
+      assert.match(r.json.error, /^Host 'attacker\.test:\d+' is not this studio's address \(127\.0\.0\.1:\d+, localhost:\d+ or \[::1\]:\d+\)/);
+    }
+    for (const host of [`localhost:${srv.port}`, `[::1]:${srv.port}`, `LOCALHOST:${srv.port}`]) {
+      assert.equal((await raw('GET', '/api/defaults', { ...own(), Host: host })).status, 200, host);
+    }
+    assert.equal((await raw('GET', '/api/defaults', { ...own(), Host: `127.0.0.1:${srv.port + 1}` })).status, 403, 'another port');
+  });
+  test('the cross-site "simple" request of the issue changes nothing', async () => {
+    const before = (await get('/api/motion')).json.name;
+    const bvh = fs.readFileSync(SAMPLE, 'utf8').replace(/Hips/g, 'Hacked');
+    for (const headers of [{ Host: 'attacker.test', Origin: 'http://attacker.test' }, { Host: `127.0.0.1:${srv.port}`, Origin: 'http://attacker.test' }]) {
+      const r = await raw('POST', '/api/motion?name=evil.bvh', { ...headers, 'Content-Type': 'text/plain' }, bvh);
+      assert.equal(r.status, 403, JSON.stringify(headers));
+    }
+    assert.equal((await get('/api/motion')).json.name, before);
+  });
+  test('a foreign Origin gets 403 on a POST and on the API; the own origin passes', async () => {
+    const body = JSON.stringify(quick());
+    const foreign = await raw('POST', '/api/align', { ...own(), Origin: 'http://attacker.test', 'Content-Type': 'application/json' }, body);
+    assert.equal(foreign.status, 403);
+    assert.match(foreign.json.error, /^Origin 'http:\/\/attacker\.test' is not this studio's page/);
+    assert.equal((await raw('GET', '/api/motion', { ...own(), Origin: 'http://attacker.test' })).status, 403);
+    assert.equal((await raw('POST', '/api/align', { ...own(), Origin: 'null', 'Content-Type': 'application/json' }, body)).status, 403);
+    const mine = await raw('POST', '/api/align', { ...own(), Origin: `http://localhost:${srv.port}`, 'Content-Type': 'application/json' }, body);
+    assert.equal(mine.status, 202, mine.text);
+    await waitJob(mine.json.id);
+  });
+  test('no token: 401 on every API route; static files load without it', async () => {
+    const host = { Host: `127.0.0.1:${srv.port}` };
+    const routes = [['GET', '/api/defaults'], ['GET', '/api/motion'], ['GET', '/api/jobs/1'], ['DELETE', '/api/jobs/1'],
+      ['POST', '/api/align'], ['POST', '/api/motion'], ['POST', '/api/workspaces'], ['GET', '/api/nothing']];
+    for (const [method, p] of routes) {
+      const r = await raw(method, p, { ...host, 'Content-Type': 'application/json' }, method === 'POST' ? '{}' : null);
+      assert.equal(r.status, 401, `${method} ${p}`);
+      assert.match(r.json.error, /^missing token: open the address mamm-studio printed when it started \(http:\/\/127\.0\.0\.1:\d+\/\?token=\.\.\.\)/);
+    }
+    const wrong = await raw('GET', '/api/defaults', { ...host, Authorization: 'Bearer 0123' });
+    assert.equal(wrong.status, 401);
+    assert.match(wrong.json.error, /^wrong token/);
+    assert.equal((await raw('GET', '/api/defaults', { ...host, Cookie: `mamm-token-${srv.port}=nope` })).status, 401);
+    assert.equal((await raw('GET', '/api/defaults', { ...host, Cookie: `mamm-token-${srv.port + 1}=${srv.token}` })).status, 401, 'another port\'s cookie');
+    for (const p of ['/', '/main.js', '/style.css']) assert.equal((await raw('GET', p, host)).status, 200, p);
+    assert.match(srv.token, /^[0-9a-f]{32}$/, 'a 128-bit token by default');
+  });
+  test('the printed address sets the token cookie and shows the page without the token', async () => {
+    const r = await raw('GET', `/?token=${srv.token}&stages=2&refine=0`, { Host: `127.0.0.1:${srv.port}` });
+    assert.equal(r.status, 303);
+    assert.equal(r.headers.location, '/?stages=2&refine=0');
+    const cookie = r.headers['set-cookie'][0];
+    assert.equal(cookie, `mamm-token-${srv.port}=${srv.token}; Path=/; HttpOnly; SameSite=Strict`);
+    const ok = await raw('GET', '/api/defaults', { Host: `127.0.0.1:${srv.port}`, Cookie: `other=1; ${cookie.split(';')[0]}` });
+    assert.equal(ok.status, 200);
+    const bad = await raw('GET', '/?token=wrong', { Host: `127.0.0.1:${srv.port}` });
+    assert.equal(bad.status, 401);
+    assert.match(bad.json.error, /^wrong token in the address/);
+  });
+  test('content types: JSON endpoints take application/json, the upload its own types (415 otherwise)', async () => {
+    const bvh = fs.readFileSync(SAMPLE, 'utf8');
+    const cases = [
+      ['/api/align', 'text/plain', JSON.stringify(quick()), /^Content-Type 'text\/plain' is not accepted by POST \/api\/align: send application\/json$/],
+      ['/api/align', '', JSON.stringify(quick()), /^Content-Type 'none' is not accepted/],
+      ['/api/motion', 'application/json', bvh, /^Content-Type 'application\/json' is not accepted by POST \/api\/motion: send application\/octet-stream or application\/x-bvh$/],
+      ['/api/motion', 'text/plain', bvh, /not accepted by POST \/api\/motion/],
+      ['/api/workspaces', 'text/plain', '{}', /send application\/json/],
+      ['/api/motion', 'multipart/form-data; boundary=x', '--x\r\nContent-Disposition: form-data; name="f"\r\n\r\n1\r\n--x--\r\n', /multipart\/form-data' is not accepted/],
+    ];
+    for (const [p, type, body, message] of cases) {
+      const r = await raw('POST', p, { ...own(), ...(type ? { 'Content-Type': type } : {}) }, body);
+      assert.equal(r.status, 415, `${p} ${type}: ${r.text}`);
+      assert.match(r.json.error, message);
+    }
+    const upload = await raw('POST', '/api/motion?name=x.bvh', { ...own(), 'Content-Type': 'application/x-bvh' }, bvh);
+    assert.equal(upload.status, 200, upload.text);
+    assert.equal((await raw('POST', '/api/align', { ...own(), 'Content-Type': 'application/json; charset=utf-8' }, JSON.stringify(quick()))).status, 202);
+  });
+  test('a 9 KB form body is refused for its type, not its size; 8 MiB + 1 is refused for its size; the connection stays usable', async () => {
+    const agent = new http.Agent({ keepAlive: true, maxSockets: 1 });
+    const send = (method, p, headers, body) => new Promise((resolve, reject) => {
+      const req = http.request({ host: '127.0.0.1', port: srv.port, path: p, method, headers, agent }, (res) => {
+        let text = '';
+        res.on('data', (d) => { text += d; });
+        res.on('end', () => resolve({ status: res.statusCode, json: JSON.parse(text), headers: res.headers }));
+      });
+      req.on('error', reject);
+      if (body) req.write(body);
+      req.end();
+    });
+    const form = await send('POST', '/api/align', { ...own(), 'Content-Type': 'application/x-www-form-urlencoded' }, 'a=' + 'b'.repeat(9 * 1024));
+    assert.equal(form.status, 415);
+    assert.match(form.json.error, /application\/x-www-form-urlencoded' is not accepted by POST \/api\/align/);
+    const next = await send('GET', '/api/defaults', own());
+    assert.equal(next.status, 200, 'the next request on the same connection');
+    const big = await send('POST', '/api/motion', { ...own(), 'Content-Type': 'application/octet-stream' }, Buffer.alloc(8 * 1024 * 1024 + 1, 'x'));
+    assert.equal(big.status, 413);
+    assert.match(big.json.error, /larger than the 8388608-byte limit/);
+    const formBig = await send('POST', '/api/align', { ...own(), 'Content-Type': 'application/x-www-form-urlencoded' }, Buffer.alloc(8 * 1024 * 1024 + 1, 'x'));
+    assert.equal(formBig.status, 413, JSON.stringify(formBig.json));
+    agent.destroy();
+  });
+  test('--token chooses the token; a bad one is refused', () => {
+    const r = spawnSync(BIN, ['--port', '0', '--token', 'a b'], { encoding: 'utf8' });
+    assert.equal(r.status, 2);
+    assert.match(r.stderr, /option '--token' expects 1 to 256 letters, digits or -\._~/);
+  });
+});
+
+describe('workspaces: one per page', () => {
+  const newWorkspace = async () => {
+    const r = await post('/api/workspaces', {});
+    assert.equal(r.status, 201, r.text);
+    assert.match(r.json.workspace, /^w[0-9a-f]{6}-\d+$/);
+    return r.json.workspace;
+  };
+  test('two workspaces upload different clips and each gets its own result', async () => {
+    const text = fs.readFileSync(SAMPLE, 'utf8');
+    const lines = text.split('\n');
+    const start = lines.findIndex((l) => l.startsWith('Frame Time'));
+    const cut = [...lines.slice(0, start - 1), 'Frames: 120', lines[start], ...lines.slice(start + 1 + 300, start + 1 + 420)].join('\n') + '\n';
+    const [a, b] = [await newWorkspace(), await newWorkspace()];
+    assert.notEqual(a, b);
+    const defaultName = (await get('/api/motion')).json.name;
+    const up = await post('/api/motion?name=cut.bvh', cut, 'application/octet-stream', { 'X-Mamm-Workspace': b });
+    assert.equal(up.status, 200, up.text);
+    assert.equal((await get('/api/motion', { 'X-Mamm-Workspace': a })).json.frame_count, 687);
+    assert.equal((await get('/api/motion', { 'X-Mamm-Workspace': b })).json.name, 'cut.bvh');
+    assert.equal((await get('/api/motion')).json.name, defaultName, 'the default workspace is untouched');
+    const ja = await post('/api/align', quick(), 'application/json', { 'X-Mamm-Workspace': a });
+    const jb = await post('/api/align', quick(), 'application/json', { 'X-Mamm-Workspace': b });
+    assert.equal(ja.status, 202);
+    assert.equal(jb.status, 202);
+    const wait = async (id, ws) => {
+      for (const t0 = Date.now(); Date.now() - t0 < 60000; await sleep(50)) {
+        const s = await get(`/api/jobs/${id}`, { 'X-Mamm-Workspace': ws });
+        assert.equal(s.status, 200, s.text);
+        if (!['queued', 'running'].includes(s.json.state)) return s.json;
+      }
+      throw new Error(`job ${id} did not finish`);
+    };
+    // one request does not replace the other's job: both finish
+    assert.equal((await wait(ja.json.id, a)).state, 'done');
+    assert.equal((await wait(jb.json.id, b)).state, 'done');
+    const ra = (await get(`/api/jobs/${ja.json.id}/result.json`, { 'X-Mamm-Workspace': a })).json;
+    const rb = (await get(`/api/jobs/${jb.json.id}/result.json`, { 'X-Mamm-Workspace': b })).json;
+    assert.ok(ra.matches.some((f) => f >= 120), 'a draws from the whole sample');
+    assert.ok(rb.matches.every((f) => f < 120), 'b draws from its 120-frame clip only');
+    const dl = await get(`/api/jobs/${jb.json.id}/result.bvh?workspace=${b}`);
+    assert.equal(dl.status, 200, 'a download link names its workspace in the query');
+    assert.equal((await get(`/api/jobs/${jb.json.id}`, { 'X-Mamm-Workspace': a })).status, 404, 'a job of another workspace');
+    const unknown = await get('/api/motion', { 'X-Mamm-Workspace': 'w000000-99' });
+    assert.equal(unknown.status, 410);
+    assert.match(unknown.json.error, /^no workspace w000000-99 \(reload the page/);
+  });
+  test('workspaces expire when idle and are bounded in number; the tab is told why', async () => {
+    const small = await startServer(BIN, ['--web', WEB, '--motion', SAMPLE, '--max-workspaces', '2', '--workspace-idle', '2']);
+    try {
+      const call = (method, p, ws, body = null) => raw(method, p, { Host: `127.0.0.1:${small.port}`, ...small.auth, 'Content-Type': 'application/json', ...(ws ? { 'X-Mamm-Workspace': ws } : {}) }, body, small.port);
+      const ids = [];
+      for (let i = 0; i < 3; ++i) ids.push((await call('POST', '/api/workspaces', null, '{}')).json.workspace);
+      const first = await call('GET', '/api/motion', ids[0]);
+      assert.equal(first.status, 410);
+      assert.match(first.json.error, new RegExp(`^workspace ${ids[0]} has expired: the studio keeps at most 2 workspaces \\(one per open page\\) and this was the least recently used; reload the page`));
+      assert.equal((await call('GET', '/api/motion', ids[2])).status, 200);
+      const d = await call('GET', '/api/defaults', null);
+      assert.deepEqual(d.json.workspaces, { max: 2, idle_seconds: 2, max_bytes: 2 * 1024 * 1024 * 1024 });
+      await sleep(2600);
+      const idle = await call('GET', '/api/motion', ids[1]);
+      assert.equal(idle.status, 410);
+      assert.match(idle.json.error, /has expired: unused for more than 2 s; reload the page/);
+      assert.equal((await call('GET', '/api/motion', null)).status, 200, 'the default workspace never expires');
+    } finally {
+      const r = await small.stop();
+      assert.equal(r.code, 0, small.stderr);
+    }
+  });
+});
+
+describe('DELETE /api/jobs/{id}', () => {
+  test('cancels a running job; a finished one stays as it is; an unknown one is 404', async () => {
+    const slow = await post('/api/align', { control: { type: 'wave', values: sine(300, 45) } });
+    assert.equal(slow.status, 202);
+    await waitJob(slow.json.id, { until: ['running'] });
+    const r = await raw('DELETE', `/api/jobs/${slow.json.id}`, { Host: `127.0.0.1:${srv.port}`, ...srv.auth });
+    assert.equal(r.status, 200, r.text);
+    const s = await waitJob(slow.json.id);
+    assert.equal(s.state, 'cancelled');
+    assert.equal(s.error, 'cancelled by the client');
+    const done = await post('/api/align', quick());
+    assert.equal((await waitJob(done.json.id)).state, 'done');
+    const again = await raw('DELETE', `/api/jobs/${done.json.id}`, { Host: `127.0.0.1:${srv.port}`, ...srv.auth });
+    assert.equal(again.status, 200);
+    assert.equal(again.json.state, 'done');
+    const unknown = await raw('DELETE', '/api/jobs/987654', { Host: `127.0.0.1:${srv.port}`, ...srv.auth });
+    assert.equal(unknown.status, 404);
+    assert.match(unknown.json.error, /^no job 987654 in this workspace/);
   });
 });
 

@@ -19,6 +19,7 @@ const state = {
   picked: 0, negTool: false, showOriginal: false,
   motion: null, result: null, resultJob: null, defaults: null,
   jobId: null, status: null, error: null,
+  workspace: null,  // this page's own workspace on the server (POST /api/workspaces)
 };
 
 // ---- status line ----------------------------------------------------------------------------------
@@ -30,10 +31,18 @@ function setStatus(text, { error = false, progress = null } = {}) {
   state.error = error ? text : null;
 }
 
+// Every call names this page's workspace; the token travels in the cookie the studio set when the
+// page was opened with the address it printed (…/?token=…).
 async function api(path, opts = {}) {
-  const res = await fetch(path, opts);
+  const headers = { ...(opts.headers || {}) };
+  if (state.workspace) headers['X-Mamm-Workspace'] = state.workspace;
+  const res = await fetch(path, { ...opts, headers });
   const type = res.headers.get('content-type') || '';
   const body = type.includes('json') ? await res.json() : await res.text();
+  if (res.status === 401) {
+    throw new Error('this page has no access to the studio: open the address mamm-studio printed when it started (http://127.0.0.1:PORT/?token=…)');
+  }
+  if (res.status === 410) throw new Error(`${(body && body.error) || 'this tab\'s workspace has expired'}`);
   if (!res.ok) throw new Error((body && body.error) || `${res.status} ${res.statusText}`);
   return body;
 }
@@ -298,7 +307,7 @@ async function poll(id, previewShown) {
       setStatus(`done in ${s.seconds.toFixed(2)} s${state.result.warm_started ? ' (from the previous result)' : ''} · ${state.result.frame_count} frames` +
         (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
       const a = $('download');
-      a.href = `/api/jobs/${id}/result.bvh`;
+      a.href = `/api/jobs/${id}/result.bvh?workspace=${encodeURIComponent(state.workspace)}`;
       a.classList.remove('disabled');
     } else if (s.state === 'failed') {
       setStatus(s.error || 'alignment failed', { error: true, progress: 0 });
@@ -333,7 +342,7 @@ $('upload').addEventListener('change', async () => {
   if (!file) return;
   setStatus(`uploading ${file.name}…`);
   try {
-    const m = await api(`/api/motion?name=${encodeURIComponent(file.name)}`, { method: 'POST', body: await file.text() });
+    const m = await api(`/api/motion?name=${encodeURIComponent(file.name)}`, { method: 'POST', headers: { 'Content-Type': 'application/octet-stream' }, body: await file.text() });
     setMotion(m);
     setStatus(`loaded ${file.name}: ${m.frame_count} frames at ${m.fps} fps`);
     schedule();
@@ -363,6 +372,7 @@ function setMotion(m) {
 
 async function start() {
   try {
+    state.workspace = (await api('/api/workspaces', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{}' })).workspace;
     state.defaults = await api('/api/defaults');
     setupSliders(state.defaults);
     resetStrip();
@@ -383,6 +393,7 @@ window.__mamm = {
   get resultJob() { return state.resultJob; },
   get motion() { return state.motion; },
   get error() { return state.error; },
+  get workspace() { return state.workspace; },
   jointPositions: () => viewer.positions(),
   setFrame: (f) => viewer.setFrame(f),
   pick, realign, buildRequest,
