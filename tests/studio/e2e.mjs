@@ -147,6 +147,24 @@ try {
   check(await page.evaluate(() => window.__mamm.result.suggestions.length > 0 && window.__mamm.result.suggestions.length <= 3),
     'up to three keyframe suggestions offered');
   await page.evaluate((cf) => { window.__mamm.setFrame(cf); }, cmp.cf);
+  // The ground is under the feet on every frame of the result, however far the character walks.
+  const ground = await page.evaluate(() => {
+    const m = window.__mamm, v = m.viewer, r = m.result, ext = r.extent || 1;
+    let worstXZ = 0;
+    const gaps = [];  // lowest joint above the grid (the clip jumps: judged by the median)
+    for (let f = 0; f < r.frames.length; ++f) {
+      v.setFrame(f);
+      const row = r.frames[f];
+      let low = Infinity;
+      for (let i = 1; i < row.length; i += 3) low = Math.min(low, row[i]);
+      worstXZ = Math.max(worstXZ, Math.hypot(v.grid.position.x - row[0], v.grid.position.z - row[2]) / ext);
+      gaps.push(Math.abs(low - v.grid.position.y) / ext);
+    }
+    gaps.sort((a, b) => a - b);
+    return { worstXZ, median: gaps[gaps.length >> 1], atFloor: v.grid.position.y === r.floor };
+  });
+  check(ground.atFloor && ground.worstXZ < 0.5 && ground.median < 0.03, `the ground stays under the feet: grid at the result's floor, its centre within ${ground.worstXZ.toFixed(2)} extents of the root on every frame, lowest joint a median ${ground.median.toFixed(3)} extents from it`);
+  await page.evaluate((cf) => { window.__mamm.setFrame(cf); }, cmp.cf);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e.png') });
   log(`screenshot ${path.join(outDir, 'studio_e2e.png')}`);
 

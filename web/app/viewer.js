@@ -120,6 +120,12 @@ export class Viewer {
       this.lines.geometry.attributes.position.needsUpdate = true;
       this.points.geometry.attributes.position.array.set(row);
       this.points.geometry.attributes.position.needsUpdate = true;
+      // The ground stays under the character however far it walks (a clip that leaves a fixed
+      // grid shows it floating against a distant horizon); snapped to whole cells, so its lines
+      // stand still on the ground while the character moves over them.
+      const cell = (this.gridExtent * 12) / 24;
+      this.grid.position.x = Math.round(row[0] / cell) * cell;
+      this.grid.position.z = Math.round(row[2] / cell) * cell;
       if (this.follow) {
         const dx = row[0] - this.controls.target.x, dz = row[2] - this.controls.target.z;
         this.controls.target.x += dx; this.controls.target.z += dz;
