@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Installs what the studio (mamm-studio, web/) and its tests need on Debian 12, only what is
 # missing: cpp-httplib (the server), Node.js and npm (the tests), Debian's chromium (the browser
-# end-to-end test), and web/node_modules (three.js and playwright-core, exactly as
-# web/package-lock.json pins them). Quick and silent when everything is present. Never downloads a
-# browser of its own: playwright-core drives /usr/bin/chromium.
+# end-to-end test), and web/node_modules (three.js, playwright-core and the glTF tests'
+# gltf-validator, exactly as web/package-lock.json pins them). Quick and silent when everything
+# is present. Never downloads a browser of its own: playwright-core drives /usr/bin/chromium.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/lib-apt.sh"
@@ -16,7 +16,8 @@ apt_install_missing install-studio-deps "${packages[@]}"
 web="$root/web"
 stamp="$web/node_modules/.package-lock.json"
 if [[ ! -f "$stamp" || "$web/package-lock.json" -nt "$stamp" || ! -f "$web/node_modules/three/build/three.module.js" ||
-      ! -f "$web/node_modules/playwright-core/index.mjs" ]]; then
+      ! -f "$web/node_modules/playwright-core/index.mjs" ||
+      ! -f "$web/node_modules/gltf-validator/package.json" ]]; then
   echo "install-studio-deps: npm ci in web/"
   (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 else
