@@ -19,7 +19,7 @@
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/io/read_bvh.hpp"
-#include "mamm/io/write_bvh.hpp"
+#include "mamm/io/write_motion.hpp"
 #include "mamm/patch/patches.hpp"
 #include "mamm/pipeline/format_number.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
@@ -52,7 +52,11 @@ std::vector<FlagSpec> align_flags() {
       {"--control", "FILE",
        "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch "
        "(.json, .svg, .csv), audio (.wav, .flac, .ogg)"},
-      {"--out", "OUT.bvh", "the output motion (written atomically)"},
+      {"--out", "OUT.bvh",
+       "the output motion (written atomically): BVH, or glTF 2.0 for .glb / .gltf"},
+      {"--gltf-scale", "M",
+       "metres per file unit in a .glb / .gltf output (default: picked from the skeleton's size, "
+       "docs/gltf.md)"},
       {"--report", "R.json",
        "write a JSON report: options used, per-stage losses and seconds, quality"},
       {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
@@ -161,6 +165,9 @@ int run_align(const std::vector<std::string>& words) {
     const std::string motion_path = *args.get("--motion");
     const std::string control_path = *args.get("--control");
     const std::string out_path = *args.get("--out");
+    const std::optional<double> gltf_scale = args.number("--gltf-scale", 1e-9, 1e9);
+    if (gltf_scale && !io::gltf_container_for(out_path))
+      throw UsageError("--gltf-scale applies to a .glb or .gltf --out only");
     namespace fs = std::filesystem;
     auto same_file = [](const std::string& a, const std::string& b) {
       std::error_code ec;
@@ -255,7 +262,10 @@ int run_align(const std::vector<std::string>& words) {
     const align::Quality& q = outcome.quality;
     // Past this point the outputs are written in full (BVH, plots, report), even if a signal comes.
     if (signals.received()) return interrupted("; nothing written");
-    io::write_bvh(out_path, out);
+    io::GltfOptions gltf;
+    gltf.scale = gltf_scale.value_or(0.0);
+    gltf.up = original.layout.up;  // the up axis the alignment used
+    io::write_motion(out_path, out, gltf);
 
     if (auto dir = args.get("--plots")) {
       std::error_code ec;

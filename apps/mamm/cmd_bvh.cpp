@@ -9,11 +9,12 @@
 #include "commands.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/io/read_bvh.hpp"
-#include "mamm/io/write_bvh.hpp"
+#include "mamm/io/write_motion.hpp"
 #include "mamm/motion/feet.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/up_axis.hpp"
+#include "option_flags.hpp"
 
 namespace mamm::cli {
 namespace {
@@ -105,28 +106,47 @@ int run_inspect(const std::vector<std::string>& words) {
 }
 
 namespace {
-const std::string kConvertUsage = "usage: mamm convert IN.bvh OUT.bvh [--fps F]\n";
-const std::vector<FlagSpec> kConvertFlags = {
-    {"--fps", "F",
-     "resample to F frames per second (slerp of rotations); default: keep every frame"}};
+const std::string kConvertUsage =
+    "usage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]\n";
+std::vector<FlagSpec> convert_flags() {
+  std::vector<FlagSpec> f = {
+      {"--fps", "F",
+       "resample to F frames per second (slerp of rotations); default: keep every frame"},
+      {"--gltf-scale", "M",
+       "metres per file unit in a .glb / .gltf output (default: picked from the skeleton's size, "
+       "docs/gltf.md)"}};
+  for (const FlagSpec& s : option_flags({"up"})) f.push_back(s);
+  return f;
+}
 }  // namespace
 
 int run_convert(const std::vector<std::string>& words) {
+  const std::vector<FlagSpec> flags = convert_flags();
   return guarded("convert", kConvertUsage, [&] {
-    const Args args(words, kConvertFlags);
+    const Args args(words, flags);
     if (args.help()) {
       std::printf(
           "%s\nRe-writes a BVH file in the subset that Blender and three.js read the same way:\n"
           "6 channels on the root, 3 rotation channels elsewhere in each joint's own order.\n"
-          "The output is written to a temporary file and renamed into place.\n\noptions:\n%s",
-          kConvertUsage.c_str(), format_flags(kConvertFlags).c_str());
+          "An OUT ending in .glb or .gltf gets glTF 2.0 instead: a skinned armature and one\n"
+          "animation, in metres with +Y up (--up and --gltf-scale say how to convert; see\n"
+          "docs/gltf.md). The output is written to a temporary file and renamed into place.\n\n"
+          "options:\n%s",
+          kConvertUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
-    if (args.positional().size() != 2) throw UsageError("expected an input and an output BVH file");
+    if (args.positional().size() != 2) throw UsageError("expected an input and an output file");
     const std::optional<double> fps = args.number("--fps", 1e-3, 10000.0);
+    if (!io::gltf_container_for(args.positional()[1]) &&
+        (args.has("--gltf-scale") || args.has("--up"))) {
+      throw UsageError("--gltf-scale and --up apply to a .glb or .gltf output only");
+    }
+    io::GltfOptions gltf;
+    gltf.scale = args.number("--gltf-scale", 1e-9, 1e9).value_or(0.0);
+    gltf.up = options_from_flags(args).up;
     motion::Motion m = io::read_bvh(args.positional()[0]);
     if (fps) m = motion::resample(m, *fps);
-    io::write_bvh(args.positional()[1], m);
+    io::write_motion(args.positional()[1], m, gltf);
     std::printf("wrote %s: %d frames at %.4g fps\n", args.positional()[1].c_str(), m.frames(),
                 m.fps);
     return kExitOk;

@@ -99,26 +99,47 @@ mamm_cli_test(convert_resample RC 0 ARGS convert data/cmu_01_01_30fps.bvh ${OUT}
 mamm_cli_test(inspect_sample RC 0 ARGS inspect data/cmu_01_01_30fps.bvh STDOUT_HAS "frames      688 at 30 fps (22.900 s)")
 mamm_cli_test(inspect_json RC 0 ARGS inspect data/cmu_01_01_30fps.bvh --json STDOUT_HAS "\"up_axis_guess\": \"+Y\"")
 mamm_cli_test(help RC 0 ARGS --help STDOUT_HAS "usage: mamm <command> [options]")
-mamm_cli_test(convert_help RC 0 ARGS convert --help STDOUT_HAS "usage: mamm convert IN.bvh OUT.bvh [--fps F]")
+mamm_cli_test(convert_help RC 0 ARGS convert --help STDOUT_HAS "usage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]")
 
 # Usage errors: exit 2, a message naming the problem.
 mamm_cli_test(no_command RC 2 ARGS "")
 mamm_cli_test(unknown_command RC 2 ARGS frobnicate STDERR "mamm: unknown command 'frobnicate' (try 'mamm --help')")
 mamm_cli_test(convert_unknown_flag RC 2 ARGS convert a.bvh b.bvh --speed 2
-              STDERR "mamm convert: unknown option '--speed'\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+              STDERR "mamm convert: unknown option '--speed'\nusage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]")
 mamm_cli_test(convert_bad_fps RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/badfps.bvh --fps fast
-              STDERR "mamm convert: option '--fps' expects a number, got 'fast'\nusage: mamm convert IN.bvh OUT.bvh [--fps F]"
+              STDERR "mamm convert: option '--fps' expects a number, got 'fast'\nusage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]"
               NO_FILE ${OUT}/badfps.bvh)
 mamm_cli_test(convert_fps_range RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/badfps2.bvh --fps 0
-              STDERR "mamm convert: option '--fps' must be between 0.001 and 10000, got 0\nusage: mamm convert IN.bvh OUT.bvh [--fps F]"
+              STDERR "mamm convert: option '--fps' must be between 0.001 and 10000, got 0\nusage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]"
               NO_FILE ${OUT}/badfps2.bvh)
 mamm_cli_test(convert_missing_value RC 2 ARGS convert a.bvh b.bvh --fps
-              STDERR "mamm convert: option '--fps' needs a value (F)\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+              STDERR "mamm convert: option '--fps' needs a value (F)\nusage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]")
 mamm_cli_test(convert_one_file RC 2 ARGS convert a.bvh
-              STDERR "mamm convert: expected an input and an output BVH file\nusage: mamm convert IN.bvh OUT.bvh [--fps F]")
+              STDERR "mamm convert: expected an input and an output file\nusage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]")
 mamm_cli_test(inspect_two_files RC 2 ARGS inspect a.bvh b.bvh
               STDERR "mamm inspect: expected one BVH file\nusage: mamm inspect FILE.bvh [--json]")
 include(${CMAKE_CURRENT_SOURCE_DIR}/align_cli.cmake)
+
+# glTF outputs (docs/gltf.md; the files themselves are checked by tests/io/gltf_clients.test.mjs).
+set(CONVERT_USAGE "usage: mamm convert IN.bvh OUT.{bvh,glb,gltf} [--fps F] [--up AXIS] [--gltf-scale M]")
+mamm_cli_test(convert_glb RC 0 ARGS convert data/cmu_01_01_30fps.bvh ${OUT}/sample.glb
+              STDOUT_HAS "wrote ${OUT}/sample.glb: 688 frames at 30 fps")
+mamm_cli_test(convert_gltf_up RC 0 ARGS convert data/cmu_01_01_30fps.bvh ${OUT}/sample.gltf --up z --gltf-scale 0.05
+              STDOUT_HAS "wrote ${OUT}/sample.gltf: 688 frames at 30 fps")
+mamm_cli_test(convert_gltf_bad_up RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/bad_up.glb --up w
+              STDERR "mamm convert: option '--up': expected auto, x, y, z, -x, -y or -z, got 'w'\n${CONVERT_USAGE}"
+              NO_FILE ${OUT}/bad_up.glb)
+mamm_cli_test(convert_gltf_bad_scale RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/bad_scale.glb --gltf-scale 0
+              STDERR "mamm convert: option '--gltf-scale' must be between 1e-09 and 1e+09, got 0\n${CONVERT_USAGE}"
+              NO_FILE ${OUT}/bad_scale.glb)
+mamm_cli_test(convert_gltf_flags_need_gltf RC 2 ARGS convert ${FIX}/good.bvh ${OUT}/scaled.bvh --gltf-scale 0.01
+              STDERR "mamm convert: --gltf-scale and --up apply to a .glb or .gltf output only\n${CONVERT_USAGE}"
+              NO_FILE ${OUT}/scaled.bvh)
+mamm_cli_test(convert_glb_unwritable RC 1 ARGS convert ${FIX}/good.bvh ${OUT}/no_such_dir/x.glb
+              STDERR_HAS "mamm convert: ${OUT}/no_such_dir/x.glb: cannot create a temporary file beside it")
+mamm_cli_test(align_gltf_scale_needs_gltf RC 2 ARGS align --motion data/cmu_01_01_30fps.bvh --control data/wave_chirp.json
+              --out ${OUT}/scaled_align.bvh --gltf-scale 0.01
+              STDERR_HAS "mamm align: --gltf-scale applies to a .glb or .gltf --out only" NO_FILE ${OUT}/scaled_align.bvh)
 
 # The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).
 mamm_add_test(test_cli_memory SOURCES test_memory_estimate.cpp DEPS mamm_cli_memory)
