@@ -4,14 +4,18 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <mamm/io/error.hpp>
 #include <mamm/io/read_bvh.hpp>
 #include <mamm/io/write_bvh.hpp>
+#include <mamm/io/write_gltf.hpp>
 #include <mamm/motion/features.hpp>
 #include <mamm/motion/forward_kinematics.hpp>
 #include <mamm/motion/motion.hpp>
 #include <mamm/motion/resample.hpp>
 #include <mamm/motion/trim.hpp>
+#include <mamm/pipeline/run_options.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -181,9 +185,28 @@ properties are read-only copies.)doc")
       .def("__repr__", &motion_repr);
 }
 
+// The glTF conversion from Python's scale= and up= ("y", "-z", ..., None or "auto" to guess), the
+// up axis parsed as the alignment's `up` option is (pipeline::set_option).
+io::GltfOptions gltf_options(std::optional<double> scale, const std::optional<std::string>& up) {
+  io::GltfOptions o;
+  if (scale) {
+    if (!std::isfinite(*scale) || *scale <= 0.0)
+      throw py::value_error("scale: expected metres per file unit > 0, or None to pick one");
+    o.scale = *scale;
+  }
+  mamm::pipeline::RunOptions ro;
+  try {
+    if (up) mamm::pipeline::set_option(ro, "up", *up);
+  } catch (const mamm::pipeline::OptionError& e) {
+    throw py::value_error(e.what());
+  }
+  o.up = ro.up;
+  return o;
+}
+
 }  // namespace
 
-// mamm.Motion and read_bvh/parse_bvh/write_bvh/format_bvh.
+// mamm.Motion and read_bvh/parse_bvh/write_bvh/format_bvh/write_gltf/format_gltf.
 void bind_motion(py::module_& m) {
   bind_motion_class(m);
   m.def(
@@ -212,4 +235,43 @@ void bind_motion(py::module_& m) {
       "Writes a motion as BVH (through a temporary file and a rename): 6 channels on the root, 3 "
       "rotation channels elsewhere in each joint's original order, End Sites kept.");
   m.def("format_bvh", &io::format_bvh, py::arg("motion"), "The BVH text write_bvh would write.");
+  m.def(
+      "write_gltf",
+      [](const py::object& path, const mo::Motion& motion, std::optional<double> scale,
+         const std::optional<std::string>& up) {
+        const std::optional<std::string> p = as_path(path);
+        if (!p) throw py::type_error("write_gltf takes a path (str or os.PathLike)");
+        const io::GltfOptions o = gltf_options(scale, up);
+        py::gil_scoped_release release;
+        io::write_gltf(*p, motion, o);
+      },
+      py::arg("path"), py::arg("motion"), py::kw_only(), py::arg("scale") = py::none(),
+      py::arg("up") = py::none(),
+      R"doc(Writes a motion as glTF 2.0 (through a temporary file and a rename): binary for a path
+ending in .glb, JSON with the buffer embedded for .gltf (anything else raises mamm.IoError).
+A skinned armature (one node per joint, End Site nodes, an octahedron per bone) and one
+animation at the motion's frame times, in metres with +Y up. `scale`: metres per file unit
+(None: picked from the skeleton's size, see docs/gltf.md); `up`: the motion's up axis, "x", "y",
+"z", "-x", "-y" or "-z" (None or "auto": guessed, Y for CMU files, Z for Blender exports).)doc");
+  m.def(
+      "format_gltf",
+      [](const mo::Motion& motion, const std::string& container, std::optional<double> scale,
+         const std::optional<std::string>& up) {
+        io::GltfContainer c = io::GltfContainer::Glb;
+        if (container == "gltf") {
+          c = io::GltfContainer::Gltf;
+        } else if (container != "glb") {
+          throw py::value_error("container: expected 'glb' or 'gltf', got '" + container + "'");
+        }
+        const io::GltfOptions o = gltf_options(scale, up);
+        std::string bytes;
+        {
+          py::gil_scoped_release release;
+          bytes = io::format_gltf(motion, c, o);
+        }
+        return py::bytes(bytes);
+      },
+      py::arg("motion"), py::arg("container") = "glb", py::kw_only(), py::arg("scale") = py::none(),
+      py::arg("up") = py::none(),
+      "The bytes write_gltf would write: container 'glb' (binary) or 'gltf' (JSON text).");
 }
