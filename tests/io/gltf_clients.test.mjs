@@ -183,7 +183,7 @@ const aligned = [
 for (const clip of aligned) {
   test(`align ${clip.name} --out .glb`, { skip: !fs.existsSync(clip.file) && 'no data' }, async () => {
     const common = ['align', '--motion', clip.file, '--control', path.join(data, 'wave_chirp.json'),
-                    '--seconds', '4'];
+                    '--seconds', '4', '--stages', '2', '--rounds', '4'];
     const bvh = path.join(out, `align_${clip.name}.bvh`);
     const glb = path.join(out, `align_${clip.name}.glb`);
     run([...common, '--out', bvh]);
