@@ -90,7 +90,8 @@ class Builder {
       view = add_view(v.data(), v.size() * sizeof(uint16_t), kArrayBuffer);
       type = kUnsignedShort;
     }
-    accessors.push_back({{"bufferView", view}, {"componentType", type}, {"count", n}, {"type", "VEC4"}});
+    accessors.push_back(
+        {{"bufferView", view}, {"componentType", type}, {"count", n}, {"type", "VEC4"}});
     return static_cast<int>(accessors.size()) - 1;
   }
 };
@@ -114,8 +115,8 @@ void add_bone(const Eigen::Vector3d& head, const Eigen::Vector3d& tail, double e
   const Eigen::Vector3d u = axis.cross(helper).normalized();
   const Eigen::Vector3d v = axis.cross(u);
   const Eigen::Vector3d mid = head + 0.2 * d;
-  const std::array<Eigen::Vector3d, 4> ring = {mid + radius * u, mid + radius * v,
-                                               mid - radius * u, mid - radius * v};
+  const std::array<Eigen::Vector3d, 4> ring = {mid + radius * u, mid + radius * v, mid - radius * u,
+                                               mid - radius * v};
   auto triangle = [&](const Eigen::Vector3d& a, Eigen::Vector3d b, Eigen::Vector3d c) {
     Eigen::Vector3d n = (b - a).cross(c - a);
     if (n.dot((a + b + c) / 3.0 - mid) < 0.0) {  // facing inward: flip the winding
@@ -208,8 +209,7 @@ std::optional<GltfContainer> gltf_container_for(const std::string& path) {
   return std::nullopt;
 }
 
-std::string format_gltf(const Motion& motion, GltfContainer container,
-                        const GltfOptions& options) {
+std::string format_gltf(const Motion& motion, GltfContainer container, const GltfOptions& options) {
   const Skeleton& sk = motion.skeleton;
   if (const std::string msg = sk.validate(); !msg.empty()) {
     throw std::invalid_argument("format_gltf: invalid skeleton: " + msg);
@@ -299,7 +299,8 @@ std::string format_gltf(const Motion& motion, GltfContainer container,
                        {"NORMAL", b.add_floats(normals, 3, "VEC3", false, kArrayBuffer)},
                        {"JOINTS_0", b.add_joint_indices(joint_of_vertex, skin_joints)},
                        {"WEIGHTS_0", b.add_floats(weights, 4, "VEC4", false, kArrayBuffer)}};
-    meshes.push_back({{"name", "bones"}, {"primitives", {{{"attributes", attributes}, {"material", 0}}}}});
+    meshes.push_back(
+        {{"name", "bones"}, {"primitives", {{{"attributes", attributes}, {"material", 0}}}}});
     scene_nodes.push_back(static_cast<int>(nodes.size()));
     nodes.push_back({{"name", "bones"}, {"mesh", 0}, {"skin", 0}});
   }
@@ -341,7 +342,8 @@ std::string format_gltf(const Motion& motion, GltfContainer container,
           Eigen::Quaterniond q = rotation(motion.rotation(f, j));
           if (f > 0 && q.dot(previous) < 0.0) q.coeffs() = -q.coeffs();
           previous = q;
-          for (int c = 0; c < 4; ++c) values.push_back(static_cast<float>(q.coeffs()[c]));  // x y z w
+          for (int c = 0; c < 4; ++c)
+            values.push_back(static_cast<float>(q.coeffs()[c]));  // x y z w
         }
         add_channel(j, "rotation", values, "VEC4", 4);
       }

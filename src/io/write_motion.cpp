@@ -4,8 +4,7 @@
 
 namespace mamm::io {
 
-void write_motion(const std::string& path, const motion::Motion& motion,
-                  const GltfOptions& gltf) {
+void write_motion(const std::string& path, const motion::Motion& motion, const GltfOptions& gltf) {
   if (gltf_container_for(path)) {
     write_gltf(path, motion, gltf);
   } else {

@@ -7,9 +7,9 @@
 // motion::guess_up_axis that write_gltf uses by default), "positions": #frames rows of
 // 3·#joints values, "end_site_positions": #frames rows of 3·#end sites values} (file units).
 #include <cstdio>
-#include <numbers>
 #include <exception>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <string>
 
 #include "mamm/io/read_bvh.hpp"

@@ -24,7 +24,9 @@ namespace {
 
 using nlohmann::json;
 
-motion::Motion sample_clip() { return read_bvh(std::string(MAMM_REPO_DATA) + "/cmu_01_01_30fps.bvh"); }
+motion::Motion sample_clip() {
+  return read_bvh(std::string(MAMM_REPO_DATA) + "/cmu_01_01_30fps.bvh");
+}
 
 uint32_t u32(const std::string& s, size_t at) {
   uint32_t v = 0;
@@ -69,7 +71,9 @@ std::vector<float> floats(const Glb& g, int index) {
   return out;
 }
 
-Eigen::Vector3d vec3(const json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
+Eigen::Vector3d vec3(const json& j) {
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
 
 TEST(GltfUnits, TheUnitNearestAHumanHeight) {
   auto skeleton_of_height = [](double h) {
@@ -77,12 +81,12 @@ TEST(GltfUnits, TheUnitNearestAHumanHeight) {
     s.joints.push_back({"Hips", -1, Eigen::Vector3d::Zero(), {}, Eigen::Vector3d(0, h, 0)});
     return s;
   };
-  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(170.0)), 0.01);     // centimetres
-  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(1.75)), 1.0);       // metres
-  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(1700.0)), 0.001);   // millimetres
-  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(67.0)), 0.0254);    // inches
+  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(170.0)), 0.01);          // centimetres
+  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(1.75)), 1.0);            // metres
+  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(1700.0)), 0.001);        // millimetres
+  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(67.0)), 0.0254);         // inches
   EXPECT_EQ(gltf_unit_scale(skeleton_of_height(30.0)), 0.0254 / 0.45);  // CMU ASF units
-  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(120.0)), 0.01);     // a child, in centimetres
+  EXPECT_EQ(gltf_unit_scale(skeleton_of_height(120.0)), 0.01);          // a child, in centimetres
 }
 
 TEST(GltfUnits, AxesAreRotationsTakingUpToPlusY) {
@@ -96,7 +100,8 @@ TEST(GltfUnits, AxesAreRotationsTakingUpToPlusY) {
     }
   }
   // Blender's convention: Z up, -Y forward -> glTF's Y up, +Z forward.
-  EXPECT_TRUE((gltf_axes({2, true}) * Eigen::Vector3d(1, 2, 3)).isApprox(Eigen::Vector3d(1, 3, -2)));
+  EXPECT_TRUE(
+      (gltf_axes({2, true}) * Eigen::Vector3d(1, 2, 3)).isApprox(Eigen::Vector3d(1, 3, -2)));
   EXPECT_TRUE(gltf_axes({1, true}).isIdentity());
 }
 
@@ -156,7 +161,8 @@ TEST(GltfWrite, StructureOfTheSampleClip) {
   const json& times = d["accessors"][anim["samplers"][0]["input"].get<int>()];
   EXPECT_EQ(times["count"], m.frames());
   EXPECT_EQ(times["min"][0].get<double>(), 0.0);
-  EXPECT_EQ(times["max"][0].get<double>(), static_cast<double>(static_cast<float>((m.frames() - 1) / m.fps)));
+  EXPECT_EQ(times["max"][0].get<double>(),
+            static_cast<double>(static_cast<float>((m.frames() - 1) / m.fps)));
   int translations = 0;
   for (const json& ch : anim["channels"]) {
     const json& sampler = anim["samplers"][ch["sampler"].get<int>()];
@@ -174,8 +180,9 @@ TEST(GltfWrite, StructureOfTheSampleClip) {
                               q[i + 3] * q[i + 3]),
                     1.0, 1e-6);
         if (i >= 4) {  // each on the side of the previous frame's
-          EXPECT_GE(q[i] * q[i - 4] + q[i + 1] * q[i - 3] + q[i + 2] * q[i - 2] + q[i + 3] * q[i - 1],
-                    0.0f);
+          EXPECT_GE(
+              q[i] * q[i - 4] + q[i + 1] * q[i - 3] + q[i + 2] * q[i - 2] + q[i + 3] * q[i - 1],
+              0.0f);
         }
       }
     }
@@ -207,17 +214,19 @@ void expect_replay_matches_fk(const motion::Motion& m, const GltfOptions& opt, d
     for (int j = 0; j < nj; ++j) {
       const auto& t = tr[static_cast<size_t>(j)];
       const auto& r = rot[static_cast<size_t>(j)];
-      const Eigen::Vector3d local =
-          t.empty() ? vec3(d["nodes"][j]["translation"])
-                    : Eigen::Vector3d(t[3 * f], t[3 * f + 1], t[3 * f + 2]);
-      const Eigen::Quaterniond lr = r.empty() ? Eigen::Quaterniond::Identity()
-                                              : Eigen::Quaterniond(r[4 * f + 3], r[4 * f], r[4 * f + 1], r[4 * f + 2]);
+      const Eigen::Vector3d local = t.empty()
+                                        ? vec3(d["nodes"][j]["translation"])
+                                        : Eigen::Vector3d(t[3 * f], t[3 * f + 1], t[3 * f + 2]);
+      const Eigen::Quaterniond lr =
+          r.empty() ? Eigen::Quaterniond::Identity()
+                    : Eigen::Quaterniond(r[4 * f + 3], r[4 * f], r[4 * f + 1], r[4 * f + 2]);
       const int parent = m.skeleton.joints[static_cast<size_t>(j)].parent;
       if (parent < 0) {
         p[0] = local;
         q[0] = lr;
       } else {
-        p[static_cast<size_t>(j)] = p[static_cast<size_t>(parent)] + q[static_cast<size_t>(parent)] * local;
+        p[static_cast<size_t>(j)] =
+            p[static_cast<size_t>(parent)] + q[static_cast<size_t>(parent)] * local;
         q[static_cast<size_t>(j)] = q[static_cast<size_t>(parent)] * lr;
       }
       const Eigen::Vector3d expected = scale * (axes * fk.block<1, 3>(f, 3 * j).transpose());
@@ -241,7 +250,8 @@ TEST(GltfWrite, ZUpMotionStandsOnYAndMovingJointsGetTranslation) {
   motion::Motion m;
   m.skeleton.joints.push_back({"Hips", -1, Eigen::Vector3d(0, 0, 100), {}, std::nullopt});
   m.skeleton.joints.push_back({"Foot", 0, Eigen::Vector3d(0, 0, -100), {}, std::nullopt});
-  m.skeleton.joints.push_back({"Head", 0, Eigen::Vector3d(0, 0, 60), {}, Eigen::Vector3d(0, 0, 10)});
+  m.skeleton.joints.push_back(
+      {"Head", 0, Eigen::Vector3d(0, 0, 60), {}, Eigen::Vector3d(0, 0, 10)});
   m.fps = 25.0;
   m.resize(3);
   for (int f = 0; f < 3; ++f) {
@@ -258,7 +268,8 @@ TEST(GltfWrite, ZUpMotionStandsOnYAndMovingJointsGetTranslation) {
   EXPECT_TRUE(vec3(g.doc["nodes"][2]["translation"]).isApprox(Eigen::Vector3d(0, 0.6, 0)));
   EXPECT_EQ(g.doc["nodes"][3]["name"], "Head_end");
   int translations = 0;
-  for (const json& ch : g.doc["animations"][0]["channels"]) translations += ch["target"]["path"] == "translation";
+  for (const json& ch : g.doc["animations"][0]["channels"])
+    translations += ch["target"]["path"] == "translation";
   EXPECT_EQ(translations, 2);
   expect_replay_matches_fk(m, o, 0.01, gltf_axes({2, true}));
 }
@@ -325,7 +336,8 @@ TEST(GltfWrite, WritesAtomicallyAndNamesTheFileOnError) {
     FAIL() << "expected IoError";
   } catch (const IoError& e) {
     EXPECT_EQ(e.file(), txt);
-    EXPECT_EQ(std::string(e.what()), txt + ": expected a .glb or .gltf file name for a glTF output");
+    EXPECT_EQ(std::string(e.what()),
+              txt + ": expected a .glb or .gltf file name for a glTF output");
   }
   EXPECT_FALSE(std::filesystem::exists(txt));
   const std::string missing = (dir / "no_such_dir" / "out.glb").string();
