@@ -30,6 +30,7 @@
 #include "mamm/control/load.hpp"
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
+#include "mamm/io/write_gltf.hpp"
 
 namespace mamm::studio {
 namespace {
@@ -43,6 +44,8 @@ using nlohmann::json;
 constexpr const char* kJson = "application/json; charset=utf-8";
 constexpr const char* kJavaScript = "application/x-javascript; charset=utf-8";
 constexpr const char* kBvh = "application/octet-stream";
+constexpr const char* kGlb = "model/gltf-binary";
+constexpr const char* kGltf = "model/gltf+json";
 
 void send_json(httplib::Response& res, int status, const json& j) {
   res.status = status;
@@ -371,11 +374,11 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, const int& port,
   svr.Delete(R"(/api/jobs/([^/]+))", guarded(cancel));
   svr.Delete(R"(/api/jobs/([^/]+))", body_route(port, token, cancel));
 
-  svr.Get(R"(/api/jobs/([^/]+)/result\.(bvh|json))",
+  svr.Get(R"(/api/jobs/([^/]+)/result\.(bvh|json|glb|gltf))",
           guarded([&spaces, no_job](const httplib::Request& req, const std::string&,
                                     httplib::Response& res) {
             const std::string id = req.matches[1];
-            const bool bvh = req.matches[2] == "bvh";
+            const std::string format = req.matches[2];
             JobQueue& jobs = workspace_of(spaces, req)->jobs();
             const auto s = jobs.status(id);
             if (!s) return send_error(res, 404, no_job(id));
@@ -387,13 +390,18 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, const int& port,
             }
             res.status = 200;
             res.set_header("X-Mamm-Final", s->state == JobState::Done ? "true" : "false");
-            if (bvh) {
-              res.set_header("Content-Disposition",
-                             "attachment; filename=\"mamm_job" + id + ".bvh\"");
-              res.set_content(out->bvh, kBvh);
-            } else {
-              res.set_content(out->json, kJson);
-            }
+            if (format == "json") return res.set_content(out->json, kJson);
+            res.set_header("Content-Disposition",
+                           "attachment; filename=\"mamm_job" + id + "." + format + "\"");
+            if (format == "bvh") return res.set_content(out->bvh, kBvh);
+            // glTF as `mamm align --out X.glb` writes it: the alignment's up axis, metres
+            io::GltfOptions gltf;
+            gltf.up = out->up;
+            const bool glb = format == "glb";
+            res.set_content(
+                io::format_gltf(*out->motion, glb ? io::GltfContainer::Glb : io::GltfContainer::Gltf,
+                                gltf),
+                glb ? kGlb : kGltf);
           }));
 
   // Unknown paths and methods: a JSON 404 rather than httplib's empty one. Every path takes a

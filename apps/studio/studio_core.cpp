@@ -108,6 +108,8 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
   const int gy = final ? fy : preview.frames_y;
   const motion::Motion& m = outcome.output;
   out.bvh = io::format_bvh(m);
+  out.motion = std::make_shared<const motion::Motion>(m);
+  out.up = po.layout.up;
   out.frames = m.frames();
   out.seconds = r.seconds;
   out.warm_started = r.warm_started;

@@ -11,6 +11,7 @@
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/motion/motion.hpp"
+#include "mamm/motion/up_axis.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "request.hpp"
 
@@ -40,6 +41,10 @@ nlohmann::json positions_json(const motion::Motion& m);
 /// One finished alignment: the texts the server answers with.
 struct AlignOutput {
   std::string bvh;   ///< result.bvh
+  /// The output motion and its up axis, for result.glb / result.gltf (io::format_gltf, made when
+  /// asked for: as `mamm align --out X.glb` writes it).
+  std::shared_ptr<const motion::Motion> motion;
+  motion::UpAxis up;
   std::string json;  ///< result.json (see docs/studio.md)
   int frames = 0;
   double seconds = 0.0;

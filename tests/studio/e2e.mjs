@@ -178,6 +178,13 @@ try {
     `downloaded BVH: HIERARCHY, MOTION, ${frames && frames[1]} frames at ${frames && (1 / Number(frames[2])).toFixed(1)} fps`);
   const rows = bvh.slice(bvh.indexOf('Frame Time:')).trim().split('\n').slice(1).filter((l) => l.trim());
   check(rows.length === keyed.frames, `downloaded BVH has ${rows.length} frame lines`);
+  const [gdl] = await Promise.all([page.waitForEvent('download'), page.click('#download-glb')]);
+  const glbPath = path.join(outDir, 'studio_e2e_result.glb');
+  await gdl.saveAs(glbPath);
+  const glb = fs.readFileSync(glbPath);
+  const glbJson = JSON.parse(glb.toString('utf8', 20, 20 + glb.readUInt32LE(12)));
+  check(glb.toString('latin1', 0, 4) === 'glTF' && glbJson.animations.length === 1 && glbJson.skins.length === 1,
+    `downloaded glTF: ${glb.length} bytes, ${glbJson.nodes.length} nodes, a skin and an animation`);
 
   // 5. Uploads through the page: a broken file is refused with the parser's message, the
   //    downloaded result is accepted as the new original.

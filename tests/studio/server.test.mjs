@@ -270,6 +270,19 @@ describe('jobs', () => {
     assert.match(b.headers.get('content-disposition'), /attachment; filename="mamm_job\d+\.bvh"/);
     assert.ok(b.text.startsWith('HIERARCHY\nROOT Hips'));
     assert.match(b.text, /MOTION\nFrames: 60\nFrame Time: 0\.0333333333/);
+    const glb = await fetch(url(`/api/jobs/${r.json.id}/result.glb`), { headers: srv.auth });
+    assert.equal(glb.status, 200);
+    assert.equal(glb.headers.get('content-type'), 'model/gltf-binary');
+    assert.match(glb.headers.get('content-disposition'), /attachment; filename="mamm_job\d+\.glb"/);
+    const bytes = Buffer.from(await glb.arrayBuffer());
+    assert.equal(bytes.toString('latin1', 0, 4), 'glTF');
+    assert.equal(bytes.readUInt32LE(4), 2, 'glTF version 2');
+    assert.equal(bytes.readUInt32LE(8), bytes.length, 'the header gives the file length');
+    const gltf = await get(`/api/jobs/${r.json.id}/result.gltf`);
+    assert.equal(gltf.status, 200);
+    assert.equal(gltf.headers.get('content-type'), 'model/gltf+json');
+    assert.equal(gltf.json.asset.version, '2.0');
+    assert.equal(gltf.json.animations.length, 1);
   });
   test('a sketch with a hard keyframe: the keyed output frame has the original pose', async () => {
     const points = Array.from({ length: 90 }, (_, i) => [200 + 100 * Math.cos(i / 10), 200 + 100 * Math.sin(i / 10), i / 30]);
@@ -619,6 +632,13 @@ describe('the studio and the CLI give the same output', () => {
     { encoding: 'utf8' });
     assert.equal(cli.status, 0, cli.stderr);
     assert.equal(studio, fs.readFileSync(out, 'utf8'));
+    // glTF too: the studio's download is the CLI's --out X.glb, byte for byte
+    const glb = Buffer.from(await (await fetch(url(`/api/jobs/${r.json.id}/result.glb`), { headers: srv.auth })).arrayBuffer());
+    const cliGlb = spawnSync(process.env.MAMM_CLI, ['align', '--motion', SAMPLE, '--control', path.join(dir, 'sketch.json'),
+      '--keyframes', path.join(dir, 'keys.json'), '--out', path.join(dir, 'cli.glb'), '--stages', '2', '--rounds', '3', '--alpha', '0.7', '--loop'],
+    { encoding: 'utf8' });
+    assert.equal(cliGlb.status, 0, cliGlb.stderr);
+    assert.ok(glb.equals(fs.readFileSync(path.join(dir, 'cli.glb'))), 'the same .glb bytes');
     fs.rmSync(dir, { recursive: true, force: true });
   });
 });

@@ -281,7 +281,7 @@ async function realign() {
   state.jobId = job.id;
   state.lastRequest.id = job.id;
   state.status = { id: job.id, state: 'queued', progress: 0 };
-  $('download').classList.add('disabled');
+  setDownloads(null);
   poll(job.id, false);
 }
 
@@ -306,15 +306,22 @@ async function poll(id, previewShown) {
       const q = state.result.quality;
       setStatus(`done in ${s.seconds.toFixed(2)} s${state.result.warm_started ? ' (from the previous result)' : ''} · ${state.result.frame_count} frames` +
         (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
-      const a = $('download');
-      a.href = `/api/jobs/${id}/result.bvh?workspace=${encodeURIComponent(state.workspace)}`;
-      a.classList.remove('disabled');
+      setDownloads(id);
     } else if (s.state === 'failed') {
       setStatus(s.error || 'alignment failed', { error: true, progress: 0 });
     } else {
       setStatus('cancelled', { progress: 0 });
     }
     return;
+  }
+}
+
+// The result's downloads (BVH and glTF) of job `id`, or none (disabled) while there is none.
+function setDownloads(id) {
+  for (const [el, ext] of [[$('download'), 'bvh'], [$('download-glb'), 'glb']]) {
+    if (id === null) { el.classList.add('disabled'); el.removeAttribute('href'); continue; }
+    el.href = `/api/jobs/${id}/result.${ext}?workspace=${encodeURIComponent(state.workspace)}`;
+    el.classList.remove('disabled');
   }
 }
 
@@ -361,7 +368,7 @@ function setMotion(m) {
   state.keys.hard = state.keys.hard.filter((k) => k.frame < n);
   state.keys.negative = state.keys.negative.filter((k) => k.last < n);
   state.result = null; state.resultJob = null; state.suggestions = [];
-  $('download').classList.add('disabled');
+  setDownloads(null);
   timeline.setMotion(m);
   renderKeys(); renderSuggestions();
   viewer.framed = false;
