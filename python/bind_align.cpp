@@ -289,6 +289,10 @@ void bind_align(py::module_& m) {
   // threads 0: not yet resolved for a run).
   py::dict defaults = to_python(pl::options_json(pl::RunOptions{}, false));
   m.attr("ALIGN_DEFAULTS") = defaults;
+  // Keyed as ALIGN_DEFAULTS ("lambda"), the one-line help texts of `mamm align --help`.
+  py::dict option_help;
+  for (const pl::OptionInfo& o : pl::option_table()) option_help[py::str(o.key)] = o.help;
+  m.attr("ALIGN_OPTION_HELP") = option_help;
   std::string option_doc;
   for (const pl::OptionInfo& o : pl::option_table()) {
     option_doc +=

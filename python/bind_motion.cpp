@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <mamm/io/error.hpp>
 #include <mamm/io/read_bvh.hpp>
 #include <mamm/io/write_bvh.hpp>
@@ -12,6 +13,7 @@
 #include <mamm/motion/motion.hpp>
 #include <mamm/motion/resample.hpp>
 #include <mamm/motion/trim.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,12 +71,104 @@ std::string motion_repr(const mo::Motion& m) {
          (m.joints() > 0 ? m.skeleton.joints[0].name : std::string()) + "'>";
 }
 
+// A Motion from arrays (the inverse of the read-only properties): the skeleton is checked with
+// Skeleton::validate, the shapes against it, and every rotation must be a finite non-zero
+// quaternion (scaled to unit length).
+mo::Motion motion_from_arrays(const std::vector<std::string>& names,
+                              const std::vector<int>& parents, const Eigen::MatrixXd& offsets,
+                              const std::vector<std::vector<std::string>>& channels,
+                              const Eigen::MatrixXd& translations, const py::object& rotations,
+                              double fps, const std::optional<py::list>& end_sites) {
+  const size_t nj = names.size();
+  if (nj == 0) throw py::value_error("a Motion needs at least one joint");
+  if (parents.size() != nj || channels.size() != nj || static_cast<size_t>(offsets.rows()) != nj ||
+      offsets.cols() != 3) {
+    throw py::value_error(
+        "joint_names, parents, offsets (J, 3) and channels must describe the same " +
+        std::to_string(nj) + " joints");
+  }
+  if (end_sites && end_sites->size() != nj)
+    throw py::value_error("end_sites needs one entry (None or 3 numbers) per joint");
+  check_fps(fps, "fps");
+  mo::Motion m;
+  m.fps = fps;
+  for (size_t j = 0; j < nj; ++j) {
+    mo::Joint joint;
+    joint.name = names[j];
+    joint.parent = parents[j];
+    joint.offset = offsets.row(static_cast<Eigen::Index>(j)).transpose();
+    for (const std::string& c : channels[j]) {
+      bool found = false;
+      for (const mo::Channel k :
+           {mo::Channel::Xposition, mo::Channel::Yposition, mo::Channel::Zposition,
+            mo::Channel::Xrotation, mo::Channel::Yrotation, mo::Channel::Zrotation}) {
+        if (c == mo::channel_name(k)) {
+          joint.channels.push_back(k);
+          found = true;
+        }
+      }
+      if (!found) {
+        throw py::value_error("channels[" + std::to_string(j) + "]: unknown channel '" + c +
+                              "' (expected Xposition, ..., Zrotation)");
+      }
+    }
+    if (end_sites && !(*end_sites)[j].is_none()) {
+      const auto e = (*end_sites)[j].cast<std::vector<double>>();
+      if (e.size() != 3)
+        throw py::value_error("end_sites[" + std::to_string(j) + "] must be 3 numbers or None");
+      joint.end_site = Eigen::Vector3d(e[0], e[1], e[2]);
+    }
+    m.skeleton.joints.push_back(std::move(joint));
+  }
+  if (const std::string msg = m.skeleton.validate(); !msg.empty()) throw py::value_error(msg);
+  const auto J = static_cast<Eigen::Index>(nj);
+  if (translations.cols() != 3 * J || translations.rows() < 1 || !translations.allFinite()) {
+    throw py::value_error("translations must be a finite (F, 3J) array with F >= 1 and 3J = " +
+                          std::to_string(3 * J));
+  }
+  const auto q = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(rotations);
+  if (!q || q.ndim() != 3 || q.shape(0) != translations.rows() || q.shape(1) != J ||
+      q.shape(2) != 4) {
+    throw py::value_error("rotations must be an (F, J, 4) array of (w, x, y, z) with F = " +
+                          std::to_string(translations.rows()) + ", J = " + std::to_string(J));
+  }
+  m.translations = translations;
+  m.rotations.resize(static_cast<size_t>(translations.rows()) * nj);
+  auto r = q.unchecked<3>();
+  for (py::ssize_t f = 0; f < q.shape(0); ++f) {
+    for (py::ssize_t j = 0; j < J; ++j) {
+      Eigen::Quaterniond v(r(f, j, 0), r(f, j, 1), r(f, j, 2), r(f, j, 3));
+      const double n = v.norm();
+      if (!std::isfinite(n) || n < 1e-12) {
+        throw py::value_error("rotations[" + std::to_string(f) + ", " + std::to_string(j) +
+                              "] is not a finite non-zero quaternion");
+      }
+      // Unit ones kept bit for bit (a Motion's own rotations round-trip exactly).
+      m.rotation(static_cast<int>(f), static_cast<int>(j)) =
+          std::abs(n - 1.0) <= 1e-12 ? v : v.normalized();
+    }
+  }
+  return m;
+}
+
 void bind_motion_class(py::module_& m) {
   py::class_<mo::Motion>(m, "Motion", R"doc(A sampled skeletal animation (mamm::motion::Motion).
 
 Made by mamm.read_bvh / mamm.parse_bvh, Motion.resample, slicing (motion[a:b]) and mamm.align.
 Lengths are in the BVH file's unit, angles in degrees in the file, quaternions here. Array
 properties are read-only copies.)doc")
+      .def(py::init(&motion_from_arrays), py::arg("joint_names"), py::arg("parents"),
+           py::arg("offsets"), py::arg("channels"), py::arg("translations"), py::arg("rotations"),
+           py::arg("fps"), py::arg("end_sites") = py::none(),
+           R"doc(A Motion from arrays, as the properties of the same names return them.
+
+joint_names: J names; parents: J indices (-1 for the root, a parent before its children);
+offsets: (J, 3) OFFSETs in the parent's frame; channels: per joint its BVH CHANNELS
+('Xposition', ..., 'Zrotation'; they decide what write_bvh writes and the rotation order);
+translations: (F, 3J) local translations (file units); rotations: (F, J, 4) local rotations as
+(w, x, y, z) quaternions (scaled to unit length; those within 1e-12 of it kept as
+given); fps: frames per second; end_sites: J entries, each
+None or the (3,) OFFSET of the joint's End Site. Raises ValueError naming the field that is wrong.)doc")
       .def_property_readonly(
           "fps", [](const mo::Motion& x) { return x.fps; }, "Frames per second (1 / Frame Time).")
       .def_property_readonly("frames", &mo::Motion::frames, "Number of frames F.")
@@ -119,6 +213,20 @@ properties are read-only copies.)doc")
             return frozen(py::cast(o));
           },
           "(J, 3) OFFSETs in the parent's frame (file units).")
+      .def_property_readonly(
+          "end_sites",
+          [](const mo::Motion& x) {
+            py::list e;
+            for (const mo::Joint& j : x.skeleton.joints) {
+              if (j.end_site) {
+                e.append(py::make_tuple((*j.end_site)[0], (*j.end_site)[1], (*j.end_site)[2]));
+              } else {
+                e.append(py::none());
+              }
+            }
+            return e;
+          },
+          "Per joint, the (x, y, z) OFFSET of its End Site child, or None (file units).")
       .def_property_readonly(
           "rest_extent", [](const mo::Motion& x) { return x.skeleton.rest_extent(); },
           "Largest axis-aligned size of the rest pose, End Sites included (file units): the "
