@@ -18,3 +18,8 @@ if(MAMM_BUILD_TESTS)
                        ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;MAMM_CLI=$<TARGET_FILE:mamm>"
                        LABELS python)
 endif()
+
+if(MAMM_BUILD_TESTS)
+  # The Blender add-on's tests (blender/mamm_blender) need this module.
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/blender ${PROJECT_BINARY_DIR}/tests/blender)
+endif()

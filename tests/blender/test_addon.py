@@ -1,0 +1,242 @@
+# The Blender add-on (blender/mamm_blender), headless in Debian's Blender:
+#   blender -b --factory-startup --python-exit-code 1 --python test_addon.py -- \
+#     --zip mamm_blender.zip --module-dir <build>/python (--bundled DATA_DIR | --shared MOTION_DIR)
+# (tests/blender/run.sh adds a fresh user folder). It installs the add-on from the zip as a user
+# would (Preferences > Add-ons > Install), points its preference at the module, then
+#   --bundled: imports DATA_DIR/cmu_01_01_30fps.bvh with the add-on's import operator; aligns it
+#     through the add-on's Align operator to DATA_DIR/wave_chirp.json (and once more from a BVH
+#     file with a keyframes file; timeline markers are mapped to keyframes); checks that the original
+#     action is kept and the new one added, and that on EVERY frame of both the armature's bone
+#     heads (world space, evaluated pose after scene.frame_set) match the module's forward
+#     kinematics of the same motion (mamm.Motion.positions) through the object's axis
+#     conversion, within 1e-4 of the skeleton height; the armature's action read back
+#     (motion_from_action) gives the same FK.
+#   --shared: the same import check for every BVH under MOTION_DIR, on every frame (--stride N:
+#     every Nth, first and last always).
+# Any failed check raises, so Blender exits 1 (--python-exit-code 1).
+import argparse
+import math
+import os
+import sys
+import time
+
+import addon_utils
+import bpy
+import numpy as np
+
+argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+ap = argparse.ArgumentParser()
+ap.add_argument("--zip", required=True)
+ap.add_argument("--module-dir", required=True)
+ap.add_argument("--bundled")
+ap.add_argument("--shared")
+ap.add_argument("--stride", type=int, default=1)
+args = ap.parse_args(argv)
+
+TOLERANCE = 1e-4  # of the skeleton height (mamm.Motion.rest_extent)
+started = time.time()
+
+
+def install_addon():
+    assert "mamm" not in sys.modules, "mamm was importable before the add-on's preference was set"
+    bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
+    addon_utils.modules_refresh()
+    mod = addon_utils.enable("mamm_blender", default_set=True, handle_error=None)
+    assert mod is not None, "the add-on did not enable"
+    installed = os.path.dirname(mod.__file__)
+    user = bpy.utils.user_resource("SCRIPTS", path="addons")
+    assert installed.startswith(user), f"add-on loaded from {installed}, not the install {user}"
+    # No module yet: the panel's options wait for it, and looking again says why.
+    assert not hasattr(bpy.types.Object, "mamm_options")
+    assert hasattr(bpy.types, "VIEW3D_PT_mamm") and hasattr(bpy.types, "VIEW3D_PT_mamm_more")
+    try:
+        bpy.ops.mamm.find_module()
+        raise AssertionError("mamm.find_module succeeded without the module")
+    except RuntimeError as e:
+        assert "the mamm Python module was not found" in str(e), e
+    prefs = bpy.context.preferences.addons["mamm_blender"].preferences
+    prefs.module_dir = os.path.abspath(args.module_dir)  # its update registers the options
+    assert hasattr(bpy.types.Object, "mamm_options"), "options not registered from ALIGN_DEFAULTS"
+    import mamm
+
+    assert os.path.dirname(mamm.__file__) == os.path.abspath(args.module_dir), mamm.__file__
+    return sys.modules["mamm_blender"], mamm
+
+
+addon, mamm = install_addon()
+armature = sys.modules["mamm_blender.armature"]
+
+
+def compare(obj, motion, frame_start, label, stride=1):
+    """Worst |Blender bone head - FK| over the frames (world space), in skeleton heights."""
+    P = motion.positions()  # (F, J, 3) file units, the armature's space
+    M = np.array(obj.matrix_world)
+    A, b = M[:3, :3], M[:3, 3]
+    names = armature._bone_map(obj, motion)
+    order = [obj.pose.bones.find(n) for n in names]
+    height = motion.rest_extent * np.abs(np.linalg.det(A)) ** (1.0 / 3.0)  # world units
+    frames = sorted(set(range(0, motion.frames, stride)) | {motion.frames - 1})
+    scene = bpy.context.scene
+    buf = np.empty(3 * len(obj.pose.bones), dtype=np.float32)
+    worst = 0.0
+    for f in frames:
+        scene.frame_set(frame_start + f)
+        ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        ev.pose.bones.foreach_get("head", buf)
+        heads = buf.reshape(-1, 3)[order].astype(float) @ A.T + b
+        want = P[f] @ A.T + b
+        worst = max(worst, float(np.abs(heads - want).max()))
+    rel = worst / height
+    print(f"  {label}: {len(frames)} of {motion.frames} frames, {motion.joints} joints, "
+          f"worst {rel:.2e} of the height")
+    assert rel <= TOLERANCE, f"{label}: bone heads {rel:.3g} of the height from FK (> {TOLERANCE})"
+    return len(frames)
+
+
+def import_bvh(path):
+    before = set(bpy.data.objects)
+    r = bpy.ops.mamm.import_bvh(filepath=path)
+    assert r == {"FINISHED"}, r
+    (obj,) = set(bpy.data.objects) - before
+    assert obj.type == "ARMATURE" and obj.animation_data.action is not None
+    return obj
+
+
+def check_read_back(obj, motion, label):
+    """motion_from_action(obj) has the same skeleton and FK as `motion`."""
+    back = armature.motion_from_action(mamm, obj)
+    assert back.joint_names == motion.joint_names, label
+    assert back.parents == motion.parents, label
+    assert back.channels == motion.channels, label
+    assert back.frames == motion.frames and math.isclose(back.fps, motion.fps), label
+    np.testing.assert_allclose(back.offsets, motion.offsets, rtol=0, atol=1e-12)
+    err = np.abs(back.positions() - motion.positions()).max() / motion.rest_extent
+    print(f"  {label} read back: FK within {err:.2e} of the height")
+    assert err <= TOLERANCE, f"{label}: the action read back is {err:.3g} of the height off"
+    return back
+
+
+def remove(obj):
+    arm = obj.data
+    actions = [a for a in bpy.data.actions]
+    bpy.data.objects.remove(obj)
+    bpy.data.armatures.remove(arm)
+    for a in actions:
+        bpy.data.actions.remove(a)
+
+
+def bundled(data):
+    clip = os.path.join(data, "cmu_01_01_30fps.bvh")
+    control = os.path.join(data, "wave_chirp.json")
+    motion = mamm.read_bvh(clip)
+    obj = import_bvh(clip)
+    start = obj.mamm.frame_start
+    original = obj.animation_data.action
+    scene = bpy.context.scene
+    assert (scene.frame_start, scene.frame_end) == (start, start + motion.frames - 1)
+    assert math.isclose(scene.render.fps / scene.render.fps_base, motion.fps)
+    # The Y-up file stands on Blender's Z: the rest pose's highest joint is above the root's feet.
+    heads = np.array([obj.matrix_world @ b.head_local for b in obj.data.bones])
+    assert np.ptp(heads[:, 2]) > 0.8 * motion.rest_extent, "not turned to Z-up"
+    compare(obj, motion, start, "imported original")
+    source = check_read_back(obj, motion, "imported original")
+
+    # Align through the panel's settings and the Align operator.
+    obj.mamm.original = "ACTION"
+    obj.mamm.control = "FILE"
+    obj.mamm.control_path = control
+    obj.mamm_options.seconds = "6"
+    obj.mamm_options.range = "[0, 8]"
+    kwargs = addon.ops.option_values(obj.mamm_options, mamm.ALIGN_DEFAULTS)
+    assert kwargs == {"seconds": 6, "range": [0, 8]}, kwargs
+    t0 = time.time()
+    assert bpy.ops.mamm.align() == {"FINISHED"}
+    print(f"  align operator: {time.time() - t0:.1f} s")
+    new = obj.animation_data.action
+    assert new is not original and new.name.startswith(original.name + ".mamm"), new.name
+    assert original.name in bpy.data.actions and original.use_fake_user
+    assert "mamm_report" in new
+    out, _, _ = mamm.align(source, control, seconds=6, range=[0, 8])
+    assert out.frames == round(new.frame_range[1] - new.frame_range[0]) + 1, new.frame_range
+    compare(obj, out, obj.mamm.frame_start, "aligned (new action)")
+    check_read_back(obj, out, "aligned (new action)")
+    # The original is untouched: switch back and compare again.
+    obj.animation_data.action = original
+    compare(obj, motion, start, "original after the alignment")
+
+    # The original from a BVH file on the same skeleton (another take of the same subject).
+    other = os.path.join(data, "cmu_01_03_30fps_12s.bvh")
+    # With a keyframes file: output frame 60 is the file's frame 150.
+    keys = os.path.join(bpy.app.tempdir, "keys.json")
+    with open(keys, "w") as f:
+        f.write('{"hard": [{"output_frame": 60, "original_frame": 150}]}')
+    obj.mamm.original = "FILE"
+    obj.mamm.original_path = other
+    obj.mamm.keyframes_path = keys
+    assert bpy.ops.mamm.align() == {"FINISHED"}
+    out2, _, report = mamm.align(other, control, seconds=6, range=[0, 8], keyframes=keys)
+    assert report["keyframes"]["hard"] == 1, report["keyframes"]
+    free, _, _ = mamm.align(other, control, seconds=6, range=[0, 8])
+    assert np.abs(free.positions() - out2.positions()).max() > 1e-3 * out2.rest_extent
+    assert obj.animation_data.action.name.startswith(original.name + ".mamm.")
+    compare(obj, out2, obj.mamm.frame_start, "aligned from a BVH file")
+    obj.mamm.original = "ACTION"
+    obj.mamm.keyframes_path = ""
+    obj.animation_data.action = original
+
+    # A bad file: the operator fails with the reader's FILE:LINE message and adds nothing.
+    bad = os.path.join(bpy.app.tempdir, "bad.bvh")
+    with open(bad, "w") as f:
+        f.write("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    objects = len(bpy.data.objects)
+    try:
+        bpy.ops.mamm.import_bvh(filepath=bad)
+        raise AssertionError("a broken BVH was imported")
+    except RuntimeError as e:
+        assert f"{bad}:4:" in str(e), e
+    assert len(bpy.data.objects) == objects
+
+    # Timeline markers as keyframes: 'hard:N' at scene frame s shows the original's scene frame N
+    # at output frame s - start (scene and output both at 30 fps here).
+    scene.timeline_markers.new("hard:101", frame=start + 30)
+    scene.timeline_markers.new("soft:51:2.5", frame=start + 90)
+    scene.timeline_markers.new("a note", frame=start + 5)  # not a keyframe: ignored
+    obj.mamm.use_markers = True
+    _, _, kw = addon.ops.align_arguments(bpy.context, obj)
+    assert kw["hard"] == [(30, 100)] and kw["soft"] == [(90, 50, 2.5)], kw
+    scene.timeline_markers.new("hard:x", frame=start + 7)
+    try:
+        addon.ops.align_arguments(bpy.context, obj)
+        raise AssertionError("a bad marker name was accepted")
+    except ValueError as e:
+        assert "marker 'hard:x' at frame 8" in str(e), e
+    scene.timeline_markers.clear()
+    obj.mamm.use_markers = False
+
+
+def shared(folder, stride):
+    paths = sorted(
+        os.path.join(d, f) for d, _, fs in os.walk(folder) for f in fs if f.endswith(".bvh")
+    )
+    assert paths, f"no .bvh under {folder}"
+    checked = total = 0
+    seconds = [0.0, 0.0]  # importing, comparing
+    for p in paths:
+        t0 = time.time()
+        motion = mamm.read_bvh(p)
+        obj = import_bvh(p)
+        t1 = time.time()
+        checked += compare(obj, motion, obj.mamm.frame_start, os.path.relpath(p, folder), stride)
+        seconds[0] += t1 - t0
+        seconds[1] += time.time() - t1
+        total += motion.frames
+        remove(obj)
+    print(f"{len(paths)} files, {checked} of {total} frames compared; {seconds[0]:.1f} s importing, "
+          f"{seconds[1]:.1f} s comparing")
+
+
+if args.bundled:
+    bundled(args.bundled)
+if args.shared:
+    shared(args.shared, args.stride)
+print(f"test_addon.py: passed in {time.time() - started:.1f} s")
