@@ -116,6 +116,45 @@ def check_read_back(obj, motion, label):
     return back
 
 
+class FakeLayout:
+    """Stands for a panel's layout: every prop() must name a property of its data."""
+
+    def __init__(self):
+        self.props = []
+
+    def prop(self, data, name, **kw):
+        assert name in data.bl_rna.properties, f"the panel draws a missing property {name!r}"
+        self.props.append(name)
+
+    def operator(self, idname, **kw):
+        module, op = idname.split(".")
+        assert hasattr(getattr(bpy.ops, module), op), idname
+
+    def label(self, **kw):
+        pass
+
+    def box(self):
+        return self
+
+    def column(self):
+        return self
+
+
+def draw_panels(obj):
+    """The names the mamm panels draw for the armature `obj` (both original/control modes)."""
+    import types
+
+    drawn = set()
+    for original, control in (("ACTION", "FILE"), ("FILE", "OBJECT")):
+        obj.mamm.original, obj.mamm.control = original, control
+        for panel in (bpy.types.VIEW3D_PT_mamm, bpy.types.VIEW3D_PT_mamm_more):
+            layout = FakeLayout()
+            panel.draw(types.SimpleNamespace(layout=layout), types.SimpleNamespace(object=obj))
+            drawn |= set(layout.props)
+    obj.mamm.original, obj.mamm.control = "ACTION", "FILE"
+    return drawn
+
+
 def remove(obj):
     arm = obj.data
     actions = [a for a in bpy.data.actions]
@@ -141,6 +180,13 @@ def bundled(data):
     compare(obj, motion, start, "imported original")
     source = check_read_back(obj, motion, "imported original")
 
+    # The panels draw every alignment option (made from ALIGN_DEFAULTS) and the settings.
+    drawn = draw_panels(obj)
+    want = {addon.ops.prop_id(k) for k in mamm.ALIGN_DEFAULTS}
+    want |= {"original", "original_path", "control", "control_path", "control_object",
+             "keyframes_path", "use_markers", "frame_start"}
+    assert drawn == want, drawn ^ want
+
     # Align through the panel's settings and the Align operator.
     obj.mamm.original = "ACTION"
     obj.mamm.control = "FILE"
@@ -149,9 +195,29 @@ def bundled(data):
     obj.mamm_options.range = "[0, 8]"
     kwargs = addon.ops.option_values(obj.mamm_options, mamm.ALIGN_DEFAULTS)
     assert kwargs == {"seconds": 6, "range": [0, 8]}, kwargs
+    # The operator's progress callback (it drives window_manager.progress_update) sees every
+    # solve: count its calls through a stand-in for the module.
+    fractions = []
+
+    class Spy:
+        def __getattr__(self, name):
+            return getattr(mamm, name)
+
+        def align(self, *a, progress=None, **kw):
+            def spy(p):
+                fractions.append(p.fraction)
+                return progress(p)
+
+            return mamm.align(*a, progress=spy, **kw)
+
+    sys.modules["mamm"] = Spy()
     t0 = time.time()
-    assert bpy.ops.mamm.align() == {"FINISHED"}
-    print(f"  align operator: {time.time() - t0:.1f} s")
+    try:
+        assert bpy.ops.mamm.align() == {"FINISHED"}
+    finally:
+        sys.modules["mamm"] = mamm
+    print(f"  align operator: {time.time() - t0:.1f} s, {len(fractions)} progress calls")
+    assert len(fractions) > 3 and fractions == sorted(fractions) and fractions[-1] == 1.0
     new = obj.animation_data.action
     assert new is not original and new.name.startswith(original.name + ".mamm"), new.name
     assert original.name in bpy.data.actions and original.use_fake_user
@@ -182,6 +248,21 @@ def bundled(data):
     compare(obj, out2, obj.mamm.frame_start, "aligned from a BVH file")
     obj.mamm.original = "ACTION"
     obj.mamm.keyframes_path = ""
+    obj.animation_data.action = original
+
+    # A motion control: another armature's action (imported, then read back).
+    ctrl = import_bvh(other)
+    bpy.context.view_layer.objects.active = obj
+    scene.frame_start, scene.frame_end = start, start + motion.frames - 1
+    obj.mamm.control = "OBJECT"
+    obj.mamm.control_object = ctrl
+    assert bpy.ops.mamm.align() == {"FINISHED"}
+    out3, _, report = mamm.align(
+        source, armature.motion_from_action(mamm, ctrl), seconds=6, range=[0, 8]
+    )
+    assert report["inputs"]["control_type"] == "motion", report["inputs"]
+    compare(obj, out3, obj.mamm.frame_start, "aligned to an armature's action")
+    obj.mamm.control = "FILE"
     obj.animation_data.action = original
 
     # A bad file: the operator fails with the reader's FILE:LINE message and adds nothing.
