@@ -12,7 +12,8 @@
 #     conversion, within 1e-4 of the skeleton height; the armature's action read back
 #     (motion_from_action) gives the same FK.
 #   --shared: the same import check for every BVH under MOTION_DIR, on every frame (--stride N:
-#     every Nth, first and last always).
+#     every Nth, first and last always), and for the written align output of one file per
+#     skeleton family.
 # Any failed check raises, so Blender exits 1 (--python-exit-code 1).
 import argparse
 import math
@@ -49,6 +50,7 @@ def install_addon():
     # No module yet: the panel's options wait for it, and looking again says why.
     assert not hasattr(bpy.types.Object, "mamm_options")
     assert hasattr(bpy.types, "VIEW3D_PT_mamm") and hasattr(bpy.types, "VIEW3D_PT_mamm_more")
+    print("  (an error report follows on purpose: the module's folder is not set yet)")
     try:
         bpy.ops.mamm.find_module()
         raise AssertionError("mamm.find_module succeeded without the module")
@@ -314,6 +316,28 @@ def shared(folder, stride):
         remove(obj)
     print(f"{len(paths)} files, {checked} of {total} frames compared; {seconds[0]:.1f} s importing, "
           f"{seconds[1]:.1f} s comparing")
+
+    # Align outputs of each skeleton family (the first file of each top folder but derived_30fps,
+    # which repeats them at 30 fps): written by mamm.write_bvh, imported through the add-on, the
+    # bones match the FK of the file read back and of the aligned motion itself.
+    t0 = time.time()
+    families = {}
+    for p in paths:
+        top = os.path.relpath(p, folder).split(os.sep)[0]
+        if top != "derived_30fps":
+            families.setdefault(top, p)
+    wave = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "data",
+                        "wave_chirp.json")
+    for top, p in sorted(families.items()):
+        out, _, _ = mamm.align(p, wave, seconds=4, range=[0, 6])
+        written = os.path.join(bpy.app.tempdir, f"{top}.bvh")
+        mamm.write_bvh(written, out)
+        obj = import_bvh(written)
+        label = f"{os.path.relpath(p, folder)} aligned"
+        compare(obj, mamm.read_bvh(written), obj.mamm.frame_start, label + ", file read back")
+        compare(obj, out, obj.mamm.frame_start, label)
+        remove(obj)
+    print(f"{len(families)} families aligned and compared in {time.time() - t0:.1f} s")
 
 
 if args.bundled:
