@@ -143,6 +143,8 @@ def build_armature(context, motion, name, up="Y", scale=1.0):
             eb.use_connect = False
         bone_names.append(eb.name)  # Blender's name: unique, maybe truncated
     bpy.ops.object.mode_set(mode="OBJECT")
+    for b in bone_names:
+        obj.pose.bones[b].rotation_mode = "QUATERNION"  # keys as the module's rotations
     offsets = np.asarray(motion.offsets, dtype=float)
     for j, b in enumerate(bone_names):
         bone = arm.bones[b]
@@ -236,7 +238,9 @@ def _set_fcurve(action, path, index, group, frames, values):
 def write_action(obj, motion, name, frame_start=1):
     """A NEW action `name` (Blender may add a .001 suffix) holding `motion` on the armature
     `obj`, made the object's active action: frame f of the motion is scene frame frame_start + f.
-    Keys every frame's bone rotation (quaternions) and, for joints whose translation ever differs
+    Keys every frame's bone rotation (in the bone's rotation mode: quaternion, as the importer
+    sets, or its Euler order; the mode is left as it is, so other actions still play) and, for
+    joints whose translation ever differs
     from their OFFSET (the root, position channels), location. Existing actions are kept (their
     fake user set, so a replaced one is not lost). Returns the action."""
     names = _bone_map(obj, motion)
@@ -257,11 +261,26 @@ def write_action(obj, motion, name, frame_start=1):
     action[PROP_FRAME_START] = int(frame_start)
     for j, b in enumerate(names):
         pb = obj.pose.bones[b]
-        pb.rotation_mode = "QUATERNION"
         path = f'pose.bones["{bpy.utils.escape_identifier(b)}"]'
         basis = _continuous(_qmul(_qmul(_conj(qb[j]), q[:, j]), qb[j]))
-        for i in range(4):
-            _set_fcurve(action, path + ".rotation_quaternion", i, b, frames, basis[:, i])
+        mode = pb.rotation_mode
+        if mode == "QUATERNION":
+            for i in range(4):
+                _set_fcurve(action, path + ".rotation_quaternion", i, b, frames, basis[:, i])
+        elif mode == "AXIS_ANGLE":
+            raise ValueError(
+                f"bone '{b}' uses axis-angle rotation; set it to quaternion or an Euler order"
+            )
+        else:
+            # The bone's Euler order, each frame's angles nearest the previous frame's (no
+            # 360-degree jumps between keys).
+            euler = np.empty((F, 3))
+            prev = Euler((0.0, 0.0, 0.0), mode)
+            for f in range(F):
+                prev = Quaternion(basis[f]).to_euler(mode, prev)
+                euler[f] = tuple(prev)
+            for i in range(3):
+                _set_fcurve(action, path + ".rotation_euler", i, b, frames, euler[:, i])
         if j == 0 or np.abs(t[:, j] - offsets[j]).max() > tol:
             # l = B^-1 (t - (h - h_parent)), B^-1 applied as a rotation matrix.
             inv = np.array(Quaternion(qb[j]).conjugated().to_matrix())

@@ -157,6 +157,14 @@ def draw_panels(obj):
     return drawn
 
 
+def remove_object(obj):
+    """Removes the armature object, its armature and its action."""
+    arm, action = obj.data, obj.animation_data.action
+    bpy.data.objects.remove(obj)
+    bpy.data.armatures.remove(arm)
+    bpy.data.actions.remove(action)
+
+
 def remove(obj):
     arm = obj.data
     actions = [a for a in bpy.data.actions]
@@ -181,6 +189,31 @@ def bundled(data):
     assert np.ptp(heads[:, 2]) > 0.8 * motion.rest_extent, "not turned to Z-up"
     compare(obj, motion, start, "imported original")
     source = check_read_back(obj, motion, "imported original")
+
+    # An armature mamm did not make (no mamm_* bone properties, Euler bones, 1 % scale): the
+    # action is keyed as Euler angles in each bone's order and read back by bone names, rest
+    # heads and leaf tails.
+    foreign = armature.build_armature(bpy.context, motion, "foreign", "Y", 0.01)
+    for b in foreign.data.bones:
+        for k in list(b.keys()):
+            del b[k]
+    orders = ("XYZ", "ZXY", "YZX", "ZYX")
+    for j, pb in enumerate(foreign.pose.bones):
+        pb.rotation_mode = orders[j % len(orders)]
+    armature.write_action(foreign, motion, "foreign", start)
+    assert not any(".rotation_quaternion" in fc.data_path for fc in foreign.animation_data.action.fcurves)
+    compare(foreign, motion, start, "Euler bones")
+    back = armature.motion_from_action(mamm, foreign)
+    index = [back.joint_names.index(n) for n in motion.joint_names]
+    err = np.abs(back.positions()[:, index] - motion.positions()).max() / motion.rest_extent
+    print(f"  Euler bones read back: FK within {err:.2e} of the height")
+    assert err <= TOLERANCE, err
+    for j, e in enumerate(motion.end_sites):
+        # Leaf tails are the End Sites but for those shorter than the 2 % least bone length.
+        if e is not None and np.linalg.norm(e) >= 0.02 * motion.rest_extent:
+            np.testing.assert_allclose(back.end_sites[index[j]], e, atol=1e-5 * motion.rest_extent)
+    remove_object(foreign)
+    bpy.context.view_layer.objects.active = obj
 
     # The panels draw every alignment option (made from ALIGN_DEFAULTS) and the settings.
     drawn = draw_panels(obj)
