@@ -127,6 +127,12 @@ class MAMM_PG_settings(bpy.types.PropertyGroup):
         ),
         default="ACTION",
     )
+    original_action: bpy.props.PointerProperty(
+        name="Action",
+        description="The original action (kept when Align makes the new one active); empty: "
+        "the armature's current action",
+        type=bpy.types.Action,
+    )
     original_path: bpy.props.StringProperty(name="BVH", subtype="FILE_PATH")
     control: bpy.props.EnumProperty(
         name="Control",
@@ -193,14 +199,22 @@ def _marker_keyframes(scene, settings, original_start, out_fps):
     return soft, hard
 
 
+def _original_action(obj):
+    s = obj.mamm
+    if s.original_action is not None:
+        return s.original_action
+    return obj.animation_data.action if obj.animation_data else None
+
+
 def align_arguments(context, obj):
     """(original, control, keyword arguments) of mamm.align for the armature `obj` as its panel
-    is set; the original's first scene frame goes to `original_start` of the result's dict."""
+    is set."""
     mamm = _mamm()
     s = obj.mamm
     if s.original == "ACTION":
-        original = armature.motion_from_action(mamm, obj, scene=context.scene)
-        original_start = math.floor(obj.animation_data.action.frame_range[0] + 0.5)
+        action = _original_action(obj)
+        original = armature.motion_from_action(mamm, obj, action, scene=context.scene)
+        original_start = math.floor(action.frame_range[0] + 0.5)
     else:
         if not s.original_path:
             raise ValueError("choose the original's BVH file")
@@ -257,7 +271,7 @@ class MAMM_OT_import_bvh(bpy.types.Operator, ImportHelper):
             if context.object is not None and context.object.mode != "OBJECT":
                 bpy.ops.object.mode_set(mode="OBJECT")
             obj = armature.build_armature(context, motion, name, self.up, self.scale)
-            armature.write_action(obj, motion, name, self.frame_start)
+            obj.mamm.original_action = armature.write_action(obj, motion, name, self.frame_start)
             obj.mamm.frame_start = self.frame_start
             if self.use_scene_rate:
                 armature.set_scene_rate(context.scene, motion.fps, self.frame_start, motion.frames)
@@ -297,9 +311,14 @@ class MAMM_OT_align(bpy.types.Operator):
                 )
             finally:
                 wm.progress_end()
-            old = obj.animation_data.action if obj.animation_data else None
-            base = old.name if old is not None else obj.name
-            action = armature.write_action(obj, out, base + ".mamm", obj.mamm.frame_start)
+            s = obj.mamm
+            if s.original == "ACTION":
+                if s.original_action is None:
+                    s.original_action = _original_action(obj)  # stays the original
+                base = s.original_action.name
+            else:
+                base = os.path.splitext(os.path.basename(s.original_path))[0]
+            action = armature.write_action(obj, out, base + ".mamm", s.frame_start)
             report.pop("features", None)
             action["mamm_report"] = json.dumps(report)
         except (ImportError, ValueError, TypeError, RuntimeError, ArithmeticError, OSError) as e:
@@ -352,8 +371,10 @@ class VIEW3D_PT_mamm(bpy.types.Panel):
         box.label(text="Original", icon="ARMATURE_DATA")
         box.prop(s, "original", expand=True)
         if s.original == "ACTION":
-            action = obj.animation_data.action if obj.animation_data else None
-            box.label(text=action.name if action else "(no action)", icon="ACTION")
+            box.prop(s, "original_action")
+            if s.original_action is None:
+                action = obj.animation_data.action if obj.animation_data else None
+                box.label(text=f"current: {action.name if action else '(none)'}", icon="ACTION")
         else:
             box.prop(s, "original_path")
         box = layout.box()

@@ -218,7 +218,7 @@ def bundled(data):
     # The panels draw every alignment option (made from ALIGN_DEFAULTS) and the settings.
     drawn = draw_panels(obj)
     want = {addon.ops.prop_id(k) for k in mamm.ALIGN_DEFAULTS}
-    want |= {"original", "original_path", "control", "control_path", "control_object",
+    want |= {"original", "original_action", "original_path", "control", "control_path", "control_object",
              "keyframes_path", "use_markers", "frame_start"}
     assert drawn == want, drawn ^ want
 
@@ -279,13 +279,15 @@ def bundled(data):
     assert report["keyframes"]["hard"] == 1, report["keyframes"]
     free, _, _ = mamm.align(other, control, seconds=6, range=[0, 8])
     assert np.abs(free.positions() - out2.positions()).max() > 1e-3 * out2.rest_extent
-    assert obj.animation_data.action.name.startswith(original.name + ".mamm.")
+    assert obj.animation_data.action.name == "cmu_01_03_30fps_12s.mamm", obj.animation_data.action
+
     compare(obj, out2, obj.mamm.frame_start, "aligned from a BVH file")
     obj.mamm.original = "ACTION"
     obj.mamm.keyframes_path = ""
-    obj.animation_data.action = original
 
-    # A motion control: another armature's action (imported, then read back).
+    # A motion control: another armature's action (imported, then read back). The original is
+    # still the imported action (obj.mamm.original_action), not the active aligned one.
+    assert obj.mamm.original_action == original and obj.animation_data.action != original
     ctrl = import_bvh(other)
     bpy.context.view_layer.objects.active = obj
     scene.frame_start, scene.frame_end = start, start + motion.frames - 1
