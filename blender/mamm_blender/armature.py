@@ -9,7 +9,8 @@
 # Blender:
 #   a bone has a rest matrix [B_j | h_j] in armature space (B_j: the bone's rest orientation,
 #   Y along the bone) and per frame a basis rotation Q_j and location l_j in its own rest frame;
-#   its posed armature-space matrix is M_j = M_parent B_parent^-1 [B_j | h_j - h_parent] [Q_j | l_j].
+#   its posed armature-space matrix is
+#     M_j = M_parent B_parent^-1 [B_j | h_j - h_parent] [Q_j | l_j].
 # So the bone's posed frame is [G_j B_j | P_j] exactly when
 #   Q_j = B_j^-1 q_j B_j  and  l_j = B_j^-1 (t_j - (h_j - h_parent))     (root: h_parent = 0),
 # which write_action keys and motion_from_action inverts. The armature's space is the motion's

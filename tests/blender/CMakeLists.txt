@@ -17,5 +17,5 @@ add_test(NAME blender.shared_data
 set_tests_properties(blender.bundled blender.shared_data PROPERTIES
                      FIXTURES_REQUIRED blender_zip SKIP_RETURN_CODE 77 LABELS "blender;python"
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
-set_tests_properties(blender.shared_data PROPERTIES
-                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;MAMM_REQUIRE_DIR=${MAMM_SHARED_DATA}/motion")
+set_tests_properties(blender.shared_data PROPERTIES ENVIRONMENT
+                     "PYTHONDONTWRITEBYTECODE=1;MAMM_REQUIRE_DIR=${MAMM_SHARED_DATA}/motion")

@@ -4,13 +4,14 @@
 # (tests/blender/run.sh adds a fresh user folder). It installs the add-on from the zip as a user
 # would (Preferences > Add-ons > Install), points its preference at the module, then
 #   --bundled: imports DATA_DIR/cmu_01_01_30fps.bvh with the add-on's import operator; aligns it
-#     through the add-on's Align operator to DATA_DIR/wave_chirp.json (and once more from a BVH
-#     file with a keyframes file; timeline markers are mapped to keyframes); checks that the original
-#     action is kept and the new one added, and that on EVERY frame of both the armature's bone
-#     heads (world space, evaluated pose after scene.frame_set) match the module's forward
-#     kinematics of the same motion (mamm.Motion.positions) through the object's axis
-#     conversion, within 1e-4 of the skeleton height; the armature's action read back
-#     (motion_from_action) gives the same FK.
+#     through the add-on's Align operator to DATA_DIR/wave_chirp.json (again from a BVH file with
+#     a keyframes file, and to another armature's action; timeline markers are mapped to
+#     keyframes); checks that the original action is kept and the new one added, and that on
+#     EVERY frame of each the armature's bone heads (world space, evaluated pose after
+#     scene.frame_set) match the module's forward kinematics of the same motion
+#     (mamm.Motion.positions) through the object's axis conversion, within 1e-4 of the skeleton
+#     height; the action read back (motion_from_action) gives the same FK; the same for an
+#     armature mamm did not make (Euler bones, no mamm_* properties).
 #   --shared: the same import check for every BVH under MOTION_DIR, on every frame (--stride N:
 #     every Nth, first and last always), and for the written align output of one file per
 #     skeleton family.
@@ -201,7 +202,8 @@ def bundled(data):
     for j, pb in enumerate(foreign.pose.bones):
         pb.rotation_mode = orders[j % len(orders)]
     armature.write_action(foreign, motion, "foreign", start)
-    assert not any(".rotation_quaternion" in fc.data_path for fc in foreign.animation_data.action.fcurves)
+    paths = {fc.data_path.rsplit(".", 1)[1] for fc in foreign.animation_data.action.fcurves}
+    assert paths == {"rotation_euler", "location"}, paths
     compare(foreign, motion, start, "Euler bones")
     back = armature.motion_from_action(mamm, foreign)
     index = [back.joint_names.index(n) for n in motion.joint_names]
@@ -218,8 +220,8 @@ def bundled(data):
     # The panels draw every alignment option (made from ALIGN_DEFAULTS) and the settings.
     drawn = draw_panels(obj)
     want = {addon.ops.prop_id(k) for k in mamm.ALIGN_DEFAULTS}
-    want |= {"original", "original_action", "original_path", "control", "control_path", "control_object",
-             "keyframes_path", "use_markers", "frame_start"}
+    want |= {"original", "original_action", "original_path", "control", "control_path",
+             "control_object", "keyframes_path", "use_markers", "frame_start"}
     assert drawn == want, drawn ^ want
 
     # Align through the panel's settings and the Align operator.
@@ -349,8 +351,8 @@ def shared(folder, stride):
         seconds[1] += time.time() - t1
         total += motion.frames
         remove(obj)
-    print(f"{len(paths)} files, {checked} of {total} frames compared; {seconds[0]:.1f} s importing, "
-          f"{seconds[1]:.1f} s comparing")
+    print(f"{len(paths)} files, {checked} of {total} frames compared; {seconds[0]:.1f} s "
+          f"importing, {seconds[1]:.1f} s comparing")
 
     # Align outputs of each skeleton family (the first file of each top folder but derived_30fps,
     # which repeats them at 30 fps): written by mamm.write_bvh, imported through the add-on, the
