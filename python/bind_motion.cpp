@@ -13,6 +13,7 @@
 #include <mamm/motion/motion.hpp>
 #include <mamm/motion/resample.hpp>
 #include <mamm/motion/trim.hpp>
+#include <mamm/motion/up_axis.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -227,6 +228,14 @@ None or the (3,) OFFSET of the joint's End Site. Raises ValueError naming the fi
             return e;
           },
           "Per joint, the (x, y, z) OFFSET of its End Site child, or None (file units).")
+      .def_property_readonly(
+          "up_axis",
+          [](const mo::Motion& x) {
+            const mo::UpAxis u = mo::guess_up_axis(x);
+            return std::string(u.positive ? "" : "-") + "xyz"[u.axis];
+          },
+          "The guessed up axis ('x', 'y', 'z', '-x', '-y' or '-z'; mamm::motion::guess_up_axis, "
+          "what the option up='auto' uses).")
       .def_property_readonly(
           "rest_extent", [](const mo::Motion& x) { return x.skeleton.rest_extent(); },
           "Largest axis-aligned size of the rest pose, End Sites included (file units): the "

@@ -23,12 +23,18 @@ import bpy
 import numpy as np
 from mathutils import Euler, Matrix, Quaternion, Vector
 
-# Motion axes -> Blender axes. 'Y': the file's +Y up, +Z forward becomes Blender's +Z up, -Y
+# Motion axes -> Blender axes, by the file's up axis (the names of mamm's `up` option, as
+# mamm.Motion.up_axis guesses it). 'y': the file's +Y up, +Z forward becomes Blender's +Z up, -Y:
 # (x, y, z) -> (x, -z, y), a +90 degree turn about X (axis_conversion(from_forward='-Z',
-# from_up='Y') in Blender's importer). 'Z': the file is already Z-up, no turn.
+# from_up='Y') in Blender's importer). 'z': already Z-up, no turn. The others: the turn by 90 or
+# 180 degrees about one axis that takes that axis to +Z.
 AXIS_CONVERSION = {
-    "Y": Matrix(((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))),
-    "Z": Matrix.Identity(3),
+    "y": Matrix(((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))),  # +90 about X
+    "-y": Matrix(((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0))),  # -90 about X
+    "z": Matrix.Identity(3),
+    "-z": Matrix(((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))),  # 180 about X
+    "x": Matrix(((0.0, 0.0, -1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))),  # -90 about Y
+    "-x": Matrix(((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (-1.0, 0.0, 0.0))),  # +90 about Y
 }
 
 # Custom properties the importer leaves on bones and actions, read back by motion_from_action.
@@ -111,11 +117,13 @@ def _tails(motion, heads):
     return tails
 
 
-def build_armature(context, motion, name, up="Y", scale=1.0):
+def build_armature(context, motion, name, up="y", scale=1.0):
     """A new armature object (linked to the active collection, made active) with one bone per
     joint of `motion`: heads at the rest pose, roll 0, unconnected (so every OFFSET is kept), the
     bone's joint name, index, exact OFFSET, CHANNELS and End Site as custom properties. The object's
-    matrix is AXIS_CONVERSION[up] times `scale`. Returns the object."""
+    matrix is AXIS_CONVERSION[up] times `scale` ('auto': motion.up_axis). Returns the object."""
+    if up == "auto":
+        up = motion.up_axis
     if up not in AXIS_CONVERSION:
         raise ValueError(f"up must be one of {sorted(AXIS_CONVERSION)} (got {up!r})")
     if not (scale > 0.0 and math.isfinite(scale)):

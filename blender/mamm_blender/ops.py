@@ -250,8 +250,18 @@ class MAMM_OT_import_bvh(bpy.types.Operator, ImportHelper):
     up: bpy.props.EnumProperty(
         name="Up axis",
         description="The file's up axis; the armature object turns it to Blender's Z",
-        items=(("Y", "Y up", "Most BVH files"), ("Z", "Z up", "No turn")),
-        default="Y",
+        items=(
+            ("auto", "Auto", "Guessed from the motion (mamm.Motion.up_axis, as align's up=auto)"),
+            ("y", "Y up", "Most BVH files (CMU)"),
+            ("z", "Z up", "No turn (Blender exports)"),
+            ("-y", "-Y up", ""),
+            ("-z", "-Z up", ""),
+            ("x", "X up", ""),
+            ("-x", "-X up", ""),
+        ),
+        # Y as Blender's own importer: the guess is wrong on a real clip (cmu_cc_library/001_14,
+        # a climb, reads as -Y up).
+        default="y",
     )
     scale: bpy.props.FloatProperty(
         name="Scale", description="Object scale (file units to Blender units)", default=1.0,

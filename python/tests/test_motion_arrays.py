@@ -71,6 +71,32 @@ def test_zero_quaternion_and_bad_hierarchy_are_refused(clip):
         mamm.Motion(**a)
 
 
+def qmul(a, b):
+    """Hamilton product of (..., 4) (w, x, y, z) arrays."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack((aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw),
+                    axis=-1)
+
+
+def test_up_axis_is_guessed(clip):
+    assert clip.up_axis == "y"  # a CMU file
+    # The same motion turned Z-up by T = +90 degrees about X, (x, y, z) -> (x, -z, y): offsets,
+    # translations and End Sites turned, every local rotation q -> T q T^-1.
+    turn = lambda v: np.stack((v[..., 0], -v[..., 2], v[..., 1]), axis=-1)  # noqa: E731
+    a = arrays(clip)
+    a["offsets"] = turn(np.array(clip.offsets))
+    a["translations"] = turn(np.array(clip.translations).reshape(clip.frames, -1, 3)).reshape(
+        clip.frames, -1)
+    a["end_sites"] = [None if e is None else tuple(turn(np.array(e))) for e in clip.end_sites]
+    t = np.array([np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0])
+    a["rotations"] = qmul(qmul(t, np.array(clip.rotations)), t * [1, -1, -1, -1])
+    turned = mamm.Motion(**a)
+    np.testing.assert_allclose(turned.positions(), turn(clip.positions()), atol=1e-9)
+    assert turned.up_axis == "z"
+
+
 def test_option_help_covers_the_defaults():
     assert set(mamm.ALIGN_OPTION_HELP) == set(mamm.ALIGN_DEFAULTS)
     assert "default" in mamm.ALIGN_OPTION_HELP["alpha"]

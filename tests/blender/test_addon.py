@@ -96,9 +96,9 @@ def compare(obj, motion, frame_start, label, stride=1):
     return len(frames)
 
 
-def import_bvh(path):
+def import_bvh(path, **options):
     before = set(bpy.data.objects)
-    r = bpy.ops.mamm.import_bvh(filepath=path)
+    r = bpy.ops.mamm.import_bvh(filepath=path, **options)
     assert r == {"FINISHED"}, r
     (obj,) = set(bpy.data.objects) - before
     assert obj.type == "ARMATURE" and obj.animation_data.action is not None
@@ -185,16 +185,26 @@ def bundled(data):
     scene = bpy.context.scene
     assert (scene.frame_start, scene.frame_end) == (start, start + motion.frames - 1)
     assert math.isclose(scene.render.fps / scene.render.fps_base, motion.fps)
-    # The Y-up file stands on Blender's Z: the rest pose's highest joint is above the root's feet.
+    # The Y-up file stands on Blender's Z: +90 degrees about X (the default; auto guesses the same).
+    assert motion.up_axis == "y"
+    np.testing.assert_allclose(np.array(obj.matrix_world)[:3, :3],  # float32 in Blender
+                               armature.AXIS_CONVERSION["y"], atol=1e-7)
     heads = np.array([obj.matrix_world @ b.head_local for b in obj.data.bones])
     assert np.ptp(heads[:, 2]) > 0.8 * motion.rest_extent, "not turned to Z-up"
+    # Every conversion is a turn taking its axis to Blender's +Z.
+    for up, m in armature.AXIS_CONVERSION.items():
+        m = np.array(m)
+        axis = np.zeros(3)
+        axis["xyz".index(up[-1])] = -1.0 if up.startswith("-") else 1.0
+        np.testing.assert_allclose(m @ m.T, np.eye(3), atol=0)
+        assert np.linalg.det(m) == 1.0 and tuple(m @ axis) == (0.0, 0.0, 1.0), up
     compare(obj, motion, start, "imported original")
     source = check_read_back(obj, motion, "imported original")
 
     # An armature mamm did not make (no mamm_* bone properties, Euler bones, 1 % scale): the
     # action is keyed as Euler angles in each bone's order and read back by bone names, rest
     # heads and leaf tails.
-    foreign = armature.build_armature(bpy.context, motion, "foreign", "Y", 0.01)
+    foreign = armature.build_armature(bpy.context, motion, "foreign", "y", 0.01)
     for b in foreign.data.bones:
         for k in list(b.keys()):
             del b[k]
@@ -290,7 +300,9 @@ def bundled(data):
     # A motion control: another armature's action (imported, then read back). The original is
     # still the imported action (obj.mamm.original_action), not the active aligned one.
     assert obj.mamm.original_action == original and obj.animation_data.action != original
-    ctrl = import_bvh(other)
+    ctrl = import_bvh(other, up="auto")  # guessed Y-up
+    np.testing.assert_allclose(np.array(ctrl.matrix_world)[:3, :3], armature.AXIS_CONVERSION["y"],
+                               atol=1e-7)
     bpy.context.view_layer.objects.active = obj
     scene.frame_start, scene.frame_end = start, start + motion.frames - 1
     obj.mamm.control = "OBJECT"
