@@ -4,13 +4,17 @@
 #include <array>
 #include <vector>
 
+#include "mamm/motion/feet.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 
 namespace mamm::motion {
 
-// Guess: the axis along which the body's extent is largest in the median frame; its sign is the
-// side on which the pelvis (the top branching joint: the first with two or more children) is
-// farther from the lowest joint: hips sit higher above the feet than the head sits above the hips.
+// Guess: the axis along which the body's extent is largest in the median frame. Its sign: when
+// the legs are found (find_feet: by names, or by topology), the side on which the hips are above
+// the ankles in the median frame; otherwise the side on which the pelvis (the top branching joint:
+// the first with two or more children) is farther from the lowest joint, as hips sit higher above
+// the feet than the head above the hips in most poses (not in a Character Creator clip with the
+// arms raised, cmu_cc_library/001_14, which the legs decide).
 UpAxis guess_up_axis(const Skeleton& skel, const Eigen::MatrixXd& fk) {
   std::vector<int> children(skel.joints.size(), 0);
   for (const Joint& j : skel.joints) {
@@ -49,6 +53,22 @@ UpAxis guess_up_axis(const Skeleton& skel, const Eigen::MatrixXd& fk) {
     if (e > best) {
       best = e;
       up.axis = a;
+    }
+  }
+  up.positive = true;
+  const Feet feet = find_feet(skel, up);
+  if (!feet.legs.empty() && nf > 0) {
+    std::vector<double> hip_over_ankle;
+    for (int f = 0; f < nf; f += std::max(1, nf / 200)) {
+      double d = 0.0;
+      for (const Leg& leg : feet.legs)
+        d += fk(f, 3 * leg.hip + up.axis) - fk(f, 3 * leg.ankle + up.axis);
+      hip_over_ankle.push_back(d);
+    }
+    const double m = median(hip_over_ankle);
+    if (m != 0.0) {
+      up.positive = m > 0.0;
+      return up;
     }
   }
   up.positive = median(below[up.axis]) >= median(above[up.axis]);

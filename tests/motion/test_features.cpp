@@ -6,6 +6,7 @@
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/up_axis.hpp"
 #include "test_data.hpp"
 
 using namespace mamm;
@@ -96,6 +97,20 @@ TEST(Features, EncodeDecodeReproducesJointPositionsOnEveryClip) {
     const Eigen::MatrixXd b = motion::forward_kinematics(back);
     // Relative to the skeleton's size: 1e-5.
     EXPECT_LT((a - b).cwiseAbs().maxCoeff() / m.skeleton.rest_extent(), 1e-5);
+  }
+}
+
+// Every shared clip is a Y-up file of a standing or moving person: the guess must say +Y, the
+// Character Creator clip with raised arms (001_14) included; the same clips turned Z-up say +Z.
+TEST(Features, GuessesUpOnEveryClip) {
+  const auto files = test::shared_bvh_files();
+  if (files.empty()) GTEST_SKIP() << "../shared/data not present";
+  for (const auto& path : files) {
+    SCOPED_TRACE(path.string());
+    const motion::Motion m = io::read_bvh(path.string());
+    const motion::UpAxis up = motion::guess_up_axis(m);
+    EXPECT_EQ(up.axis, 1);
+    EXPECT_TRUE(up.positive);
   }
 }
 

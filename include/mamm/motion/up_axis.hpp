@@ -22,7 +22,8 @@ struct UpAxis {
 
 /// The guess from global joint positions `fk` (#frames by 3·#joints, forward_kinematics): the axis
 /// along which the body's extent is largest in the median frame; its sign is the side on which the
-/// pelvis (the first joint with two or more children) is farther from the lowest joint.
+/// hips are above the ankles (median frame) when the legs are found (find_feet), else the side on
+/// which the pelvis (the first joint with two or more children) is farther from the lowest joint.
 UpAxis guess_up_axis(const Skeleton& skeleton, const Eigen::MatrixXd& fk);
 
 /// guess_up_axis on the motion's own forward kinematics.
