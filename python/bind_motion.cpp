@@ -181,6 +181,14 @@ properties are read-only copies.)doc")
       .def("__repr__", &motion_repr);
 }
 
+// Each of the reader's warnings as a Python UserWarning (an error when the warnings filter says
+// so).
+void warn_all(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) {
+    if (PyErr_WarnEx(PyExc_UserWarning, w.c_str(), 1) != 0) throw py::error_already_set();
+  }
+}
+
 }  // namespace
 
 // mamm.Motion and read_bvh/parse_bvh/write_bvh/format_bvh.
@@ -191,16 +199,26 @@ void bind_motion(py::module_& m) {
       [](const py::object& path) {
         const std::optional<std::string> p = as_path(path);
         if (!p) throw py::type_error("read_bvh takes a path (str or os.PathLike)");
-        return io::read_bvh(*p);
+        std::vector<std::string> warnings;
+        mo::Motion motion = io::read_bvh(*p, {}, &warnings);
+        warn_all(warnings);
+        return motion;
       },
       py::arg("path"),
-      "Reads a BVH file into a mamm.Motion. Raises mamm.IoError ('FILE:LINE: what was expected').");
+      "Reads a BVH file into a mamm.Motion. Raises mamm.IoError ('FILE:LINE: what was expected'); "
+      "frame lines beyond the 'Frames:' count are ignored with a UserWarning naming the line.");
   m.def(
       "parse_bvh",
-      [](const std::string& text, const std::string& name) { return io::parse_bvh(text, name); },
+      [](const std::string& text, const std::string& name) {
+        std::vector<std::string> warnings;
+        mo::Motion motion = io::parse_bvh(text, name, {}, &warnings);
+        warn_all(warnings);
+        return motion;
+      },
       py::arg("text"), py::arg("name") = "<string>",
       "Parses BVH text into a mamm.Motion; `name` stands for the file in error messages. Raises "
-      "mamm.IoError ('NAME:LINE: what was expected').");
+      "mamm.IoError ('NAME:LINE: what was expected'); frame lines beyond the 'Frames:' count are "
+      "ignored with a UserWarning naming the line.");
   m.def(
       "write_bvh",
       [](const py::object& path, const mo::Motion& motion) {
@@ -209,7 +227,9 @@ void bind_motion(py::module_& m) {
         io::write_bvh(*p, motion);
       },
       py::arg("path"), py::arg("motion"),
-      "Writes a motion as BVH (through a temporary file and a rename): 6 channels on the root, 3 "
-      "rotation channels elsewhere in each joint's original order, End Sites kept.");
+      "Writes a motion as BVH (through a temporary file and a rename) that Blender and three.js "
+      "read alike: ROOT OFFSET 0 0 0 with 6 channels, 3 rotation channels elsewhere in each "
+      "joint's original order (and position channels, with OFFSET 0 0 0, only where a joint's "
+      "translation leaves its OFFSET), End Sites kept.");
   m.def("format_bvh", &io::format_bvh, py::arg("motion"), "The BVH text write_bvh would write.");
 }

@@ -19,5 +19,6 @@ packages=(
   sox libsox-fmt-all                                 # tests: reference audio decoding
   clang libclang-rt-14-dev                           # the fuzz targets (libFuzzer, clang's ASan/UBSan)
   clang-format                                       # scripts/check-format.sh (CI checks the formatting)
+  assimp-testmodels                                  # tests: real BVH files (Boxing_Toes.bvh has an extra frame line)
 )
 apt_install_missing install-deps "${packages[@]}"

@@ -207,8 +207,11 @@ int run_align(const std::vector<std::string>& words) {
     };
 
     // The original and the control as every front end prepares them (pipeline::prepare_*).
+    std::vector<std::string> bvh_warnings;
     const pipeline::PreparedOriginal original =
-        pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
+        pipeline::prepare_original(io::read_bvh(motion_path, {}, &bvh_warnings), opt, motion_path);
+    for (const std::string& w : bvh_warnings)
+      std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
     const pipeline::PreparedControl control = pipeline::prepare_control(control_path, opt);
     const Eigen::MatrixXd& X = original.X;
     const control::Sequence& y = control.y;

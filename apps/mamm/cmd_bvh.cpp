@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "commands.hpp"
@@ -17,6 +19,15 @@
 
 namespace mamm::cli {
 namespace {
+
+// Reads a BVH file, printing the reader's warnings on stderr ("mamm COMMAND: warning: ...").
+motion::Motion read_bvh_warning(const std::string& command, const std::string& path) {
+  std::vector<std::string> warnings;
+  motion::Motion m = io::read_bvh(path, {}, &warnings);
+  for (const std::string& w : warnings)
+    std::fprintf(stderr, "mamm %s: warning: %s\n", command.c_str(), w.c_str());
+  return m;
+}
 
 const std::string kInspectUsage = "usage: mamm inspect FILE.bvh [--json]\n";
 const std::vector<FlagSpec> kInspectFlags = {{"--json", "", "print the description as JSON"}};
@@ -35,7 +46,7 @@ int run_inspect(const std::vector<std::string>& words) {
     }
     if (args.positional().size() != 1) throw UsageError("expected one BVH file");
     const std::string& path = args.positional()[0];
-    const motion::Motion m = io::read_bvh(path);
+    const motion::Motion m = read_bvh_warning("inspect", path);
     const Eigen::MatrixXd fk = motion::forward_kinematics(m);
     const motion::UpAxis up = motion::guess_up_axis(m.skeleton, fk);
     const double root_lo = fk.col(up.axis).minCoeff();
@@ -117,14 +128,16 @@ int run_convert(const std::vector<std::string>& words) {
     if (args.help()) {
       std::printf(
           "%s\nRe-writes a BVH file in the subset that Blender and three.js read the same way:\n"
-          "6 channels on the root, 3 rotation channels elsewhere in each joint's own order.\n"
+          "ROOT OFFSET 0 0 0 with 6 channels, 3 rotation channels elsewhere in each joint's own\n"
+          "order; position channels (with OFFSET 0 0 0) only on joints whose translation leaves\n"
+          "their OFFSET. Frame lines beyond the 'Frames:' count are ignored with a warning.\n"
           "The output is written to a temporary file and renamed into place.\n\noptions:\n%s",
           kConvertUsage.c_str(), format_flags(kConvertFlags).c_str());
       return kExitOk;
     }
     if (args.positional().size() != 2) throw UsageError("expected an input and an output BVH file");
     const std::optional<double> fps = args.number("--fps", 1e-3, 10000.0);
-    motion::Motion m = io::read_bvh(args.positional()[0]);
+    motion::Motion m = read_bvh_warning("convert", args.positional()[0]);
     if (fps) m = motion::resample(m, *fps);
     io::write_bvh(args.positional()[1], m);
     std::printf("wrote %s: %d frames at %.4g fps\n", args.positional()[1].c_str(), m.frames(),

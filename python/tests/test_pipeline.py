@@ -102,6 +102,19 @@ def test_read_error_names_the_path(tmp_path):
         mamm.read_bvh(tmp_path / "missing.bvh")
 
 
+ONE_JOINT = "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 1 Zrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n"
+
+
+def test_extra_frame_lines_warn_with_the_line(tmp_path):
+    with pytest.warns(UserWarning, match=r"^x.bvh:11: 2 more frame lines than 'Frames: 1' declares"):
+        m = mamm.parse_bvh(ONE_JOINT + "45\n46\n47\n", "x.bvh")
+    assert m.frames == 1
+    path = tmp_path / "x.bvh"
+    path.write_text(ONE_JOINT + "45\n46\n")
+    with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line .*first 1 frame, as three.js"):
+        assert mamm.read_bvh(path).frames == 1
+
+
 def test_features_decode_resample_slice(clip):
     x = clip.features()
     assert x.shape == (688, 4 + 9 * 31)

@@ -96,8 +96,9 @@ bool parse_channel(std::string_view tok, Channel& c) {
 
 class Parser {
  public:
-  Parser(std::string_view text, const std::string& name, const BvhLimits& limits)
-      : lines_(text), name_(name), limits_(limits) {}
+  Parser(std::string_view text, const std::string& name, const BvhLimits& limits,
+         std::vector<std::string>* warnings)
+      : lines_(text), name_(name), limits_(limits), warnings_(warnings) {}
 
   motion::Motion run() {
     parse_hierarchy();
@@ -346,8 +347,21 @@ class Parser {
         if (!angles.empty()) m.rotation(f, j) = motion::euler_to_quaternion(axes[j], angles);
       }
     }
+    // More frame lines than declared: three.js' BVHLoader reads the declared count and ignores the
+    // rest, so a file that loads there (Boxing_Toes.bvh of assimp's test models has one extra
+    // line) loads here too, with a warning naming the first line left out.
     if (lines_.next_nonblank(line)) {
-      fail("more frame lines than 'Frames: " + std::to_string(frames) + "' declares");
+      const int first_extra = lines_.line();
+      long long extra = 1;
+      while (lines_.next_nonblank(line)) ++extra;
+      if (warnings_ != nullptr) {
+        warnings_->push_back(name_ + ":" + std::to_string(first_extra) + ": " +
+                             std::to_string(extra) + " more frame line" + (extra == 1 ? "" : "s") +
+                             " than 'Frames: " + std::to_string(frames) +
+                             "' declares, from this line on; read the first " +
+                             std::to_string(frames) + (frames == 1 ? " frame" : " frames") +
+                             ", as three.js' BVHLoader does");
+      }
     }
     return m;
   }
@@ -384,6 +398,7 @@ class Parser {
   LineReader lines_;
   const std::string& name_;
   BvhLimits limits_;
+  std::vector<std::string>* warnings_;
   motion::Skeleton skel_;
   std::vector<Block> stack_;
   Pending pending_;
@@ -391,13 +406,15 @@ class Parser {
 
 }  // namespace
 
-motion::Motion parse_bvh(std::string_view text, const std::string& name, const BvhLimits& limits) {
-  return Parser(text, name, limits).run();
+motion::Motion parse_bvh(std::string_view text, const std::string& name, const BvhLimits& limits,
+                         std::vector<std::string>* warnings) {
+  return Parser(text, name, limits, warnings).run();
 }
 
-motion::Motion read_bvh(const std::string& path, const BvhLimits& limits) {
+motion::Motion read_bvh(const std::string& path, const BvhLimits& limits,
+                        std::vector<std::string>* warnings) {
   const std::string text = read_file(path);
-  return parse_bvh(text, path, limits);
+  return parse_bvh(text, path, limits, warnings);
 }
 
 }  // namespace mamm::io

@@ -34,11 +34,12 @@ std::array<int, 3> write_order(const motion::Joint& j) {
   return {axes[0], axes[1], axes[2]};
 }
 
-// True when some frame's translation of joint j differs from its OFFSET.
-bool animated_translation(const Motion& m, int j) {
+// True when some frame's translation of joint j is farther than `tolerance` (file units) from its
+// OFFSET: the joint needs position channels.
+bool animated_translation(const Motion& m, int j, double tolerance) {
   const Eigen::RowVector3d off = m.skeleton.joints[j].offset.transpose();
   for (int f = 0; f < m.frames(); ++f) {
-    if (m.translations.block<1, 3>(f, 3 * j) != off) return true;
+    if ((m.translations.block<1, 3>(f, 3 * j) - off).norm() > tolerance) return true;
   }
   return false;
 }
@@ -79,9 +80,12 @@ std::string format_bvh(const Motion& m) {
   const int nj = m.joints();
   std::vector<std::array<int, 3>> order(nj);
   std::vector<bool> positions(nj, false);
+  // Position channels equal to the OFFSET up to this (file units) are dropped: Blender re-exports
+  // write every joint's OFFSET again as position channels, rounded.
+  const double tolerance = kDropPositionTolerance * m.skeleton.rest_extent();
   for (int j = 0; j < nj; ++j) {
     order[j] = write_order(m.skeleton.joints[j]);
-    positions[j] = j == 0 || animated_translation(m, j);
+    positions[j] = j == 0 || animated_translation(m, j, tolerance);
   }
   std::string out;
   out.reserve(static_cast<size_t>(m.frames()) * nj * 3 * 12 + 4096);
@@ -117,10 +121,13 @@ std::string format_bvh(const Motion& m) {
     indent(open.size());
     out += "{\n";
     indent(open.size() + 1);
+    // A joint with position channels gets OFFSET 0 0 0 and its whole translation in the channels:
+    // Blender replaces the OFFSET by the channels, three.js adds the two, so only then do they
+    // agree.
     out += "OFFSET";
     for (int a = 0; a < 3; ++a) {
       out += ' ';
-      append_number(out, joint.offset[a]);
+      append_number(out, positions[j] ? 0.0 : joint.offset[a]);
     }
     out += '\n';
     indent(open.size() + 1);

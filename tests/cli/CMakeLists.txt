@@ -97,6 +97,19 @@ mamm_cli_test(convert_good RC 0 ARGS convert ${FIX}/good.bvh ${OUT}/good.bvh STD
 mamm_cli_test(convert_resample RC 0 ARGS convert data/cmu_01_01_30fps.bvh ${OUT}/sample_15.bvh --fps 15
               STDOUT_HAS ": 344 frames at 15 fps")
 mamm_cli_test(inspect_sample RC 0 ARGS inspect data/cmu_01_01_30fps.bvh STDOUT_HAS "frames      688 at 30 fps (22.900 s)")
+# More frame lines than 'Frames:' declares: read as three.js reads it, with a warning on stderr.
+file(WRITE ${FIX}/extra_frame.bvh "${HEAD}MOTION\nFrames: 1\nFrame Time: 0.0333333\n${FRAME}${FRAME}")
+mamm_cli_test(inspect_extra_frame_line RC 0 ARGS inspect ${FIX}/extra_frame.bvh
+              STDERR "mamm inspect: warning: ${FIX}/extra_frame.bvh:20: 1 more frame line than 'Frames: 1' declares, from this line on<semicolon> read the first 1 frame, as three.js' BVHLoader does"
+              STDOUT_HAS "frames      1 at 30 fps")
+set(boxing /usr/share/assimp/models/BVH/Boxing_Toes.bvh)  # Debian's assimp-testmodels
+if(EXISTS ${boxing})
+  mamm_cli_test(inspect_boxing_toes RC 0 ARGS inspect ${boxing}
+                STDERR "mamm inspect: warning: ${boxing}:3199: 1 more frame line than 'Frames: 3069' declares, from this line on<semicolon> read the first 3069 frames, as three.js' BVHLoader does"
+                STDOUT_HAS "frames      3069 at 100 fps (30.680 s)")
+else()
+  message(STATUS "mamm: cli.inspect_boxing_toes off (${boxing} missing: apt-get install assimp-testmodels)")
+endif()
 mamm_cli_test(inspect_json RC 0 ARGS inspect data/cmu_01_01_30fps.bvh --json STDOUT_HAS "\"up_axis_guess\": \"+Y\"")
 mamm_cli_test(help RC 0 ARGS --help STDOUT_HAS "usage: mamm <command> [options]")
 mamm_cli_test(convert_help RC 0 ARGS convert --help STDOUT_HAS "usage: mamm convert IN.bvh OUT.bvh [--fps F]")

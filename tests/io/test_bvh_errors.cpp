@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
+#include <vector>
 
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
@@ -82,14 +84,39 @@ TEST(BvhErrors, FrameTimeOutsideTheSupportedRange) {
   EXPECT_EQ(error_of(finding), "t.bvh:23: 'Frame Time: 0.00833331e308" + range);
 }
 
-TEST(BvhErrors, DuplicateAndExtraLinesAreErrors) {
+TEST(BvhErrors, DuplicateChannelsAndMissingFrameLinesAreErrors) {
   std::string dup = kSmall;
   dup.replace(dup.find("Zrotation Yrotation Xrotation\n JOINT"), 9, "Xrotation");
   EXPECT_EQ(error_of(dup), "t.bvh:5: channel Xrotation listed twice for joint 'r'");
-  EXPECT_EQ(error_of(std::string(kSmall) + "1 2 3 90 0 0 0 0 90\n"),
-            "t.bvh:21: more frame lines than 'Frames: 2' declares");
+  std::string fewer = kSmall;
+  fewer.replace(fewer.find("Frames: 2"), 9, "Frames: 3");
+  EXPECT_EQ(error_of(fewer), "t.bvh:20: file ends after 2 frame lines, but 'Frames:' declares 3");
   EXPECT_EQ(error_of(std::string(kSmall) + "\n\n  \n"),
             "(no error)");  // trailing blank lines are fine
+}
+
+// More frame lines than 'Frames:' declares: the declared count is read, as three.js' BVHLoader
+// reads it, and one warning names the first line left out (whatever the extra lines hold).
+TEST(BvhErrors, ExtraFrameLinesAreIgnoredWithAWarning) {
+  std::vector<std::string> warnings;
+  const motion::Motion m = io::parse_bvh(std::string(kSmall) + "\n5 5 5 0 0 0 0 0 0\nnot a frame\n",
+                                         "t.bvh", {}, &warnings);
+  EXPECT_EQ(m.frames(), 2);
+  EXPECT_DOUBLE_EQ(m.translations(1, 0), 1.0);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0],
+            "t.bvh:22: 2 more frame lines than 'Frames: 2' declares, from this line on; read the "
+            "first 2 frames, as three.js' BVHLoader does");
+  warnings.clear();
+  io::parse_bvh(std::string(kSmall) + "1 2 3 90 0 0 0 0 90\n", "t.bvh", {}, &warnings);
+  EXPECT_EQ(warnings, std::vector<std::string>{
+                          "t.bvh:21: 1 more frame line than 'Frames: 2' declares, from this line "
+                          "on; read the first 2 frames, as three.js' BVHLoader does"});
+  warnings.clear();
+  io::parse_bvh(kSmall, "t.bvh", {}, &warnings);
+  EXPECT_TRUE(warnings.empty());
+  // Without a warnings vector the file still reads.
+  EXPECT_EQ(error_of(std::string(kSmall) + "1 2 3 90 0 0 0 0 90\n"), "(no error)");
 }
 
 TEST(BvhErrors, TruncatedAndMutatedRealFilesNeverCrash) {

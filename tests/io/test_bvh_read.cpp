@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <string>
+#include <vector>
 
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
@@ -133,4 +135,20 @@ TEST(BvhRead, CgspeedFileMixesRotationOrders) {
   std::set<std::vector<int>> orders;
   for (const auto& j : m.skeleton.joints) orders.insert(j.rotation_axes());
   EXPECT_GE(orders.size(), 2u);
+}
+
+// A real file with one frame line more than its header declares (Debian's assimp-testmodels,
+// installed by scripts/install-deps.sh): Blender and three.js load it, so do we, with a warning.
+TEST(BvhRead, AssimpBoxingToesReadsTheDeclaredFramesWithAWarning) {
+  const std::string path = "/usr/share/assimp/models/BVH/Boxing_Toes.bvh";
+  if (!std::filesystem::exists(path))
+    GTEST_SKIP() << path << " is missing: apt-get install assimp-testmodels";
+  std::vector<std::string> warnings;
+  const motion::Motion m = io::read_bvh(path, {}, &warnings);
+  EXPECT_EQ(m.frames(), 3069);
+  EXPECT_DOUBLE_EQ(m.fps, 100.0);
+  EXPECT_EQ(warnings,
+            std::vector<std::string>{
+                path + ":3199: 1 more frame line than 'Frames: 3069' declares, from this line "
+                       "on; read the first 3069 frames, as three.js' BVHLoader does"});
 }

@@ -39,6 +39,11 @@ TEST(BvhRoundTrip, EverySharedFileReproducesJointPositions) {
     for (int j = 0; j < m.joints(); ++j) {
       EXPECT_EQ(back.skeleton.joints[j].name, m.skeleton.joints[j].name);
       EXPECT_EQ(back.skeleton.joints[j].parent, m.skeleton.joints[j].parent);
+      // Where three.js (OFFSET + channels) and Blender (channels only) could disagree, the OFFSET
+      // is zero, so they cannot.
+      if (back.skeleton.joints[j].has_position()) {
+        EXPECT_EQ(back.skeleton.joints[j].offset, Eigen::Vector3d::Zero());
+      }
     }
   }
 }
@@ -67,6 +72,56 @@ TEST(BvhRoundTrip, NonRootPositionChannelsAreKept) {
   EXPECT_LT(max_position_error(m, back), 1e-12);
   EXPECT_EQ(back.skeleton.joints[1].channels.size(), 6u);  // animated translation kept
   EXPECT_EQ(back.skeleton.joints[0].channels.size(), 6u);  // the root always gets 6
+  // ... with OFFSET 0 0 0 and the whole translation in the channels (1.5 0 0, not 0.5 0 0).
+  EXPECT_EQ(back.skeleton.joints[1].offset, Eigen::Vector3d::Zero());
+  EXPECT_EQ(back.translation(0, 1), Eigen::Vector3d(1.5, 0, 0));
+}
+
+// The root is written with OFFSET 0 0 0 and its world position in the channels, whatever OFFSET
+// the source had (Character Creator clips have "OFFSET 0 105.214226 2.1e-05" beside 6 channels).
+TEST(BvhRoundTrip, RootOffsetIsZeroAndItsChannelsAbsolute) {
+  const char* text =
+      "HIERARCHY\nROOT r\n{\n OFFSET 0 105 0\n CHANNELS 6 Xposition Yposition Zposition "
+      "Zrotation Yrotation Xrotation\n JOINT c\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation "
+      "Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 2 0\n  }\n }\n}\n"
+      "MOTION\nFrames: 1\nFrame Time: 0.1\n1 100 3 0 0 0 0 0 0\n";
+  const motion::Motion m = io::parse_bvh(text, "r.bvh");
+  const std::string written = io::format_bvh(m);
+  EXPECT_NE(written.find("ROOT r\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition"),
+            std::string::npos)
+      << written;
+  EXPECT_NE(written.find("\n1 100 3 0 0 0 0 0 0\n"), std::string::npos) << written;
+  EXPECT_LT(max_position_error(m, io::parse_bvh(written, "w.bvh")), 1e-12);
+}
+
+// Position channels equal to the OFFSET within kDropPositionTolerance of the skeleton height (a
+// Blender re-export writes every joint's OFFSET again, rounded) are dropped, the OFFSET kept;
+// farther, they are kept with OFFSET 0 0 0.
+TEST(BvhRoundTrip, PositionChannelsEqualToTheOffsetAreDropped) {
+  // Rest extent: 10 (root) + 5 (end site) = 15 along Y.
+  auto clip = [](const std::string& frame2) {
+    return "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition "
+           "Zrotation Yrotation Xrotation\n JOINT c\n {\n  OFFSET 0 10 0\n  CHANNELS 6 Xposition "
+           "Yposition Zposition Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 5 0\n  "
+           "}\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n0 0 0 0 0 0 0 10 0 0 0 30\n0 0 0 0 0 0 " +
+           frame2 + " 0 0 30\n";
+  };
+  const double h = 15.0;
+  // 0.9e-5 h off in X: dropped; the joint reads back at its OFFSET.
+  const motion::Motion near = io::parse_bvh(clip(std::to_string(0.9e-5 * h) + " 10 0"), "n.bvh");
+  ASSERT_DOUBLE_EQ(near.skeleton.rest_extent(), h);
+  const std::string near_text = io::format_bvh(near);
+  const motion::Motion near_back = io::parse_bvh(near_text, "w.bvh");
+  EXPECT_EQ(near_back.skeleton.joints[1].channels.size(), 3u);
+  EXPECT_NE(near_text.find("\t\tOFFSET 0 10 0\n\t\tCHANNELS 3 Zrotation"), std::string::npos)
+      << near_text;
+  EXPECT_LE(max_position_error(near, near_back), 1e-5 * h);
+  // 1.1e-5 h off: kept, exactly.
+  const motion::Motion far = io::parse_bvh(clip(std::to_string(1.1e-5 * h) + " 10 0"), "f.bvh");
+  const motion::Motion far_back = io::parse_bvh(io::format_bvh(far), "w.bvh");
+  EXPECT_EQ(far_back.skeleton.joints[1].channels.size(), 6u);
+  EXPECT_EQ(far_back.skeleton.joints[1].offset, Eigen::Vector3d::Zero());
+  EXPECT_LT(max_position_error(far, far_back), 1e-12);
 }
 
 TEST(BvhRoundTrip, ResampledWriteKeepsTheSkeleton) {

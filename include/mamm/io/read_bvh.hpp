@@ -3,6 +3,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "mamm/motion/motion.hpp"
 
@@ -24,13 +25,20 @@ struct BvhLimits {
 /// channels on any joint, End Site blocks, names with spaces/colons/dots, tabs or spaces, LF, CRLF
 /// or CR line endings. Frame Time must lie in [kMinFrameTime, kMaxFrameTime]; one within 0.01 % of
 /// 1/N for a whole N is read as N fps (exporters round it: ".0083333"). Rotations are intrinsic in
-/// the order the CHANNELS line lists them (Blender's and three.js' convention); a joint's position
-/// channels replace its OFFSET for that frame. Throws IoError ("NAME:LINE: what was expected") on
-/// malformed input; never allocates from an unchecked header number.
+/// the order the CHANNELS line lists them (Blender's and three.js' convention). A joint's position
+/// channels replace its OFFSET for that frame, as Blender's importer does; three.js' BVHLoader
+/// adds the OFFSET to them instead, so the two clients agree only on files whose joints with
+/// position channels have OFFSET 0 0 0, which is what format_bvh writes.
+/// Frame lines beyond the count 'Frames:' declares are ignored, as three.js' BVHLoader ignores
+/// them, and reported in `warnings` (when given) as one line "NAME:LINE: ..." naming the first
+/// line left out; fewer frame lines than declared is an error. Throws IoError ("NAME:LINE: what was
+/// expected") on malformed input; never allocates from an unchecked header number.
 motion::Motion parse_bvh(std::string_view text, const std::string& name,
-                         const BvhLimits& limits = {});
+                         const BvhLimits& limits = {},
+                         std::vector<std::string>* warnings = nullptr);
 
-/// Reads and parses a BVH file (see parse_bvh).
-motion::Motion read_bvh(const std::string& path, const BvhLimits& limits = {});
+/// Reads and parses a BVH file (see parse_bvh; warnings name the file by `path`).
+motion::Motion read_bvh(const std::string& path, const BvhLimits& limits = {},
+                        std::vector<std::string>* warnings = nullptr);
 
 }  // namespace mamm::io

@@ -11,8 +11,9 @@ namespace mamm::motion {
 
 /// A sampled animation. Frame f of joint j has a local translation (in the parent's frame, file
 /// units) and a local rotation (the root's is global). A joint's translation is its OFFSET unless
-/// the BVH gives it position channels, whose values then replace the OFFSET (the convention of
-/// three.js and Blender), so the root's translation is its world position.
+/// the BVH gives it position channels, whose values then replace the OFFSET (Blender's convention;
+/// three.js adds the OFFSET to them, see io/read_bvh.hpp), so the root's translation is its world
+/// position.
 struct Motion {
   Skeleton skeleton;
   double fps = 30.0;  ///< frames per second (1 / Frame Time)
