@@ -46,6 +46,7 @@ if(MAMM_NATIVE)
   endif()
 endif()
 
+include(GNUInstallDirs)
 include(cmake/MammLibrary.cmake)
 
 add_subdirectory(src)
@@ -71,3 +72,5 @@ if(MAMM_BUILD_PYTHON)
     message(STATUS "mamm: Python module off (install pybind11-dev and python3-dev to build it)")
   endif()
 endif()
+
+include(cmake/MammInstall.cmake)  # cmake --install: headers, libraries, find_package(mamm)
