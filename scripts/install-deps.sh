@@ -20,5 +20,6 @@ packages=(
   clang libclang-rt-14-dev                           # the fuzz targets (libFuzzer, clang's ASan/UBSan)
   clang-format                                       # scripts/check-format.sh (CI checks the formatting)
   assimp-testmodels                                  # tests: real BVH files (Boxing_Toes.bvh has an extra frame line)
+  python3-pip python3-venv python3-setuptools python3-wheel   # tests: `pip install .` into a venv
 )
 apt_install_missing install-deps "${packages[@]}"

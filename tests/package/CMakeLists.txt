@@ -14,3 +14,27 @@ add_test(NAME package_cmake_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake_consumer.cmake)
 set_tests_properties(package_cmake_consumer PROPERTIES TIMEOUT 600 LABELS package)
 
+# The installable Python package: `pip install .` into a fresh venv, then an alignment from another
+# folder (pip_venv.sh). Needs python3-venv, python3-pip, python3-setuptools, python3-wheel; the
+# module's CMake build gets this build's compiler launcher (ccache) and flags through CMAKE_ARGS.
+# (python/ is added after tests/, so this looks for what python/ needs rather than its target.)
+if(MAMM_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development QUIET)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(MAMM_BUILD_PYTHON AND Python3_FOUND AND pybind11_FOUND)
+  set(pip_cmake_args "-DMAMM_NATIVE=${MAMM_NATIVE} -DMAMM_WERROR=${MAMM_WERROR}")
+  if(CMAKE_CXX_COMPILER_LAUNCHER)
+    string(APPEND pip_cmake_args " -DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  endif()
+  # The module's CMake build sits beside this build folder (build/ci -> build/ci-pip), at the same
+  # depth, so that a compiler cache finds this build's objects under the same relative paths.
+  add_test(NAME package_pip_venv
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pip_venv.sh ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/pip_venv ${PROJECT_SOURCE_DIR}/data/cmu_01_01_30fps.bvh)
+  set_tests_properties(package_pip_venv PROPERTIES
+                       ENVIRONMENT "CMAKE_ARGS=${pip_cmake_args};MAMM_PIP_BUILD_DIR=${PROJECT_BINARY_DIR}-pip"
+                       TIMEOUT 900 LABELS "package;python")
+else()
+  message(STATUS "mamm: package_pip_venv off (the Python module is not built)")
+endif()
