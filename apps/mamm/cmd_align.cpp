@@ -265,11 +265,15 @@ int run_align(const std::vector<std::string>& words) {
       fs::create_directories(*dir, ec);
       if (ec) throw io::IoError(*dir, 0, "cannot create the plots folder: " + ec.message());
       const patch::PatchSpec sy{aopt.patch, aopt.loop};
-      report::write_heatmap((fs::path(*dir) / "D_Y.png").string(),
-                            patch::self_distances(y.values, sy));
-      report::write_heatmap((fs::path(*dir) / "D_Xout.png").string(),
-                            patch::self_distances(r.output, sy));
-      report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan);
+      report::write_heatmap(
+          (fs::path(*dir) / "D_Y.png").string(), patch::self_distances(y.values, sy),
+          {"D_Y: distances between the control's patches", "control patch", "control patch"});
+      report::write_heatmap(
+          (fs::path(*dir) / "D_Xout.png").string(), patch::self_distances(r.output, sy),
+          {"D_Xout: distances between the output's patches", "output patch", "output patch"});
+      report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan,
+                            {"plan T: weight of original patch j in output patch i",
+                             "output patch i", "original patch j"});
     }
     if (auto rp = args.get("--report")) {
       nlohmann::json j = pipeline::report_json(original, control, opt, cons, outcome);
