@@ -144,7 +144,9 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
   if (py::isinstance<mo::Motion>(motion)) {
     source = motion.cast<const mo::Motion&>();
   } else if ((motion_path = as_path(motion))) {
-    source = io::read_bvh(*motion_path);
+    std::vector<std::string> warnings;
+    source = io::read_bvh(*motion_path, {}, &warnings);
+    warn_all(warnings);
   } else {
     throw py::type_error("motion must be a mamm.Motion or the path of a BVH file");
   }

@@ -181,14 +181,6 @@ properties are read-only copies.)doc")
       .def("__repr__", &motion_repr);
 }
 
-// Each of the reader's warnings as a Python UserWarning (an error when the warnings filter says
-// so).
-void warn_all(const std::vector<std::string>& warnings) {
-  for (const std::string& w : warnings) {
-    if (PyErr_WarnEx(PyExc_UserWarning, w.c_str(), 1) != 0) throw py::error_already_set();
-  }
-}
-
 }  // namespace
 
 // mamm.Motion and read_bvh/parse_bvh/write_bvh/format_bvh.

@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace mamm::python {
 
@@ -27,6 +28,14 @@ inline PyObject* g_numerical = nullptr;
 }
 
 inline std::string num(double v) { return mamm::pipeline::format_number(v); }
+
+/// Each of a reader's warnings (io::read_bvh's) as a Python UserWarning (an exception where the
+/// warnings filter makes it one).
+inline void warn_all(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) {
+    if (PyErr_WarnEx(PyExc_UserWarning, w.c_str(), 1) != 0) throw py::error_already_set();
+  }
+}
 
 // A numpy copy the caller cannot mistake for a view: writing to it raises.
 inline py::array frozen(py::array a) {

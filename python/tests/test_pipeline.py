@@ -113,6 +113,9 @@ def test_extra_frame_lines_warn_with_the_line(tmp_path):
     path.write_text(ONE_JOINT + "45\n46\n")
     with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line .*first 1 frame, as three.js"):
         assert mamm.read_bvh(path).frames == 1
+    with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line"):
+        with pytest.raises(mamm.IoError, match="too short"):  # mamm.align(path) warns too
+            mamm.align(str(path), np.zeros(60))
 
 
 def test_features_decode_resample_slice(clip):

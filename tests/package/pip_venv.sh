@@ -7,7 +7,7 @@
 # CMAKE_ARGS is passed on to the module's CMake build, which happens in MAMM_PIP_BUILD_DIR (default
 # WORK_DIR/cmake).
 set -euo pipefail
-src="$1"; work="$2"; clip="$3"
+src="$1"; work="$2"; clip="$(realpath "$3")"
 rm -rf "$work"
 mkdir -p "$work/elsewhere"
 start=$(date +%s)
