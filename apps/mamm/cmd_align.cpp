@@ -214,8 +214,11 @@ int run_align(const std::vector<std::string>& words) {
     };
 
     // The original and the control as every front end prepares them (pipeline::prepare_*).
+    std::vector<std::string> bvh_warnings;
     const pipeline::PreparedOriginal original =
-        pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
+        pipeline::prepare_original(io::read_bvh(motion_path, {}, &bvh_warnings), opt, motion_path);
+    for (const std::string& w : bvh_warnings)
+      std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
     const pipeline::PreparedControl control = pipeline::prepare_control(control_path, opt);
     const Eigen::MatrixXd& X = original.X;
     const control::Sequence& y = control.y;
@@ -272,11 +275,15 @@ int run_align(const std::vector<std::string>& words) {
       fs::create_directories(*dir, ec);
       if (ec) throw io::IoError(*dir, 0, "cannot create the plots folder: " + ec.message());
       const patch::PatchSpec sy{aopt.patch, aopt.loop};
-      report::write_heatmap((fs::path(*dir) / "D_Y.png").string(),
-                            patch::self_distances(y.values, sy));
-      report::write_heatmap((fs::path(*dir) / "D_Xout.png").string(),
-                            patch::self_distances(r.output, sy));
-      report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan);
+      report::write_heatmap(
+          (fs::path(*dir) / "D_Y.png").string(), patch::self_distances(y.values, sy),
+          {"D_Y: distances between the control's patches", "control patch", "control patch"});
+      report::write_heatmap(
+          (fs::path(*dir) / "D_Xout.png").string(), patch::self_distances(r.output, sy),
+          {"D_Xout: distances between the output's patches", "output patch", "output patch"});
+      report::write_heatmap((fs::path(*dir) / "plan.png").string(), r.plan,
+                            {"plan T: weight of original patch j in output patch i",
+                             "output patch i", "original patch j"});
     }
     if (auto rp = args.get("--report")) {
       nlohmann::json j = pipeline::report_json(original, control, opt, cons, outcome);
