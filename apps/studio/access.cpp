@@ -1,8 +1,8 @@
 #include "access.hpp"
 
 #include <algorithm>
-#include <initializer_list>
 #include <cctype>
+#include <initializer_list>
 #include <random>
 
 namespace mamm::studio {
@@ -65,7 +65,8 @@ std::string token_cookie_name(int port) { return "mamm-token-" + std::to_string(
 std::optional<std::string> request_token(std::string_view authorization, std::string_view cookie,
                                          int port) {
   const std::string_view auth = trim(authorization);
-  if (auth.size() > 7 && lower(auth.substr(0, 7)) == "bearer ") return std::string(trim(auth.substr(7)));
+  if (auth.size() > 7 && lower(auth.substr(0, 7)) == "bearer ")
+    return std::string(trim(auth.substr(7)));
   const std::string name = token_cookie_name(port) + "=";
   while (!cookie.empty()) {
     const size_t semi = cookie.find(';');

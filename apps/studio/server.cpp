@@ -399,8 +399,8 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, const int& port,
             gltf.up = out->up;
             const bool glb = format == "glb";
             res.set_content(
-                io::format_gltf(*out->motion, glb ? io::GltfContainer::Glb : io::GltfContainer::Gltf,
-                                gltf),
+                io::format_gltf(*out->motion,
+                                glb ? io::GltfContainer::Glb : io::GltfContainer::Gltf, gltf),
                 glb ? kGlb : kGltf);
           }));
 

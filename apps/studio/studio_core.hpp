@@ -40,7 +40,7 @@ nlohmann::json positions_json(const motion::Motion& m);
 
 /// One finished alignment: the texts the server answers with.
 struct AlignOutput {
-  std::string bvh;   ///< result.bvh
+  std::string bvh;  ///< result.bvh
   /// The output motion and its up axis, for result.glb / result.gltf (io::format_gltf, made when
   /// asked for: as `mamm align --out X.glb` writes it).
   std::shared_ptr<const motion::Motion> motion;

@@ -81,7 +81,8 @@ std::shared_ptr<Workspace> Workspaces::find(const std::string& id) {
     }
   }
   if (w) return w;
-  if (why.empty()) throw WorkspaceGone("no workspace " + id + " (reload the page to get a new one)");
+  if (why.empty())
+    throw WorkspaceGone("no workspace " + id + " (reload the page to get a new one)");
   throw WorkspaceGone("workspace " + id + " has expired: " + why +
                       "; reload the page to start a new one");
 }

@@ -21,9 +21,9 @@
 namespace mamm::studio {
 
 struct WorkspaceLimits {
-  size_t max_workspaces = 16;                 ///< besides the default one (16)
-  std::chrono::seconds idle{30 * 60};         ///< unused for longer: expired (30 min)
-  size_t max_bytes = size_t{2} << 30;         ///< all workspaces' originals and results (2 GiB)
+  size_t max_workspaces = 16;          ///< besides the default one (16)
+  std::chrono::seconds idle{30 * 60};  ///< unused for longer: expired (30 min)
+  size_t max_bytes = size_t{2} << 30;  ///< all workspaces' originals and results (2 GiB)
 };
 
 /// A request named a workspace that expired or never existed; what() says which and why.
