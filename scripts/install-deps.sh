@@ -9,6 +9,7 @@ source "$here/lib-apt.sh"
 bash "$here/install-studio-deps.sh"
 packages=(
   build-essential cmake ninja-build pkg-config git   # toolchain
+  ccache                                             # compiler cache (MAMM_CCACHE): the pip test reuses the build's objects
   libeigen3-dev                                      # linear algebra (Eigen 3.4)
   nlohmann-json3-dev                                 # JSON reports and inputs
   libstb-dev                                         # PNG heat maps (stb_image_write)

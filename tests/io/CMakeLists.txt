@@ -31,8 +31,6 @@ else()
   message(STATUS "mamm: glTF Blender test off (no blender)")
 endif()
 
-              DEPS mamm::io mamm::motion)
-
 # Our forward kinematics of a BVH file as JSON, for comparing other readers with it.
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(bvh_fk_dump bvh_fk_dump.cpp)

@@ -6,12 +6,8 @@
 //
 //   node tests/studio/http_latency.mjs --server build/.../mamm-studio [--web web] [--reps 7]
 import path from 'node:path';
-import { startServer } from './server_process.mjs';
+import { arg, startServer } from './server_process.mjs';
 
-function arg(name, fallback) {
-  const i = process.argv.indexOf(name);
-  return i > 0 && i + 1 < process.argv.length ? process.argv[i + 1] : fallback;
-}
 const bin = arg('--server');
 const reps = Number(arg('--reps', '7'));
 if (!bin) { console.error('usage: http_latency.mjs --server MAMM_STUDIO [--web WEB] [--reps N]'); process.exit(2); }

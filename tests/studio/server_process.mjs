@@ -4,6 +4,12 @@
 // http_latency.mjs.
 import { spawn } from 'node:child_process';
 
+// The value after `--name` on the command line, or `fallback`.
+export function arg(name, fallback) {
+  const i = process.argv.indexOf(name);
+  return i > 0 && i + 1 < process.argv.length ? process.argv[i + 1] : fallback;
+}
+
 export async function startServer(bin, args = [], { timeoutMs = 20000 } = {}) {
   const proc = spawn(bin, ['--port', '0', ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
   let stdout = '', stderr = '';

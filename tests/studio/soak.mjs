@@ -14,12 +14,8 @@
 import fs from 'node:fs';
 import http from 'node:http';
 import path from 'node:path';
-import { startServer } from './server_process.mjs';
+import { arg, startServer } from './server_process.mjs';
 
-function arg(name, fallback) {
-  const i = process.argv.indexOf(name);
-  return i > 0 && i + 1 < process.argv.length ? process.argv[i + 1] : fallback;
-}
 const bin = arg('--server');
 const web = path.resolve(arg('--web', 'web'));
 const data = path.resolve(arg('--data', 'data'));
