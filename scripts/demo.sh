@@ -14,5 +14,5 @@ mkdir -p out
 # from 2 s to 0.67 s: the hops start slow and get faster.
 ./build/release/apps/mamm/mamm align --motion data/cmu_01_01_30fps.bvh --range 0:8 \
   --control data/wave_chirp.json --out out/demo_hops_chirp.bvh --report out/demo_report.json --plots out/plots
-echo "demo: done. Open out/demo_hops_chirp.bvh in Blender (File > Import > Motion Capture (.bvh)),"
+echo "demo: done. Open out/demo_hops_chirp.bvh in Blender with the mamm add-on (blender/README.md),"
 echo "      read out/demo_report.json, and look at out/plots/*.png (D_Y, D_Xout, plan)."
