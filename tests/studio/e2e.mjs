@@ -161,6 +161,24 @@ try {
   });
   check(ground.atFloor && ground.worstXZ < 0.5 && ground.median < 0.03, `the ground stays under the feet: grid at the result's floor, its centre within ${ground.worstXZ.toFixed(2)} extents of the root on every frame, lowest joint a median ${ground.median.toFixed(3)} extents from it`);
   await page.evaluate((cf) => { window.__mamm.setFrame(cf); }, cmp.cf);
+  // ... and is drawn there: grey grid pixels in the bottom quarter of the 3D view, below the
+  // character's hips (a grid of long lines lost its near part in SwiftShader).
+  await page.waitForTimeout(200);
+  const greyBelow = await page.evaluate(() => {
+    const src = window.__mamm.viewer.renderer.domElement;
+    const c = document.createElement('canvas');
+    c.width = src.width; c.height = src.height;
+    const g = c.getContext('2d');
+    g.drawImage(src, 0, 0);
+    const px = g.getImageData(0, Math.floor(c.height * 0.75), c.width, Math.floor(c.height * 0.25)).data;
+    let n = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
+      if (Math.max(r, gr, b) - Math.min(r, gr, b) < 8 && r < 225) ++n;  // grey, darker than the background
+    }
+    return n;
+  });
+  check(greyBelow > 200, `the ground grid is drawn below the character: ${greyBelow} grid pixels in the bottom quarter of the view`);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e.png') });
   log(`screenshot ${path.join(outDir, 'studio_e2e.png')}`);
 
@@ -209,6 +227,44 @@ try {
   const type = await page.evaluate(() => window.__mamm.result.control.type);
   check(!wave.error && type === 'wave' && wave.frames === 8 * 30 + 1, `waveform mode: a ${type} control, ${wave.frames} output frames (error: ${wave.error})`);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e_wave.png') });
+
+  // 6b. Redraws are reproducible: a new stroke starts from scratch, so the same drawing gives the
+  //     same output whatever was drawn before (strokes through the canvas's drawStroke hook, the
+  //     pen's own code path, so that both drawings are the same points).
+  await page.click('input[name=mode][value=sketch]');
+  await page.click('input[name=tool][value=draw]');
+  const zigzag = Array.from({ length: 91 }, (_, i) => [150 + 3 * i, 200 + 80 * (Math.floor(i / 15) % 2 ? 1 - (i % 15) / 15 : (i % 15) / 15), i / 30]);
+  const loop = Array.from({ length: 121 }, (_, i) => [300 + 120 * Math.cos(i / 12), 210 + 120 * Math.sin(i / 12), i / 30]);
+  const drawAndWait = async (points) => {
+    const prev = await page.evaluate(() => window.__mamm.jobId);
+    await page.evaluate((p) => window.__mamm.canvas.drawStroke(p), points);
+    const done = await waitDone(prev);
+    return { ...done, ...(await page.evaluate(() => ({ matches: window.__mamm.result.matches, warm: window.__mamm.result.warm_started }))) };
+  };
+  const z1 = await drawAndWait(zigzag);
+  const other = await drawAndWait(loop);
+  const z2 = await drawAndWait(zigzag);
+  check(!z1.error && !other.error && !z2.error && z2.warm === false && JSON.stringify(z1.matches) === JSON.stringify(z2.matches),
+    `the same zig-zag drawn again after a circle: the same output (cold: ${z2.warm === false}, ${z2.matches.length} frames, identical: ${JSON.stringify(z1.matches) === JSON.stringify(z2.matches)})`);
+
+  // 6c. A failed request greys out the stale result, clears its suggestions and disables the
+  //     downloads until a good result arrives; the message names the page's controls.
+  expectHttp400 = true;
+  await page.evaluate(() => window.__mamm.canvas.drawStroke([[100, 100, 0], [110, 105, 0.05], [120, 110, 0.1], [130, 115, 0.17]]));
+  await page.waitForFunction(() => window.__mamm.stale === true);
+  const staleView = await page.evaluate(() => ({
+    grey: document.getElementById('view').classList.contains('stale'),
+    suggestions: document.querySelectorAll('#suggestions button.suggestion').length,
+    download: document.getElementById('download').classList.contains('disabled') && document.getElementById('download-glb').classList.contains('disabled'),
+    text: document.getElementById('status-text').textContent,
+  }));
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e_stale.png') });
+  check(staleView.grey && staleView.suggestions === 0 && staleView.download && /stretch to/.test(staleView.text) && !/options\./.test(staleView.text),
+    `after a failed request: result greyed ${staleView.grey}, ${staleView.suggestions} suggestions, downloads off ${staleView.download}; "${staleView.text}"`);
+  expectHttp400 = false;
+  const again = await drawAndWait(zigzag);
+  const fresh = await page.evaluate(() => ({ grey: document.getElementById('view').classList.contains('stale'), download: !document.getElementById('download').classList.contains('disabled') }));
+  check(!again.error && !fresh.grey && fresh.download, `a good result after it: no longer greyed, downloads on (${again.frames} frames)`);
 
   // 7. A second tab has its own workspace: the bundled original (not tab 1's upload), its own
   //    upload and results, and tab 1 keeps its own.

@@ -172,10 +172,7 @@ export class ControlCanvas {
     }
     // draw
     if (s.mode === 'sketch') {
-      if (!e.shiftKey || !s.sketch.length) s.sketch = [];
-      const last = s.sketch.flat().pop();
-      this.strokeT0 = e.timeStamp / 1000 - (last ? last[2] + 0.1 : 0);
-      s.sketch.push([[p[0], p[1], last ? last[2] + 0.1 : 0]]);
+      this.beginStroke(p, e.timeStamp / 1000, e.shiftKey);
     } else {
       this.paintFrom = p;
       this.paint(p, p);
@@ -205,10 +202,7 @@ export class ControlCanvas {
     for (const ev of list) {
       const p = this.pos(ev);
       if (s.mode === 'sketch') {
-        const stroke = s.sketch[s.sketch.length - 1];
-        const t = ev.timeStamp / 1000 - this.strokeT0;
-        const prev = stroke[stroke.length - 1];
-        if (t >= prev[2] && (p[0] !== prev[0] || p[1] !== prev[1] || t > prev[2])) stroke.push([p[0], p[1], t]);
+        this.extendStroke(p, ev.timeStamp / 1000);
       } else {
         this.paint(this.paintFrom, p);
         this.paintFrom = p;
@@ -224,6 +218,33 @@ export class ControlCanvas {
     this.drag = null;
     try { this.canvas.releasePointerCapture(e.pointerId); } catch (_) { /* already released */ }
     if (d.type === 'key') { if (d.moved) this.onChange('keys'); return; }
+    this.endStroke();
+  }
+
+  // A stroke, from the pointer events or from drawStroke: `t` in seconds on any clock. A stroke
+  // without Shift is a new drawing: the next alignment starts from scratch (state.fresh), so the
+  // same drawing gives the same output whatever was drawn before; Shift extends the drawing, an
+  // edit that continues from the previous result.
+  beginStroke(p, t, extend) {
+    const s = this.state;
+    if (!extend || !s.sketch.length) {
+      s.sketch = [];
+      s.fresh = true;
+    }
+    const last = s.sketch.flat().pop();
+    this.strokeT0 = t - (last ? last[2] + 0.1 : 0);
+    s.sketch.push([[p[0], p[1], last ? last[2] + 0.1 : 0]]);
+  }
+
+  extendStroke(p, t) {
+    const s = this.state;
+    const stroke = s.sketch[s.sketch.length - 1];
+    const dt = t - this.strokeT0;
+    const prev = stroke[stroke.length - 1];
+    if (dt >= prev[2] && (p[0] !== prev[0] || p[1] !== prev[1] || dt > prev[2])) stroke.push([p[0], p[1], dt]);
+  }
+
+  endStroke() {
     if (this.state.mode === 'sketch') {
       // keep hard keyframes inside the new curve's duration
       const dur = this.duration();
@@ -231,6 +252,14 @@ export class ControlCanvas {
     }
     this.draw();
     this.onChange('control');
+  }
+
+  // Draws a stroke of [x, y, t seconds] canvas points as the pen would (for tests and the console:
+  // the same points give the same control).
+  drawStroke(points, { extend = false } = {}) {
+    this.beginStroke([points[0][0], points[0][1]], points[0][2], extend);
+    for (const [x, y, t] of points.slice(1)) this.extendStroke([x, y], t);
+    this.endStroke();
   }
 
   // Paints the waveform (value from y) or the label strip (the brush) between two canvas points.

@@ -24,6 +24,29 @@ const state = {
 
 // ---- status line ----------------------------------------------------------------------------------
 
+// The library's messages name API fields; the page names its own controls.
+function pageWords(msg) {
+  return String(msg)
+    .replace(/^control: too short: (.*); draw for longer or set options\.seconds$/, 'the drawing is too short ($1): draw for longer, or set "stretch to … s"')
+    .replace(/options\.seconds/g, '"stretch to … s"')
+    .replace(/options\.alpha/g, 'the α slider').replace(/options\.lambda/g, 'the λ slider').replace(/options\.epsilon/g, 'the ε slider')
+    .replace(/options\.loop/g, '"infinite loop"')
+    .replace(/keyframes: hard keyframe (\d+)/g, 'hard key $1').replace(/keyframes: soft keyframe (\d+)/g, 'soft key $1')
+    .replace(/keyframes: negative keyframe (\d+)/g, 'negative range $1')
+    .replace(/the original's frames/g, 'the timeline\'s frames');
+}
+
+// A failed request: the result on view no longer matches the drawing. It is greyed out, its
+// suggestions go, and the downloads stay off until a good result arrives.
+function markStale(message) {
+  setStatus(pageWords(message), { error: true, progress: 0 });
+  $('view').classList.toggle('stale', !!state.result);
+  state.stale = true;
+  state.suggestions = [];
+  renderSuggestions();
+  setDownloads(null);
+}
+
 function setStatus(text, { error = false, progress = null } = {}) {
   $('status-text').textContent = text;
   $('status').classList.toggle('error', error);
@@ -275,7 +298,8 @@ async function realign() {
     job = await api('/api/align', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
     state.fresh = false;
   } catch (e) {
-    setStatus(e.message, { error: true, progress: 0 });
+    state.jobId = null;
+    markStale(e.message);
     return;
   }
   state.jobId = job.id;
@@ -288,7 +312,7 @@ async function realign() {
 async function poll(id, previewShown) {
   while (state.jobId === id) {
     let s;
-    try { s = await api(`/api/jobs/${id}`); } catch (e) { setStatus(e.message, { error: true }); return; }
+    try { s = await api(`/api/jobs/${id}`); } catch (e) { markStale(e.message); return; }
     if (state.jobId !== id) return;  // a newer edit took over
     state.status = s;
     if (s.state === 'queued' || s.state === 'running') {
@@ -308,7 +332,7 @@ async function poll(id, previewShown) {
         (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
       setDownloads(id);
     } else if (s.state === 'failed') {
-      setStatus(s.error || 'alignment failed', { error: true, progress: 0 });
+      markStale(s.error || 'alignment failed');
     } else {
       setStatus('cancelled', { progress: 0 });
     }
@@ -332,6 +356,8 @@ async function showResult(id) {
   const first = !state.result || !state.resultJob;
   state.result = r;
   state.resultJob = id;
+  state.stale = false;
+  $('view').classList.remove('stale');
   state.suggestions = r.suggestions || [];
   renderSuggestions();
   // a new result (an edit asked for it) is shown even when a picked pose was on view
@@ -401,6 +427,7 @@ window.__mamm = {
   get motion() { return state.motion; },
   get error() { return state.error; },
   get workspace() { return state.workspace; },
+  get stale() { return state.stale; },
   jointPositions: () => viewer.positions(),
   setFrame: (f) => viewer.setFrame(f),
   pick, realign, buildRequest,

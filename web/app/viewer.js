@@ -12,6 +12,32 @@ export function boneSegments(clip) {
   return segs;
 }
 
+// A ground grid of `divisions` cells across `size`, in the XZ plane, as short segments (one per
+// cell side) rather than GridHelper's lines across the whole grid: a line that passes behind the
+// camera is dropped whole by some WebGL implementations (headless Chromium's SwiftShader drew only
+// the far part of the grid, so the ground looked as if it lay at hip height); short segments
+// are clipped one by one. The two centre lines are darker.
+export function groundGrid(size, divisions) {
+  const half = size / 2, step = size / divisions;
+  const pos = [], col = [];
+  const dark = [0.6, 0.6, 0.6], light = [0.8, 0.8, 0.8];
+  for (let i = 0; i <= divisions; ++i) {
+    const u = -half + i * step;
+    const c = i === divisions / 2 ? dark : light;
+    for (let k = 0; k < divisions; ++k) {
+      const a = -half + k * step, b = a + step;
+      pos.push(u, 0, a, u, 0, b, a, 0, u, b, 0, u);
+      for (let n = 0; n < 4; ++n) col.push(...c);
+    }
+  }
+  const geo = new THREE.BufferGeometry();
+  geo.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+  geo.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
+  const grid = new THREE.LineSegments(geo, new THREE.LineBasicMaterial({ vertexColors: true, toneMapped: false }));
+  grid.frustumCulled = false;
+  return grid;
+}
+
 export class Viewer {
   constructor(container) {
     this.container = container;
@@ -79,8 +105,8 @@ export class Viewer {
     this.scene.add(this.lines, this.points);
     const ext = clip.extent || 1;
     if (!this.grid || this.gridExtent !== ext) {
-      if (this.grid) this.scene.remove(this.grid);
-      this.grid = new THREE.GridHelper(ext * 12, 24, 0x999999, 0xcccccc);
+      if (this.grid) { this.scene.remove(this.grid); this.grid.geometry.dispose(); }
+      this.grid = groundGrid(ext * 12, 24);
       this.gridExtent = ext;
       this.scene.add(this.grid);
     }
