@@ -52,7 +52,8 @@ json positions_json(const motion::Motion& m) {
 std::shared_ptr<const Original> make_original(const std::string& bvh_text,
                                               const std::string& name) {
   auto o = std::make_shared<Original>();
-  const motion::Motion src = io::parse_bvh(bvh_text, name);
+  std::vector<std::string> warnings;  // e.g. frame lines past the Frames: count (read as three.js)
+  const motion::Motion src = io::parse_bvh(bvh_text, name, {}, &warnings);
   if (src.frames() < 2)
     throw io::IoError(
         name, 0, "has " + std::to_string(src.frames()) + " frame(s); the studio needs a motion");
@@ -62,6 +63,7 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   const pipeline::PreparedOriginal& p = o->prepared;
   json j = positions_json(p.motion);
   j["name"] = name;
+  j["warnings"] = warnings;
   j["source"] = {{"frames", p.source_frames}, {"fps", p.source_fps}, {"trimmed", p.trimmed}};
   j["floor"] = p.floor;  // along the up axis: the clip's lowest foot height (2nd percentile)
   j["up"] =

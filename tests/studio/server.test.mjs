@@ -173,6 +173,14 @@ describe('POST /api/motion', () => {
     assert.equal(r.status, 200, r.text);
     assert.equal(r.json.name, 'cut.bvh');
     assert.equal((await get('/api/motion')).json.frame_count, r.json.frame_count);
+    assert.deepEqual(r.json.warnings, []);
+    // more frame lines than "Frames:" declares: read as three.js does, with the reader's warning
+    const extra = cut.replace('Frames: 200', 'Frames: 199');
+    const w = await post('/api/motion?name=extra.bvh', extra, 'application/octet-stream');
+    assert.equal(w.status, 200, w.text);
+    assert.equal(w.json.source.frames, 199);
+    assert.equal(w.json.warnings.length, 1);
+    assert.match(w.json.warnings[0], /^extra\.bvh:\d+: 1 more frame line than 'Frames: 199' declares/);
     // back to the full sample for the other tests
     assert.equal((await post('/api/motion?name=cmu_01_01_30fps.bvh', text, 'application/octet-stream')).status, 200);
   });

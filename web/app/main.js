@@ -377,7 +377,7 @@ $('upload').addEventListener('change', async () => {
   try {
     const m = await api(`/api/motion?name=${encodeURIComponent(file.name)}`, { method: 'POST', headers: { 'Content-Type': 'application/octet-stream' }, body: await file.text() });
     setMotion(m);
-    setStatus(`loaded ${file.name}: ${m.frame_count} frames at ${m.fps} fps`);
+    setStatus(`loaded ${file.name}: ${m.frame_count} frames at ${m.fps} fps` + ((m.warnings || []).length ? ` · warning: ${m.warnings.join('; ')}` : ''));
     schedule();
   } catch (e) {
     setStatus(`${file.name} was not loaded: ${e.message}`, { error: true });
