@@ -6,8 +6,8 @@
 // any thread count.
 //
 // Waiting: a worker polls for the next job for up to 50 microseconds before it sleeps on the
-// condition variable, and run() polls for the others' end likewise. A solver's passes follow each
-// other within microseconds, and a futex wake-up costs tens of microseconds on this project's
+// condition variable, and run() polls for the claimed tasks' end likewise. A solver's passes follow
+// each other within microseconds, and a futex wake-up costs tens of microseconds on this project's
 // VM: at 350 x 138 (a first-stage plan, 0.1 ms a pass) two threads went from no gain to 1.4x.
 #pragma once
 
@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <memory>
@@ -33,7 +34,8 @@ class Workers {
   ~Workers() {
     {
       std::lock_guard lock(mu_);
-      stop_.store(true);
+      stop_ = true;
+      published_.store(++generation_);
     }
     start_.notify_all();
     for (std::thread& t : pool_) t.join();
@@ -45,26 +47,35 @@ class Workers {
 
   /// f(task, thread) with thread in 0..threads()-1 (0 is the caller); rethrows the first
   /// exception a task threw once all have stopped.
+  ///
+  /// run() waits only for the tasks a worker has claimed, never for a worker to wake up: a
+  /// worker that the system has not scheduled yet (a busy machine: a build, a browser, another
+  /// alignment) claims nothing, and the caller runs the tasks itself. (Waiting for every worker
+  /// to check in made each of an alignment's thousands of passes wait for a time slice; on a
+  /// machine with twice as many runnable threads as cores an alignment took 10x as long.)
   void run(int tasks, const std::function<void(int, int)>& f) {
     if (pool_.empty() || tasks <= 1) {
       for (int i = 0; i < tasks; ++i) f(i, 0);
       return;
     }
+    std::uint64_t gen = 0;
     {
       std::lock_guard lock(mu_);
       job_ = &f;
       tasks_ = tasks;
-      next_.store(0);
-      busy_.store(static_cast<int>(pool_.size()));
+      finished_.store(0);
       error_ = nullptr;
-      generation_.fetch_add(1);
+      gen = ++generation_;
+      next_.store(gen << 32);  // this generation, task 0
+      published_.store(gen);
     }
     start_.notify_all();
-    work(0);
-    // The others are usually about done: a short spin before sleeping saves a wake-up.
-    if (!spin_until([&] { return busy_.load() == 0; })) {
+    work(gen, f, tasks, 0);
+    // Every task is claimed; the ones a worker is running are usually about done: a short spin
+    // before sleeping saves a wake-up.
+    if (!spin_until([&] { return finished_.load() == tasks; })) {
       std::unique_lock lock(mu_);
-      done_.wait(lock, [&] { return busy_.load() == 0; });
+      done_.wait(lock, [&] { return finished_.load() == tasks; });
     }
     std::lock_guard lock(mu_);
     job_ = nullptr;
@@ -72,13 +83,29 @@ class Workers {
   }
 
  private:
-  void work(int thread) {
-    for (int i = next_.fetch_add(1); i < tasks_; i = next_.fetch_add(1)) {
+  // Claims and runs tasks of generation `gen` until none is left. A claim succeeds only while
+  // next_ still reads (gen, i) with i < tasks, so a claimed task's run() is still waiting for it
+  // and `f` is alive; a worker that comes late for a finished generation claims nothing.
+  void work(std::uint64_t gen, const std::function<void(int, int)>& f, int tasks, int thread) {
+    for (;;) {
+      std::uint64_t v = next_.load();
+      int i = -1;
+      while ((v >> 32) == gen && static_cast<int>(v & 0xffffffffu) < tasks) {
+        if (next_.compare_exchange_weak(v, v + 1)) {
+          i = static_cast<int>(v & 0xffffffffu);
+          break;
+        }
+      }
+      if (i < 0) return;
       try {
-        (*job_)(i, thread);
+        f(i, thread);
       } catch (...) {
         std::lock_guard lock(mu_);
         if (!error_) error_ = std::current_exception();
+      }
+      if (finished_.fetch_add(1) + 1 == tasks) {
+        std::lock_guard lock(mu_);  // run() may be between its check and its wait
+        done_.notify_one();
       }
     }
   }
@@ -95,34 +122,41 @@ class Workers {
     }
   }
   void loop(int thread) {
-    unsigned long long seen = 0;
+    std::uint64_t seen = 0;
     for (;;) {
-      if (!spin_until([&] { return stop_.load() || generation_.load() != seen; })) {
+      if (!spin_until([&] { return published_.load() != seen; })) {
         std::unique_lock lock(mu_);
-        start_.wait(lock, [&] { return stop_.load() || generation_.load() != seen; });
+        start_.wait(lock, [&] { return generation_ != seen; });
       }
+      const std::function<void(int, int)>* job = nullptr;
+      int tasks = 0;
+      std::uint64_t gen = 0;
       {
         std::lock_guard lock(mu_);
-        if (stop_.load()) return;
-        seen = generation_.load();
+        if (stop_) return;
+        seen = gen = generation_;
+        job = job_;
+        tasks = tasks_;
       }
-      work(thread);
-      std::lock_guard lock(mu_);
-      if (busy_.fetch_sub(1) == 1) done_.notify_one();
+      if (job != nullptr) work(gen, *job, tasks, thread);
     }
   }
 
   std::vector<std::thread> pool_;
   std::mutex mu_;
   std::condition_variable start_, done_;
+  // Under mu_: the current job, its task count and generation (job_ is null between runs).
   const std::function<void(int, int)>* job_ = nullptr;
   int tasks_ = 0;
-  std::atomic<int> next_{0};
-  static constexpr std::chrono::microseconds kSpin{50};
-  std::atomic<int> busy_{0};
-  std::atomic<unsigned long long> generation_{0};
-  std::atomic<bool> stop_{false};
+  std::uint64_t generation_ = 0;
+  bool stop_ = false;
   std::exception_ptr error_;
+  // Lock-free: the next task to claim as (generation << 32 | task), the tasks finished in this
+  // generation, and the generation for the workers' polling.
+  std::atomic<std::uint64_t> next_{0};
+  std::atomic<int> finished_{0};
+  std::atomic<std::uint64_t> published_{0};
+  static constexpr std::chrono::microseconds kSpin{50};
 };
 
 /// The process-wide pool, held by one caller at a time: `threads` in all (the caller's
