@@ -7,8 +7,11 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
+#include <future>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "cli.hpp"
@@ -213,13 +216,26 @@ int run_align(const std::vector<std::string>& words) {
       return 128 + sig;
     };
 
-    // The original and the control as every front end prepares them (pipeline::prepare_*).
+    // The original and the control as every front end prepares them (pipeline::prepare_*), side
+    // by side: the original on a second thread while this one decodes the control (audio is the
+    // longest part). Errors are reported as before, the original's first.
     std::vector<std::string> bvh_warnings;
-    const pipeline::PreparedOriginal original =
-        pipeline::prepare_original(io::read_bvh(motion_path, {}, &bvh_warnings), opt, motion_path);
+    std::future<pipeline::PreparedOriginal> original_job = std::async(std::launch::async, [&] {
+      return pipeline::prepare_original(io::read_bvh(motion_path, {}, &bvh_warnings), opt,
+                                        motion_path);
+    });
+    std::optional<pipeline::PreparedControl> control_or;
+    std::exception_ptr control_error;
+    try {
+      control_or = pipeline::prepare_control(control_path, opt);
+    } catch (...) {
+      control_error = std::current_exception();
+    }
+    const pipeline::PreparedOriginal original = original_job.get();  // its error comes first
     for (const std::string& w : bvh_warnings)
       std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
-    const pipeline::PreparedControl control = pipeline::prepare_control(control_path, opt);
+    if (control_error) std::rethrow_exception(control_error);
+    const pipeline::PreparedControl control = std::move(*control_or);
     const Eigen::MatrixXd& X = original.X;
     const control::Sequence& y = control.y;
 

@@ -69,7 +69,7 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   j["up"] =
       std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
   o->json = j.dump();
-  o->quality_ref = align::quality_reference(p.X, options.align.patch);
+  o->quality_ref = align::quality_reference(p.X, options.align.patch, options.align.thread_count());
   return o;
 }
 

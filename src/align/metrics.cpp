@@ -57,12 +57,12 @@ double mean_second_difference(const Eigen::MatrixXd& X) {
 
 }  // namespace
 
-QualityReference quality_reference(const Eigen::MatrixXd& X, int p) {
+QualityReference quality_reference(const Eigen::MatrixXd& X, int p, int threads) {
   QualityReference r;
   r.X = X;
   r.patch = p;
   const std::vector<double> ux =
-      upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}));
+      upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}, threads));
   r.mean_distance = mean(ux);
   std::vector<double> sorted = ux;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
@@ -80,15 +80,15 @@ QualityReference quality_reference(const Eigen::MatrixXd& X, int p) {
 }
 
 Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                bool loop) {
+                bool loop, int threads) {
   Quality q;
   const patch::PatchSpec sx{ref.patch, false};
   const patch::PatchSpec sy{ref.patch, loop};
-  const std::vector<double> uxp = upper_triangle(patch::self_distances(Xp, sy));
-  const std::vector<double> uy = upper_triangle(patch::self_distances(Y, sy));
+  const std::vector<double> uxp = upper_triangle(patch::self_distances(Xp, sy, threads));
+  const std::vector<double> uy = upper_triangle(patch::self_distances(Y, sy, threads));
   q.structure = pearson(uxp, uy);
   q.spread = ref.mean_distance > 0 ? mean(uxp) / ref.mean_distance : 0.0;
-  const Eigen::MatrixXd cross = patch::distances(Xp, sy, ref.X, sx);
+  const Eigen::MatrixXd cross = patch::distances(Xp, sy, ref.X, sx, false, threads);
   q.fidelity =
       ref.median_distance > 0 ? cross.rowwise().minCoeff().mean() / ref.median_distance : 0.0;
   const Eigen::VectorXd sp = speeds(Xp);
@@ -100,8 +100,8 @@ Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Ei
 }
 
 Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                int p, bool loop) {
-  return quality(quality_reference(X, p), Xp, Y, loop);
+                int p, bool loop, int threads) {
+  return quality(quality_reference(X, p, threads), Xp, Y, loop, threads);
 }
 
 double dominant_period(const Eigen::MatrixXd& X) {

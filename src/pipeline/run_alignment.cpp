@@ -98,12 +98,13 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
       o.output = motion::foot_lock(o.output, original.feet, lock, up, fl);
     }
   }
+  const int threads = options.align.thread_count();  // the figures are the same for any count
   o.physical =
       motion::physical_quality(o.output, original.motion, original.feet, up, options.align.loop);
-  o.quality =
-      quality_ref != nullptr && quality_ref->patch == options.align.patch
-          ? align::quality(*quality_ref, o.result.output, Y, options.align.loop)
-          : align::quality(original.X, o.result.output, Y, options.align.patch, options.align.loop);
+  o.quality = quality_ref != nullptr && quality_ref->patch == options.align.patch
+                  ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, threads)
+                  : align::quality(original.X, o.result.output, Y, options.align.patch,
+                                   options.align.loop, threads);
   return o;
 }
 

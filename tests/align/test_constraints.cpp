@@ -145,6 +145,13 @@ TEST(AlignThreads, OutputIsBitIdenticalForAnyThreadCount) {
     ASSERT_GE(one.plan.size(), 1 << 17);
     EXPECT_TRUE(one.output == two.output) << (one.output - two.output).cwiseAbs().maxCoeff();
     EXPECT_TRUE(one.plan == two.plan);
+    // The quality figures of the report, computed on several threads: the same numbers.
+    const align::Quality q1 = align::quality(X, one.output, Y, o.patch, false, 1);
+    const align::Quality q2 = align::quality(X, one.output, Y, o.patch, false, 2);
+    EXPECT_EQ(q1.structure, q2.structure);
+    EXPECT_EQ(q1.fidelity, q2.fidelity);
+    EXPECT_EQ(q1.spread, q2.spread);
+    EXPECT_GT(q1.structure, 0.0);
   }
   align::AlignOptions bad;
   bad.threads = 65;

@@ -15,9 +15,10 @@ struct Quality {
 
 /// Figures for original X (#frames_x by C), output Xp (#frames_y by C) and control Y (#frames_y by
 /// #dims), with unnormalised L2 patch distances of `patch` frames (circular for loops on the output
-/// and control sides).
+/// and control sides). threads: the patch distances on up to this many threads (the same figures
+/// for any count, patch::distances); default 1.
 Quality quality(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                int patch, bool loop);
+                int patch, bool loop, int threads = 1);
 
 /// The original's side of quality(), computed once for many outputs of the same X and patch
 /// (the studio scores every re-alignment against the same original).
@@ -30,10 +31,10 @@ struct QualityReference {
   double still_fraction = 0;   ///< fraction of X's frames below it
   double jitter = 0;           ///< mean squared 2nd difference of X
 };
-QualityReference quality_reference(const Eigen::MatrixXd& X, int patch);
+QualityReference quality_reference(const Eigen::MatrixXd& X, int patch, int threads = 1);
 /// quality(X, Xp, Y, ref.patch, loop) with X's figures taken from `ref`; the same numbers.
 Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                bool loop);
+                bool loop, int threads = 1);
 
 /// Dominant period in frames: the first autocorrelation peak of the mean-removed rows (summed over
 /// channels) that reaches 0.7 of the highest peak; 0 when there is none.
