@@ -8,14 +8,25 @@
 // Prints median seconds per stage and in total, GW-gradient evaluations and their FLOPs, GFLOP/s,
 // peak memory, the quality figures, and this run's GEMM rate (to compare machines as ratios);
 // never asserts.
-// Usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact]
+// For 300 and 594 it then runs the same case as a user does, the whole `mamm align` command from
+// process start to exit (reading the files, audio decoding, alignment, foot lock, report, BVH
+// written), and prints its median wall time next to the in-process figure, with the alignment
+// seconds the command itself reported, so the two cannot drift apart unseen.
+// Usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact] [--no-command]
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -23,6 +34,7 @@
 #include "mamm/align/metrics.hpp"
 #include "mamm/control/audio.hpp"
 #include "mamm/io/read_bvh.hpp"
+#include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/trim.hpp"
@@ -33,6 +45,10 @@ namespace {
 
 int g_threads = 0;  // the library default: one per core
 align::Schedule g_schedule = align::Schedule::Fast;
+#ifndef MAMM_CLI
+#define MAMM_CLI ""  // built without the CLI: no whole-command line
+#endif
+bool g_command = MAMM_CLI[0] != '\0';  // also time the whole `mamm align` command
 
 // The clip's features at 30 fps, cut to `frames`, or extended to it by repeating the clip
 // (ping_pong: forwards, backwards, forwards... so that no seam jumps).
@@ -50,6 +66,24 @@ Eigen::MatrixXd clip_features(const std::string& path, int frames, bool ping_pon
     return r;
   }
   return x.topRows(frames);
+}
+
+// The clip at 30 fps as bench's clip_features cuts or repeats it, as a BVH file for the command.
+std::string clip_file(const std::string& path, int frames, const std::string& name) {
+  motion::Motion m = motion::resample(io::read_bvh(path), 30.0);
+  m = motion::drop_leading(m, motion::leading_outliers(m));
+  motion::Motion r = m;
+  r.resize(frames);
+  for (int f = 0; f < frames; ++f) {
+    const int src = f % m.frames();
+    r.translations.row(f) = m.translations.row(src);
+    for (int j = 0; j < m.joints(); ++j) r.rotation(f, j) = m.rotation(src, j);
+  }
+  const std::string out =
+      (std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()) + ".bvh"))
+          .string();
+  io::write_bvh(out, r);
+  return out;
 }
 
 // A 2-D curve drawn at varying speed (a spiral whose angular speed changes), like a sketch.
@@ -155,6 +189,59 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
               q.structure, q.spread, q.fidelity, q.static_frames, q.jitter);
 }
 
+// The whole command, as a user times it: `mamm align ARGS` from fork to exit (its output thrown
+// away), median wall seconds of `reps` runs after one warm-up run (the files in the page cache, as
+// on a user's second try), and the median of the alignment seconds it reports (--report).
+void run_command(const char* name, std::vector<std::string> args, int reps) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  const std::string report =
+      (dir / ("bench_align_report_" + std::to_string(::getpid()) + ".json")).string();
+  const std::string out =
+      (dir / ("bench_align_out_" + std::to_string(::getpid()) + ".bvh")).string();
+  args.insert(args.begin(), {MAMM_CLI, "align"});
+  args.insert(args.end(),
+              {"--out", out, "--report", report, "--threads", std::to_string(g_threads)});
+  if (g_schedule == align::Schedule::Exact) args.insert(args.end(), {"--schedule", "exact"});
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::vector<double> wall, aligned;
+  std::vector<std::vector<double>> stage_s;
+  for (int r = 0; r <= reps; ++r) {
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    pid_t pid = 0;
+    const int e = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    int status = 0;
+    if (e != 0 || ::waitpid(pid, &status, 0) != pid || !WIFEXITED(status) ||
+        WEXITSTATUS(status) != 0) {
+      std::printf("  whole command: %s failed (%s)\n", MAMM_CLI,
+                  e != 0 ? std::strerror(e) : "non-zero exit; run it by hand to see why");
+      return;
+    }
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::ifstream f(report);
+    const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+    if (r == 0) continue;  // the warm-up
+    wall.push_back(t);
+    if (!j.is_object() || !j.contains("seconds") || !j.contains("stages")) continue;
+    aligned.push_back(j["seconds"].get<double>());
+    stage_s.resize(j["stages"].size());
+    for (size_t k = 0; k < stage_s.size(); ++k)
+      stage_s[k].push_back(j["stages"][k]["seconds"].get<double>());
+  }
+  std::filesystem::remove(report);
+  std::filesystem::remove(out);
+  std::printf(
+      "  whole command (%s): %.3f s wall, of which %.3f s of alignment as it reports; stages", name,
+      median(wall), median(aligned));
+  for (const std::vector<double>& st : stage_s) std::printf(" %.3f", median(st));
+  std::printf(" s; median of %d\n", reps);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,8 +254,12 @@ int main(int argc, char** argv) {
       g_threads = std::max(0, std::atoi(argv[++i]));
     } else if (a == "--exact") {
       g_schedule = align::Schedule::Exact;
+    } else if (a == "--no-command") {
+      g_command = false;
     } else if (a == "-h" || a == "--help") {
-      std::printf("usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact]\n");
+      std::printf(
+          "usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact] "
+          "[--no-command]\n");
       return 0;
     } else {
       pos.push_back(a);
@@ -182,8 +273,24 @@ int main(int argc, char** argv) {
       "1024^3)\n",
       gemm_gflops<Eigen::MatrixXf>(), gemm_gflops<Eigen::MatrixXd>());
   if (which == "300" || which == "all") {
-    run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300),
-        sketch(300), reps);
+    const Eigen::MatrixXd curve = sketch(300);
+    run("300x300 walk x sketch", clip_features(data + "/motion/cmu_cc/007_04.bvh", 300), curve,
+        reps);
+    if (g_command) {
+      // The same walk repeated to 300 frames as a BVH file, and the curve as a sketch file with
+      // a time per point (30 per second), as the studio and the README's examples write them.
+      const std::string walk = clip_file(data + "/motion/cmu_cc/007_04.bvh", 300, "bench_walk_");
+      const std::string pen = (std::filesystem::temp_directory_path() /
+                               ("bench_sketch_" + std::to_string(::getpid()) + ".json"))
+                                  .string();
+      nlohmann::json points = nlohmann::json::array();
+      for (int t = 0; t < curve.rows(); ++t) points.push_back({curve(t, 0), curve(t, 1), t / 30.0});
+      std::ofstream(pen) << nlohmann::json{{"points", points}}.dump();
+      run_command("a BVH of the walk repeated to 300 frames, the curve as a sketch file",
+                  {"--motion", walk, "--trim", "none", "--control", pen}, reps);
+      std::filesystem::remove(walk);
+      std::filesystem::remove(pen);
+    }
   }
   if (which == "594" || which == "all") {
     Eigen::MatrixXd mfcc = wide_control(1441);
@@ -205,6 +312,12 @@ int main(int argc, char** argv) {
     if (mfcc.rows() != 1441)
       std::printf("note: %lld MFCC frames, not 1441\n", static_cast<long long>(mfcc.rows()));
     run(what, clip_features(data + "/motion/cmu_mb/01_01.bvh", 594), mfcc, reps, decode);
+    if (g_command && control::audio_supported()) {
+      run_command("01_01.bvh --range 0:19.8, the .ogg with --control-range 0:48",
+                  {"--motion", data + "/motion/cmu_mb/01_01.bvh", "--range", "0:19.8", "--control",
+                   data + "/audio/music/solarwolf_h2.ogg", "--control-range", "0:48"},
+                  reps);
+    }
   }
   if (which == "1200" || which == "all") {
     run("1200x1200 CMU 01_01 (688 frames, ping-pong) x sketch",

@@ -2,10 +2,13 @@
 // double, and in the default single precision) side by side:
 // sine periods followed by a walk, label purity, a known time-warp tracked, plus structure,
 // fidelity, static and jitter, and the seconds each took. Prints; never asserts.
+// Usage: bench_quality [--fast-only] [--iterations K] [--rounds M] (to measure a schedule change
+// against the reference: K mirror-descent iterations per solve, M rounds per stage)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <utility>
 #include <vector>
@@ -50,14 +53,30 @@ void line(const char* what, const align::AlignOptions& o, const Eigen::MatrixXd&
 }
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  bool fast_only = false;
+  align::AlignOptions base;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--fast-only") {
+      fast_only = true;
+    } else if (a == "--iterations" && i + 1 < argc) {
+      base.solver_iterations = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--rounds" && i + 1 < argc) {
+      base.rounds = std::max(1, std::atoi(argv[++i]));
+    } else {
+      std::printf("usage: bench_quality [--fast-only] [--iterations K] [--rounds M]\n");
+      return a == "-h" || a == "--help" ? 0 : 2;
+    }
+  }
   // The reference (exact, double), the fast schedule in double, and the default (fast, single).
   const std::pair<align::Schedule, align::Precision> runs[] = {
       {align::Schedule::Exact, align::Precision::Auto},
       {align::Schedule::Fast, align::Precision::Double},
       {align::Schedule::Fast, align::Precision::Auto}};
   for (const auto& [s, p] : runs) {
-    align::AlignOptions o;
+    if (fast_only && !(s == align::Schedule::Fast && p == align::Precision::Auto)) continue;
+    align::AlignOptions o = base;
     o.schedule = s;
     o.precision = p;
     const Eigen::MatrixXd walk = clip("cmu_cc/007_04.bvh");

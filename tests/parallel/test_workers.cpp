@@ -28,7 +28,8 @@ TEST(Workers, EveryTaskOfEveryRunOnceByThatRunsJob) {
         hits[static_cast<size_t>(task)].fetch_add(run + 1);
       });
       for (int t = 0; t < tasks; ++t)
-        ASSERT_EQ(hits[static_cast<size_t>(t)].load(), run + 1) << threads << " threads, run " << run;
+        ASSERT_EQ(hits[static_cast<size_t>(t)].load(), run + 1)
+            << threads << " threads, run " << run;
       ASSERT_EQ(wrong_thread.load(), 0);
     }
   }
