@@ -27,6 +27,13 @@ add_test(NAME studio_e2e
                  --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e)
 set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 
+# Undo/redo, project files, the autosave and uploads with keys (issue 18, items 3-5), in its own
+# browser; screenshots and the saved project land in <build>/tests/studio/e2e_projects/.
+add_test(NAME studio_e2e_projects
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_projects.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_projects)
+set_tests_properties(studio_e2e_projects PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
 set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)

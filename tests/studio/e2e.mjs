@@ -268,6 +268,7 @@ try {
 
   // 7. A second tab has its own workspace: the bundled original (not tab 1's upload), its own
   //    upload and results, and tab 1 keeps its own.
+  await page.evaluate(() => localStorage.clear());  // tab 2 starts without tab 1's autosaved project
   const page2 = await ctx.newPage();
   page2.on('pageerror', (e) => pageErrors.push(String(e)));
   page2.setDefaultTimeout(45000);

@@ -4,6 +4,8 @@
 import { ControlCanvas, FPS, keyId } from './control_canvas.js';
 import { Timeline } from './timeline.js';
 import { Viewer } from './viewer.js';
+import { fitKeys } from './project.js';
+import { installProjects } from './projects_ui.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -79,6 +81,9 @@ const timeline = new Timeline($('timeline'), state, {
   onChange: () => { renderKeys(); schedule(); },
 });
 
+// Undo/redo, project files, the autosave and the upload notice (projects_ui.js).
+const projects = installProjects({ state, $, canvas, timeline, renderKeys, renderSuggestions, schedule, setStatus });
+
 function pick(f) {
   state.picked = f;
   $('picked').textContent = `picked frame ${f}`;
@@ -153,6 +158,7 @@ $('clear').addEventListener('click', () => {
   state.keys = { soft: [], hard: [], negative: [] };
   state.suggestions = [];
   renderKeys(); canvas.draw(); timeline.draw();
+  projects.edited();
 });
 $('neg-tool').addEventListener('change', () => { state.negTool = $('neg-tool').checked; });
 $('show-original').addEventListener('change', () => { state.showOriginal = $('show-original').checked; showClip(); });
@@ -283,6 +289,7 @@ function buildRequest() {
 
 let timer = null;
 function schedule() {
+  projects.edited();  // undo step and autosave
   clearTimeout(timer);
   timer = setTimeout(realign, 120);
 }
@@ -390,9 +397,10 @@ function setMotion(m) {
   const n = m.frame_count;
   state.picked = Math.min(state.picked, n - 1);
   $('picked').textContent = `picked frame ${state.picked}`;
-  state.keys.soft = state.keys.soft.filter((k) => k.frame < n);
-  state.keys.hard = state.keys.hard.filter((k) => k.frame < n);
-  state.keys.negative = state.keys.negative.filter((k) => k.last < n);
+  // keys and ranges kept where they still fit the new clip; the notice says what went
+  const fitted = fitKeys(state.keys, n);
+  state.keys = fitted.keys;
+  projects.motionLoaded(m, fitted.notes, { upload: !!state.workspaceReady });
   state.result = null; state.resultJob = null; state.suggestions = [];
   setDownloads(null);
   timeline.setMotion(m);
@@ -411,6 +419,8 @@ async function start() {
     resetStrip();
     setMotion(await api('/api/motion'));
     setStatus(`original: ${state.motion.name} (${state.motion.frame_count} frames at ${state.motion.fps} fps) · draw on the left`);
+    state.workspaceReady = true;  // later originals are uploads
+    await projects.restore();  // the last autosaved project, re-aligned
     window.__mamm.ready = true;
   } catch (e) {
     setStatus(`could not start: ${e.message}`, { error: true });
@@ -431,5 +441,6 @@ window.__mamm = {
   jointPositions: () => viewer.positions(),
   setFrame: (f) => viewer.setFrame(f),
   pick, realign, buildRequest,
+  get projects() { return projects; },
 };
 start();
