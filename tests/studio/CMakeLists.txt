@@ -21,6 +21,11 @@ add_test(NAME studio_server
          COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/server.test.mjs)
 set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 180)
 
+# The page's project file checks, key fitting and undo history (web/app/project.js, history.js).
+add_test(NAME studio_project
+         COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/project.test.mjs)
+set_tests_properties(studio_project PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 60)
+
 # Screenshots and the downloaded BVH land in <build>/tests/studio/e2e/.
 add_test(NAME studio_e2e
          COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --server $<TARGET_FILE:mamm-studio>

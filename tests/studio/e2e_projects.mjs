@@ -5,6 +5,7 @@
 //
 // Draws a zig-zag, keys it, moves a slider; Ctrl+Z, the Undo button, Ctrl+Shift+Z and Ctrl+Y step
 // through the exact documents, and each step's output is the one its document gives from scratch;
+// a mode change is undone with its keys;
 // a reload restores the last project and its output; Save project writes the file, Open project
 // reads it back to the same output, warns about another original and refuses malformed files
 // naming the field; an upload keeps only the keys and ranges that fit the new clip and lists the
@@ -117,6 +118,17 @@ try {
     'Ctrl+Y: α 0.3 again, aligned from scratch; nothing left to redo');
   const matchesC = r2.matches;
   await shot('projects_redo');
+
+  // 1b. A mode change is a step too: Waveform clears the keys; Ctrl+Z (focus on the mode's radio
+  //     button) brings back the sketch, its key, its hint and its output.
+  await page.click('input[name=mode][value=wave]');
+  const inWave = await page.evaluate(() => ({ mode: window.__mamm.state.mode, keys: window.__mamm.state.keys.hard.length }));
+  prev = await jobNow();
+  await page.keyboard.press('Control+z');
+  const back = await waitDone(prev);
+  const view = await page.evaluate(() => ({ mode: document.querySelector('input[name=mode]:checked').value, hint: document.getElementById('hint').textContent }));
+  check(inWave.mode === 'wave' && inWave.keys === 0 && (await doc()) === docC && view.mode === 'sketch' && /^Draw a curve/.test(view.hint) && same(back.matches, matchesC),
+    'a mode change undone: the sketch, its key and options, its hint and its output are back');
 
   // 2. A reload restores the last project (autosaved on every change) and aligns it to the same output.
   await page.reload();

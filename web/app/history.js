@@ -33,7 +33,7 @@ export class History {
     if (now === this.current) return false;
     if (this.current !== null) this.undoStack.push(this.current);
     if (this.undoStack.length > this.limit) this.undoStack.shift();
-    this.redoStack = [];
+    this.redoStack.length = 0;  // in place: step() holds the stacks
     this.current = now;
     this.onChange(this);
     return true;

@@ -83,7 +83,7 @@ export function installProjects({ state, $, canvas, timeline, renderKeys, render
   $('undo').addEventListener('click', () => history.undo());
   $('redo').addEventListener('click', () => history.redo());
   document.addEventListener('keydown', (e) => {
-    if (!(e.ctrlKey || e.metaKey) || e.altKey) return;
+    if (!(e.ctrlKey || e.metaKey) || e.altKey || canvas.drag) return;  // not while the pen is down
     const t = e.target;
     if (t && (t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && ['text', 'number'].includes(t.type)))) return;  // the field's own undo
     const key = e.key.toLowerCase();
@@ -105,7 +105,7 @@ export function installProjects({ state, $, canvas, timeline, renderKeys, render
     const blob = new Blob([`${JSON.stringify(file(), null, 1)}\n`], { type: 'application/json' });
     const a = document.createElement('a');
     a.href = URL.createObjectURL(blob);
-    a.download = `${original.name.split(/[/\\]/).pop().replace(/\.bvh$/i, '')}.mamm-project.json`;
+    a.download = `${original.name.replace(/\.bvh$/i, '')}.mamm-project.json`;
     document.body.appendChild(a);
     a.click();
     a.remove();
@@ -161,7 +161,7 @@ export function installProjects({ state, $, canvas, timeline, renderKeys, render
       if (upload) say(notes.length ? [`the new original ${m.name} has ${m.frame_count} frames (0–${m.frame_count - 1})`, ...notes] : [], { warn: notes.length > 0 });
       hashing = project.motionHash(m).then((sha256) => {
         if (state.motion !== m) return;  // another upload took over
-        original = { name: m.name, frame_count: m.frame_count, sha256 };
+        original = { name: m.name.split(/[/\\]/).pop(), frame_count: m.frame_count, sha256 };  // the file's name, not the server's path
         save();
       });
       return hashing;
