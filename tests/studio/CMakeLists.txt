@@ -21,11 +21,23 @@ add_test(NAME studio_server
          COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/server.test.mjs)
 set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 180)
 
+# The page's project file checks, key fitting and undo history (web/app/project.js, history.js).
+add_test(NAME studio_project
+         COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/project.test.mjs)
+set_tests_properties(studio_project PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 60)
+
 # Screenshots and the downloaded BVH land in <build>/tests/studio/e2e/.
 add_test(NAME studio_e2e
          COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --server $<TARGET_FILE:mamm-studio>
                  --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e)
 set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+
+# Undo/redo, project files, the autosave and uploads with keys (issue 18, items 3-5), in its own
+# browser; screenshots and the saved project land in <build>/tests/studio/e2e_projects/.
+add_test(NAME studio_e2e_projects
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_projects.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_projects)
+set_tests_properties(studio_e2e_projects PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
