@@ -84,13 +84,8 @@ std::optional<JobStatus> JobQueue::cancel(const std::string& id, const std::stri
 size_t JobQueue::bytes() const {
   auto output_bytes = [](const AlignOutput* o) -> size_t {
     if (!o) return 0;
-    size_t n = o->bvh.size() + o->json.size() +
-               sizeof(double) * static_cast<size_t>(o->plan.size() + o->control.size());
-    if (o->motion) {
-      n += sizeof(double) * static_cast<size_t>(o->motion->translations.size()) +
-           sizeof(Eigen::Quaterniond) * o->motion->rotations.size();
-    }
-    return n;
+    return o->bvh.size() + o->json.size() + bytes_of(o->plan) + bytes_of(o->control) +
+           (o->motion ? bytes_of(*o->motion) : 0);
   };
   std::lock_guard lock(mu_);
   size_t n = 0;

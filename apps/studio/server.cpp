@@ -117,11 +117,18 @@ std::vector<std::string> accepted_types(const httplib::Request& req) {
   return {};
 }
 
+// The studio's own address, and what a refused page or script is told to open.
+std::string own_address(int port) { return "127.0.0.1:" + std::to_string(port); }
+std::string open_printed_address(int port) {
+  return "open the address mamm-studio printed when it started (http://" + own_address(port) +
+         "/?token=...)";
+}
+
 // Host, Origin, token and content type. A request that carries a body is checked after its
 // body is read (body_route), so that its bytes are never taken for the next request on the
 // connection; the others before routing (pre_route).
 std::optional<Refusal> refusal(const httplib::Request& req, int port, const std::string& token) {
-  const std::string own = "127.0.0.1:" + std::to_string(port);
+  const std::string own = own_address(port);
   const std::string host = req.get_header_value("Host");
   if (!host_allowed(host, port)) {
     return Refusal{403, "Host '" + host.substr(0, 100) + "' is not this studio's address (" + own +
@@ -141,9 +148,8 @@ std::optional<Refusal> refusal(const httplib::Request& req, int port, const std:
       request_token(req.get_header_value("Authorization"), req.get_header_value("Cookie"), port);
   if (!given || !token_equal(*given, token)) {
     return Refusal{401, std::string(given ? "wrong" : "missing") +
-                            " token: open the address mamm-studio printed when it started "
-                            "(http://" +
-                            own + "/?token=...), or send the header 'Authorization: Bearer TOKEN'"};
+                            " token: " + open_printed_address(port) +
+                            ", or send the header 'Authorization: Bearer TOKEN'"};
   }
   if (!safe && req.method != "DELETE") {
     const std::string type = media_type(req.get_header_value("Content-Type"));
@@ -183,12 +189,8 @@ httplib::Server::HandlerResponse pre_route(const httplib::Request& req, httplib:
   }
   const bool api = req.path.rfind("/api/", 0) == 0;
   if (!api && req.method == "GET" && req.has_param("token")) {
-    const std::string own = "127.0.0.1:" + std::to_string(port);
     if (!token_equal(req.get_param_value("token"), token)) {
-      send_error(res, 401,
-                 "wrong token in the address: open the address mamm-studio printed when it "
-                 "started (http://" +
-                     own + "/?token=...)");
+      send_error(res, 401, "wrong token in the address: " + open_printed_address(port));
       return httplib::Server::HandlerResponse::Handled;
     }
     res.set_header("Set-Cookie",

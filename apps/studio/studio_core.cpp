@@ -74,10 +74,8 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
 }
 
 size_t Original::bytes() const {
-  const auto doubles = [](const Eigen::MatrixXd& m) { return sizeof(double) * m.size(); };
-  return json.size() + doubles(prepared.X) + doubles(prepared.motion.translations) +
-         sizeof(Eigen::Quaterniond) * prepared.motion.rotations.size() +
-         doubles(prepared.contacts) + doubles(quality_ref.X);
+  return json.size() + bytes_of(prepared.X) + bytes_of(prepared.motion) +
+         bytes_of(prepared.contacts) + bytes_of(quality_ref.X);
 }
 
 // ---- one alignment ------------------------------------------------------------------------------

@@ -17,6 +17,15 @@
 
 namespace mamm::studio {
 
+/// Bytes held by a matrix's numbers, and by a motion's translations and rotations: the estimates
+/// behind the workspaces' memory bound (Original::bytes, JobQueue::bytes).
+inline size_t bytes_of(const Eigen::MatrixXd& m) {
+  return sizeof(double) * static_cast<size_t>(m.size());
+}
+inline size_t bytes_of(const motion::Motion& m) {
+  return bytes_of(m.translations) + sizeof(Eigen::Quaterniond) * m.rotations.size();
+}
+
 /// The original motion as pipeline::prepare_original makes it at kFps (trim auto), with the
 /// JSON of GET /api/motion. Immutable once made; jobs keep a shared_ptr to it.
 struct Original {
