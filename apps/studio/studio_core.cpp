@@ -20,6 +20,30 @@ using nlohmann::json;
 
 double round4(double v) { return std::round(v * 1e4) / 1e4; }
 
+// The feet for the page's ground contacts: {"joints": contact joint indices (motion::Feet's
+// contact_joints, ankles and toes in leg order), "sides": "left"/"right" per joint (the leg's side,
+// from its names, "leg N" when they do not say), "frames": per frame one 0/1 per joint (1 where
+// `contacts`, #frames by #joints, is at least 0.5)}. Empty lists when no feet were found.
+json feet_json(const motion::Feet& feet, const Eigen::MatrixXd& contacts) {
+  json joints = json::array(), sides = json::array(), frames = json::array();
+  for (const motion::Leg& leg : feet.legs) {
+    for (const int j : {leg.ankle, leg.toe}) {
+      if (j < 0) continue;
+      joints.push_back(j);
+      sides.push_back(leg.side);
+    }
+  }
+  if (static_cast<Eigen::Index>(joints.size()) == contacts.cols()) {
+    for (Eigen::Index f = 0; f < contacts.rows(); ++f) {
+      json row = json::array();
+      for (Eigen::Index c = 0; c < contacts.cols(); ++c)
+        row.push_back(contacts(f, c) >= 0.5 ? 1 : 0);
+      frames.push_back(std::move(row));
+    }
+  }
+  return {{"joints", joints}, {"sides", sides}, {"frames", frames}};
+}
+
 }  // namespace
 
 // ---- the original -------------------------------------------------------------------------------
@@ -66,6 +90,7 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   j["warnings"] = warnings;
   j["source"] = {{"frames", p.source_frames}, {"fps", p.source_fps}, {"trimmed", p.trimmed}};
   j["floor"] = p.floor;  // along the up axis: the clip's lowest foot height (2nd percentile)
+  j["feet"] = feet_json(p.feet, p.contacts);  // planted feet per frame (motion::detect_contacts)
   j["up"] =
       std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
   o->json = j.dump();
@@ -138,6 +163,16 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
     if (gpy > 0) r.plan.row(row).maxCoeff(&best);
     const int frame = std::clamp(static_cast<int>(best) + options.patch / 2, 0, gx - 1);
     matches.push_back(scaled ? pipeline::map_frame(frame, gx, fx) : frame);
+  }
+  // The output's planted feet: the full run's plan-weighted vote (pipeline::Outcome::contacts);
+  // a preview has none, so each output frame takes its matched original frame's.
+  if (outcome.contacts.rows() == m.frames()) {
+    j["feet"] = feet_json(po.feet, outcome.contacts);
+  } else {
+    Eigen::MatrixXd c(m.frames(), po.contacts.cols());
+    for (int f = 0; f < m.frames() && po.contacts.rows() == fx; ++f)
+      c.row(f) = po.contacts.row(matches[static_cast<size_t>(std::min(f, fy - 1))].get<int>());
+    j["feet"] = feet_json(po.feet, po.contacts.rows() == fx ? c : Eigen::MatrixXd());
   }
   j["matches"] = std::move(matches);
   json sugg = json::array();

@@ -25,7 +25,7 @@ set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOU
 add_test(NAME studio_e2e
          COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --server $<TARGET_FILE:mamm-studio>
                  --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e)
-set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)

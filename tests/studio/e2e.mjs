@@ -67,9 +67,10 @@ try {
   check(/open the address mamm-studio printed/.test(denied), `without the token: "${denied}"`);
   expectRefusals = false;
 
-  // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview. The printed
-  // address (with ?token=) sets the cookie and comes back without the token.
-  await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0'));
+  // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview; live follow
+  // off until its own step (7b). The printed address (with ?token=) sets the cookie and comes back
+  // without the token.
+  await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0&live=0'));
   check(!page.url().includes('token=') && page.url().includes('stages=2&rounds=3&refine=0'), `the token is gone from the address: ${page.url()}`);
   await page.waitForFunction(() => window.__mamm && window.__mamm.ready);
   const motion = await page.evaluate(() => ({ n: window.__mamm.motion.frame_count, extent: window.__mamm.motion.extent }));
@@ -265,6 +266,209 @@ try {
   const again = await drawAndWait(zigzag);
   const fresh = await page.evaluate(() => ({ grey: document.getElementById('view').classList.contains('stale'), download: !document.getElementById('download').classList.contains('disabled') }));
   check(!again.error && !fresh.grey && fresh.download, `a good result after it: no longer greyed, downloads on (${again.frames} frames)`);
+
+  // ==== issue 18, items 6-8: a readable character, follow while drawing, keyboard and phone ====
+  // 6d. A readable character: left and right limbs in two colours (sides from the joint names,
+  //     CMU, Character Creator and SecondLife styles), a facing arrow that points where the
+  //     character travels, planted feet marked on the floor, an optional root trail; the keys
+  //     listed by time and pose; a hint on every figure.
+  const names = await page.evaluate(async () => {
+    const { sideOfName } = await import('/viewer.js');
+    const n = ['LeftUpLeg', 'RHipJoint', 'LThumb', 'CC_Base_L_Thigh', 'CC_Base_R_Hand', 'lShin', 'rCollar', 'mixamorig:RightFoot', 'Hips', 'LowerBack', 'CC_Base_Spine01', 'Neck'];
+    return n.map((x) => `${x}:${sideOfName(x)}`).join(' ');
+  });
+  check(names === 'LeftUpLeg:left RHipJoint:right LThumb:left CC_Base_L_Thigh:left CC_Base_R_Hand:right lShin:left rCollar:right mixamorig:RightFoot:right Hips:null LowerBack:null CC_Base_Spine01:null Neck:null',
+    `sides from joint names: ${names}`);
+  const facingCheck = await page.evaluate(async () => {
+    // on the bundled original (forward jumps, a turn): where the root travels fast, the arrow
+    // points along the travel
+    const { facing, pointSides } = await import('/viewer.js');
+    const c = await (await fetch('/api/motion')).json();  // the default workspace: the bundled clip
+    const sides = pointSides(c);
+    const F = c.frames, out = [];
+    for (let f = 3; f + 3 < F.length; ++f) {
+      const vx = F[f + 3][0] - F[f - 3][0], vz = F[f + 3][2] - F[f - 3][2], sp = Math.hypot(vx, vz);
+      const d = facing(F[f], c, sides);
+      if (d) out.push({ sp, dot: (d[0] * vx + d[1] * vz) / Math.max(sp, 1e-9) });
+    }
+    out.sort((a, b) => b.sp - a.sp);
+    const fast = out.slice(0, Math.floor(out.length * 0.3));
+    return { name: c.name, n: fast.length, along: fast.filter((o) => o.dot > 0.5).length / Math.max(fast.length, 1),
+      left: sides.filter((s) => s === 'left').length, right: sides.filter((s) => s === 'right').length };
+  });
+  check(facingCheck.left >= 10 && facingCheck.left === facingCheck.right && facingCheck.along > 0.8,
+    `facing arrow on ${facingCheck.name}: ${facingCheck.left} left and ${facingCheck.right} right points; on the ${facingCheck.n} fastest frames it points along the travel on ${(100 * facingCheck.along).toFixed(0)} %`);
+  const feetView = await page.evaluate(() => {
+    const m = window.__mamm, v = m.viewer, r = m.result, ext = r.extent || 1;
+    let shown = 0, under = 0, wrong = 0;
+    const heights = [];  // marked joints above the floor, in extents
+    for (let f = 0; f < r.frames.length; ++f) {
+      v.setFrame(f);
+      const g = v.groundState();
+      g.planted.forEach((p, i) => {
+        if (p !== (r.feet.frames[f][i] === 1)) ++wrong;
+        if (!p) return;
+        ++shown;
+        const j = r.feet.joints[i], d = v.discs[i].position, row = r.frames[f];
+        if (Math.hypot(d.x - row[3 * j], d.z - row[3 * j + 2]) < 1e-6 * ext) ++under;
+        heights.push((row[3 * j + 1] - r.floor) / ext);
+      });
+    }
+    heights.sort((a, b) => a - b);
+    return { frames: r.frames.length, rows: r.feet.frames.length, shown, under, wrong, arrow: v.arrow.visible, median: heights[heights.length >> 1] };
+  });
+  check(feetView.rows === feetView.frames && feetView.shown > 0 && feetView.under === feetView.shown && feetView.wrong === 0 && feetView.arrow,
+    `planted feet on the ground: ${feetView.shown} foot-frames marked over ${feetView.frames} output frames, each under its joint (${feetView.under}), a median ${feetView.median.toFixed(3)} extents above the floor, none shown where not planted (${feetView.wrong} wrong)`);
+  // colours on screen: the left limbs' blue and the right limbs' orange are both drawn
+  await page.click('#trail');
+  await page.evaluate(() => window.__mamm.setFrame(Math.floor(window.__mamm.result.frames.length / 2)));
+  await page.waitForTimeout(150);
+  const colours = await page.evaluate(() => {
+    const src = window.__mamm.viewer.renderer.domElement;
+    const c = document.createElement('canvas');
+    c.width = src.width; c.height = src.height;
+    const g = c.getContext('2d');
+    g.drawImage(src, 0, 0);
+    const px = g.getImageData(0, 0, c.width, c.height).data;
+    let blue = 0, orange = 0, purple = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
+      if (b > 150 && r < 90 && gr > 80 && gr < 160) ++blue;        // #1f77d0
+      if (r > 190 && gr > 60 && gr < 130 && b < 60) ++orange;      // #e8590c
+      if (r > 110 && r < 170 && b > 150 && gr < 100) ++purple;     // the trail, #8e44ad
+    }
+    return { blue, orange, purple, trail: window.__mamm.viewer.groundState().trail };
+  });
+  check(colours.blue > 20 && colours.orange > 20 && colours.trail && colours.purple > 20,
+    `left and right limbs drawn in two colours (${colours.blue} blue, ${colours.orange} orange pixels), the root trail on (${colours.purple} pixels)`);
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e_character.png') });
+  await page.locator('#view').screenshot({ path: path.join(outDir, 'studio_e2e_character_view.png') });
+  await page.click('#trail');
+  // keys by time and pose: a soft key placed through the UI on the curve
+  const beforeSoft = await page.evaluate(() => window.__mamm.jobId);
+  await page.click('input[name=tool][value=soft]');
+  const zb = await page.locator('#sketch').boundingBox();
+  await page.mouse.click(zb.x + (150 + 3 * 45) * zb.width / 600, zb.y + (200 + 80 * 0) * zb.height / 420);
+  await page.click('input[name=tool][value=draw]');
+  const keyTexts = await page.$$eval('#keyframes li', (l) => l.map((x) => x.textContent));
+  check(keyTexts.length >= 1 && keyTexts.every((t) => /pose \d+ \(\d+\.\d\d s\) (at|near) \d+\.\d\d s \(frame \d+\)/.test(t) && !/\(\d+, \d+\)/.test(t)),
+    `keys listed by time and pose: ${keyTexts.join(' | ')}`);
+  const hints = await page.evaluate(() => ['sketch', 'view', 'timeline', 'quality-hint', 'alpha'].map((id) => {
+    const el = document.getElementById(id);
+    return (el.title || el.closest('label')?.title || '').length;
+  }));
+  await waitDone(beforeSoft);  // the soft key's re-alignment
+  const statusQ = await page.textContent('#status-text');
+  check(hints.every((n) => n > 30) && /structure [\d.]+ \(higher: follows the drawing\), fidelity [\d.]+ \(lower: closer to the original\)/.test(statusQ),
+    `hints on every figure (title lengths ${hints.join(', ')}); the status says which way is better: "${statusQ}"`);
+  await page.evaluate(() => document.getElementById('clear').click());
+
+  // 7b. Follow while drawing: a 10 s stroke drawn with the mouse in real time; while the pen is
+  //     down the character follows it (partial strokes aligned, one request in flight, warm after
+  //     the first), with the lag shown on the page; after pen-up the full alignment runs from
+  //     scratch and equals the same drawing aligned without live following.
+  const lb = await page.locator('#sketch').boundingBox();
+  const lcx = lb.x + lb.width / 2, lcy = lb.y + lb.height / 2, lr = Math.min(lb.width, lb.height) * 0.32;
+  const liveSteps = 120, liveStart = Date.now();  // a sample every 83 ms (more sample the page less, not the pen)
+  const liveJobBefore = await page.evaluate(() => window.__mamm.jobId);
+  await page.click('#live');  // on (the page's default; the earlier steps ran with ?live=0)
+  check(await page.evaluate(() => window.__mamm.live.enabled), '"live" checked turns live follow on');
+  await page.mouse.move(lcx + lr, lcy);
+  await page.mouse.down();
+  let midShot = false, lagText = '';
+  for (let i = 1; i <= liveSteps; ++i) {
+    const a = (4 * Math.PI * i) / liveSteps;  // two loops of a figure eight
+    await page.mouse.move(lcx + lr * Math.cos(a), lcy + lr * 0.6 * Math.sin(2 * a));
+    const wait = liveStart + (i * 10000) / liveSteps - Date.now();
+    if (wait > 0) await page.waitForTimeout(wait);
+    if (!midShot && i >= liveSteps * 0.7) {
+      midShot = true;
+      lagText = await page.textContent('#live-lag');
+      await page.screenshot({ path: path.join(outDir, 'studio_e2e_live.png') });
+    }
+  }
+  const during = await page.evaluate(() => ({ ...window.__mamm.live.summary(), updates: window.__mamm.live.updates, frame: window.__mamm.viewer.frame, n: window.__mamm.result && window.__mamm.result.frame_count }));
+  await page.mouse.up();
+  const liveFinal = await waitDone(liveJobBefore);
+  const lf = await page.evaluate(() => ({ warm: window.__mamm.result.warm_started, matches: window.__mamm.result.matches, sketch: window.__mamm.state.sketch, lag: document.getElementById('live-lag').textContent }));
+  const lastShown = during.updates.length ? during.updates[during.updates.length - 1].seconds : 0;
+  const lags = during.lags.map((x) => Math.round(x));
+  const med = (k) => { const v = during.updates.map((u) => u[k]).sort((x, y) => x - y); return v.length ? Math.round(v[v.length >> 1]) : null; };
+  log(`live follow over a ${lastShown.toFixed(1)} s stroke (${(Date.now() - liveStart) / 1000} s wall, load average ${os.loadavg()[0].toFixed(1)}): ${during.updates.length} updates, lag median ${during.median} ms, worst ${during.max} ms (aim: under 250 ms on two cores); medians: ${med('wait')} ms from the sample to the request, ${med('job')} ms the server's job, ${med('show')} ms fetching and showing; lags ${lags.join(' ')}`);
+  check(during.updates.length >= 8 && during.median !== null && during.median < 1000 && lastShown > 8.5 && /ms behind the pen/.test(lagText),
+    `the character follows the pen while drawing: ${during.updates.length} updates, median lag ${during.median} ms, the newest shown at ${lastShown.toFixed(2)} s of the stroke; the page said "${lagText}"`);
+  check(during.updates.every((u, i) => !i || u.seconds > during.updates[i - 1].seconds),
+    'each live update shows a longer stroke than the one before (newest partial stroke, no stale queue)');
+  // the same points aligned from scratch without live following: the same output
+  await page.evaluate((pts) => {
+    const raw = pts.flat();
+    window.__mamm.live.enabled = false;
+    window.__mamm.canvas.drawStroke(raw.map(([x, y, t]) => [x, y, t]));
+  }, lf.sketch);
+  const cold = await waitDone(liveFinal.job);
+  const coldM = await page.evaluate(() => window.__mamm.result.matches);
+  await page.evaluate(() => { window.__mamm.live.enabled = document.getElementById('live').checked; });
+  check(!liveFinal.error && lf.warm === false && JSON.stringify(coldM) === JSON.stringify(lf.matches),
+    `after pen-up the full alignment ran from scratch (warm ${lf.warm}) and equals the same drawing aligned without live following (${coldM.length} frames, identical ${JSON.stringify(coldM) === JSON.stringify(lf.matches)}, error: ${liveFinal.error || cold.error}); "${lf.lag}"`);
+
+  // 8. Keyboard: Tab reaches every control (uploads, downloads, both canvases, the 3D view, the
+  //    timeline), each visibly focused; the timeline and the view step by arrow keys.
+  await page.evaluate(() => { document.activeElement && document.activeElement.blur(); window.scrollTo(0, 0); });
+  await page.mouse.click(2, 2);  // focus the document (the header's corner)
+  const reached = new Map();
+  for (let i = 0; i < 100; ++i) {
+    await page.keyboard.press('Tab');
+    const f = await page.evaluate(() => {
+      const el = document.activeElement;
+      if (!el || el === document.body) return null;
+      if (el.dataset.tabbed) return { again: true };  // round the page once
+      el.dataset.tabbed = '1';
+      const id = el.id || (el.name ? `${el.name}=${el.value}` : `${el.tagName}:${el.textContent.trim().slice(0, 16)}`);
+      // the visible ring: the element's own outline, or its label's (radios, checkboxes, the file input)
+      const ring = (x) => x && getComputedStyle(x).outlineStyle !== 'none' && parseFloat(getComputedStyle(x).outlineWidth) >= 2;
+      return { id, ring: ring(el) || ring(el.closest('label')) };
+    });
+    if (f && f.again) break;
+    if (f) reached.set(f.id, f.ring);
+  }
+  const need = ['upload', 'download', 'download-glb', 'sketch', 'clear', 'alpha', 'lambda', 'epsilon', 'loop', 'seconds', 'view', 'play', 'scrub', 'trail', 'timeline', 'neg-tool', 'live'];
+  const missing = need.filter((id) => !reached.has(id));
+  const noRing = [...reached].filter(([, ring]) => !ring).map(([id]) => id);
+  check(missing.length === 0 && noRing.length === 0, `Tab reaches ${reached.size} controls, each with a focus ring (missing: ${missing.join(', ') || 'none'}; without a ring: ${noRing.join(', ') || 'none'})`);
+  await page.focus('#timeline');
+  await page.keyboard.press('Home');
+  const p0 = await page.evaluate(() => window.__mamm.state.picked);
+  await page.keyboard.press('ArrowRight'); await page.keyboard.press('ArrowRight'); await page.keyboard.press('Shift+ArrowRight');
+  const p1 = await page.evaluate(() => window.__mamm.state.picked);
+  await page.keyboard.press('End');
+  const p2 = await page.evaluate(() => window.__mamm.state.picked);
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e_focus.png') });
+  await page.keyboard.press('Home');
+  const p3 = await page.evaluate(() => window.__mamm.state.picked);
+  const nOrig = await page.evaluate(() => window.__mamm.motion.frame_count);
+  await page.click('#show-original');  // back to the result
+  await page.focus('#view');
+  const v0 = await page.evaluate(() => { const v = window.__mamm.viewer; if (v.playing) document.getElementById('play').click(); return v.frame; });
+  await page.keyboard.press('ArrowRight');
+  const v1 = await page.evaluate(() => window.__mamm.viewer.frame);
+  check(p1 === Math.min(p0 + 12, nOrig - 1) && p2 === nOrig - 1 && p3 === 0 && v1 === (v0 + 1) % (await page.evaluate(() => window.__mamm.viewer.clip.frames.length)),
+    `keys: the timeline picks ${p0} -> ${p1} (→ → Shift+→), End ${p2}, Home ${p3}; the 3D view steps ${v0} -> ${v1}`);
+
+  // 8b. A 390 px phone: the drawing canvas and the character both on screen without scrolling,
+  //     above the sliders; nothing wider than the screen.
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await page.waitForTimeout(300);
+  const phone = await page.evaluate(() => {
+    const r = (sel) => document.querySelector(sel).getBoundingClientRect();
+    const s = r('#sketch'), v = r('#view'), sl = r('.sliders');
+    return { sketch: [Math.round(s.top), Math.round(s.bottom), Math.round(s.width)], view: [Math.round(v.top), Math.round(v.bottom), Math.round(v.width)], sliders: Math.round(sl.top), width: document.documentElement.scrollWidth, h: innerHeight };
+  });
+  await page.screenshot({ path: path.join(outDir, 'studio_e2e_phone.png') });
+  check(phone.sketch[1] <= phone.h && phone.view[1] <= phone.h && phone.sketch[2] > 300 && phone.view[2] > 300 && phone.sliders >= phone.view[1] && phone.width <= 390,
+    `390 × 844 phone: drawing at y ${phone.sketch[0]}–${phone.sketch[1]}, character at y ${phone.view[0]}–${phone.view[1]}, sliders from y ${phone.sliders}, page ${phone.width} px wide`);
+  await page.setViewportSize({ width: 1400, height: 900 });
+  // ==== end of issue 18, items 6-8 ====
 
   // 7. A second tab has its own workspace: the bundled original (not tab 1's upload), its own
   //    upload and results, and tab 1 keeps its own.

@@ -143,6 +143,23 @@ describe('GET /api/defaults and /api/motion', () => {
     const width = 3 * (m.joints.names.length + m.end_sites.parents.length);
     assert.ok(m.frames.every((f) => f.length === width && f.every(Number.isFinite)));
   });
+  test('the bundled motion: its feet, and on which frames each is planted on the floor', async () => {
+    const m = (await get('/api/motion')).json;
+    assert.deepEqual(m.feet.joints.map((j) => m.joints.names[j]), ['LeftFoot', 'LeftToeBase', 'RightFoot', 'RightToeBase']);
+    assert.deepEqual(m.feet.sides, ['left', 'left', 'right', 'right']);
+    assert.equal(m.feet.frames.length, m.frame_count);
+    assert.ok(m.feet.frames.every((r) => r.length === 4 && r.every((c) => c === 0 || c === 1)));
+    // planted: at most 3 % of the skeleton's height above the floor (Y up), as detect_contacts says
+    let planted = 0;
+    m.feet.frames.forEach((r, f) => r.forEach((c, i) => {
+      if (!c) return;
+      ++planted;
+      const y = m.frames[f][3 * m.feet.joints[i] + 1];
+      assert.ok(y - m.floor <= 0.03 * m.extent + 1e-3, `frame ${f}, ${m.joints.names[m.feet.joints[i]]} at ${y} over the floor ${m.floor}`);
+    }));
+    const share = planted / (4 * m.frame_count);
+    assert.ok(share > 0.1 && share < 0.9, `planted on ${(100 * share).toFixed(0)} % of joint-frames`);
+  });
 });
 
 describe('POST /api/motion', () => {
@@ -270,6 +287,9 @@ describe('jobs', () => {
     assert.equal(j.json.frame_count, 60);
     assert.equal(j.json.frames.length, 60);
     assert.equal(j.json.matches.length, 60);
+    assert.equal(j.json.feet.joints.length, 4);
+    assert.equal(j.json.feet.frames.length, 60, 'the output\'s planted feet, one row per output frame');
+    assert.ok(j.json.feet.frames.some((r) => r.some((c) => c === 1)));
     assert.ok(j.json.suggestions.length >= 1 && j.json.suggestions.length <= 3);
     for (const g of j.json.suggestions) assert.ok(g.output_frame >= 0 && g.output_frame < 60 && g.original_frame >= 0 && g.original_frame < 687 && g.entropy > 0);
     assert.ok(Number.isFinite(j.json.quality.structure));

@@ -28,6 +28,7 @@ export class ControlCanvas {
     this.onChange = onChange;  // (what) => void, what = 'control' | 'keys'
     this.drag = null;
     this.playhead = null;      // output frame shown by the viewer, or null
+    this.onPen = null;         // (what) => void, what = 'down' | 'move' | 'up': the pen drawing a sketch stroke (live.js)
     canvas.addEventListener('pointerdown', (e) => this.down(e));
     canvas.addEventListener('pointermove', (e) => this.move(e));
     canvas.addEventListener('pointerup', (e) => this.up(e));
@@ -77,8 +78,21 @@ export class ControlCanvas {
     return [this.xAtTime(k.time), s.mode === 'wave' ? this.yAtValue(this.waveValue(k.time)) : this.H / 2];
   }
 
-  // Nearest time on the control to a canvas point (for hard keyframes).
-  timeNear(p) {
+  // Where a keyframe sits on the control, in the words of the keys list: its time in seconds and
+  // control frame (a sketch's soft key by the nearest point of the curve), and the original pose
+  // it asks for, by frame and time (`fps`: the original's).
+  describeKey(k, fps = FPS) {
+    const pose = `pose ${k.frame} (${(k.frame / fps).toFixed(2)} s)`;
+    let t = k.time, near = false;
+    if (k.point && this.state.mode === 'sketch') { t = this.timeNear(k.point, Infinity); near = true; }
+    if (k.value && t === undefined) return `${pose} at value ${k.value[0].toFixed(2)}`;
+    if (t === null || t === undefined) return pose;
+    return `${pose} ${near ? 'near' : 'at'} ${t.toFixed(2)} s (frame ${Math.round(t * FPS)})`;
+  }
+
+  // Nearest time on the control to a canvas point (for hard keyframes); null when the curve is
+  // farther than `maxDist` canvas pixels.
+  timeNear(p, maxDist = 40) {
     const s = this.state;
     if (s.mode !== 'sketch') return this.timeAtX(p[0]);
     let best = null, bd = Infinity;
@@ -92,7 +106,7 @@ export class ControlCanvas {
       const d = Math.hypot(p[0] - qx, p[1] - qy);
       if (d < bd) { bd = d; best = a[2] + w * (b[2] - a[2]); }
     }
-    return bd <= 40 ? best : null;
+    return bd <= maxDist ? best : null;
   }
 
   waveValue(t) {
@@ -173,6 +187,7 @@ export class ControlCanvas {
     // draw
     if (s.mode === 'sketch') {
       this.beginStroke(p, e.timeStamp / 1000, e.shiftKey);
+      if (this.onPen) this.onPen('down');
     } else {
       this.paintFrom = p;
       this.paint(p, p);
@@ -209,6 +224,7 @@ export class ControlCanvas {
       }
     }
     this.draw();
+    if (s.mode === 'sketch' && this.onPen) this.onPen('move');
   }
 
   up(e) {
@@ -218,6 +234,7 @@ export class ControlCanvas {
     this.drag = null;
     try { this.canvas.releasePointerCapture(e.pointerId); } catch (_) { /* already released */ }
     if (d.type === 'key') { if (d.moved) this.onChange('keys'); return; }
+    if (this.state.mode === 'sketch' && this.onPen) this.onPen('up');
     this.endStroke();
   }
 

@@ -4,6 +4,7 @@
 import { ControlCanvas, FPS, keyId } from './control_canvas.js';
 import { Timeline } from './timeline.js';
 import { Viewer } from './viewer.js';
+import { LiveFollow } from './live.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -77,6 +78,33 @@ const canvas = new ControlCanvas($('sketch'), state, (what) => { if (what === 'k
 const timeline = new Timeline($('timeline'), state, {
   onPick: (f) => pick(f),
   onChange: () => { renderKeys(); schedule(); },
+});
+
+// Follow while drawing (live.js): partial strokes aligned while the pen is down; their results
+// are shown but never downloaded, and the pen-up alignment replaces them.
+const live = new LiveFollow(canvas, {
+  api, buildRequest: () => buildRequest(),
+  begin: () => {
+    state.jobId = null; setDownloads(null); state.suggestions = []; renderSuggestions(); if (viewer.playing) togglePlay();
+    setStatus('drawing: the character follows the pen (live); the full alignment runs when the pen lifts', { progress: 0 });
+  },
+  show: (r, id) => {
+    state.result = r; state.resultJob = id; state.stale = false;
+    $('view').classList.remove('stale');
+    if (state.showOriginal) { state.showOriginal = false; $('show-original').checked = false; }
+    showClip();
+    viewer.setFrame(r.frames.length - 1);  // the frame of the pen's newest sample
+  },
+  end: () => { if (!viewer.playing && state.result) togglePlay(); },
+}, $('live-lag'));
+$('live').checked = live.enabled;
+$('live').addEventListener('change', () => { live.enabled = $('live').checked; });
+$('trail').addEventListener('change', () => viewer.setTrail($('trail').checked));
+// The 3D view by keys: arrows step a frame (Shift: 10), space plays and pauses.
+$('view').addEventListener('keydown', (e) => {
+  const step = { ArrowLeft: -1, ArrowRight: 1 }[e.key];
+  if (step) { e.preventDefault(); if (viewer.playing) togglePlay(); viewer.setFrame(viewer.frame + step * (e.shiftKey ? 10 : 1)); }
+  else if (e.code === 'Space') { e.preventDefault(); togglePlay(); }
 });
 
 function pick(f) {
@@ -201,12 +229,12 @@ function renderKeys() {
     ul.appendChild(li);
   };
   const drop = (list, k) => () => list.splice(list.indexOf(k), 1);
-  for (const k of state.keys.soft) {
-    const where = k.point ? `at (${k.point[0].toFixed(0)}, ${k.point[1].toFixed(0)})` : k.value ? `at value ${k.value[0].toFixed(2)}` : `at ${k.time.toFixed(2)} s`;
-    item('soft', `pose ${k.frame} ${where}`, drop(state.keys.soft, k), k);
-  }
-  for (const k of state.keys.hard) item('hard', `pose ${k.frame} at ${k.time.toFixed(2)} s`, drop(state.keys.hard, k), k);
-  for (const k of state.keys.negative) item('negative', `frames ${k.first}–${k.last}`, drop(state.keys.negative, k));
+  // by time on the control and by pose (seconds and frames), never canvas pixels
+  const fps = (state.motion && state.motion.fps) || FPS;
+  const at = (k) => (k.point && state.mode === 'sketch' ? canvas.timeNear(k.point, Infinity) : k.time) ?? 0;
+  for (const k of [...state.keys.soft].sort((a, b) => at(a) - at(b))) item('soft', canvas.describeKey(k, fps), drop(state.keys.soft, k), k);
+  for (const k of [...state.keys.hard].sort((a, b) => a.time - b.time)) item('hard', canvas.describeKey(k, fps), drop(state.keys.hard, k), k);
+  for (const k of state.keys.negative) item('negative', `frames ${k.first}–${k.last} (${(k.first / fps).toFixed(2)}–${(k.last / fps).toFixed(2)} s)`, drop(state.keys.negative, k));
   if (!ul.children.length) ul.innerHTML = '<li class="hint">none yet: pick a pose on the timeline, then use the soft or hard tool</li>';
   timeline.draw();
 }
@@ -329,7 +357,7 @@ async function poll(id, previewShown) {
       if (state.jobId !== id) return;
       const q = state.result.quality;
       setStatus(`done in ${s.seconds.toFixed(2)} s${state.result.warm_started ? ' (from the previous result)' : ''} · ${state.result.frame_count} frames` +
-        (q ? ` · structure ${q.structure.toFixed(2)}, fidelity ${q.fidelity.toFixed(2)}` : ''), { progress: 1 });
+        (q ? ` · structure ${q.structure.toFixed(2)} (higher: follows the drawing), fidelity ${q.fidelity.toFixed(2)} (lower: closer to the original)` : ''), { progress: 1 });
       setDownloads(id);
     } else if (s.state === 'failed') {
       markStale(s.error || 'alignment failed');
@@ -419,7 +447,7 @@ async function start() {
 
 // Hooks for tests and the console.
 window.__mamm = {
-  ready: false, state, viewer, canvas, timeline,
+  ready: false, state, viewer, canvas, timeline, live,
   get jobId() { return state.jobId; },
   get status() { return state.status; },
   get result() { return state.result; },

@@ -1,5 +1,7 @@
 // The 3D preview: a stick figure (bones as line segments, joints as points) from the joint
-// positions the API returns, an orbit camera, a ground grid, and loop playback.
+// positions the API returns, the character's left limbs in one colour and its right in another, a
+// facing arrow and the planted feet on the ground, an optional root trail, an orbit camera, a
+// ground grid, and loop playback. Positions are Y up (the API's frames), in file units.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
@@ -11,6 +13,55 @@ export function boneSegments(clip) {
   clip.end_sites.parents.forEach((j, e) => segs.push([j, parents.length + e]));
   return segs;
 }
+
+// The character's side a joint name says: 'left', 'right' or null (the middle). Words as in
+// motion::find_feet (src/motion/feet.cpp): split at _ . : - and spaces and at case changes
+// ("LeftUpLeg" -> left up leg, "LThumb" -> l thumb, "CC_Base_L_Thigh" -> cc base l thigh,
+// "lShin" -> l shin, "mixamorig:RightHand" -> mixamorig right hand); "left"/"l" is left,
+// "right"/"r" is right.
+export function sideOfName(name) {
+  const words = String(name)
+    .replace(/([a-z0-9])([A-Z])/g, '$1 $2').replace(/([A-Z]+)([A-Z][a-z])/g, '$1 $2')
+    .toLowerCase().split(/[\s_.:\-]+/).filter(Boolean);
+  for (const w of words) {
+    if (w === 'left' || w === 'l') return 'left';
+    if (w === 'right' || w === 'r') return 'right';
+  }
+  return null;
+}
+
+// Side per point of a clip's frame rows (joints, then end sites): a joint's from its own name, else
+// the nearest named ancestor's (a "LeftHandIndex1" chain stays left); an end site its joint's.
+export function pointSides(clip) {
+  const names = clip.joints.names || [], parents = clip.joints.parents;
+  const sides = parents.map((_, j) => sideOfName(names[j] || ''));
+  for (let j = 0; j < parents.length; ++j) if (!sides[j] && parents[j] >= 0 && sides[parents[j]]) sides[j] = sides[parents[j]];
+  return [...sides, ...clip.end_sites.parents.map((j) => sides[j])];
+}
+
+// The character's heading in the ground plane (Y up): the mean of its left chains' first two joints
+// (hip joint and thigh, clavicle and upper arm: the first joints of a side, whose parents are in the
+// middle, may sit on the spine, as CMU's LHipJoint does) minus the right's, turned a quarter about
+// +Y, gives forward ([-dz, dx]; a BVH facing +Z has its left at +X). Null when the names say no
+// sides or the two sides coincide. `row`: one frame's flat positions; `sides`: pointSides(clip).
+export function facing(row, clip, sides) {
+  const parents = clip.joints.parents;
+  const acc = { left: [0, 0, 0], right: [0, 0, 0] };
+  const depth = [];  // 1 for a side's first joint, 2 for its child, ...
+  for (let j = 0; j < parents.length; ++j) {
+    const s = sides[j], p = parents[j];
+    depth[j] = !s ? 0 : p >= 0 && sides[p] === s ? depth[p] + 1 : 1;
+    if (!s || depth[j] > 2) continue;
+    acc[s][0] += row[3 * j]; acc[s][1] += row[3 * j + 2]; acc[s][2] += 1;
+  }
+  if (!acc.left[2] || !acc.right[2]) return null;
+  const dx = acc.left[0] / acc.left[2] - acc.right[0] / acc.right[2];
+  const dz = acc.left[1] / acc.left[2] - acc.right[1] / acc.right[2];
+  const n = Math.hypot(dx, dz);
+  return n > 1e-3 * (clip.extent || 1) ? [-dz / n, dx / n] : null;
+}
+
+export const SIDE_COLORS = { left: 0x1f77d0, right: 0xe8590c, middle: 0x3a3a3a };
 
 // A ground grid of `divisions` cells across `size`, in the XZ plane, as short segments (one per
 // cell side) rather than GridHelper's lines across the whole grid: a line that passes behind the
@@ -65,8 +116,12 @@ export class Viewer {
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = true;
     this.grid = null;
-    this.boneMat = new THREE.LineBasicMaterial({ color: 0x1f3b5a });
-    this.jointMat = new THREE.PointsMaterial({ color: 0xc0392b, size: 4, sizeAttenuation: false });
+    this.boneMat = new THREE.LineBasicMaterial({ vertexColors: true, toneMapped: false });
+    this.jointMat = new THREE.PointsMaterial({ vertexColors: true, size: 5, sizeAttenuation: false, toneMapped: false });
+    this.showTrail = false;  // the root's path over the whole clip, on the ground
+    this.ground = new THREE.Group();  // facing arrow, planted-feet discs and trail, at the floor
+    this.ground.renderOrder = 1;
+    this.scene.add(this.ground);
     this.lines = null;
     this.points = null;
     new ResizeObserver(() => this.resize()).observe(container);
@@ -96,10 +151,19 @@ export class Viewer {
     if (this.points) { this.scene.remove(this.points); this.points.geometry.dispose(); }
     const lg = new THREE.BufferGeometry();
     lg.setAttribute('position', new THREE.BufferAttribute(new Float32Array(this.segments.length * 6), 3));
+    // Colours: a bone takes its child's side (left blue, right orange, the middle dark grey).
+    this.sides = pointSides(clip);
+    const rgb = (side) => new THREE.Color(SIDE_COLORS[side || 'middle']);
+    const lc = new Float32Array(this.segments.length * 6);
+    this.segments.forEach(([, b], i) => { const c = rgb(this.sides[b]); lc.set([c.r, c.g, c.b, c.r, c.g, c.b], 6 * i); });
+    lg.setAttribute('color', new THREE.BufferAttribute(lc, 3));
     this.lines = new THREE.LineSegments(lg, this.boneMat);
     this.lines.frustumCulled = false;
     const pg = new THREE.BufferGeometry();
     pg.setAttribute('position', new THREE.BufferAttribute(new Float32Array(n * 3), 3));
+    const pc = new Float32Array(n * 3);
+    for (let i = 0; i < n; ++i) { const c = rgb(this.sides[i]); pc.set([c.r, c.g, c.b], 3 * i); }
+    pg.setAttribute('color', new THREE.BufferAttribute(pc, 3));
     this.points = new THREE.Points(pg, this.jointMat);
     this.points.frustumCulled = false;
     this.scene.add(this.lines, this.points);
@@ -113,6 +177,7 @@ export class Viewer {
     // The floor at the original's lowest foot height (the API's `floor`, along +Y), so a viewer
     // sees at once whether the character floats or sinks.
     this.grid.position.y = Number.isFinite(clip.floor) ? clip.floor : 0;
+    this.buildGround(clip, ext);
     if (frameCamera || !this.framed) {
       const p = this.root(0);
       this.controls.target.set(p[0], p[1] * 0.8, p[2]);
@@ -120,6 +185,50 @@ export class Viewer {
       this.framed = true;
     }
     this.update();
+  }
+
+  // The ground marks of a clip: a flat arrow (the facing), one disc per contact joint (shown on
+  // the frames the API's `feet.frames` marks it planted, in its side's colour) and the root's
+  // path. All lie a hair above the floor so that the grid does not hide them.
+  buildGround(clip, ext) {
+    for (const o of [...this.ground.children]) { this.ground.remove(o); o.geometry.dispose(); o.material.dispose(); }
+    this.ground.position.y = (Number.isFinite(clip.floor) ? clip.floor : 0) + 0.004 * ext;
+    const flat = (geo, color, opacity = 1) => {
+      const m = new THREE.Mesh(geo, new THREE.MeshBasicMaterial({ color, side: THREE.DoubleSide, transparent: opacity < 1, opacity, depthWrite: false, toneMapped: false }));
+      m.rotation.x = -Math.PI / 2;  // the XY shape onto the XZ ground
+      m.frustumCulled = false;
+      return m;
+    };
+    // arrow pointing +Y in its shape, so after the rotation it points -Z; turned by rotation.z
+    const a = new THREE.Shape();
+    const L = 0.32 * ext, W = 0.05 * ext, H = 0.12 * ext;
+    a.moveTo(-W / 2, 0); a.lineTo(W / 2, 0); a.lineTo(W / 2, L - H); a.lineTo(H * 0.6, L - H);
+    a.lineTo(0, L); a.lineTo(-H * 0.6, L - H); a.lineTo(-W / 2, L - H); a.closePath();
+    this.arrow = flat(new THREE.ShapeGeometry(a), 0x2e7d32, 0.85);
+    this.ground.add(this.arrow);
+    const feet = clip.feet || { joints: [], sides: [], frames: [] };
+    this.feet = feet.frames.length === clip.frames.length ? feet : { joints: [], sides: [], frames: [] };
+    this.discs = this.feet.joints.map((j, i) => {
+      const d = flat(new THREE.RingGeometry(0.025 * ext, 0.05 * ext, 24), SIDE_COLORS[this.feet.sides[i]] || SIDE_COLORS.middle, 0.9);
+      this.ground.add(d);
+      return d;
+    });
+    const tp = new Float32Array(clip.frames.length * 3);
+    clip.frames.forEach((r, f) => tp.set([r[0], 0, r[2]], 3 * f));
+    const tg = new THREE.BufferGeometry();
+    tg.setAttribute('position', new THREE.BufferAttribute(tp, 3));
+    this.trail = new THREE.Line(tg, new THREE.LineBasicMaterial({ color: 0x8e44ad, toneMapped: false }));
+    this.trail.frustumCulled = false;
+    this.trail.visible = this.showTrail;
+    this.ground.add(this.trail);
+  }
+
+  setTrail(on) { this.showTrail = on; if (this.trail) this.trail.visible = on; }
+
+  // What the ground shows on the current frame (for tests): the facing [x, z] or null, and per
+  // contact joint whether its disc is shown.
+  groundState() {
+    return { facing: this.facingNow, planted: (this.discs || []).map((d) => d.visible), trail: !!(this.trail && this.trail.visible) };
   }
 
   root(f) { const r = this.clip.frames[f]; return [r[0], r[1], r[2]]; }
@@ -152,6 +261,19 @@ export class Viewer {
       const cell = (this.gridExtent * 12) / 24;
       this.grid.position.x = Math.round(row[0] / cell) * cell;
       this.grid.position.z = Math.round(row[2] / cell) * cell;
+      this.facingNow = facing(row, this.clip, this.sides);
+      this.arrow.visible = !!this.facingNow;
+      if (this.facingNow) {
+        this.arrow.position.set(row[0], 0, row[2]);
+        // the shape's +Y became -Z; rotation.z (about the shape's normal, now +Y) turns it
+        this.arrow.rotation.z = Math.atan2(-this.facingNow[0], -this.facingNow[1]);
+      }
+      const planted = this.feet.frames[this.frame] || [];
+      this.discs.forEach((d, i) => {
+        const j = this.feet.joints[i];
+        d.visible = planted[i] === 1;
+        d.position.set(row[3 * j], 0, row[3 * j + 2]);
+      });
       if (this.follow) {
         const dx = row[0] - this.controls.target.x, dz = row[2] - this.controls.target.z;
         this.controls.target.x += dx; this.controls.target.z += dz;
