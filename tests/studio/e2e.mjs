@@ -8,7 +8,9 @@
 // file and the downloaded one through the page, paints a waveform, and saves screenshots into
 // --out. Access: the page without the printed token says how to get in; with the printed address
 // it works; a second tab gets its own workspace (its upload and results are its own); a page of
-// another site (another loopback port) cannot change or read the studio. Exits 77 (CTest: skipped)
+// another site (another loopback port) cannot change or read the studio. Issue 18's items 6-8 (one
+// delimited block): the readable character, live follow while drawing (lag printed), the keyboard
+// path and a 390 px phone viewport, each with a screenshot. Exits 77 (CTest: skipped)
 // when chromium or playwright-core is not installed.
 import fs from 'node:fs';
 import http from 'node:http';
@@ -369,7 +371,7 @@ try {
   //     scratch and equals the same drawing aligned without live following.
   const lb = await page.locator('#sketch').boundingBox();
   const lcx = lb.x + lb.width / 2, lcy = lb.y + lb.height / 2, lr = Math.min(lb.width, lb.height) * 0.32;
-  const liveSteps = 120, liveStart = Date.now();  // a sample every 83 ms (more sample the page less, not the pen)
+  const liveSteps = 120, liveStart = Date.now();  // a sample every 83 ms: denser samples slowed the loaded page, not the pen
   const liveJobBefore = await page.evaluate(() => window.__mamm.jobId);
   await page.click('#live');  // on (the page's default; the earlier steps ran with ?live=0)
   check(await page.evaluate(() => window.__mamm.live.enabled), '"live" checked turns live follow on');

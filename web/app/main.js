@@ -371,6 +371,7 @@ async function poll(id, previewShown) {
 // The result's downloads (BVH and glTF) of job `id`, or none (disabled) while there is none.
 function setDownloads(id) {
   for (const [el, ext] of [[$('download'), 'bvh'], [$('download-glb'), 'glb']]) {
+    el.setAttribute('aria-disabled', String(id === null));  // still reachable by Tab, said to be off
     if (id === null) { el.classList.add('disabled'); el.removeAttribute('href'); continue; }
     el.href = `/api/jobs/${id}/result.${ext}?workspace=${encodeURIComponent(state.workspace)}`;
     el.classList.remove('disabled');
