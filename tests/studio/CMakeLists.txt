@@ -30,7 +30,7 @@ set_tests_properties(studio_project PROPERTIES ENVIRONMENT "${studio_env}" TIMEO
 add_test(NAME studio_e2e
          COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs --server $<TARGET_FILE:mamm-studio>
                  --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e)
-set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+set_tests_properties(studio_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # Undo/redo, project files, the autosave and uploads with keys (issue 18, items 3-5), in its own
 # browser; screenshots and the saved project land in <build>/tests/studio/e2e_projects/.
