@@ -11,6 +11,9 @@
 // VM: at 350 x 138 (a first-stage plan, 0.1 ms a pass) two threads went from no gain to 1.4x.
 #pragma once
 
+#include <pthread.h>
+#include <signal.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -29,7 +32,13 @@ class Workers {
  public:
   /// `threads` >= 1 in all, the calling thread included (threads - 1 are started).
   explicit Workers(int threads) {
+    // The workers never take a process's signals (SIGINT, SIGTERM): they start with every signal
+    // blocked, so a program's handler or sigwait() thread gets them whenever the pool was started.
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &old);
     for (int t = 1; t < threads; ++t) pool_.emplace_back([this, t] { loop(t); });
+    pthread_sigmask(SIG_SETMASK, &old, nullptr);
   }
   ~Workers() {
     {

@@ -242,6 +242,8 @@ try {
     const prev = await page.evaluate(() => window.__mamm.jobId);
     await page.evaluate((p) => window.__mamm.canvas.drawStroke(p), points);
     const done = await waitDone(prev);
+    // this drawing's own result (one frame a point at 30 per second), not an earlier one's
+    await page.waitForFunction((n) => { const m = window.__mamm; return m.error || (m.result && m.result.final && m.result.frame_count === n && m.resultJob === m.jobId); }, points.length);
     return { ...done, ...(await page.evaluate(() => ({ matches: window.__mamm.result.matches, warm: window.__mamm.result.warm_started }))) };
   };
   const z1 = await drawAndWait(zigzag);
@@ -341,7 +343,7 @@ try {
     }
     return { blue, orange, purple, trail: window.__mamm.viewer.groundState().trail };
   });
-  check(colours.blue > 20 && colours.orange > 20 && colours.trail && colours.purple > 20,
+  check(colours.blue > 20 && colours.orange > 20 && colours.trail && colours.purple > 8,  // a thin line: about 20 pixels for a short result
     `left and right limbs drawn in two colours (${colours.blue} blue, ${colours.orange} orange pixels), the root trail on (${colours.purple} pixels)`);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e_character.png') });
   await page.locator('#view').screenshot({ path: path.join(outDir, 'studio_e2e_character_view.png') });

@@ -328,10 +328,14 @@ async function realign() {
   state.requests = (state.requests || 0) + 1;
   state.lastRequest = { type: body.control.type, at: performance.now() };
   let job;
+  // This request uses up `fresh` now, not when it is answered: a new stroke begun while it is on
+  // its way sets fresh again, and that must survive this answer (else the new drawing went warm).
+  const wasFresh = state.fresh;
+  state.fresh = false;
   try {
     job = await api('/api/align', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
-    state.fresh = false;
   } catch (e) {
+    if (wasFresh) state.fresh = true;  // nothing to continue from yet
     state.jobId = null;
     markStale(e.message);
     return;
