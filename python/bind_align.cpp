@@ -175,6 +175,7 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
       y = pl::prepare_control(s, opt, "control");
     } else if ((control_path = as_path(control))) {
       y = pl::prepare_control(*control_path, opt);
+      warn_all(y.y.warnings);
     } else {
       ctl::Sequence s;
       s.values = frames_matrix(control, "control");

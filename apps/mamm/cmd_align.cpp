@@ -236,6 +236,8 @@ int run_align(const std::vector<std::string>& words) {
       std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
     if (control_error) std::rethrow_exception(control_error);
     const pipeline::PreparedControl control = std::move(*control_or);
+    for (const std::string& w : control.y.warnings)
+      std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
     const Eigen::MatrixXd& X = original.X;
     const control::Sequence& y = control.y;
 

@@ -330,8 +330,8 @@ Sequence load_matrix(const std::string& path, double fps) {
 }
 
 Sequence load_motion(const std::string& path) {
-  const motion::Motion m = io::read_bvh(path);
   Sequence s;
+  const motion::Motion m = io::read_bvh(path, {}, &s.warnings);
   s.kind = "motion";
   s.fps = m.fps;
   s.values = motion::encode(m, motion::feature_layout(m));

@@ -102,6 +102,14 @@ file(WRITE ${FIX}/extra_frame.bvh "${HEAD}MOTION\nFrames: 1\nFrame Time: 0.03333
 mamm_cli_test(inspect_extra_frame_line RC 0 ARGS inspect ${FIX}/extra_frame.bvh
               STDERR "mamm inspect: warning: ${FIX}/extra_frame.bvh:20: 1 more frame line than 'Frames: 1' declares, from this line on<semicolon> read the first 1 frame, as three.js' BVHLoader does"
               STDOUT_HAS "frames      1 at 30 fps")
+# The same for a BVH control (motion to motion): the warning names the control's file and line.
+file(WRITE ${FIX}/extra_frames_control.bvh "${HEAD}MOTION\nFrames: 20\nFrame Time: 0.0333333\n")
+foreach(i RANGE 20)
+  file(APPEND ${FIX}/extra_frames_control.bvh "${FRAME}")
+endforeach()
+mamm_cli_test(align_control_extra_frame_line RC 0
+              ARGS align --motion data/cmu_01_01_30fps.bvh --control ${FIX}/extra_frames_control.bvh --out ${OUT}/extra_control.bvh --stages 2 --rounds 2
+              STDERR_HAS "mamm align: warning: ${FIX}/extra_frames_control.bvh:39: 1 more frame line than 'Frames: 20' declares")
 set(boxing /usr/share/assimp/models/BVH/Boxing_Toes.bvh)  # Debian's assimp-testmodels
 if(EXISTS ${boxing})
   mamm_cli_test(inspect_boxing_toes RC 0 ARGS inspect ${boxing}

@@ -35,7 +35,7 @@ Sequence parse_labels(const std::string& text, const std::string& path, double f
 Sequence load_matrix(const std::string& path, double fps);
 
 /// Another motion: a BVH of any skeleton, encoded with the same features as the original
-/// (ALGORITHM.md §1) at the file's own rate.
+/// (ALGORITHM.md §1) at the file's own rate; the reader's warnings in Sequence::warnings.
 Sequence load_motion(const std::string& path);
 
 /// Control kinds by name: "wave", "labels", "matrix", "motion", "sketch", "audio".

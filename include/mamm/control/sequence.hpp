@@ -19,6 +19,9 @@ struct Sequence {
   /// (a canvas point) go through the same map.
   Eigen::RowVectorXd offset;
   double scale = 1.0;
+  /// What the reader noticed and accepted ("NAME:LINE: ..."), for the front end to show: a BVH
+  /// control's frame lines past its 'Frames:' count (io::read_bvh's warnings).
+  std::vector<std::string> warnings;
 
   int frames() const { return static_cast<int>(values.rows()); }
   int dims() const { return static_cast<int>(values.cols()); }
