@@ -113,6 +113,9 @@ def test_extra_frame_lines_warn_with_the_line(tmp_path):
     path.write_text(ONE_JOINT + "45\n46\n")
     with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line .*first 1 frame, as three.js"):
         assert mamm.read_bvh(path).frames == 1
+    with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line"):
+        with pytest.raises(mamm.IoError, match="too short"):  # mamm.align(path) warns too
+            mamm.align(str(path), np.zeros(60))
 
 
 def test_a_bvh_controls_extra_frame_lines_warn_too(tmp_path):
@@ -122,9 +125,6 @@ def test_a_bvh_controls_extra_frame_lines_warn_too(tmp_path):
     with pytest.warns(UserWarning, match="^" + str(control) + r":30: 1 more frame line than 'Frames: 20'"):
         out, _, _ = mamm.align(CLIP, control, stages=2, rounds=2)
     assert out.frames == 58  # its 20 frames at 10 fps (1.9 s) at the working 30 fps
-    with pytest.warns(UserWarning, match="^" + str(path) + r":11: 1 more frame line"):
-        with pytest.raises(mamm.IoError, match="too short"):  # mamm.align(path) warns too
-            mamm.align(str(path), np.zeros(60))
 
 
 def test_features_decode_resample_slice(clip):
