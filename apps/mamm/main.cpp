@@ -1,4 +1,6 @@
 // mamm: command-line front end. Thin: parse flags, call the library, print.
+#include <malloc.h>
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -44,6 +46,13 @@ void print_usage(std::FILE* to) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A command runs once and exits: memory it frees is kept for its next allocation instead of
+  // being handed back to the system and faulted in again page by page. (An alignment allocates
+  // and frees matrices of the same sizes in every round; with glibc's defaults those above the
+  // mmap threshold were mapped afresh each time, and page faults were a tenth of a 300-frame
+  // sketch's whole command.) The peak is unchanged: the same matrices are live at once.
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
   std::vector<std::string> words(argv + 1, argv + argc);
   if (words.empty()) {
     print_usage(stderr);
