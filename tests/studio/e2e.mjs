@@ -16,32 +16,10 @@ import fs from 'node:fs';
 import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
-import { arg, startServer } from './server_process.mjs';
+import { CHROMIUM, FLAGS, e2eHarness } from './e2e_harness.mjs';
+import { startServer } from './server_process.mjs';
 
-const CHROMIUM = '/usr/bin/chromium';
-const FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
-
-const bin = arg('--server');
-const webDir = path.resolve(arg('--web', 'web'));
-const outDir = path.resolve(arg('--out', 'studio_e2e_out'));
-const started = Date.now();
-const log = (m) => console.log(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${m}`);
-
-const pw = path.join(webDir, 'node_modules', 'playwright-core', 'index.mjs');
-if (!fs.existsSync(CHROMIUM) || !fs.existsSync(pw)) {
-  console.log(`SKIP: needs ${CHROMIUM} and ${pw} (run scripts/install-studio-deps.sh)`);
-  process.exit(77);
-}
-if (!bin) { console.error('usage: e2e.mjs --server MAMM_STUDIO --web WEB_DIR --out OUT_DIR'); process.exit(2); }
-fs.mkdirSync(outDir, { recursive: true });
-const { chromium } = await import(pw);
-
-let failures = 0, passes = 0;
-function check(cond, what) {
-  if (cond) { passes++; log(`ok: ${what}`); } else { failures++; log(`FAIL: ${what}`); }
-  return cond;
-}
+const { bin, webDir, outDir, log, check, fail, finish, chromium } = await e2eHarness('e2e.mjs', 'studio_e2e_out');
 
 const srv = await startServer(bin, ['--web', webDir]);
 log(`server on ${srv.base}`);
@@ -533,8 +511,7 @@ try {
   check(/^blocked/.test(String(attack.read)) && still.name && still.name.endsWith('cmu_01_01_30fps.bvh'),
     `another site's page: its read ${attack.read}; the default workspace's original still ${still.name}`);
 } catch (e) {
-  failures++;
-  log(`FAIL: ${e.stack || e}`);
+  fail(e);
 } finally {
   if (ctx) await ctx.close();
   fs.rmSync(userDir, { recursive: true, force: true });
@@ -542,5 +519,4 @@ try {
   check(stop.code === 0 && /stopped/.test(srv.stderr), `server stopped cleanly (exit ${stop.code}, signal ${stop.signal})`);
 }
 check(pageErrors.length === 0, `no errors in the page${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
-log(`${passes} passed, ${failures} failed`);
-process.exit(failures ? 1 : 0);
+finish();
