@@ -68,6 +68,12 @@ Eigen::MatrixXd clip_features(const std::string& path, int frames, bool ping_pon
   return x.topRows(frames);
 }
 
+// A file name in the temporary folder for this run: STEM, this process's id, EXT.
+std::string temp_file(const std::string& stem, const char* ext) {
+  return (std::filesystem::temp_directory_path() / (stem + std::to_string(::getpid()) + ext))
+      .string();
+}
+
 // The clip at 30 fps as bench's clip_features cuts or repeats it, as a BVH file for the command.
 std::string clip_file(const std::string& path, int frames, const std::string& name) {
   motion::Motion m = motion::resample(io::read_bvh(path), 30.0);
@@ -79,9 +85,7 @@ std::string clip_file(const std::string& path, int frames, const std::string& na
     r.translations.row(f) = m.translations.row(src);
     for (int j = 0; j < m.joints(); ++j) r.rotation(f, j) = m.rotation(src, j);
   }
-  const std::string out =
-      (std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()) + ".bvh"))
-          .string();
+  const std::string out = temp_file(name, ".bvh");
   io::write_bvh(out, r);
   return out;
 }
@@ -193,11 +197,8 @@ void run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, i
 // away), median wall seconds of `reps` runs after one warm-up run (the files in the page cache, as
 // on a user's second try), and the median of the alignment seconds it reports (--report).
 void run_command(const char* name, std::vector<std::string> args, int reps) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path();
-  const std::string report =
-      (dir / ("bench_align_report_" + std::to_string(::getpid()) + ".json")).string();
-  const std::string out =
-      (dir / ("bench_align_out_" + std::to_string(::getpid()) + ".bvh")).string();
+  const std::string report = temp_file("bench_align_report_", ".json");
+  const std::string out = temp_file("bench_align_out_", ".bvh");
   args.insert(args.begin(), {MAMM_CLI, "align"});
   args.insert(args.end(),
               {"--out", out, "--report", report, "--threads", std::to_string(g_threads)});
@@ -224,10 +225,10 @@ void run_command(const char* name, std::vector<std::string> args, int reps) {
       return;
     }
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::ifstream f(report);
-    const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
     if (r == 0) continue;  // the warm-up
     wall.push_back(t);
+    std::ifstream f(report);
+    const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
     if (!j.is_object() || !j.contains("seconds") || !j.contains("stages")) continue;
     aligned.push_back(j["seconds"].get<double>());
     stage_s.resize(j["stages"].size());
@@ -280,9 +281,7 @@ int main(int argc, char** argv) {
       // The same walk repeated to 300 frames as a BVH file, and the curve as a sketch file with
       // a time per point (30 per second), as the studio and the README's examples write them.
       const std::string walk = clip_file(data + "/motion/cmu_cc/007_04.bvh", 300, "bench_walk_");
-      const std::string pen = (std::filesystem::temp_directory_path() /
-                               ("bench_sketch_" + std::to_string(::getpid()) + ".json"))
-                                  .string();
+      const std::string pen = temp_file("bench_sketch_", ".json");
       nlohmann::json points = nlohmann::json::array();
       for (int t = 0; t < curve.rows(); ++t) points.push_back({curve(t, 0), curve(t, 1), t / 30.0});
       std::ofstream(pen) << nlohmann::json{{"points", points}}.dump();

@@ -44,7 +44,7 @@ class Workers {
     {
       std::lock_guard lock(mu_);
       stop_ = true;
-      published_.store(++generation_);
+      ++generation_;
     }
     start_.notify_all();
     for (std::thread& t : pool_) t.join();
@@ -60,8 +60,8 @@ class Workers {
   /// run() waits only for the tasks a worker has claimed, never for a worker to wake up: a
   /// worker that the system has not scheduled yet (a busy machine: a build, a browser, another
   /// alignment) claims nothing, and the caller runs the tasks itself. (Waiting for every worker
-  /// to check in made each of an alignment's thousands of passes wait for a time slice; on a
-  /// machine with twice as many runnable threads as cores an alignment took 10x as long.)
+  /// to check in made each of an alignment's thousands of passes wait for a time slice: at a
+  /// load of 8-9 on two cores the paper's case took 1.35x the wall time it takes this way.)
   void run(int tasks, const std::function<void(int, int)>& f) {
     if (pool_.empty() || tasks <= 1) {
       for (int i = 0; i < tasks; ++i) f(i, 0);
@@ -76,7 +76,6 @@ class Workers {
       error_ = nullptr;
       gen = ++generation_;
       next_.store(gen << 32);  // this generation, task 0
-      published_.store(gen);
     }
     start_.notify_all();
     work(gen, f, tasks, 0);
@@ -133,7 +132,7 @@ class Workers {
   void loop(int thread) {
     std::uint64_t seen = 0;
     for (;;) {
-      if (!spin_until([&] { return published_.load() != seen; })) {
+      if (!spin_until([&] { return generation_.load() != seen; })) {
         std::unique_lock lock(mu_);
         start_.wait(lock, [&] { return generation_ != seen; });
       }
@@ -154,17 +153,17 @@ class Workers {
   std::vector<std::thread> pool_;
   std::mutex mu_;
   std::condition_variable start_, done_;
-  // Under mu_: the current job, its task count and generation (job_ is null between runs).
+  // Written under mu_: the current job, its task count and generation (job_ is null between
+  // runs); the generation is also read without the lock by the workers' polling.
   const std::function<void(int, int)>* job_ = nullptr;
   int tasks_ = 0;
-  std::uint64_t generation_ = 0;
+  std::atomic<std::uint64_t> generation_{0};
   bool stop_ = false;
   std::exception_ptr error_;
-  // Lock-free: the next task to claim as (generation << 32 | task), the tasks finished in this
-  // generation, and the generation for the workers' polling.
+  // Lock-free: the next task to claim as (generation << 32 | task), and the tasks finished in
+  // this generation.
   std::atomic<std::uint64_t> next_{0};
   std::atomic<int> finished_{0};
-  std::atomic<std::uint64_t> published_{0};
   static constexpr std::chrono::microseconds kSpin{50};
 };
 
