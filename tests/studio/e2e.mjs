@@ -16,28 +16,33 @@ import fs from 'node:fs';
 import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
-import { CHROMIUM, FLAGS, e2eHarness } from './e2e_harness.mjs';
+import { e2eHarness, openBrowser } from './e2e_harness.mjs';
 import { startServer } from './server_process.mjs';
 
 const { bin, webDir, outDir, log, check, fail, finish, chromium } = await e2eHarness('e2e.mjs', 'studio_e2e_out');
 
 const srv = await startServer(bin, ['--web', webDir]);
 log(`server on ${srv.base}`);
-const userDir = fs.mkdtempSync(path.join(os.tmpdir(), 'mamm-e2e-chromium-'));
-let ctx;
+let browser;
 const pageErrors = [];
 let expectHttp400 = false;  // the broken upload's 400 is logged by the browser as an error
 let expectRefusals = false;  // the 401s of the page without the token, the attacker's failures
 try {
-  ctx = await chromium.launchPersistentContext(userDir, {
-    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 900 }, acceptDownloads: true,
+  browser = await openBrowser(chromium, 'mamm-e2e-chromium-', pageErrors,
+    (text) => (expectHttp400 && /status of 400/.test(text)) || expectRefusals);
+  const { ctx, page } = browser;
+  // The 3D view's RGBA pixels in rows [top, top + height) as fractions of its height: the WebGL
+  // canvas drawn into a 2D one (for the pixel checks of the ground grid and the limb colours).
+  await page.addInitScript(() => {
+    window.__e2eViewPixels = (top = 0, height = 1) => {
+      const src = window.__mamm.viewer.renderer.domElement;
+      const c = document.createElement('canvas');
+      c.width = src.width; c.height = src.height;
+      const g = c.getContext('2d');
+      g.drawImage(src, 0, 0);
+      return g.getImageData(0, Math.floor(c.height * top), c.width, Math.floor(c.height * height)).data;
+    };
   });
-  const page = ctx.pages()[0] || await ctx.newPage();
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  page.on('console', (m) => {
-    if (m.type() === 'error' && !(expectHttp400 && /status of 400/.test(m.text())) && !expectRefusals) pageErrors.push(m.text());
-  });
-  page.setDefaultTimeout(45000);
 
   // 0. Without the token (no cookie yet) the page loads but says how to get in.
   expectRefusals = true;
@@ -146,12 +151,7 @@ try {
   // character's hips (a grid of long lines lost its near part in SwiftShader).
   await page.waitForTimeout(200);
   const greyBelow = await page.evaluate(() => {
-    const src = window.__mamm.viewer.renderer.domElement;
-    const c = document.createElement('canvas');
-    c.width = src.width; c.height = src.height;
-    const g = c.getContext('2d');
-    g.drawImage(src, 0, 0);
-    const px = g.getImageData(0, Math.floor(c.height * 0.75), c.width, Math.floor(c.height * 0.25)).data;
+    const px = window.__e2eViewPixels(0.75, 0.25);
     let n = 0;
     for (let i = 0; i < px.length; i += 4) {
       const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
@@ -306,12 +306,7 @@ try {
   await page.evaluate(() => window.__mamm.setFrame(Math.floor(window.__mamm.result.frames.length / 2)));
   await page.waitForTimeout(150);
   const colours = await page.evaluate(() => {
-    const src = window.__mamm.viewer.renderer.domElement;
-    const c = document.createElement('canvas');
-    c.width = src.width; c.height = src.height;
-    const g = c.getContext('2d');
-    g.drawImage(src, 0, 0);
-    const px = g.getImageData(0, 0, c.width, c.height).data;
+    const px = window.__e2eViewPixels();
     let blue = 0, orange = 0, purple = 0;
     for (let i = 0; i < px.length; i += 4) {
       const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
@@ -515,8 +510,7 @@ try {
 } catch (e) {
   fail(e);
 } finally {
-  if (ctx) await ctx.close();
-  fs.rmSync(userDir, { recursive: true, force: true });
+  if (browser) await browser.close();
   const stop = await srv.stop();
   check(stop.code === 0 && /stopped/.test(srv.stderr), `server stopped cleanly (exit ${stop.code}, signal ${stop.signal})`);
 }

@@ -1,8 +1,9 @@
 // What the studio's Chromium end-to-end scripts (e2e.mjs, e2e_projects.mjs) share: their command
 // line (--server MAMM_STUDIO --web WEB_DIR --out OUT_DIR), the skip when chromium or
 // playwright-core is missing (exit 77: CTest's "skipped"), a timed log, the pass/fail count and
-// the exit status.
+// the exit status; the browser with a fresh profile and its first page.
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { arg } from './server_process.mjs';
 
@@ -35,4 +36,27 @@ export async function e2eHarness(script, defaultOut) {
   // The count, and the exit status: 1 when anything failed.
   const finish = () => { log(`${passes} passed, ${failures} failed`); process.exit(failures ? 1 : 0); };
   return { bin, webDir, outDir, log, check, fail, finish, chromium };
+}
+
+// Chromium with a fresh profile (a temporary folder) and its first page, 1400 x 900, downloads
+// accepted, a 45 s default timeout. The page's errors and its console errors go into `errors`,
+// except console errors for which ignore(text) is true (refusals a step expects). close() ends the
+// browser and removes the profile.
+export async function openBrowser(chromium, prefix, errors, ignore = () => false) {
+  const userDir = fs.mkdtempSync(path.join(os.tmpdir(), prefix));
+  const removeProfile = () => fs.rmSync(userDir, { recursive: true, force: true });
+  let ctx;
+  try {
+    ctx = await chromium.launchPersistentContext(userDir, {
+      executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 900 }, acceptDownloads: true,
+    });
+  } catch (e) {
+    removeProfile();
+    throw e;
+  }
+  const page = ctx.pages()[0] || await ctx.newPage();
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error' && !ignore(m.text())) errors.push(m.text()); });
+  page.setDefaultTimeout(45000);
+  return { ctx, page, close: async () => { await ctx.close(); removeProfile(); } };
 }

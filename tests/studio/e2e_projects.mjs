@@ -12,26 +12,19 @@
 // rest. Screenshots per state into --out. Exits 77 (CTest: skipped) without chromium or
 // playwright-core.
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import { CHROMIUM, FLAGS, e2eHarness } from './e2e_harness.mjs';
+import { e2eHarness, openBrowser } from './e2e_harness.mjs';
 import { startServer } from './server_process.mjs';
 
 const { bin, webDir, outDir, log, check, fail, finish, chromium } = await e2eHarness('e2e_projects.mjs', 'studio_e2e_projects_out');
 
 const srv = await startServer(bin, ['--web', webDir]);
 log(`server on ${srv.base}`);
-const userDir = fs.mkdtempSync(path.join(os.tmpdir(), 'mamm-e2e-projects-'));
-let ctx;
+let browser;
 const pageErrors = [];
 try {
-  ctx = await chromium.launchPersistentContext(userDir, {
-    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 900 }, acceptDownloads: true,
-  });
-  const page = ctx.pages()[0] || await ctx.newPage();
-  page.on('pageerror', (e) => pageErrors.push(String(e)));
-  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
-  page.setDefaultTimeout(45000);
+  browser = await openBrowser(chromium, 'mamm-e2e-projects-', pageErrors);
+  const { page } = browser;
   await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0'));
   await page.waitForFunction(() => window.__mamm && window.__mamm.ready);
   const n = await page.evaluate(() => window.__mamm.motion.frame_count);
@@ -200,8 +193,7 @@ try {
 } catch (e) {
   fail(e);
 } finally {
-  if (ctx) await ctx.close();
-  fs.rmSync(userDir, { recursive: true, force: true });
+  if (browser) await browser.close();
   const stop = await srv.stop();
   check(stop.code === 0, `server stopped cleanly (exit ${stop.code}, signal ${stop.signal})`);
 }
