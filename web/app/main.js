@@ -93,10 +93,7 @@ const live = new LiveFollow(canvas, {
     setStatus('drawing: the character follows the pen (live); the full alignment runs when the pen lifts', { progress: 0 });
   },
   show: (r, id) => {
-    state.result = r; state.resultJob = id; state.stale = false;
-    $('view').classList.remove('stale');
-    if (state.showOriginal) { state.showOriginal = false; $('show-original').checked = false; }
-    showClip();
+    putOnView(r, id);
     viewer.setFrame(r.frames.length - 1);  // the frame of the pen's newest sample
   },
   end: () => { if (!viewer.playing && state.result) togglePlay(); },
@@ -393,18 +390,23 @@ async function showResult(id) {
   try { r = await api(`/api/jobs/${id}/result.json`); } catch (e) { setStatus(e.message, { error: true }); return; }
   if (state.jobId !== id) return;
   const first = !state.result || !state.resultJob;
+  state.suggestions = r.suggestions || [];
+  renderSuggestions();
+  const f = viewer.frame;
+  putOnView(r, id);
+  viewer.setFrame(Math.min(f, r.frames.length - 1));
+  if (first && !viewer.playing) togglePlay();
+}
+
+// Result `r` of job `id` on view, no longer greyed out; a new result (an edit asked for it, or a
+// live update) is shown even when a picked pose of the original was on view.
+function putOnView(r, id) {
   state.result = r;
   state.resultJob = id;
   state.stale = false;
   $('view').classList.remove('stale');
-  state.suggestions = r.suggestions || [];
-  renderSuggestions();
-  // a new result (an edit asked for it) is shown even when a picked pose was on view
   if (state.showOriginal) { state.showOriginal = false; $('show-original').checked = false; }
-  const f = viewer.frame;
   showClip();
-  if (!state.showOriginal) viewer.setFrame(Math.min(f, r.frames.length - 1));
-  if (first && !viewer.playing) togglePlay();
 }
 
 // ---- upload -----------------------------------------------------------------------------------------
