@@ -2,8 +2,9 @@
 // ../shared/data/motion aligned with default options to each control of clean_motion_cases.hpp,
 // with and without --loop. Prints one row per alignment and the worst case; never fails on time.
 //
-//   bench_clean_motion [--quick] [--foot-lock off] [clip-substring ...]
+//   bench_clean_motion [--quick] [--foot-lock off] [--swing off] [clip-substring ...]
 //     --quick: 2 stages of 6 rounds instead of the default schedule
+//     --swing off: the foot lock without the swing clearance (what it did before it had one)
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -21,12 +22,15 @@ using namespace mamm;
 int main(int argc, char** argv) {
   pipeline::RunOptions base;
   std::vector<std::string> filters;
+  bool swing = true;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) {
       base.align.stages = 2;
       base.align.rounds = 6;
     } else if (std::strcmp(argv[i], "--foot-lock") == 0 && i + 1 < argc) {
       base.foot_lock = std::strcmp(argv[++i], "off") != 0;
+    } else if (std::strcmp(argv[i], "--swing") == 0 && i + 1 < argc) {
+      swing = std::strcmp(argv[++i], "off") != 0;
     } else {
       filters.emplace_back(argv[i]);
     }
@@ -52,6 +56,7 @@ int main(int argc, char** argv) {
     pipeline::PreparedOriginal original;
     try {
       original = pipeline::prepare_original(io::read_bvh(clip.string()), base, clip.string());
+      if (!swing) original.swing = {};
     } catch (const std::exception& e) {
       std::printf("%s: skipped (%s)\n", clip.filename().string().c_str(), e.what());
       continue;

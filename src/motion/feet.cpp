@@ -356,4 +356,63 @@ Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk,
   return out;
 }
 
+double SwingClearance::at(double speed) const {
+  double h = 0.0;
+  for (size_t i = 0; i < min_speed.size() && speed >= min_speed[i]; ++i) h = height[i];
+  return h;
+}
+
+std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis& up, double fps,
+                                  bool loop) {
+  const int nf = static_cast<int>(fk.rows());
+  std::vector<double> v(static_cast<size_t>(std::max(nf, 0)), 0.0);
+  if (nf < 2) return v;
+  for (int f = 0; f < nf; ++f) {
+    int a = f - 1, b = f + 1;
+    if (loop && nf > 2) {
+      a = (a + nf) % nf, b = b % nf;
+    } else {
+      a = std::max(a, 0), b = std::min(b, nf - 1);
+    }
+    const int span = loop && nf > 2 ? 2 : b - a;
+    Eigen::Vector3d d = (fk.block<1, 3>(b, 3 * j) - fk.block<1, 3>(a, 3 * j)).transpose();
+    d[up.axis] = 0.0;
+    v[static_cast<size_t>(f)] = d.norm() * fps / static_cast<double>(span);
+  }
+  return v;
+}
+
+SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
+                               const UpAxis& up, double floor) {
+  SwingClearance out;
+  out.floor = floor;
+  const std::vector<int> joints = feet.contact_joints();
+  if (joints.empty() || fk.rows() < 2) return out;
+  const double extent = motion.skeleton.rest_extent();
+  const std::vector<double> edges = {0.15, 0.3, 0.6, 1.2, 2.4};  // skeleton heights per second
+  std::vector<std::vector<double>> bins(edges.size());
+  for (int j : joints) {
+    const std::vector<double> v = ground_speeds(fk, j, up, motion.fps);
+    for (int f = 0; f < fk.rows(); ++f) {
+      const double s = v[static_cast<size_t>(f)] / extent;
+      if (s < edges[0]) continue;
+      size_t i = 0;
+      while (i + 1 < edges.size() && s >= edges[i + 1]) ++i;
+      bins[i].push_back(std::max(0.0, height(fk, f, j, up) - floor));
+    }
+  }
+  for (size_t i = 0; i < edges.size(); ++i) {
+    std::vector<double>& h = bins[i];
+    if (h.size() < 10) continue;
+    std::sort(h.begin(), h.end());
+    const double at = 0.02 * static_cast<double>(h.size() - 1);
+    const size_t k = static_cast<size_t>(at);
+    const double frac = at - static_cast<double>(k);
+    const double p = k + 1 < h.size() ? h[k] + frac * (h[k + 1] - h[k]) : h[k];
+    out.min_speed.push_back(edges[i] * extent);
+    out.height.push_back(p);
+  }
+  return out;
+}
+
 }  // namespace mamm::motion

@@ -135,6 +135,154 @@ Vector3d bend_normal(const Vector3d& hk, const Vector3d& ka, const Vector3d& w,
   return h;
 }
 
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+/// The leg's bend normal frame by frame, each frame's side taken from the last one's (kept in the
+/// hip's frame, so that it turns with the hip): where the knee is straight, it bends on to the side
+/// it bent to before.
+class BendTracker {
+ public:
+  /// The unit bend normal at frame f of `base` (positions fk, global rotations g at f); false
+  /// where the leg has a zero-length bone (nothing to solve).
+  bool next(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<Quaterniond>& g, int f,
+            const Leg& leg, Vector3d& n) {
+    const Matrix3d gh = g[static_cast<size_t>(leg.hip)].toRotationMatrix();
+    const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
+    const Vector3d hk = K - H, ka = A - K, ha = A - H;
+    if (hk.norm() < 1e-12 || ka.norm() < 1e-12 || ha.norm() < 1e-12) return false;
+    const Vector3d w = ha.normalized();
+    Vector3d hint;
+    if (have_previous_) {
+      hint = gh * previous_normal_;
+    } else if (leg.toe >= 0 && leg.toe < base.joints()) {
+      hint = ground(at(fk, f, leg.toe) - A, w).cross(w);  // the knee bends towards the toes
+    } else {
+      hint = w.unitOrthogonal();
+    }
+    n = bend_normal(hk, ka, w, hint);
+    previous_normal_ = gh.transpose() * n;
+    have_previous_ = true;
+    return true;
+  }
+
+ private:
+  bool have_previous_ = false;
+  Vector3d previous_normal_ = Vector3d::Zero();
+};
+
+/// The two-bone IK of one leg at frame f of `base` (positions fk, global rotations g at f, bend
+/// normal n): the hip and knee rotations that put the ankle on `target` (as near as the leg
+/// reaches: the leg straightens, never flips), bone lengths kept, the knee bending in the plane it
+/// bends in, the ankle's global orientation kept. Slerped with the input's local rotations by
+/// `weight` (1: the solution) and written into `out`'s hip, knee and ankle at f.
+void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<Quaterniond>& g,
+               int f, const Leg& leg, const Vector3d& n, const Vector3d& target, double weight,
+               Motion& out) {
+  const int ph = parent_of(base, leg.hip), pk = parent_of(base, leg.knee);
+  const int pa = parent_of(base, leg.ankle);
+  const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
+  const Vector3d hk = K - H, ka = A - K;
+  const double l1 = hk.norm(), l2 = ka.norm();
+  const Vector3d w = (A - H).normalized();
+  const Vector3d ht = target - H;
+  const double reach = ht.norm();
+  const Vector3d u = reach > 1e-12 * (l1 + l2) ? Vector3d(ht / reach) : w;
+  const double eps = 1e-9 * (l1 + l2);
+  const double d = std::clamp(reach, std::abs(l1 - l2) + eps, l1 + l2 - eps);
+  const double alpha =
+      std::acos(std::clamp((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0));
+  const Vector3d v0 = w.cross(n);  // in the bend plane, perpendicular to w, towards the knee
+  const double alpha0 = std::atan2(hk.dot(v0), hk.dot(w));
+  // Hip: swing hip->ankle onto hip->target, then set the hip angle in the swung bend plane.
+  const Quaterniond swing = Quaterniond::FromTwoVectors(w, u);
+  const Vector3d n1 = swing * n;
+  const Quaterniond dh = Quaterniond(Eigen::AngleAxisd(alpha0 - alpha, n1)) * swing;
+  // Knee: turn about the plane's normal so that the ankle lands on the (reachable) target.
+  const Vector3d from = dh * ka, to = H + d * u - (H + dh * hk);
+  const double beta = std::atan2(from.cross(to).dot(n1), from.dot(to));
+  const Quaterniond dk(Eigen::AngleAxisd(beta, n1));
+
+  // Back to local rotations, blended with the input's.
+  const Quaterniond qph = ph < 0 ? Quaterniond::Identity() : g[static_cast<size_t>(ph)];
+  const Quaterniond& qh = g[static_cast<size_t>(leg.hip)];
+  const Quaterniond& qk = g[static_cast<size_t>(leg.knee)];
+  const Quaterniond& qpk = g[static_cast<size_t>(pk)];
+  const Quaterniond& qpa = g[static_cast<size_t>(pa)];
+  auto blended = [&](int joint, const Quaterniond& solved) {
+    const Quaterniond& input = base.rotation(f, joint);
+    Quaterniond q = weight >= 1.0 ? solved : input.slerp(weight, solved);
+    if (q.dot(input) < 0.0) q.coeffs() = -q.coeffs();  // the input's hemisphere: tidy curves
+    return q;
+  };
+  const Quaterniond hip = blended(leg.hip, (qph.conjugate() * dh * qh).normalized());
+  const Quaterniond knee = blended(leg.knee, ((dh * qpk).conjugate() * dk * dh * qk).normalized());
+  // The ankle keeps its global orientation, blend or not. Joints between hip and knee, or knee and
+  // ankle, keep their local rotations.
+  const Quaterniond new_pk = qph * hip * qh.conjugate() * qpk;
+  const Quaterniond new_pa = new_pk * knee * qk.conjugate() * qpa;
+  Quaterniond ankle = (new_pa.conjugate() * g[static_cast<size_t>(leg.ankle)]).normalized();
+  if (ankle.dot(base.rotation(f, leg.ankle)) < 0.0) ankle.coeffs() = -ankle.coeffs();
+  out.rotation(f, leg.hip) = hip;
+  out.rotation(f, leg.knee) = knee;
+  out.rotation(f, leg.ankle) = ankle;
+}
+
+/// Per frame, the lift (file units, >= 0) that brings one leg's ankle and toe (`joints`) of `fk`
+/// up to `swing`'s clearance at their speed, outside the planted frames, spread and faded as
+/// foot_lock's comment says.
+std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>& joints,
+                               const std::vector<char>& planted, const SwingClearance& swing,
+                               const UpAxis& up, double fps, int blend, bool loop) {
+  const int nf = static_cast<int>(fk.rows());
+  const Vector3d upv = up.vector();
+  std::vector<double> need(static_cast<size_t>(nf), 0.0);
+  for (int j : joints) {
+    const std::vector<double> v = ground_speeds(fk, j, up, fps, loop);
+    for (int f = 0; f < nf; ++f) {
+      if (planted[static_cast<size_t>(f)]) continue;
+      const double h = at(fk, f, j).dot(upv) - swing.floor;
+      need[static_cast<size_t>(f)] =
+          std::max(need[static_cast<size_t>(f)], swing.at(v[static_cast<size_t>(f)]) - h);
+    }
+  }
+  // The frame's distance to the nearest planted frame (nf + blend when there is none).
+  // Two sweeps each way (twice round for a loop, so a run near the seam reaches across it).
+  std::vector<int> to_planted(static_cast<size_t>(nf), nf + blend);
+  const int laps = loop ? 2 : 1;
+  for (int pass = 0; pass < 2; ++pass) {
+    int last = -1;  // unwrapped index of the last planted frame seen, -1: none yet
+    for (int i = 0; i < laps * nf; ++i) {
+      const int u = pass == 0 ? i : laps * nf - 1 - i;
+      const int f = u % nf;
+      if (planted[static_cast<size_t>(f)]) last = u;
+      if (last >= 0) {
+        int& d = to_planted[static_cast<size_t>(f)];
+        d = std::min(d, std::abs(u - last));
+      }
+    }
+  }
+  std::vector<double> lift(static_cast<size_t>(nf), 0.0);
+  const double span = static_cast<double>(blend + 1);
+  for (int f = 0; f < nf; ++f) {
+    double best = 0.0;
+    for (int k = -blend; k <= blend; ++k) {
+      int g = f + k;
+      if (g < 0 || g >= nf) {
+        if (!loop) continue;
+        g = ((g % nf) + nf) % nf;
+      }
+      const double fade = smoothstep(1.0 - static_cast<double>(std::abs(k)) / span);
+      best = std::max(best, need[static_cast<size_t>(g)] * fade);
+    }
+    lift[static_cast<size_t>(f)] =
+        best * smoothstep(static_cast<double>(to_planted[static_cast<size_t>(f)]) / span);
+  }
+  return lift;
+}
+
 }  // namespace
 
 Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
@@ -196,20 +344,26 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
       planted[static_cast<size_t>(f)] =
           std::max(weight(f, c), weight(f, ct)) >= options.threshold ? 1 : 0;
     }
-    std::vector<int> run_of, unwrapped;
-    const std::vector<Run> runs = find_runs(planted, loop, run_of, unwrapped);
-    if (runs.empty()) continue;
-
     // The pose this leg starts from (earlier legs already solved, should they share a joint).
     const Motion base = out;
     const Eigen::MatrixXd fk = forward_kinematics(base);
+    std::vector<int> run_of, unwrapped;
+    std::vector<Run> runs;
     // Where each run holds the ankle on the ground plane, and the hold's offset from the input's
     // ankle at a frame of the run (in that frame's own round of a loop).
     // Each run pins the joint that is planted more of the run: the toe (heel lifted or flat foot)
     // or the ankle (heel strike, toes up). The ankle keeps its global orientation, so moving the
     // ankle by the pin's correction moves the pin by the same amount.
-    std::vector<Vector3d> spot(runs.size());
-    std::vector<int> pin(runs.size(), leg.ankle);
+    std::vector<Vector3d> spot;
+    std::vector<int> pin;
+    auto offset = [&](const Hold& h) {
+      const int rounds = unwrapped[static_cast<size_t>(h.anchor)] / nf;
+      return Vector3d(spot[static_cast<size_t>(h.run)] - rounds * travel -
+                      ground(at(fk, h.anchor, pin[static_cast<size_t>(h.run)]), upv));
+    };
+    runs = find_runs(planted, loop, run_of, unwrapped);
+    spot.assign(runs.size(), Vector3d::Zero());
+    pin.assign(runs.size(), leg.ankle);
     for (size_t r = 0; r < runs.size(); ++r) {
       double ankle_sum = 0.0, toe_sum = 0.0;
       for (int k = 0; k < runs[r].length; ++k) {
@@ -220,84 +374,39 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
       if (ct >= 0 && toe_sum > ankle_sum) pin[r] = leg.toe;
       spot[r] = ground(at(fk, runs[r].start, pin[r]), upv);
     }
-    auto offset = [&](const Hold& h) {
-      const int rounds = unwrapped[static_cast<size_t>(h.anchor)] / nf;
-      return Vector3d(spot[static_cast<size_t>(h.run)] - rounds * travel -
-                      ground(at(fk, h.anchor, pin[static_cast<size_t>(h.run)]), upv));
-    };
 
-    const int ph = parent_of(base, leg.hip), pk = parent_of(base, leg.knee);
-    const int pa = parent_of(base, leg.ankle);
-    // The last frame's bend normal in the hip's frame: the side a straight knee bends to.
-    bool have_previous = false;
-    Vector3d previous_normal = Vector3d::Zero();
-    for (int f = 0; f < nf; ++f) {
-      global_rotations(base, f, g);
-      const Matrix3d gh = g[static_cast<size_t>(leg.hip)].toRotationMatrix();
-      const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
-      const Vector3d hk = K - H, ka = A - K, ha = A - H;
-      const double l1 = hk.norm(), l2 = ka.norm();
-      if (l1 < 1e-12 || l2 < 1e-12 || ha.norm() < 1e-12) continue;
-      const Vector3d w = ha.normalized();
-      Vector3d hint;
-      if (have_previous) {
-        hint = gh * previous_normal;
-      } else if (leg.toe >= 0 && leg.toe < nj) {
-        hint = ground(at(fk, f, leg.toe) - A, w).cross(w);  // the knee bends towards the toes
-      } else {
-        hint = w.unitOrthogonal();
+    if (!runs.empty()) {
+      BendTracker bends;
+      for (int f = 0; f < nf; ++f) {
+        global_rotations(base, f, g);
+        Vector3d n;
+        if (!bends.next(base, fk, g, f, leg, n)) continue;
+        const Hold hold = hold_of(f, run_of, blend, loop);
+        if (hold.run < 0) continue;
+        // The target: inside a run the run's spot; after it the input's ankle carried by the
+        // offset the run ended with. Either way at the input's height, so heel lifts remain.
+        solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + offset(hold), hold.weight, out);
       }
-      const Vector3d n = bend_normal(hk, ka, w, hint);
-      previous_normal = gh.transpose() * n;
-      have_previous = true;
-      const Hold hold = hold_of(f, run_of, blend, loop);
-      if (hold.run < 0) continue;
+    }
 
-      // The target: inside a run the run's spot; after it the input's ankle carried by the offset
-      // the run ended with. Either way at the input's height, so heel lifts remain.
-      const Vector3d target = A + offset(hold);
-      const Vector3d ht = target - H;
-      const double reach = ht.norm();
-      const Vector3d u = reach > 1e-12 * (l1 + l2) ? Vector3d(ht / reach) : w;
-      const double eps = 1e-9 * (l1 + l2);
-      const double d = std::clamp(reach, std::abs(l1 - l2) + eps, l1 + l2 - eps);
-      const double alpha =
-          std::acos(std::clamp((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0));
-      const Vector3d v0 = w.cross(n);  // in the bend plane, perpendicular to w, towards the knee
-      const double alpha0 = std::atan2(hk.dot(v0), hk.dot(w));
-      // Hip: swing hip->ankle onto hip->target, then set the hip angle in the swung bend plane.
-      const Quaterniond swing = Quaterniond::FromTwoVectors(w, u);
-      const Vector3d n1 = swing * n;
-      const Quaterniond dh = Quaterniond(Eigen::AngleAxisd(alpha0 - alpha, n1)) * swing;
-      // Knee: turn about the plane's normal so that the ankle lands on the (reachable) target.
-      const Vector3d from = dh * ka, to = H + d * u - (H + dh * hk);
-      const double beta = std::atan2(from.cross(to).dot(n1), from.dot(to));
-      const Quaterniond dk(Eigen::AngleAxisd(beta, n1));
-
-      // Back to local rotations, blended with the input's after a run.
-      const Quaterniond qph = ph < 0 ? Quaterniond::Identity() : g[static_cast<size_t>(ph)];
-      const Quaterniond& qh = g[static_cast<size_t>(leg.hip)];
-      const Quaterniond& qk = g[static_cast<size_t>(leg.knee)];
-      const Quaterniond& qpk = g[static_cast<size_t>(pk)];
-      const Quaterniond& qpa = g[static_cast<size_t>(pa)];
-      auto blended = [&](int joint, const Quaterniond& solved) {
-        const Quaterniond& input = base.rotation(f, joint);
-        Quaterniond q = hold.weight >= 1.0 ? solved : input.slerp(hold.weight, solved);
-        if (q.dot(input) < 0.0) q.coeffs() = -q.coeffs();  // the input's hemisphere: tidy curves
-        return q;
-      };
-      const Quaterniond hip = blended(leg.hip, (qph.conjugate() * dh * qh).normalized());
-      const Quaterniond knee =
-          blended(leg.knee, ((dh * qpk).conjugate() * dk * dh * qk).normalized());
-      // The ankle keeps its global orientation, blend or not. Joints between hip and knee, or knee
-      // and ankle, keep their local rotations.
-      const Quaterniond new_pk = qph * hip * qh.conjugate() * qpk;
-      const Quaterniond new_pa = new_pk * knee * qk.conjugate() * qpa;
-      Quaterniond ankle = (new_pa.conjugate() * g[static_cast<size_t>(leg.ankle)]).normalized();
-      if (ankle.dot(base.rotation(f, leg.ankle)) < 0.0) ankle.coeffs() = -ankle.coeffs();
-      out.rotation(f, leg.hip) = hip;
-      out.rotation(f, leg.knee) = knee;
-      out.rotation(f, leg.ankle) = ankle;
+    if (!options.swing.empty()) {
+      // The locked leg, lifted where it skims the floor between its contacts.
+      const Motion locked = out;
+      const Eigen::MatrixXd lfk = forward_kinematics(locked);
+      std::vector<int> joints = {leg.ankle};
+      if (leg.toe >= 0 && leg.toe < nj) joints.push_back(leg.toe);
+      const std::vector<double> lift =
+          swing_lift(lfk, joints, planted, options.swing, up, motion.fps, blend, loop);
+      const double tiny = 1e-9 * motion.skeleton.rest_extent();
+      BendTracker bends;
+      for (int f = 0; f < nf; ++f) {
+        global_rotations(locked, f, g);
+        Vector3d n;
+        if (!bends.next(locked, lfk, g, f, leg, n)) continue;
+        if (lift[static_cast<size_t>(f)] <= tiny) continue;
+        solve_leg(locked, lfk, g, f, leg, n,
+                  at(lfk, f, leg.ankle) + lift[static_cast<size_t>(f)] * upv, 1.0, out);
+      }
     }
   }
   return out;

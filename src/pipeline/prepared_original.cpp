@@ -84,6 +84,7 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
     const Eigen::MatrixXd fk = motion::forward_kinematics(o.motion);
     o.floor = motion::floor_height(fk, o.feet, o.layout.up);
     o.contacts = motion::detect_contacts(o.motion, fk, o.feet, o.layout.up, o.floor);
+    o.swing = motion::swing_clearance(o.motion, fk, o.feet, o.layout.up, o.floor);
   }
   return o;
 }

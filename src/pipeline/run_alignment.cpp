@@ -85,6 +85,7 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
     if (options.foot_lock) {
       motion::FootLockOptions fl;
       fl.loop = options.align.loop;
+      fl.swing = original.swing;
       // Hard keyframes win: their patches keep the original's pose exactly, so no lock (nor the
       // fade after one) reaches into them.
       Eigen::MatrixXd lock = o.contacts;

@@ -358,7 +358,8 @@ const std::vector<Entry>& entries() {
         });
     add(
         "foot_lock", "on|off",
-        "hold planted feet still with a two-bone IK on each leg (default on)",
+        "hold planted feet still with a two-bone IK on each leg, and lift swinging feet that skim "
+        "the floor to the original's clearance (default on)",
         [](R& o, const json& v, const std::string& k) { o.foot_lock = boolean(v, k); },
         [](const R& o) { return json(o.foot_lock); });
     return table_;

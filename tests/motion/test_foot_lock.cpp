@@ -431,3 +431,104 @@ TEST(FootLock, OddInputsStayFinite) {
   EXPECT_TRUE(finite(out));
   EXPECT_LT(out.rotation(0, leg.hip).angularDistance(one.rotation(0, leg.hip)), 1e-12);
 }
+
+TEST(SwingClearance, KnownSpeedAndHeight) {
+  // One pose carried along at a steady step: every joint moves at the same ground speed, and the
+  // contact joints keep their heights. With the floor 0.01 heights below the lower of ankle and
+  // toe, the bin of that speed holds 0.01 heights, and no other bin has frames.
+  const Slide s = make_slide(40, 0, 19.0 / 2.0);
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  const Eigen::MatrixXd fk = motion::forward_kinematics(s.input);
+  double lowest = 1e300;
+  for (const int j : s.feet.contact_joints()) lowest = std::min(lowest, at(fk, 0, j).dot(up));
+  const motion::SwingClearance c =
+      motion::swing_clearance(s.input, fk, s.feet, s.up, lowest - 0.01 * height);
+  const double speed = ground(s.offset / (19.0 / 2.0), up).norm() * s.input.fps;
+  ASSERT_GE(speed, 0.15 * height) << "the slide must move faster than a planted foot";
+  ASSERT_EQ(c.min_speed.size(), 1u);
+  EXPECT_LE(c.min_speed[0], speed);
+  EXPECT_NEAR(c.height[0], 0.01 * height, 1e-9 * height);
+  EXPECT_NEAR(c.at(speed), 0.01 * height, 1e-9 * height);
+  EXPECT_NEAR(c.at(10.0 * speed), 0.01 * height, 1e-9 * height);  // past the last bin: the last
+  EXPECT_EQ(c.at(0.5 * c.min_speed[0]), 0.0);                     // slower than any bin: none
+
+  // A real walk: bins start at 0.15 heights per second and rise; heights never negative.
+  const motion::Motion w = walk();
+  const motion::UpAxis wu = motion::guess_up_axis(w);
+  const motion::Feet wf = cmu_feet(w.skeleton);
+  const Eigen::MatrixXd wfk = motion::forward_kinematics(w);
+  const motion::SwingClearance wc =
+      motion::swing_clearance(w, wfk, wf, wu, motion::floor_height(wfk, wf, wu));
+  ASSERT_GE(wc.min_speed.size(), 3u);
+  EXPECT_NEAR(wc.min_speed[0], 0.15 * w.skeleton.rest_extent(), 1e-9);
+  for (size_t i = 0; i < wc.height.size(); ++i) {
+    EXPECT_GE(wc.height[i], 0.0);
+    if (i > 0) {
+      EXPECT_GT(wc.min_speed[i], wc.min_speed[i - 1]);
+    }
+  }
+  EXPECT_TRUE(motion::swing_clearance(w, wfk, motion::Feet{}, wu, 0.0).empty());
+}
+
+TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
+  // The foot of the slide moves at the root's speed, its ankle and toe at their pose's heights. A
+  // clearance 0.02 heights above the higher of the two lifts both to it or above wherever the foot
+  // is not planted, straight up (its ground-plane path kept), the leg's bones unchanged; planted
+  // frames 14..25 stay as the lock alone leaves them, and the lift fades in and out without a jump.
+  const int nf = 40;
+  const Slide s = make_slide(nf, 0, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+  const double top = std::max(at(fk0, 0, leg.ankle).dot(up), at(fk0, 0, leg.toe).dot(up));
+  const double low = std::min(at(fk0, 0, leg.ankle).dot(up), at(fk0, 0, leg.toe).dot(up));
+  motion::FootLockOptions o;
+  o.swing.floor = top - 0.05 * height;
+  o.swing.min_speed = {0.15 * height};
+  o.swing.height = {0.07 * height};  // 0.02 above the higher joint
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
+  contacts.block(14, column_of(s.feet, leg.ankle), 12, 1).setOnes();
+  const motion::Motion lifted = motion::foot_lock(s.input, s.feet, contacts, s.up, o);
+  const motion::Motion locked = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(lifted);
+  const Eigen::MatrixXd fkl = motion::forward_kinematics(locked);
+  const double clear = o.swing.floor + o.swing.height[0];
+  std::vector<double> rises(nf);
+  for (int f = 0; f < nf; ++f)
+    rises[f] = at(fk, f, leg.ankle).dot(up) - at(fkl, f, leg.ankle).dot(up);
+  const double largest_rise = *std::max_element(rises.begin(), rises.end());
+  for (int f = 0; f < nf; ++f) {
+    SCOPED_TRACE("frame " + std::to_string(f));
+    const double rise = rises[f];
+    if (f >= 14 && f <= 25) {
+      // The frames the lock holds: exactly the lock's, and planted where they were.
+      for (const int j : {leg.hip, leg.knee, leg.ankle})
+        EXPECT_LT(lifted.rotation(f, j).angularDistance(locked.rotation(f, j)), 1e-12);
+      continue;
+    }
+    EXPECT_GE(rise, -1e-9 * height);
+    // The ground-plane path stays; the bones keep their lengths.
+    EXPECT_LT((ground(at(fk, f, leg.ankle) - at(fkl, f, leg.ankle), up)).norm(), 1e-6 * height);
+    EXPECT_NEAR(bone(fk, f, leg.hip, leg.knee), bone(fkl, f, leg.hip, leg.knee), 1e-9 * height);
+    EXPECT_NEAR(bone(fk, f, leg.knee, leg.ankle), bone(fkl, f, leg.knee, leg.ankle), 1e-9 * height);
+    if (f <= 14 - 6 || f >= 25 + 6) {  // away from the run and its fades: clear of the floor
+      EXPECT_GE(at(fk, f, leg.ankle).dot(up), clear - 1e-6 * height);
+      EXPECT_GE(at(fk, f, leg.toe).dot(up), clear - 1e-6 * height);
+      EXPECT_NEAR(rise, clear - low, 1e-6 * height);  // the lower joint just clears it
+    }
+    if (f > 0) {  // no jump: at most 40 % of the largest lift from one frame to the next
+      EXPECT_LE(std::abs(rise - rises[f - 1]), 0.4 * largest_rise);
+    }
+  }
+  // After the run the lock's fade leaves the ankle lower still, so the lift there may be larger.
+  EXPECT_GE(largest_rise, clear - low - 1e-6 * height);
+  EXPECT_LE(largest_rise, 1.5 * (clear - low));
+  // Empty clearance: the lock alone.
+  for (int f = 0; f < nf; ++f)
+    EXPECT_LT(locked.rotation(f, leg.knee)
+                  .angularDistance(
+                      motion::foot_lock(s.input, s.feet, contacts, s.up, {}).rotation(f, leg.knee)),
+              1e-15);
+}

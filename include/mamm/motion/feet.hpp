@@ -53,4 +53,37 @@ Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk,
                                 const UpAxis& up, double floor, double height_tolerance = 0.03,
                                 double speed_tolerance = 0.15);
 
+/// How high a clip keeps its moving feet above its floor, by speed. A blend of patches at different
+/// phases of a step flattens the swing: the blended foot passes lower, and faster, than the
+/// original's ever does, and it skims the floor (measured on the Character Creator walk 002_01
+/// aligned to a 12 s sine: its moving feet at 2.0 % of the skeleton height above the floor where
+/// the original's keep 3.0 %). foot_lock lifts such a foot back to this clearance.
+struct SwingClearance {
+  double floor = 0.0;  ///< the clip's floor (floor_height), file units along up
+  /// Bin lower edges, file units per second, increasing; bin i holds speeds from min_speed[i] to
+  /// min_speed[i + 1] (the last bin has no upper edge).
+  std::vector<double> min_speed;
+  /// Per bin: the 2nd percentile of the heights above `floor` of the contact joints' frames whose
+  /// ground-plane speed lies in the bin, file units (never negative).
+  std::vector<double> height;
+
+  bool empty() const { return min_speed.empty(); }
+  /// The least height above the floor that a contact joint moving at `speed` (file units per
+  /// second) keeps in the clip: the value of the bin holding `speed`, or of the fastest bin past
+  /// it; 0 below the first bin (a slow foot may rest on the floor) and when empty.
+  double at(double speed) const;
+};
+
+/// The ground-plane speed of joint j at every frame of `fk` (file units per second, central
+/// differences, the ends one-sided; circularly with `loop`), as detect_contacts measures it.
+std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis& up, double fps,
+                                  bool loop = false);
+
+/// The swing clearance of a clip (`fk` = forward_kinematics(motion), `floor` its floor_height).
+/// Bins start at 0.15, 0.3, 0.6, 1.2 and 2.4 skeleton heights per second (0.15 is detect_contacts'
+/// speed tolerance: slower feet count as planted); a bin with fewer than 10 frames is left out, so
+/// its speeds take the next slower bin's value (or none, below the first). Empty without feet.
+SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
+                               const UpAxis& up, double floor);
+
 }  // namespace mamm::motion

@@ -21,6 +21,10 @@ struct FootLockOptions {
   int blend_frames = 4;
   /// The output loops: contacts may run across the last frame into the first. Default: false.
   bool loop = false;
+  /// The original's swing clearance (swing_clearance). Given, a foot that is not planted and
+  /// passes lower than the original's feet keep at its speed is lifted to that height; empty (the
+  /// default): no lift.
+  SwingClearance swing;
 };
 
 /// `motion` with every planted foot held still: for each leg and each run of frames whose ankle or
@@ -42,6 +46,13 @@ struct FootLockOptions {
 /// (Holding the spot itself through the blend made the knee snap straight at take-off: on the walk
 /// with a drift of 0.09 skeleton heights per second, 2.6x the
 /// input's largest hip or knee step around a contact's end, against 1.9x this way.)
+///
+/// Swing clearance (options.swing given): after the lock, every frame of a leg outside its runs
+/// whose ankle or toe is lower above options.swing.floor than options.swing.at(its ground speed)
+/// needs that difference as a lift. The lift each frame gets is the largest need within
+/// blend_frames of it, faded by a smoothstep over that distance, and faded again to 0 towards the
+/// nearest planted frame over blend_frames + 1 frames, so it never reaches into a run and never
+/// jumps; the same IK then raises the ankle (and the toe with it) by the lift, straight up.
 ///
 /// Loops: a run across the seam is one run; frames after the seam are one loop round further on, so
 /// the spot moves back by the root's ground-plane travel over the loop (the last frame's root minus

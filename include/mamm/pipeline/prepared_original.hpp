@@ -34,6 +34,9 @@ struct PreparedOriginal {
   /// #frames by feet.contact_joints().size(): 1 where that joint is planted
   /// (motion::detect_contacts).
   Eigen::MatrixXd contacts;
+  /// How high the clip keeps its moving feet (motion::swing_clearance): the foot lock lifts an
+  /// output's swinging foot back to it. Empty without feet.
+  motion::SwingClearance swing;
 
   int frames() const { return static_cast<int>(X.rows()); }
   /// How keyframe fields map onto X's frames (the output side is filled by the control).
