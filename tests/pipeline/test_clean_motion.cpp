@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <iostream>
 
 #include "clean_motion_cases.hpp"
 #include "mamm/io/read_bvh.hpp"
@@ -118,4 +119,29 @@ TEST(CleanMotion, FootLockRemovesTheSkate) {
   const double planted = (locked.contacts.array() >= 0.5).cast<double>().mean();
   EXPECT_GT(planted, 0.1);
   EXPECT_LT(planted, 0.95);
+}
+
+// The swing clearance: blended swings skim the floor (the Character Creator walk's moving feet
+// 2.0 % of its height above the floor, the original's 3.0 %), and lifting them back is what
+// brings this walk within the original's foot skate; without it, the lock alone does not.
+TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
+  const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_01.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
+  const pipeline::RunOptions o;  // the default schedule: this clip is 86 frames
+  pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_01");
+  ASSERT_FALSE(original.swing.empty());
+  const clean_motion::Control sine = clean_motion::controls(o, test::shared_data())[1];
+  const pipeline::Outcome lifted = pipeline::run_alignment(original, sine.control, o);
+  original.swing = {};
+  const pipeline::Outcome locked = pipeline::run_alignment(original, sine.control, o);
+  ASSERT_TRUE(lifted.ok() && locked.ok());
+  std::cout << "[ figures  ] 002_01 x sine: foot skate " << locked.physical.foot_skate_ratio
+            << "x the original's with the lock alone, " << lifted.physical.foot_skate_ratio
+            << "x with the swing clearance\n";
+  EXPECT_GT(locked.physical.foot_skate_ratio, 1.2);
+  EXPECT_LE(lifted.physical.foot_skate_ratio, 0.6);
+  EXPECT_EQ(lifted.physical.pops, 0);
+  EXPECT_EQ(lifted.physical.flips, 0);
+  EXPECT_LE(lifted.physical.lowest_height_outside, 0.02);
 }
