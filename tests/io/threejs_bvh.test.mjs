@@ -3,11 +3,11 @@
 // skeleton family are re-written by `mamm convert` (or written by `mamm align`), loaded with
 // three.js' BVHLoader (web/node_modules, the version web/package-lock.json pins), and the world
 // position of every joint, on sampled frames, is compared with our forward kinematics of the
-// source file (bvh_fk_dump): within 1e-4 of the skeleton height (rest extent) on every sampled
+// source file (mamm_fk_json): within 1e-4 of the skeleton height (rest extent) on every sampled
 // frame. BVHLoader adds a joint's OFFSET to its position channels (Blender replaces it), so this
 // fails for a file written with a non-zero OFFSET beside position channels.
 //
-//   MAMM_CLI=build/ci/apps/mamm/mamm MAMM_FK_DUMP=build/ci/tests/io/bvh_fk_dump MAMM_WEB=web \
+//   MAMM_CLI=build/ci/apps/mamm/mamm MAMM_FK_JSON=build/ci/tests/io/mamm_fk_json MAMM_WEB=web \
 //   MAMM_DATA=data MAMM_SHARED_DATA=../shared/data MAMM_TEST_OUT=/tmp/x node --test tests/io/threejs_bvh.test.mjs
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -17,13 +17,13 @@ import path from 'node:path';
 import { pathToFileURL } from 'node:url';
 
 const CLI = process.env.MAMM_CLI;
-const FK = process.env.MAMM_FK_DUMP;
+const FK = process.env.MAMM_FK_JSON;
 const WEB = process.env.MAMM_WEB || 'web';
 const DATA = process.env.MAMM_DATA || 'data';
 const SHARED = process.env.MAMM_SHARED_DATA || '../shared/data';
 const OUT = process.env.MAMM_TEST_OUT || fs.mkdtempSync('/tmp/mamm-threejs-');
 const BOXING = '/usr/share/assimp/models/BVH/Boxing_Toes.bvh';
-assert.ok(CLI && FK, 'set MAMM_CLI and MAMM_FK_DUMP');
+assert.ok(CLI && FK, 'set MAMM_CLI and MAMM_FK_JSON');
 const TOLERANCE = 1e-4;  // of the skeleton height
 const SAMPLES = 40;      // frames compared per file (first and last included)
 
