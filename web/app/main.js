@@ -340,6 +340,9 @@ async function realign() {
   state.jobId = job.id;
   state.lastRequest.id = job.id;
   state.status = { id: job.id, state: 'queued', progress: 0 };
+  // The new job's own status from now on: an earlier failure's message (and state.error, which
+  // tests wait on) belongs to a request that is over.
+  setStatus('queued…', { progress: 0 });
   setDownloads(null);
   poll(job.id, false);
 }
