@@ -27,17 +27,20 @@ Args::Args(const std::vector<std::string>& words, const std::vector<FlagSpec>& s
         if (s.name == name) spec = &s;
       }
       if (!spec) throw UsageError("unknown option '" + name + "'");
-      if (values_.count(name)) throw UsageError("option '" + name + "' given twice");
+      if (values_.count(name) && !spec->repeatable)
+        throw UsageError("option '" + name + "' given twice");
+      std::string value;
       if (spec->value.empty()) {
         if (inline_value) throw UsageError("option '" + name + "' takes no value");
-        values_[name] = "";
       } else if (inline_value) {
-        values_[name] = *inline_value;
+        value = *inline_value;
       } else {
         if (i + 1 >= words.size())
           throw UsageError("option '" + name + "' needs a value (" + spec->value + ")");
-        values_[name] = words[++i];
+        value = words[++i];
       }
+      values_.emplace(name, value);  // the first value stays
+      repeated_[name].push_back(value);
       continue;
     }
     positional_.push_back(w);
@@ -48,6 +51,11 @@ std::optional<std::string> Args::get(const std::string& flag) const {
   const auto it = values_.find(flag);
   if (it == values_.end()) return std::nullopt;
   return it->second;
+}
+
+std::vector<std::string> Args::all(const std::string& flag) const {
+  const auto it = repeated_.find(flag);
+  return it == repeated_.end() ? std::vector<std::string>{} : it->second;
 }
 
 std::optional<double> Args::number(const std::string& flag, double lo, double hi) const {

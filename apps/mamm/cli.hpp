@@ -25,9 +25,10 @@ class UsageError : public std::runtime_error {
 };
 
 struct FlagSpec {
-  std::string name;   ///< "--fps"
-  std::string value;  ///< metavariable ("F"); empty for a switch
-  std::string help;   ///< one line
+  std::string name;         ///< "--fps"
+  std::string value;        ///< metavariable ("F"); empty for a switch
+  std::string help;         ///< one line
+  bool repeatable = false;  ///< may be given more than once (Args::all lists the values)
 };
 
 /// Parsed arguments of one subcommand.
@@ -38,7 +39,10 @@ class Args {
 
   bool help() const { return help_; }
   bool has(const std::string& flag) const { return values_.count(flag) > 0; }
+  /// The flag's value (a repeatable flag's first).
   std::optional<std::string> get(const std::string& flag) const;
+  /// Every value of the flag, in the order given (empty when absent).
+  std::vector<std::string> all(const std::string& flag) const;
   /// The flag's value as a finite number in [lo, hi]; throws UsageError naming the flag.
   std::optional<double> number(const std::string& flag, double lo, double hi) const;
   const std::vector<std::string>& positional() const { return positional_; }
@@ -46,6 +50,7 @@ class Args {
  private:
   bool help_ = false;
   std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> repeated_;  ///< every value of each flag
   std::vector<std::string> positional_;
 };
 

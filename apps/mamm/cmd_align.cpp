@@ -47,11 +47,15 @@ std::string mb_text(double mb) {
 }
 
 const std::string kAlignUsage =
-    "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n";
+    "usage: mamm align --motion M.bvh [--motion M2.bvh | DIR ...] --control FILE --out OUT.bvh "
+    "[options]\n";
 
 std::vector<FlagSpec> align_flags() {
   std::vector<FlagSpec> f = {
-      {"--motion", "M.bvh", "the original motion (any BVH skeleton)"},
+      {"--motion", "M.bvh",
+       "the original motion (any BVH skeleton); repeat it, or name a folder (its .bvh files in "
+       "name order), for a library of clips on one skeleton",
+       true},
       {"--control", "FILE",
        "the control: waveform (.csv, .json), labels (.txt), motion (.bvh), matrix (.csv), sketch "
        "(.json, .svg, .csv), audio (.wav, .flac, .ogg)"},
@@ -165,7 +169,9 @@ int run_align(const std::vector<std::string>& words) {
     for (const char* required : {"--motion", "--control", "--out"}) {
       if (!args.has(required)) throw UsageError(std::string("missing ") + required);
     }
-    const std::string motion_path = *args.get("--motion");
+    // A library: every --motion in order, a folder as its .bvh files sorted by name.
+    const std::vector<std::string> motion_paths =
+        pipeline::expand_motion_paths(args.all("--motion"));
     const std::string control_path = *args.get("--control");
     const std::string out_path = *args.get("--out");
     const std::optional<double> gltf_scale = args.number("--gltf-scale", 1e-9, 1e9);
@@ -176,14 +182,16 @@ int run_align(const std::vector<std::string>& words) {
       std::error_code ec;
       return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
     };
-    if (same_file(out_path, motion_path) || same_file(out_path, control_path)) {
-      throw UsageError("--out " + out_path + " would overwrite an input");
-    }
+    auto is_input = [&](const std::string& p) {
+      return same_file(p, control_path) ||
+             std::any_of(motion_paths.begin(), motion_paths.end(),
+                         [&](const std::string& m) { return same_file(p, m); });
+    };
+    if (is_input(out_path)) throw UsageError("--out " + out_path + " would overwrite an input");
     if (args.has("--report")) {
       const std::string rp = *args.get("--report");
       if (same_file(rp, out_path)) throw UsageError("--report and --out name the same file");
-      if (same_file(rp, motion_path) || same_file(rp, control_path))
-        throw UsageError("--report " + rp + " would overwrite an input");
+      if (is_input(rp)) throw UsageError("--report " + rp + " would overwrite an input");
     }
 
     const pipeline::RunOptions opt = options_from_flags(args);
@@ -221,8 +229,9 @@ int run_align(const std::vector<std::string>& words) {
     // longest part). Errors are reported as before, the original's first.
     std::vector<std::string> bvh_warnings;
     std::future<pipeline::PreparedOriginal> original_job = std::async(std::launch::async, [&] {
-      return pipeline::prepare_original(io::read_bvh(motion_path, {}, &bvh_warnings), opt,
-                                        motion_path);
+      std::vector<motion::Motion> clips;
+      for (const std::string& p : motion_paths) clips.push_back(io::read_bvh(p, {}, &bvh_warnings));
+      return pipeline::prepare_library(clips, motion_paths, opt);
     });
     std::optional<pipeline::PreparedControl> control_or;
     std::exception_ptr control_error;
@@ -252,6 +261,10 @@ int run_align(const std::vector<std::string>& words) {
 
     std::fprintf(stderr, "mamm align: %d original frames x %d control frames (%d dims) at %s fps\n",
                  static_cast<int>(X.rows()), y.frames(), y.dims(), num(fps).c_str());
+    if (original.library()) {
+      std::fprintf(stderr, "mamm align: a library of %d clips on one skeleton\n",
+                   static_cast<int>(original.clips.size()));
+    }
     const MemoryEstimate memory = estimate_peak_memory(
         {static_cast<int>(X.rows()), y.frames(), aopt.patch, static_cast<int>(cons.soft.size()),
          aopt.loop, aopt.schedule == align::Schedule::Exact});

@@ -41,6 +41,66 @@ int map_frame(int f, int from, int to) {
   return std::clamp(static_cast<int>(std::lround(pos)), 0, to - 1);
 }
 
+// Where a library's clips lie at one stage of the pyramid. X holds the clips one after another
+// (Constraints::clips: frame counts in X's order); each stage resamples every clip on its own, to
+// a length in proportion to the clip's (round(n_c len / N), at least one patch, at most n_c), so
+// the stage's original is the clips' resamplings stacked and has frames() frames (len itself for
+// a single clip). No clips given: one clip of all of X, and every mapping below is exactly the
+// single-clip one (map_frame over the whole sequence, patch_at clamped to the whole sequence).
+struct StageClips {
+  std::vector<int> x_first, x_frames;  // each clip's first frame and frame count in X
+  std::vector<int> first, frames;      // the same at the stage
+
+  StageClips(const std::vector<int>& clips, int fx, int len, int patch) {
+    if (clips.size() <= 1) {
+      x_first = first = {0};
+      x_frames = {fx};
+      frames = {len};
+      return;
+    }
+    int at_x = 0, at = 0;
+    for (const int n : clips) {
+      const int l = static_cast<int>(std::lround(static_cast<double>(n) * len / fx));
+      const int c = std::clamp(l, std::min(n, patch), n);
+      x_first.push_back(at_x);
+      x_frames.push_back(n);
+      first.push_back(at);
+      frames.push_back(c);
+      at_x += n;
+      at += c;
+    }
+  }
+  int count() const { return static_cast<int>(frames.size()); }
+  int total() const { return first.back() + frames.back(); }
+  // The clip holding frame f of X.
+  int clip_of(int f) const {
+    const auto it = std::upper_bound(x_first.begin(), x_first.end(), f);
+    return std::max(0, static_cast<int>(it - x_first.begin()) - 1);
+  }
+  // Frame f of X at the stage: the nearest frame of its clip's resampling.
+  int map(int f) const {
+    const int c = clip_of(f);
+    return first[c] + map_frame(f - x_first[c], x_frames[c], frames[c]);
+  }
+  // The patch centred at stage frame g (of X frame f's clip), kept inside that clip.
+  int patch_at(int f, const PatchSpec& spec) const {
+    const int c = clip_of(f);
+    const int g = map(f);
+    if (count() == 1) return spec.patch_at(g, frames[0]);
+    return std::clamp(g - spec.size / 2, first[c], first[c] + frames[c] - spec.size);
+  }
+  // X resampled clip by clip: total() by X.cols().
+  Eigen::MatrixXd resample(const Eigen::MatrixXd& X) const {
+    if (count() == 1) return resample_frames(X, frames[0], false);
+    Eigen::MatrixXd out(total(), X.cols());
+    for (int c = 0; c < count(); ++c) {
+      out.middleRows(first[c], frames[c]) =
+          resample_frames(X.middleRows(x_first[c], x_frames[c]), frames[c], false);
+    }
+    return out;
+  }
+};
+
 // Everything one stage's solves share: the stage's sequences, distances and constraint hooks.
 struct StageProblem {
   Eigen::MatrixXd Xk, Yk;  // stage-length original and control frames
@@ -58,14 +118,15 @@ struct StageProblem {
 StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int len_x, int len_y,
                         const AlignOptions& opt, const Constraints& cons) {
   StageProblem s;
-  s.Xk = resample_frames(X, len_x, false);
+  const StageClips clips(cons.clips, static_cast<int>(X.rows()), len_x, opt.patch);
+  len_x = clips.total();  // the pyramid's length for one clip; the clips' sum for a library
+  s.Xk = clips.resample(X);
   s.Yk = resample_frames(Y, len_y, opt.loop);
   s.spec_x = PatchSpec{opt.patch, false};
   s.spec_y = PatchSpec{opt.patch, opt.loop};
   s.lx = s.spec_x.count(len_x);
   s.ly = s.spec_y.count(len_y);
   s.ne = static_cast<int>(cons.soft.size());
-  const int fx = static_cast<int>(X.rows());
   const int fy = static_cast<int>(Y.rows());
 
   // Each side's distances by column chunks on the threads (the control's are the larger).
@@ -83,7 +144,7 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
     Eigen::MatrixXd ye(s.ne, py.cols());
     for (int e = 0; e < s.ne; ++e) {
       const SoftKeyframe& k = cons.soft[e];
-      ex_col[e] = s.spec_x.patch_at(map_frame(k.frame, fx, len_x), len_x);
+      ex_col[e] = clips.patch_at(k.frame, s.spec_x);
       if (k.control_frame >= 0) {
         ye.row(e) = py.row(s.spec_y.patch_at(map_frame(k.control_frame, fy, len_y), len_y));
       } else {
@@ -120,8 +181,9 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
     s.b[s.lx + e] = cons.soft[e].weight / s.ne;
   }
 
-  // Mask: examples couple only to their own example column; negative keyframes remove columns.
-  if (s.ne > 0 || !cons.negative.empty()) {
+  // Mask: examples couple only to their own example column; negative keyframes remove columns,
+  // and so do a library's patches that span two clips.
+  if (s.ne > 0 || !cons.negative.empty() || clips.count() > 1) {
     s.mask = ot::PlanMask::Ones(s.ly + s.ne, s.lx + s.ne);
     if (s.ne > 0) {
       s.mask.topRightCorner(s.ly, s.ne).setZero();
@@ -130,17 +192,23 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
       for (int e = 0; e < s.ne; ++e) s.mask(s.ly + e, s.lx + e) = 1;
     }
     for (const NegativeKeyframe& n : cons.negative) {
-      const int f0 = map_frame(n.first, fx, len_x);
-      const int f1 = map_frame(n.last, fx, len_x);
+      const int f0 = clips.map(n.first);
+      const int f1 = clips.map(n.last);
       // Patch k covers frames k .. k+p-1: it overlaps [f0, f1] when k <= f1 and k+p-1 >= f0.
       const int k0 = std::max(0, f0 - opt.patch + 1);
       const int k1 = std::min(s.lx - 1, f1);
       for (int k = k0; k <= k1; ++k) s.mask.col(k).head(s.ly).setZero();
     }
+    // Patch k spans the boundary before clip c (first frame g) when k < g <= k + p - 1.
+    for (int c = 1; c < clips.count(); ++c) {
+      const int g = clips.first[c];
+      for (int k = std::max(0, g - opt.patch + 1); k < g && k < s.lx; ++k)
+        s.mask.col(k).head(s.ly).setZero();
+    }
   }
   for (const HardKeyframe& h : cons.hard) {
     const int row = s.spec_y.patch_at(map_frame(h.control_frame, fy, len_y), len_y);
-    const int col = s.spec_x.patch_at(map_frame(h.frame, fx, len_x), len_x);
+    const int col = clips.patch_at(h.frame, s.spec_x);
     if (std::none_of(s.hard_patches.begin(), s.hard_patches.end(),
                      [&](const auto& p) { return p.first == row; })) {
       s.hard_patches.emplace_back(row, col);
@@ -388,10 +456,20 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     return invalid(m);
   }
 
+  for (size_t c = 0; cons.clips.size() > 1 && c < cons.clips.size(); ++c) {
+    if (cons.clips[c] < opt.patch) {
+      return invalid("clip " + std::to_string(c + 1) + " has " + std::to_string(cons.clips[c]) +
+                     " frames, fewer than one patch of " + std::to_string(opt.patch));
+    }
+  }
+
   const std::vector<int> lx = pyramid(static_cast<int>(X.rows()), opt.stages, opt.patch);
   const std::vector<int> ly_all = pyramid(static_cast<int>(Y.rows()), opt.stages, opt.patch);
   const int stages = static_cast<int>(std::min(lx.size(), ly_all.size()));
-  const std::vector<int> lxs(lx.end() - stages, lx.end());
+  std::vector<int> lxs(lx.end() - stages, lx.end());
+  // A library: each stage's original is its clips' resamplings (StageClips), whose lengths sum to
+  // about the pyramid's; the final stage is X itself.
+  for (int& l : lxs) l = StageClips(cons.clips, static_cast<int>(X.rows()), l, opt.patch).total();
   const std::vector<int> lys(ly_all.end() - stages, ly_all.end());
   const int rounds = warm ? warm->rounds : opt.rounds;
   const int first_stage = warm ? stages - 1 : 0;

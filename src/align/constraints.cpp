@@ -50,6 +50,18 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
              std::to_string(frames_x - 1);
     }
   }
+  if (!clips.empty()) {
+    long long sum = 0;
+    for (size_t c = 0; c < clips.size(); ++c) {
+      if (clips[c] < 1)
+        return "clip " + std::to_string(c + 1) + " has " + std::to_string(clips[c]) + " frames";
+      sum += clips[c];
+    }
+    if (sum != frames_x) {
+      return "the clips have " + std::to_string(sum) + " frames in all, the original has " +
+             std::to_string(frames_x);
+    }
+  }
   return {};
 }
 

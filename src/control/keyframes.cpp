@@ -75,6 +75,67 @@ class Reader {
     return *found;
   }
 
+  // The clip an entry names ("clip"), or null when it names none and may (a single original).
+  const KeyframeClip* clip(const json& o, const std::string& field) const {
+    if (!o.contains("clip")) {
+      if (t_.clips.size() > 1) {
+        std::string list;
+        for (size_t c = 0; c < t_.clips.size() && c < 4; ++c)
+          list += (c > 0 ? ", " : "") + t_.clips[c].name;
+        if (t_.clips.size() > 4) list += ", ...";
+        fail(field, "needs \"clip\": the original is a library of " +
+                        std::to_string(t_.clips.size()) + " clips (" + list +
+                        "); name one by file name or 0-based index");
+      }
+      return nullptr;
+    }
+    const json& v = o["clip"];
+    const std::string f = field + ".clip";
+    if (t_.clips.empty()) fail(f, "the original has no clips to name");
+    if (v.is_number()) {
+      const double i = whole(v, f);
+      if (i < 0 || i >= static_cast<double>(t_.clips.size())) {
+        fail(f, "clip index " + std::to_string(static_cast<long long>(i)) + " is outside 0.." +
+                    std::to_string(t_.clips.size() - 1));
+      }
+      return &t_.clips[static_cast<size_t>(i)];
+    }
+    if (!v.is_string()) fail(f, "expected a clip's file name or 0-based index");
+    const std::string want = v.get<std::string>();
+    auto tail = [](const std::string& p) {
+      const size_t slash = p.find_last_of('/');
+      return slash == std::string::npos ? p : p.substr(slash + 1);
+    };
+    const KeyframeClip* found = nullptr;
+    for (const KeyframeClip& c : t_.clips) {
+      if (c.name == want) return &c;
+    }
+    for (const KeyframeClip& c : t_.clips) {
+      if (tail(c.name) == tail(want)) {
+        if (found != nullptr) fail(f, "\"" + want + "\" names more than one clip; give its index");
+        found = &c;
+      }
+    }
+    if (found == nullptr) fail(f, "no clip \"" + want + "\" in the library");
+    return found;
+  }
+
+  // A frame of clip `c` (null: the single original) from a value in `unit`; in a clip, checked
+  // to lie in it and counted from the library's first frame.
+  int frame(const json& v, Unit unit, const std::string& field, const KeyframeClip* c) const {
+    if (c == nullptr) return frame(v, unit, field);
+    KeyframeTiming t = t_;
+    t.original_fps = c->original_fps;
+    t.trimmed = c->trimmed;
+    const int f =
+        Reader(t, studio_ ? KeyframeNames::Studio : KeyframeNames::File).frame(v, unit, field);
+    if (f < 0 || f >= c->frames) {
+      fail(field, "frame " + std::to_string(f) + " at the working rate is outside clip \"" +
+                      c->name + "\"'s frames 0.." + std::to_string(c->frames - 1));
+    }
+    return c->first + f;
+  }
+
   // A frame from a value in `unit`.
   int frame(const json& v, Unit unit, const std::string& field) const {
     switch (unit) {
@@ -127,7 +188,7 @@ class Reader {
     const Name n =
         pick(o, original_names(), field,
              "\"original_frame\" (a frame of the original file) or \"original_time\" (seconds)");
-    return frame(o[n.key], n.unit, field + "." + n.key);
+    return frame(o[n.key], n.unit, field + "." + n.key, clip(o, field));
   }
 
   int output(const json& o, const std::string& field) const {
@@ -143,6 +204,7 @@ class Reader {
     for (const char* n : value_names()) known.push_back(n);
     for (const Name& n : original_names()) known.push_back(n.key);
     known.push_back("weight");
+    known.push_back("clip");
     known_fields(o, known, field);
     align::SoftKeyframe k;
     const char* value_key = nullptr;
@@ -182,6 +244,7 @@ class Reader {
     std::vector<const char*> known;
     for (const Name& n : output_names()) known.push_back(n.key);
     for (const Name& n : original_names()) known.push_back(n.key);
+    known.push_back("clip");
     known_fields(o, known, field);
     const int out = output(o, field);
     return {out, original(o, field)};
@@ -189,27 +252,29 @@ class Reader {
 
   align::NegativeKeyframe negative(const json& o, const std::string& field) const {
     if (!o.is_object()) fail(field, "expected an object");
-    std::vector<const char*> known = {"original_frames", "original_times", "first", "last"};
+    std::vector<const char*> known = {"original_frames", "original_times", "first", "last", "clip"};
     if (!studio_) {
       known.push_back("from_time");
       known.push_back("to_time");
     }
     known_fields(o, known, field);
+    const KeyframeClip* c = clip(o, field);
     const bool pair_given = o.contains("original_frames") || o.contains("original_times");
     if (pair_given) {
       const char* key = o.contains("original_frames") ? "original_frames" : "original_times";
-      if (o.size() != 1) fail(field, std::string("give \"") + key + "\" alone");
+      if (o.size() != (o.contains("clip") ? 2u : 1u))
+        fail(field, std::string("give \"") + key + "\" alone (with \"clip\" for a library)");
       const json& v = o[key];
       const std::string f = field + "." + key;
       if (!v.is_array() || v.size() != 2) fail(f, "expected [first, last]");
       const Unit unit = std::string(key) == "original_frames" ? Unit::FileFrame : Unit::FileSeconds;
-      return {frame(v[0], unit, f + "[0]"), frame(v[1], unit, f + "[1]")};
+      return {frame(v[0], unit, f + "[0]", c), frame(v[1], unit, f + "[1]", c)};
     }
     const Unit frames = studio_ ? Unit::WorkingFrame : Unit::FileFrame;
     auto end = [&](const char* frame_key, const char* time_key) {
-      if (o.contains(frame_key)) return frame(o[frame_key], frames, field + "." + frame_key);
+      if (o.contains(frame_key)) return frame(o[frame_key], frames, field + "." + frame_key, c);
       if (!studio_ && o.contains(time_key))
-        return frame(o[time_key], Unit::FileSeconds, field + "." + time_key);
+        return frame(o[time_key], Unit::FileSeconds, field + "." + time_key, c);
       fail(field,
            "needs \"original_frames\": [first, last] (frames of the original file) or "
            "\"original_times\": [from, to] (seconds)");

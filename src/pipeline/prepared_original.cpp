@@ -1,9 +1,12 @@
 #include "mamm/pipeline/prepared_original.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 
 #include "mamm/io/error.hpp"
+#include "mamm/motion/features.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/trim.hpp"
@@ -32,6 +35,8 @@ control::KeyframeTiming PreparedOriginal::keyframe_timing(double fps) const {
   t.fps = fps;
   t.original_fps = source_fps;
   t.trimmed = trimmed;
+  for (const OriginalClip& c : clips)
+    t.clips.push_back({c.name, c.first, c.frames, c.source_fps, c.trimmed});
   return t;
 }
 
@@ -85,7 +90,156 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
     o.floor = motion::floor_height(fk, o.feet, o.layout.up);
     o.contacts = motion::detect_contacts(o.motion, fk, o.feet, o.layout.up, o.floor);
   }
+  o.clips.push_back(
+      {name, 0, o.frames(), o.source_frames, o.source_fps, o.trimmed, o.trimmed_outliers});
   return o;
+}
+
+std::vector<int> PreparedOriginal::clip_frames() const {
+  std::vector<int> n;
+  if (!library()) return n;
+  for (const OriginalClip& c : clips) n.push_back(c.frames);
+  return n;
+}
+
+int PreparedOriginal::clip_of(int f) const {
+  int c = 0;
+  while (c + 1 < static_cast<int>(clips.size()) && clips[static_cast<size_t>(c) + 1].first <= f)
+    ++c;
+  return c;
+}
+
+std::vector<std::string> expand_motion_paths(const std::vector<std::string>& paths) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  for (const std::string& p : paths) {
+    std::error_code ec;
+    if (!fs::is_directory(p, ec)) {
+      if (!fs::exists(p, ec)) throw io::IoError(p, 0, "no such file or folder");
+      out.push_back(p);
+      continue;
+    }
+    std::vector<std::string> found;
+    for (const fs::directory_entry& e : fs::directory_iterator(p, ec)) {
+      std::string ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(),
+                     [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+      std::error_code ec2;
+      if (ext == ".bvh" && e.is_regular_file(ec2)) found.push_back(e.path().string());
+    }
+    if (ec) throw io::IoError(p, 0, "cannot list the folder: " + ec.message());
+    if (found.empty()) throw io::IoError(p, 0, "the folder holds no .bvh file");
+    std::sort(found.begin(), found.end());
+    out.insert(out.end(), found.begin(), found.end());
+  }
+  return out;
+}
+
+std::string skeleton_difference(const motion::Skeleton& a, const std::string& a_name,
+                                const motion::Skeleton& b) {
+  auto channels = [](const motion::Joint& j) {
+    std::string t;
+    for (const motion::Channel c : j.channels)
+      t += std::string(t.empty() ? "" : " ") + motion::channel_name(c);
+    return t.empty() ? std::string("(none)") : t;
+  };
+  const int n = std::min(a.size(), b.size());
+  for (int i = 0; i < n; ++i) {
+    const motion::Joint& ja = a.joints[static_cast<size_t>(i)];
+    const motion::Joint& jb = b.joints[static_cast<size_t>(i)];
+    const std::string at = "joint " + std::to_string(i) + " ";
+    if (ja.name != jb.name) return at + "is '" + jb.name + "' here, '" + ja.name + "' in " + a_name;
+    if (ja.parent != jb.parent) {
+      auto parent = [](const motion::Skeleton& s, int p) {
+        return p < 0 ? std::string("none (a root)")
+                     : "'" + s.joints[static_cast<size_t>(p)].name + "'";
+      };
+      return at + "'" + jb.name + "' has parent " + parent(b, jb.parent) + " here, " +
+             parent(a, ja.parent) + " in " + a_name;
+    }
+    if (ja.channels != jb.channels) {
+      return at + "'" + jb.name + "' has channels " + channels(jb) + " here, " + channels(ja) +
+             " in " + a_name;
+    }
+  }
+  if (a.size() != b.size()) {
+    const bool more = b.size() > a.size();
+    const motion::Skeleton& longer = more ? b : a;
+    return "has " + std::to_string(b.size()) + " joints, " + a_name + " has " +
+           std::to_string(a.size()) + " (joint " + std::to_string(n) + " '" +
+           longer.joints[static_cast<size_t>(n)].name + "' is only in " +
+           (more ? std::string("this file") : a_name) + ")";
+  }
+  return {};
+}
+
+PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
+                                 const std::vector<std::string>& names, const RunOptions& options) {
+  if (sources.empty()) throw std::invalid_argument("a library needs at least one motion");
+  if (names.size() != sources.size())
+    throw std::invalid_argument("a library needs one name per motion");
+  if (sources.size() == 1) return prepare_original(sources[0], options, names[0]);
+  if (options.range) {
+    throw io::IoError(names[1], 0,
+                      "a range (" + to_string(*options.range) +
+                          " s) applies to a single original, not to a library of " +
+                          std::to_string(sources.size()) + " clips");
+  }
+  for (size_t i = 1; i < sources.size(); ++i) {
+    if (const std::string d =
+            skeleton_difference(sources[0].skeleton, names[0], sources[i].skeleton);
+        !d.empty()) {
+      throw io::IoError(names[i], 0, "not the same skeleton as " + names[0] + ": " + d);
+    }
+  }
+  PreparedOriginal lib = prepare_original(sources[0], options, names[0]);
+  RunOptions same_up = options;
+  same_up.up = lib.layout.up;
+  std::vector<PreparedOriginal> rest;
+  int total = lib.frames();
+  for (size_t i = 1; i < sources.size(); ++i) {
+    rest.push_back(prepare_original(sources[i], same_up, names[i]));
+    PreparedOriginal& c = rest.back();
+    // The first clip's layout with this clip's own start: the same channels and forward axis.
+    motion::FeatureLayout layout = lib.layout;
+    layout.start_position = c.motion.translation(0, 0);
+    layout.start_heading =
+        motion::heading_of(c.motion.rotation(0, 0), layout.up, layout.forward_axis);
+    c.X = motion::encode(c.motion, layout);
+    if (!c.X.allFinite())
+      throw io::IoError(names[i], 0, "the motion's values give NaN or infinite features");
+    total += c.frames();
+  }
+  // Concatenate: X, the motion's frames and the contacts, clip after clip.
+  const int joints = lib.motion.joints();
+  Eigen::MatrixXd X(total, lib.X.cols());
+  Eigen::MatrixXd translations(total, lib.motion.translations.cols());
+  Eigen::MatrixXd contacts(lib.feet.found() ? total : 0, lib.contacts.cols());
+  std::vector<Eigen::Quaterniond> rotations;
+  rotations.reserve(static_cast<size_t>(total) * static_cast<size_t>(joints));
+  double floor_sum = 0.0;
+  int at = 0;
+  auto append = [&](const PreparedOriginal& c) {
+    X.middleRows(at, c.frames()) = c.X;
+    translations.middleRows(at, c.frames()) = c.motion.translations;
+    rotations.insert(rotations.end(), c.motion.rotations.begin(), c.motion.rotations.end());
+    if (contacts.rows() > 0) contacts.middleRows(at, c.frames()) = c.contacts;
+    floor_sum += c.floor * c.frames();
+    at += c.frames();
+  };
+  append(lib);
+  for (const PreparedOriginal& c : rest) {
+    append(c);
+    lib.clips.push_back({c.name, at - c.frames(), c.frames(), c.source_frames, c.source_fps,
+                         c.trimmed, c.trimmed_outliers});
+  }
+  lib.X = std::move(X);
+  lib.motion.translations = std::move(translations);
+  lib.motion.rotations = std::move(rotations);
+  lib.contacts = std::move(contacts);
+  // The floor the output and the foot lock use: the clips' floors weighted by their frames.
+  if (lib.feet.found()) lib.floor = floor_sum / total;
+  return lib;
 }
 
 }  // namespace mamm::pipeline

@@ -70,6 +70,21 @@ json report_json(const PreparedOriginal& original, const PreparedControl& contro
                          {"how", original.feet.how},
                          {"legs", original.feet.legs.size()}};
   j["output"] = {{"frames", outcome.output.frames()}, {"fps", options.fps}};
+  json clips = json::array();
+  for (const OriginalClip& c : original.clips) {
+    clips.push_back({{"motion", c.name},
+                     {"first_frame", c.first},
+                     {"frames_used", c.frames},
+                     {"motion_frames", c.source_frames},
+                     {"motion_fps", c.source_fps},
+                     {"leading_frames_dropped", c.trimmed}});
+  }
+  j["inputs"]["clips"] = clips;
+  if (r.ok()) {
+    const Provenance& p = outcome.provenance;
+    j["provenance"] = {
+        {"clip", p.clip}, {"frame", p.frame}, {"weight", p.weight}, {"share", p.share}};
+  }
   return j;
 }
 

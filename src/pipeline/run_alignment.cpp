@@ -1,6 +1,7 @@
 #include "mamm/pipeline/run_alignment.hpp"
 
 #include <algorithm>
+#include <numeric>
 #include <vector>
 
 #include "mamm/motion/features.hpp"
@@ -61,6 +62,63 @@ Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd
   return sum.cwiseMax(0.0).cwiseMin(1.0);
 }
 
+Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_first, int frames_x,
+                      int frames_y, int patch, bool loop) {
+  const patch::PatchSpec sy{patch, loop}, sx{patch, false};
+  const int rows = std::min(static_cast<int>(plan.rows()), sy.count(frames_y));
+  const int cols = std::min(static_cast<int>(plan.cols()), sx.count(frames_x));
+  const int clips = std::max<int>(1, static_cast<int>(clip_first.size()));
+  auto clip_of = [&](int j) {
+    const auto it = std::upper_bound(clip_first.begin(), clip_first.end(), j);
+    return std::max(0, static_cast<int>(it - clip_first.begin()) - 1);
+  };
+  // The (output patch, offset) pairs covering each output frame.
+  std::vector<std::vector<std::pair<int, int>>> covering(static_cast<size_t>(frames_y));
+  for (int i = 0; i < rows; ++i) {
+    for (int t = 0; t < patch; ++t) {
+      const int f = sy.frame(i, t, frames_y);
+      if (f >= 0 && f < frames_y) covering[static_cast<size_t>(f)].emplace_back(i, t);
+    }
+  }
+  Eigen::VectorXd total = plan.topLeftCorner(rows, cols).rowwise().sum();
+  Provenance p;
+  p.clip.assign(static_cast<size_t>(frames_y), 0);
+  p.frame.assign(static_cast<size_t>(frames_y), 0);
+  p.weight.assign(static_cast<size_t>(frames_y), 0.0);
+  p.share.assign(static_cast<size_t>(clips), 0.0);
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(frames_x);  // weight of each original frame
+  Eigen::VectorXd per_clip(clips);
+  for (int f = 0; f < frames_y; ++f) {
+    w.setZero();
+    int n = 0;
+    for (const auto& [i, t] : covering[static_cast<size_t>(f)]) {
+      if (!(total[i] > 0.0)) continue;
+      ++n;
+      for (int j = 0; j < cols; ++j) {
+        const double v = plan(i, j) / total[i];
+        if (v > 0.0) w[j + t] += v;
+      }
+    }
+    if (n == 0) continue;
+    w /= n;
+    per_clip.setZero();
+    for (int j = 0; j < frames_x; ++j) per_clip[clip_of(j)] += w[j];
+    Eigen::Index c = 0;
+    per_clip.maxCoeff(&c);
+    const int first = clip_first.empty() ? 0 : clip_first[static_cast<size_t>(c)];
+    const int end = c + 1 < clips ? clip_first[static_cast<size_t>(c) + 1] : frames_x;
+    Eigen::Index best = 0;
+    w.segment(first, end - first).maxCoeff(&best);
+    p.clip[static_cast<size_t>(f)] = static_cast<int>(c);
+    p.frame[static_cast<size_t>(f)] = static_cast<int>(best);
+    p.weight[static_cast<size_t>(f)] = per_clip[c];
+    for (int k = 0; k < clips; ++k) p.share[static_cast<size_t>(k)] += per_clip[k];
+  }
+  const double sum = std::accumulate(p.share.begin(), p.share.end(), 0.0);
+  for (double& s : p.share) s = sum > 0.0 ? s / sum : 0.0;
+  return p;
+}
+
 Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& control,
                       const RunOptions& options, const align::Constraints& constraints,
                       const align::ProgressCallback& progress, const align::WarmStart* warm,
@@ -73,10 +131,15 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
     return o;
   }
   const Eigen::MatrixXd& Y = control.y.values;
-  o.result = warm != nullptr
-                 ? align::realign(original.X, Y, *warm, options.align, constraints, progress)
-                 : align::align(original.X, Y, options.align, constraints, progress);
+  align::Constraints cons = constraints;
+  cons.clips = original.clip_frames();  // empty for a single clip
+  o.result = warm != nullptr ? align::realign(original.X, Y, *warm, options.align, cons, progress)
+                             : align::align(original.X, Y, options.align, cons, progress);
   if (!o.result.ok()) return o;
+  std::vector<int> clip_first;
+  for (const OriginalClip& c : original.clips) clip_first.push_back(c.first);
+  o.provenance = provenance(o.result.plan, clip_first, original.frames(), control.frames(),
+                            options.align.patch, options.align.loop);
   o.output = motion::decode(o.result.output, original.layout, original.motion, &o.blend);
   const motion::UpAxis& up = original.layout.up;
   if (original.feet.found() && original.contacts.rows() == original.frames()) {

@@ -162,6 +162,35 @@ mamm_cli_test(align_gltf_scale_needs_gltf RC 2 ARGS align --motion data/cmu_01_0
               --out ${OUT}/scaled_align.bvh --gltf-scale 0.01
               STDERR_HAS "mamm align: --gltf-scale applies to a .glb or .gltf --out only" NO_FILE ${OUT}/scaled_align.bvh)
 
+# A library of clips as the original (repeated --motion, a folder): one skeleton, clear errors.
+string(REPLACE "CHANNELS 3 Zrotation Xrotation Yrotation" "CHANNELS 3 Xrotation Zrotation Yrotation" swapped "${HEAD}")
+file(WRITE ${FIX}/swapped.bvh "${swapped}MOTION\nFrames: 2\nFrame Time: 0.0333333\n${FRAME}${FRAME}")
+string(REPLACE "JOINT Chest" "JOINT Spine" renamed "${HEAD}")
+file(WRITE ${FIX}/renamed.bvh "${renamed}MOTION\nFrames: 2\nFrame Time: 0.0333333\n${FRAME}${FRAME}")
+mamm_cli_test(align_library_channels_differ RC 1
+              ARGS align --motion ${FIX}/good.bvh --motion ${FIX}/swapped.bvh --control data/wave_chirp.json --out ${OUT}/lib_bad.bvh
+              STDERR "mamm align: ${FIX}/swapped.bvh: not the same skeleton as ${FIX}/good.bvh: joint 1 'Chest' has channels Xrotation Zrotation Yrotation here, Zrotation Xrotation Yrotation in ${FIX}/good.bvh"
+              NO_FILE ${OUT}/lib_bad.bvh)
+mamm_cli_test(align_library_joint_differs RC 1
+              ARGS align --motion ${FIX}/good.bvh --motion ${FIX}/good.bvh --motion ${FIX}/renamed.bvh --control data/wave_chirp.json --out ${OUT}/lib_bad.bvh
+              STDERR "mamm align: ${FIX}/renamed.bvh: not the same skeleton as ${FIX}/good.bvh: joint 1 is 'Spine' here, 'Chest' in ${FIX}/good.bvh"
+              NO_FILE ${OUT}/lib_bad.bvh)
+file(MAKE_DIRECTORY ${FIX}/no_bvh_folder)
+file(WRITE ${FIX}/no_bvh_folder/notes.txt "not a motion\n")
+mamm_cli_test(align_library_empty_folder RC 1
+              ARGS align --motion ${FIX}/no_bvh_folder --control data/wave_chirp.json --out ${OUT}/lib_bad.bvh
+              STDERR "mamm align: ${FIX}/no_bvh_folder: the folder holds no .bvh file" NO_FILE ${OUT}/lib_bad.bvh)
+mamm_cli_test(align_library_range RC 1
+              ARGS align --motion data/cmu_01_01_30fps.bvh --motion data/cmu_01_03_30fps_12s.bvh --range 0:5 --control data/wave_chirp.json --out ${OUT}/lib_bad.bvh
+              STDERR_HAS "mamm align: data/cmu_01_03_30fps_12s.bvh: a range (0:5 s) applies to a single original, not to a library of 2 clips"
+              NO_FILE ${OUT}/lib_bad.bvh)
+file(MAKE_DIRECTORY ${FIX}/library)
+file(COPY ${PROJECT_SOURCE_DIR}/data/cmu_01_01_30fps.bvh ${PROJECT_SOURCE_DIR}/data/cmu_01_03_30fps_12s.bvh DESTINATION ${FIX}/library)
+mamm_cli_test(align_library_folder RC 0
+              ARGS align --motion ${FIX}/library --control data/wave_chirp.json --out ${OUT}/lib.bvh --stages 2 --rounds 2
+              STDERR_HAS "mamm align: a library of 2 clips on one skeleton" STDOUT_HAS "wrote ${OUT}/lib.bvh: 300 frames at 30 fps")
+mamm_cli_test(align_help_library RC 0 ARGS align --help STDOUT_HAS "repeat it, or name a folder")
+
 # The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).
 mamm_add_test(test_cli_memory SOURCES test_memory_estimate.cpp DEPS mamm_cli_memory)
 

@@ -36,7 +36,14 @@ struct Constraints {
   std::vector<SoftKeyframe> soft;
   std::vector<HardKeyframe> hard;
   std::vector<NegativeKeyframe> negative;
+  /// A library original (several clips concatenated in X): each clip's frame count, in X's order,
+  /// summing to X's frames. Empty (or one entry): X is one clip. With several, every stage of the
+  /// pyramid resamples each clip on its own (in proportion to its length, never below one patch)
+  /// and the plan gives no mass to an original patch that spans two clips, so no output patch
+  /// blends frames from across a boundary (ALGORITHM.md §4, "Libraries").
+  std::vector<int> clips;
 
+  /// True when no keyframe is given (`clips` is not a keyframe).
   bool empty() const { return soft.empty() && hard.empty() && negative.empty(); }
   /// Empty when valid for an original of `frames_x` frames and a control of `frames_y` frames with
   /// `dims` dimensions, else a message naming the keyframe ("hard keyframe 2: frame 900 is past

@@ -6,10 +6,20 @@
 #include <nlohmann/json_fwd.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "mamm/align/constraints.hpp"
 
 namespace mamm::control {
+
+/// One clip of a library original as keyframes name it ("clip": its name or 0-based index).
+struct KeyframeClip {
+  std::string name;            ///< the file name as given (also matched by its last path part)
+  int first = 0;               ///< its first frame among the aligner's original frames
+  int frames = 0;              ///< its frames at the working rate
+  double original_fps = 30.0;  ///< its file's own rate
+  int trimmed = 0;             ///< its leading frames dropped at the working rate
+};
 
 /// How the fields' frames and times map to the aligner's frames (align::Constraints counts the
 /// original's frames after resampling to the working rate and trimming, and the output's frames
@@ -27,6 +37,11 @@ struct KeyframeTiming {
   /// as control::Sequence maps its samples (empty offset: identity).
   Eigen::RowVectorXd control_offset;
   double control_scale = 1.0;
+  /// The original's clips (PreparedOriginal::clips). With more than one, every original field
+  /// needs "clip" and counts that clip's file frames / seconds (its own rate and trim); the frame
+  /// must lie in the clip. With one, "clip" may be given (then it is checked the same way) or
+  /// left out (today's format). Empty: "clip" is refused.
+  std::vector<KeyframeClip> clips;
 
   /// The working frame of frame `f` of the original file: round(f / original_fps * fps) - trimmed.
   int original_frame(double file_frame) const;
@@ -65,8 +80,11 @@ class KeyframeError : public std::invalid_argument {
 /// "original_frame(s)" count the original file's frames at its own rate, "original_time(s)" its
 /// seconds; "output_frame" counts output frames at the working rate, "output_time" its seconds;
 /// "control" is a raw control value (a canvas point of a sketch, a waveform level), mapped
-/// through the control's normalisation. Legacy names as `names` says. Unknown fields are refused.
-/// Range checks against the clip lengths are align::Constraints::validate's. Throws KeyframeError.
+/// through the control's normalisation. Each entry may name a clip of a library original:
+/// "clip": "walk.bvh" (its file name or path as given) or 2 (0-based index); the original frame
+/// then counts that clip's file (KeyframeTiming::clips), and a negative range stays in it. Legacy
+/// names as `names` says. Unknown fields are refused. Range checks against the clip lengths are
+/// align::Constraints::validate's. Throws KeyframeError.
 align::Constraints keyframes_from_json(const nlohmann::json& root, const KeyframeTiming& timing,
                                        KeyframeNames names = KeyframeNames::File);
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "mamm/control/keyframes.hpp"
 #include "mamm/motion/features.hpp"
@@ -18,7 +19,20 @@ namespace mamm::pipeline {
 /// (patch + 1 frames), the shortest sequence whose patches have a distance structure.
 int min_frames(int patch);
 
-/// The original, ready to align.
+/// One clip of a library original: where its frames lie in PreparedOriginal::X and how they were
+/// prepared.
+struct OriginalClip {
+  std::string name;          ///< the file (or "upload", "<array>") named in messages and reports
+  int first = 0;             ///< its first frame in X (working rate)
+  int frames = 0;            ///< its frames in X
+  int source_frames = 0;     ///< frames of the file as read
+  double source_fps = 0.0;   ///< the file's own rate
+  int trimmed = 0;           ///< leading frames dropped at the working rate (trim and range start)
+  int trimmed_outliers = 0;  ///< of which leading outliers
+};
+
+/// The original, ready to align: one clip, or a library of clips on one skeleton (prepare_library)
+/// concatenated in X, `motion` and `contacts`. The scalar fields describe the first clip.
 struct PreparedOriginal {
   std::string name;          ///< the file (or "upload", "<array>") named in messages and reports
   int source_frames = 0;     ///< frames of the file as read
@@ -34,8 +48,16 @@ struct PreparedOriginal {
   /// #frames by feet.contact_joints().size(): 1 where that joint is planted
   /// (motion::detect_contacts).
   Eigen::MatrixXd contacts;
+  /// The clips in X's order, one for a single original; their frames sum to frames().
+  std::vector<OriginalClip> clips;
 
   int frames() const { return static_cast<int>(X.rows()); }
+  /// True for an original of several clips.
+  bool library() const { return clips.size() > 1; }
+  /// The clips' frame counts (align::Constraints::clips); empty for a single clip.
+  std::vector<int> clip_frames() const;
+  /// The clip holding frame f of X (0 for a single clip).
+  int clip_of(int f) const;
   /// How keyframe fields map onto X's frames (the output side is filled by the control).
   control::KeyframeTiming keyframe_timing(double fps) const;
 };
@@ -46,5 +68,26 @@ struct PreparedOriginal {
 /// range past the end, features that are not finite.
 PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions& options,
                                   const std::string& name);
+
+/// The first difference between two skeletons that would stop them sharing one feature layout,
+/// else empty: "joint 12 is 'LeftHand' in FIRST, 'LeftWrist' here", "joint 3 'LeftUpLeg' has
+/// channels Zrotation Xrotation Yrotation in FIRST, Xrotation Yrotation Zrotation here", a
+/// different parent or joint count. OFFSETs may differ (the output uses the first clip's).
+std::string skeleton_difference(const motion::Skeleton& first, const std::string& first_name,
+                                const motion::Skeleton& other);
+
+/// The motion files a list of paths names: a file as given, a folder as every regular `.bvh`
+/// inside it (not its subfolders; the extension in any case), sorted by name (byte order).
+/// Throws io::IoError naming a folder with no `.bvh` file or a path that does not exist.
+std::vector<std::string> expand_motion_paths(const std::vector<std::string>& paths);
+
+/// A library original: every source prepared on its own as prepare_original does (resampled,
+/// trimmed, encoded with its own start heading and position, its own contacts), all with the
+/// first clip's up axis and forward axis, then concatenated in the given order. One source gives
+/// exactly prepare_original's result. Throws io::IoError naming the first file whose skeleton
+/// differs from the first's (skeleton_difference), a clip that is too short (as prepare_original),
+/// options.range with more than one clip (a range names one file's seconds), or no sources.
+PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
+                                 const std::vector<std::string>& names, const RunOptions& options);
 
 }  // namespace mamm::pipeline

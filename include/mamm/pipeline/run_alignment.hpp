@@ -3,6 +3,8 @@
 // quality. Pure apart from the progress callback: prepared inputs in, an outcome out.
 #pragma once
 
+#include <vector>
+
 #include "mamm/align/align.hpp"
 #include "mamm/align/constraints.hpp"
 #include "mamm/align/metrics.hpp"
@@ -14,6 +16,28 @@
 #include "mamm/pipeline/run_options.hpp"
 
 namespace mamm::pipeline {
+
+/// Which clip of the original each output frame comes from. Output frame f blends, through every
+/// output patch i covering it (at offset t), the original frames j + t of the patches j of plan
+/// row i with the row's weights normalised to 1; averaged over those patches this gives f a
+/// distribution over the original's frames (as vote_contacts weighs contacts).
+struct Provenance {
+  /// #frames_y: the clip (index into PreparedOriginal::clips) with the most of f's weight.
+  std::vector<int> clip;
+  /// #frames_y: within that clip, the frame (working rate, 0 = the clip's first frame in X) with
+  /// the most weight.
+  std::vector<int> frame;
+  /// #frames_y: the share of f's weight that `clip` holds (0..1).
+  std::vector<double> weight;
+  /// #clips: each clip's share of the output, the mean over output frames of its weight; sums to
+  /// 1.
+  std::vector<double> share;
+};
+
+/// Provenance of an output of `frames_y` frames through `plan` (#patches_y by #patches_x) over an
+/// original whose clips start at `clip_first` (ascending, first 0) in its `frames_x` frames.
+Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_first, int frames_x,
+                      int frames_y, int patch, bool loop);
 
 /// What a run produced.
 struct Outcome {
@@ -27,6 +51,8 @@ struct Outcome {
   /// #frames_y by original.feet.contact_joints().size(): each output frame's contacts, the plan's
   /// weighted vote of the original frames it blends (empty without feet).
   Eigen::MatrixXd contacts;
+  /// Per output frame the clip and frame it draws most from, per clip its share (empty unless ok).
+  Provenance provenance;
 
   bool ok() const { return result.ok(); }
 };
@@ -45,7 +71,8 @@ Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd
                               int frames_y, int patch, bool loop);
 
 /// Aligns `original` to `control` under options.align with `constraints` (already mapped to the
-/// working frames, see control::keyframes_from_json); with `warm`, align::realign from it. An
+/// working frames, see control::keyframes_from_json; a library original's clips are added to
+/// them, align::Constraints::clips); with `warm`, align::realign from it. An
 /// alignment that does not succeed is returned as its status and message (nothing decoded); the
 /// front ends report it as the alignment's failure, not the control file's. `quality_ref`, when
 /// given, must be quality_reference(original.X, options.align.patch) (the studio keeps it).
