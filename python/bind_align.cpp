@@ -138,23 +138,42 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
   if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
     throw py::type_error("progress must be callable or None");
 
-  // The original as the CLI prepares it.
-  std::optional<std::string> motion_path;
-  mo::Motion source;
-  if (py::isinstance<mo::Motion>(motion)) {
-    source = motion.cast<const mo::Motion&>();
-  } else if ((motion_path = as_path(motion))) {
-    std::vector<std::string> warnings;
-    source = io::read_bvh(*motion_path, {}, &warnings);
-    warn_all(warnings);
+  // The original as the CLI prepares it: one motion, or a library (a list of motions and paths,
+  // a folder path as its .bvh files in name order) on one skeleton.
+  std::vector<mo::Motion> sources;
+  std::vector<std::string> names;
+  bool all_paths = true;
+  auto add = [&](const py::handle& item, const std::string& name) {
+    if (py::isinstance<mo::Motion>(item)) {
+      sources.push_back(item.cast<const mo::Motion&>());
+      names.push_back(name);
+      all_paths = false;
+    } else if (const std::optional<std::string> path =
+                   as_path(py::reinterpret_borrow<py::object>(item))) {
+      for (const std::string& p : pl::expand_motion_paths({*path})) {
+        std::vector<std::string> warnings;
+        sources.push_back(io::read_bvh(p, {}, &warnings));
+        warn_all(warnings);
+        names.push_back(p);
+      }
+    } else {
+      throw py::type_error(
+          "motion must be a mamm.Motion, the path of a BVH file or folder, or a list of them");
+    }
+  };
+  const bool listed = py::isinstance<py::list>(motion) || py::isinstance<py::tuple>(motion);
+  if (listed) {
+    const auto items = py::reinterpret_borrow<py::sequence>(motion);
+    if (items.size() == 0) throw py::value_error("motion: the list of motions is empty");
+    for (size_t i = 0; i < items.size(); ++i) add(items[i], "motion[" + std::to_string(i) + "]");
   } else {
-    throw py::type_error("motion must be a mamm.Motion or the path of a BVH file");
+    add(motion, "motion");
   }
   pl::PreparedOriginal original;
   try {
-    original = pl::prepare_original(source, opt, motion_path.value_or("motion"));
+    original = pl::prepare_library(sources, names, opt);
   } catch (const io::IoError& e) {
-    if (motion_path) throw;
+    if (all_paths) throw;
     throw py::value_error(e.what());
   }
 
@@ -192,6 +211,12 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
 
   const ctl::KeyframeTiming timing = y.keyframe_timing(original, opt.fps);
   al::Constraints cons = constraints_from(soft, hard, negative, timing);
+  if (original.library() && !cons.empty()) {
+    throw py::value_error(
+        "soft, hard and negative tuples count one motion's frames; with a library of " +
+        std::to_string(original.clips.size()) +
+        " clips give keyframes={...} whose entries name a \"clip\"");
+  }
   if (!keyframes.is_none()) {
     if (const std::optional<std::string> kpath = as_path(keyframes)) {
       append(cons, ctl::load_keyframes(*kpath, timing));
@@ -244,7 +269,7 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
       raise_as(g_numerical, r.message);
   }
   json j = pl::report_json(original, y, opt, cons, outcome);
-  if (!motion_path) j["inputs"]["motion"] = nullptr;
+  if (!all_paths && !original.library()) j["inputs"]["motion"] = nullptr;
   if (!control_path) j["inputs"]["control"] = nullptr;
   py::dict report = to_python(j);
   py::dict features;
@@ -326,7 +351,12 @@ library's pipeline, the same calls as `mamm align` (mamm::pipeline): the motion 
 the control is brought to `fps` (Y: F_y, dims) and stretched to `seconds`; the alignment runs
 (without the GIL) and the output features are decoded on the original skeleton at `fps`.
 
-motion: a mamm.Motion or the path of a BVH file (any skeleton, any rate).
+motion: a mamm.Motion or the path of a BVH file (any skeleton, any rate); or a library: a list of
+  them, a folder path standing for its .bvh files in name order (or a list mixing both), all on
+  one skeleton (same joints and channels; else ValueError / mamm.IoError naming the first that
+  differs). Each clip is resampled and trimmed on its own, no patch spans two clips, and a library
+  takes its keyframes from `keyframes` only, each entry naming its "clip" (file name or 0-based
+  index) and counting that clip's frames.
 control: an array (F_y,) or (F_y, dims) sampled at control_fps (default fps); a mamm.Motion
   (encoded with its own features at its own rate); or the path of a control file (loaded as
   mamm.load_control and `mamm align --control` load it).
@@ -350,7 +380,8 @@ Returns (output, plan, report): output is a mamm.Motion of F_y frames at fps on 
 skeleton; plan is the final (#patches_y, #patches_x) plan (rows = output patches, columns =
 original patches, each row summing to 1/#patches_y); report is the dict of `mamm align
 --report`'s JSON (status, message, inputs, options, keyframes, stages, seconds, gw_evaluations,
-warm_started, quality, output) plus features {original: X, control: Y, output: X'} as arrays.
+warm_started, quality, output, provenance: per output frame the clip and frame it draws most from,
+per clip its share of the output) plus features {original: X, control: Y, output: X'} as arrays.
 Raises TypeError for an unknown option, ValueError for an invalid option or input (the library's
 message), mamm.IoError for bad files, mamm.Cancelled, mamm.NumericalIssue.)doc";
   m.def("align", &run_align, py::arg("motion"), py::arg("control"), py::kw_only(),

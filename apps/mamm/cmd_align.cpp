@@ -47,8 +47,7 @@ std::string mb_text(double mb) {
 }
 
 const std::string kAlignUsage =
-    "usage: mamm align --motion M.bvh [--motion M2.bvh | DIR ...] --control FILE --out OUT.bvh "
-    "[options]\n";
+    "usage: mamm align --motion M.bvh --control FILE --out OUT.bvh [options]\n";
 
 std::vector<FlagSpec> align_flags() {
   std::vector<FlagSpec> f = {
@@ -294,6 +293,14 @@ int run_align(const std::vector<std::string>& words) {
     }
     const motion::Motion& out = outcome.output;
     const align::Quality& q = outcome.quality;
+    if (original.library()) {  // each clip's share of the output (the report's provenance.share)
+      std::string shares;
+      for (size_t c = 0; c < original.clips.size(); ++c) {
+        shares += (c > 0 ? ", " : "") + original.clips[c].name + " " +
+                  num(std::round(outcome.provenance.share[c] * 1000.0) / 1000.0);
+      }
+      std::fprintf(stderr, "mamm align: share of the output by clip: %s\n", shares.c_str());
+    }
     // Past this point the outputs are written in full (BVH, plots, report), even if a signal comes.
     if (signals.received()) return interrupted("; nothing written");
     io::GltfOptions gltf;

@@ -262,8 +262,10 @@ class Reader {
     const bool pair_given = o.contains("original_frames") || o.contains("original_times");
     if (pair_given) {
       const char* key = o.contains("original_frames") ? "original_frames" : "original_times";
-      if (o.size() != (o.contains("clip") ? 2u : 1u))
-        fail(field, std::string("give \"") + key + "\" alone (with \"clip\" for a library)");
+      if (o.size() != (o.contains("clip") ? 2u : 1u)) {
+        fail(field, std::string("give \"") + key + "\" " +
+                        (o.contains("clip") ? "with \"clip\" alone" : "alone"));
+      }
       const json& v = o[key];
       const std::string f = field + "." + key;
       if (!v.is_array() || v.size() != 2) fail(f, "expected [first, last]");

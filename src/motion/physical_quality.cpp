@@ -87,12 +87,14 @@ double outside(const std::vector<double>& values, double lo, double hi) {
 
 // Mean ground-plane speed (file units per second) of the contact joints over consecutive frame
 // pairs where both frames are at most `max_height` high.
+// Pairs (f - 1, f) with joined[f] == 0 are left out (a library's clip boundaries; empty: none).
 double foot_skate(const Motion& m, const Eigen::MatrixXd& fk, const std::vector<int>& joints,
-                  const UpAxis& up, double max_height) {
+                  const UpAxis& up, double max_height, const std::vector<char>& joined = {}) {
   double sum = 0.0;
   long count = 0;
   for (int j : joints) {
     for (int f = 1; f < m.frames(); ++f) {
+      if (!joined.empty() && joined[static_cast<size_t>(f)] == 0) continue;
       const Eigen::Vector3d a = at(fk, f - 1, j), b = at(fk, f, j);
       if (up_value(a, up) > max_height || up_value(b, up) > max_height) continue;
       sum += ground(b - a, up).norm() * m.fps;
@@ -105,7 +107,7 @@ double foot_skate(const Motion& m, const Eigen::MatrixXd& fk, const std::vector<
 }  // namespace
 
 PhysicalQuality physical_quality(const Motion& output, const Motion& original, const Feet& feet,
-                                 const UpAxis& up, bool loop) {
+                                 const UpAxis& up, bool loop, const std::vector<int>& clip_first) {
   if (output.joints() != original.joints()) {
     throw std::invalid_argument("physical_quality: the output has " +
                                 std::to_string(output.joints()) + " joints, the original " +
@@ -119,11 +121,21 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   const Eigen::MatrixXd fk = forward_kinematics(output);
   const Eigen::MatrixXd fk0 = forward_kinematics(original);
   const bool seam = loop && nf > 1;
+  // joined[f]: original frames f - 1 and f are one clip's consecutive frames (empty: all are).
+  std::vector<char> joined;
+  if (clip_first.size() > 1) {
+    joined.assign(static_cast<size_t>(nf0), 1);
+    for (const int f : clip_first) {
+      if (f > 0 && f < nf0) joined[static_cast<size_t>(f)] = 0;
+    }
+  }
+  auto step_of_original = [&](int f) { return joined.empty() || joined[static_cast<size_t>(f)]; };
 
   // Pops.
   double largest_step0 = 0.0;
-  for (int f = 1; f < nf0; ++f)
-    largest_step0 = std::max(largest_step0, mean_step(fk0, f - 1, fk0, f));
+  for (int f = 1; f < nf0; ++f) {
+    if (step_of_original(f)) largest_step0 = std::max(largest_step0, mean_step(fk0, f - 1, fk0, f));
+  }
   const double pop_limit = 1.5 * largest_step0 + 1e-9 * extent;
   for (int f = 1; f < nf; ++f) {
     if (mean_step(fk, f - 1, fk, f) > pop_limit) ++q.pops;
@@ -157,6 +169,7 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   const std::vector<Eigen::Vector3d> h = headings(output, fk, feet, up);
   const std::vector<Eigen::Vector3d> h0 = headings(original, fk0, feet, up);
   for (size_t f = 1; f < h0.size(); ++f) {
+    if (!step_of_original(static_cast<int>(f))) continue;
     q.original_largest_turn_degrees =
         std::max(q.original_largest_turn_degrees, turn_degrees(h0[f - 1], h0[f]));
   }
@@ -189,7 +202,7 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   if (!contacts.empty()) {
     const double max_height = floor_height(fk0, feet, up) + 0.03 * extent;
     q.foot_skate = foot_skate(output, fk, contacts, up, max_height) / extent;
-    q.original_foot_skate = foot_skate(original, fk0, contacts, up, max_height) / extent;
+    q.original_foot_skate = foot_skate(original, fk0, contacts, up, max_height, joined) / extent;
   }
   if (q.original_foot_skate > 0.0) {
     q.foot_skate_ratio = q.foot_skate / q.original_foot_skate;

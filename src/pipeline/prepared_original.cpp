@@ -114,8 +114,7 @@ std::vector<std::string> expand_motion_paths(const std::vector<std::string>& pat
   std::vector<std::string> out;
   for (const std::string& p : paths) {
     std::error_code ec;
-    if (!fs::is_directory(p, ec)) {
-      if (!fs::exists(p, ec)) throw io::IoError(p, 0, "no such file or folder");
+    if (!fs::is_directory(p, ec)) {  // a file, or a path the BVH reader will report
       out.push_back(p);
       continue;
     }

@@ -162,8 +162,8 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
     }
   }
   const int threads = options.align.thread_count();  // the figures are the same for any count
-  o.physical =
-      motion::physical_quality(o.output, original.motion, original.feet, up, options.align.loop);
+  o.physical = motion::physical_quality(o.output, original.motion, original.feet, up,
+                                        options.align.loop, clip_first);
   o.quality = quality_ref != nullptr && quality_ref->patch == options.align.patch
                   ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, threads)
                   : align::quality(original.X, o.result.output, Y, options.align.patch,

@@ -162,7 +162,8 @@ mamm_cli_test(align_gltf_scale_needs_gltf RC 2 ARGS align --motion data/cmu_01_0
               --out ${OUT}/scaled_align.bvh --gltf-scale 0.01
               STDERR_HAS "mamm align: --gltf-scale applies to a .glb or .gltf --out only" NO_FILE ${OUT}/scaled_align.bvh)
 
-# A library of clips as the original (repeated --motion, a folder): one skeleton, clear errors.
+# A library of clips as the original (repeated --motion, a folder): one skeleton, clear errors;
+# a folder's clips in name order (01_01 before 01_03 in the shares line).
 string(REPLACE "CHANNELS 3 Zrotation Xrotation Yrotation" "CHANNELS 3 Xrotation Zrotation Yrotation" swapped "${HEAD}")
 file(WRITE ${FIX}/swapped.bvh "${swapped}MOTION\nFrames: 2\nFrame Time: 0.0333333\n${FRAME}${FRAME}")
 string(REPLACE "JOINT Chest" "JOINT Spine" renamed "${HEAD}")
@@ -188,7 +189,8 @@ file(MAKE_DIRECTORY ${FIX}/library)
 file(COPY ${PROJECT_SOURCE_DIR}/data/cmu_01_01_30fps.bvh ${PROJECT_SOURCE_DIR}/data/cmu_01_03_30fps_12s.bvh DESTINATION ${FIX}/library)
 mamm_cli_test(align_library_folder RC 0
               ARGS align --motion ${FIX}/library --control data/wave_chirp.json --out ${OUT}/lib.bvh --stages 2 --rounds 2
-              STDERR_HAS "mamm align: a library of 2 clips on one skeleton" STDOUT_HAS "wrote ${OUT}/lib.bvh: 300 frames at 30 fps")
+              STDERR_HAS "mamm align: share of the output by clip: ${FIX}/library/cmu_01_01_30fps.bvh 0."
+              STDOUT_HAS "wrote ${OUT}/lib.bvh: 300 frames at 30 fps")
 mamm_cli_test(align_help_library RC 0 ARGS align --help STDOUT_HAS "repeat it, or name a folder")
 
 # The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).

@@ -180,7 +180,7 @@ mamm_align_bad(huge_number "${FIX}/align_huge_number.json: invalid JSON: [json.e
                --motion ${MOTION} --control ${FIX}/align_huge_number.json)
 mamm_align_bad(kf_huge_time "${FIX}/align_kf_huge_time.json: hard[0].time: out of range (more than 10^8 frames)"
                ${OK_IN} --keyframes ${FIX}/align_kf_huge_time.json)
-mamm_align_bad(kf_typo "${FIX}/align_kf_typo.json: soft[0].wieght: unknown field (expected \"output_frame\", \"output_time\", \"control_frame\", \"control_time\", \"control\", \"original_frame\", \"original_time\", \"frame\", \"time\", \"weight\")"
+mamm_align_bad(kf_typo "${FIX}/align_kf_typo.json: soft[0].wieght: unknown field (expected \"output_frame\", \"output_time\", \"control_frame\", \"control_time\", \"control\", \"original_frame\", \"original_time\", \"frame\", \"time\", \"weight\", \"clip\")"
                ${OK_IN} --keyframes ${FIX}/align_kf_typo.json)
 mamm_align_usage(trim_huge "option '--trim': expected auto, none or a frame count from 0 to 1000000, got '4294967296'"
                  ${OK_IN} --out ${OUT}/align_trim_huge.bvh --trim 4294967296)

@@ -130,7 +130,7 @@ TEST(ControlKeyframes, FieldErrors) {
       {R"({"hard": [{"output_frame": 1, "original_frame": 2, "point": [1, 2]}]})",
        "hard[0].point: unknown field (expected \"output_frame\", \"output_time\", "
        "\"control_frame\", \"control_time\", \"original_frame\", \"original_time\", \"frame\", "
-       "\"time\")"},
+       "\"time\", \"clip\")"},
       {R"({"hard": [{"control_frame": 1, "frame": 2.5}]})",
        "hard[0].frame: expected a whole number"},
       {R"({"hard": [{"control_frame": 1.5, "frame": 2}]})",

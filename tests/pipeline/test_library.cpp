@@ -16,6 +16,7 @@
 #include "mamm/control/load.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/io/read_bvh.hpp"
+#include "mamm/motion/physical_quality.hpp"
 #include "mamm/patch/patches.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
@@ -57,7 +58,7 @@ pipeline::PreparedControl labels(const std::string& pattern, const pipeline::Run
   return pipeline::prepare_control(control::parse_labels(pattern, "labels", o.fps), o, "labels");
 }
 
-#define SKIP_WITHOUT_LIBRARY()                                                         \
+#define SKIP_WITHOUT_LIBRARY() \
   if (!fs::exists(library_dir() / kClips[0])) GTEST_SKIP() << "../shared/data not present"
 
 }  // namespace
@@ -70,7 +71,8 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
   ASSERT_EQ(lib.clips.size(), 3u);
   int at = 0;
   for (size_t c = 0; c < 3; ++c) {
-    const pipeline::PreparedOriginal alone = pipeline::prepare_original(l.motions[c], o, l.names[c]);
+    const pipeline::PreparedOriginal alone =
+        pipeline::prepare_original(l.motions[c], o, l.names[c]);
     const pipeline::OriginalClip& clip = lib.clips[c];
     EXPECT_EQ(clip.name, l.names[c]);
     EXPECT_EQ(clip.first, at);
@@ -86,8 +88,8 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
   }
   EXPECT_EQ(lib.frames(), at);
   EXPECT_EQ(lib.motion.frames(), at);
-  EXPECT_EQ(lib.clip_frames(), (std::vector<int>{lib.clips[0].frames, lib.clips[1].frames,
-                                                 lib.clips[2].frames}));
+  EXPECT_EQ(lib.clip_frames(),
+            (std::vector<int>{lib.clips[0].frames, lib.clips[1].frames, lib.clips[2].frames}));
 }
 
 TEST(Library, NoPlanColumnSpansAClipAndProvenanceStaysInside) {
@@ -207,17 +209,17 @@ TEST(Library, KeyframeNamingAClipLandsInIt) {
     return std::string("no error");
   };
   EXPECT_EQ(message({{"hard", {{{"output_frame", 5}, {"original_frame", 3}}}}}),
-            "hard[0]: needs \"clip\": the original is a library of 3 clips (" + l.names[0] +
-                ", " + l.names[1] + ", " + l.names[2] + "); name one by file name or 0-based index");
-  EXPECT_EQ(message({{"hard", {{{"output_frame", 5}, {"clip", "nope.bvh"}, {"original_frame", 3}}}}}),
-            "hard[0].clip: no clip \"nope.bvh\" in the library");
+            "hard[0]: needs \"clip\": the original is a library of 3 clips (" + l.names[0] + ", " +
+                l.names[1] + ", " + l.names[2] + "); name one by file name or 0-based index");
+  EXPECT_EQ(
+      message({{"hard", {{{"output_frame", 5}, {"clip", "nope.bvh"}, {"original_frame", 3}}}}}),
+      "hard[0].clip: no clip \"nope.bvh\" in the library");
   EXPECT_EQ(message({{"hard", {{{"output_frame", 5}, {"clip", 3}, {"original_frame", 3}}}}}),
             "hard[0].clip: clip index 3 is outside 0..2");
-  EXPECT_EQ(
-      message({{"soft", {{{"output_frame", 5}, {"clip", 1}, {"original_frame", 100000}}}}}),
-      "soft[0].original_frame: frame " + std::to_string(50000 - lib.clips[1].trimmed) +
-          " at the working rate is outside clip \"" + l.names[1] + "\"'s frames 0.." +
-          std::to_string(lib.clips[1].frames - 1));
+  EXPECT_EQ(message({{"soft", {{{"output_frame", 5}, {"clip", 1}, {"original_frame", 100000}}}}}),
+            "soft[0].original_frame: frame " + std::to_string(50000 - lib.clips[1].trimmed) +
+                " at the working rate is outside clip \"" + l.names[1] + "\"'s frames 0.." +
+                std::to_string(lib.clips[1].frames - 1));
 }
 
 TEST(Library, OneClipIsTheSingleOriginal) {
@@ -248,21 +250,44 @@ TEST(Library, OneClipIsTheSingleOriginal) {
   EXPECT_GT(a.result.plan.middleCols(g - o.align.patch + 1, o.align.patch - 1).sum(), 0.0);
 }
 
+// The original's figures behind pops, flips and the foot-skate ratio leave out the step from one
+// clip into the next: a library of one take twice measures as the take alone.
+TEST(Library, OriginalFiguresSkipTheClipBoundary) {
+  const fs::path clip = test::repo_data() / "cmu_01_01_30fps.bvh";
+  const pipeline::RunOptions o = fast_options();
+  const motion::Motion m = io::read_bvh(clip.string());
+  const pipeline::PreparedOriginal single = pipeline::prepare_original(m, o, "a");
+  const pipeline::PreparedOriginal twice = pipeline::prepare_library({m, m}, {"a", "b"}, o);
+  const pipeline::PreparedControl y = labels("a:40 b:40 a:40", o);
+  const pipeline::Outcome out = pipeline::run_alignment(single, y, o);
+  ASSERT_TRUE(out.ok());
+  const motion::UpAxis up = single.layout.up;
+  const motion::PhysicalQuality a =
+      motion::physical_quality(out.output, single.motion, single.feet, up);
+  const motion::PhysicalQuality b = motion::physical_quality(out.output, twice.motion, twice.feet,
+                                                             up, false, {0, single.frames()});
+  EXPECT_NEAR(b.original_foot_skate, a.original_foot_skate, 1e-12);
+  EXPECT_EQ(b.original_largest_turn_degrees, a.original_largest_turn_degrees);
+  EXPECT_EQ(b.pops, a.pops);
+  // Measured across the boundary, the jump back to the take's start would count as motion.
+  const motion::PhysicalQuality c =
+      motion::physical_quality(out.output, twice.motion, twice.feet, up);
+  EXPECT_GT(c.original_foot_skate, a.original_foot_skate * 1.01);
+}
+
 TEST(Library, FolderExpandsToItsBvhFilesByName) {
   const fs::path dir = fs::path(testing::TempDir()) / "mamm_library_folder";
   fs::remove_all(dir);
   fs::create_directories(dir / "sub");
-  for (const char* n : {"b.bvh", "a.BVH", "c.txt", "sub/d.bvh", "A2.bvh"}) std::ofstream(dir / n) << "x";
+  for (const char* n : {"b.bvh", "a.BVH", "c.txt", "sub/d.bvh", "A2.bvh"})
+    std::ofstream(dir / n) << "x";
   const std::vector<std::string> got =
       pipeline::expand_motion_paths({(dir / "b.bvh").string(), dir.string()});
   EXPECT_EQ(got, (std::vector<std::string>{(dir / "b.bvh").string(), (dir / "A2.bvh").string(),
                                            (dir / "a.BVH").string(), (dir / "b.bvh").string()}));
-  try {
-    pipeline::expand_motion_paths({(dir / "sub" / "none").string()});
-    ADD_FAILURE() << "no error";
-  } catch (const io::IoError& e) {
-    EXPECT_EQ(std::string(e.what()), (dir / "sub" / "none").string() + ": no such file or folder");
-  }
+  // A path that is not a folder passes as given: reading it names it if it is missing.
+  EXPECT_EQ(pipeline::expand_motion_paths({(dir / "none.bvh").string()}),
+            std::vector<std::string>{(dir / "none.bvh").string()});
   fs::remove_all(dir / "sub");
   fs::create_directories(dir / "empty");
   try {

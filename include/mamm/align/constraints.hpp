@@ -40,7 +40,7 @@ struct Constraints {
   /// summing to X's frames. Empty (or one entry): X is one clip. With several, every stage of the
   /// pyramid resamples each clip on its own (in proportion to its length, never below one patch)
   /// and the plan gives no mass to an original patch that spans two clips, so no output patch
-  /// blends frames from across a boundary (ALGORITHM.md §4, "Libraries").
+  /// blends frames from across a boundary (README, "A library of clips").
   std::vector<int> clips;
 
   /// True when no keyframe is given (`clips` is not a keyframe).

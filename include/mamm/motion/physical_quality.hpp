@@ -2,6 +2,8 @@
 // (ALGORITHM.md §7, the definitions used in our evaluations).
 #pragma once
 
+#include <vector>
+
 #include "mamm/motion/feet.hpp"
 #include "mamm/motion/motion.hpp"
 #include "mamm/motion/up_axis.hpp"
@@ -38,10 +40,14 @@ struct PhysicalQuality {
 };
 
 /// Measures `output` against `original` (leading T-pose frames of the original already trimmed by
-/// the caller). `loop`: the output is a loop (its seam counts for pops and flips). Throws
+/// the caller). `loop`: the output is a loop (its seam counts for pops and flips). `clip_first`:
+/// for an original that is several clips one after another (a library), each clip's first frame;
+/// the step from a clip's last frame into the next clip's first is no motion of the original, so
+/// it is left out of the original's largest step, largest turn and foot skate. Throws
 /// std::invalid_argument when the skeletons differ in joint count or a contact joint is not in
 /// the skeleton.
 PhysicalQuality physical_quality(const Motion& output, const Motion& original, const Feet& feet,
-                                 const UpAxis& up, bool loop = false);
+                                 const UpAxis& up, bool loop = false,
+                                 const std::vector<int>& clip_first = {});
 
 }  // namespace mamm::motion

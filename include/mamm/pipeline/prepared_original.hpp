@@ -76,9 +76,9 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
 std::string skeleton_difference(const motion::Skeleton& first, const std::string& first_name,
                                 const motion::Skeleton& other);
 
-/// The motion files a list of paths names: a file as given, a folder as every regular `.bvh`
-/// inside it (not its subfolders; the extension in any case), sorted by name (byte order).
-/// Throws io::IoError naming a folder with no `.bvh` file or a path that does not exist.
+/// The motion files a list of paths names: a folder as every regular `.bvh` inside it (not its
+/// subfolders; the extension in any case), sorted by name (byte order); any other path as given
+/// (reading it reports a missing file). Throws io::IoError naming a folder with no `.bvh` file.
 std::vector<std::string> expand_motion_paths(const std::vector<std::string>& paths);
 
 /// A library original: every source prepared on its own as prepare_original does (resampled,
