@@ -135,6 +135,20 @@ TEST(Library, NoPlanColumnSpansAClipAndProvenanceStaysInside) {
     // The output decodes on the library's skeleton at the control's length.
     EXPECT_EQ(out.output.frames(), y.frames());
     EXPECT_EQ(out.physical.flips, 0);
+    // A warm re-alignment (the studio's edits) keeps the boundary patches out as well.
+    const pipeline::PreparedControl edited = labels("a:40 b:50 c:30 a:40", o);
+    align::WarmStart warm;
+    warm.plan = plan;
+    warm.control = y.y.values;
+    const pipeline::Outcome again = pipeline::run_alignment(lib, edited, o, {}, {}, &warm);
+    ASSERT_TRUE(again.ok()) << again.result.message;
+    EXPECT_TRUE(again.result.warm_started) << again.result.warm_message;
+    double crossing_again = 0.0;
+    for (size_t c = 1; c < lib.clips.size(); ++c) {
+      const int g = lib.clips[c].first;
+      crossing_again += again.result.plan.middleCols(g - p + 1, p - 1).cwiseAbs().sum();
+    }
+    EXPECT_EQ(crossing_again, 0.0);
   }
 }
 
