@@ -44,7 +44,7 @@ int map_frame(int f, int from, int to) {
 // Where a library's clips lie at one stage of the pyramid. X holds the clips one after another
 // (Constraints::clips: frame counts in X's order); each stage resamples every clip on its own, to
 // a length in proportion to the clip's (round(n_c len / N), at least one patch, at most n_c), so
-// the stage's original is the clips' resamplings stacked and has frames() frames (len itself for
+// the stage's original is the clips' resamplings stacked and has total() frames (len itself for
 // a single clip). No clips given: one clip of all of X, and every mapping below is exactly the
 // single-clip one (map_frame over the whole sequence, patch_at clamped to the whole sequence).
 struct StageClips {
@@ -82,7 +82,7 @@ struct StageClips {
     const int c = clip_of(f);
     return first[c] + map_frame(f - x_first[c], x_frames[c], frames[c]);
   }
-  // The patch centred at stage frame g (of X frame f's clip), kept inside that clip.
+  // The stage patch centred at X frame f (at the stage), kept inside f's clip.
   int patch_at(int f, const PatchSpec& spec) const {
     const int c = clip_of(f);
     const int g = map(f);
