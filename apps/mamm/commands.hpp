@@ -12,5 +12,6 @@ int run_align(const std::vector<std::string>& words);
 int run_control(const std::vector<std::string>& words);
 int run_make_control(const std::vector<std::string>& words);
 int run_studio(const std::vector<std::string>& words);
+int run_stream(const std::vector<std::string>& words);
 
 }  // namespace mamm::cli

@@ -25,6 +25,10 @@ const Command kCommands[] = {
      mamm::cli::run_control},
     {"make-control", "generate a waveform (Fig. 6 of the paper) or a label strip",
      mamm::cli::run_make_control},
+    {"stream",
+     "align to a control read from standard input as it arrives, writing BVH frames as they are "
+     "final",
+     mamm::cli::run_stream},
     {"studio", "the local web studio (runs mamm-studio; mamm studio --help)",
      mamm::cli::run_studio},
     {"inspect", "describe a BVH file (joints, channels, frames, fps, root height, up axis)",

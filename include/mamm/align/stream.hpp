@@ -1,0 +1,123 @@
+// Streaming alignment (docs/streaming.md): control frames arrive a few at a time, output frames
+// leave as soon as they are final. Built on the offline pieces (ALGORITHM.md §3-4): one FSUGW solve
+// over a bounded window of the latest control, warm-started from the previous step's plan.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "mamm/align/align.hpp"
+#include "mamm/align/align_options.hpp"
+#include "mamm/align/constraints.hpp"
+
+namespace mamm::align {
+
+/// Settings of a Stream. Frames are at the working rate (the original's and the control's).
+struct StreamOptions {
+  /// Latency bound L in frames, >= hop: an output frame is final, and returned by pull(), at the
+  /// latest when the control frame L frames after it has been pushed. Default: 15 (0.5 s at 30
+  /// fps).
+  int lookahead = 15;
+  /// Solve every `hop` control frames, 1 to lookahead: steps happen when the count of frames
+  /// received is a multiple of hop (and at finish()), never depending on how the frames were
+  /// chunked into push() calls, so any chunking gives the same output bytes. Default: 5.
+  int hop = 5;
+  /// Control frames one step solves over (the latest ones, lookahead included), >= 2 lookahead +
+  /// 2 patch: the cost of a step does not grow with the stream. Default: 120 (4 s at 30 fps).
+  int window = 120;
+  /// Extract-solve-blend rounds per step, 1 to 100. Default: 3.
+  int rounds = 3;
+  /// Mirror-descent iterations per solve of a step, 1 to 10000 (the first step, cold, runs
+  /// align() with the AlignOptions' schedule instead). Default: 12.
+  int iterations = 12;
+
+  /// The lookahead for `seconds` at `fps` (rounded to the nearest frame, at least 1).
+  static int frames_for(double seconds, double fps);
+  /// Empty when every member is in range for a patch of `patch` frames, else one message per bad
+  /// member joined by "; ".
+  std::string validate(int patch) const;
+};
+
+/// A streaming alignment of a known original X to a control that arrives over time.
+///
+/// The original (#frames_x by C features, all known up front) and its patch distances are set up
+/// once. Control frames (#dims each) are pushed as they arrive; every `hop` frames a step solves
+/// the plan over the window of the last `window` control frames:
+///  - the control's patch distances D_Y are kept for the window's patches and grown by the new
+///    patches' rows and columns only (never recomputed whole);
+///  - plan rows of patches that cover an already emitted frame are pinned: they are the solve's
+///    starting values and are restored after every solve, so the blend of the frames ahead joins
+///    the emitted ones without a seam;
+///  - the other rows start from the previous step's plan (a new patch from the row of the window
+///    patch nearest to it in D_Y) and run `rounds` warm rounds of `iterations` iterations, the
+///    coverage weight lambda scaled by min(1, window patches / original patches) (a window too
+///    short to cover the original is not pulled to spread over all of it).
+/// Then every frame more than lookahead - hop frames behind the newest control frame is blended
+/// from pinned rows only, is final, and goes to pull(). The first step, when the first frames can
+/// be emitted, runs a cold align() of the window instead.
+///
+/// Constraints: negative ranges (original frames never used) and hard keyframes (stream control
+/// frame -> original frame, pinned in the solve and the blend when their patch is solved) hold;
+/// soft keyframes are not supported (InvalidInput). options.loop must be false.
+/// Pure apart from its state: matrices in, frames out; no I/O.
+class Stream {
+ public:
+  Stream(const Eigen::MatrixXd& X, const AlignOptions& options = {},
+         const StreamOptions& stream = {}, const Constraints& constraints = {});
+
+  /// Appends control frames (#rows by #dims; the first push sets #dims) and runs every step their
+  /// count reaches. Returns status(): after a failure (bad rows, a solver failure, a push after
+  /// finish()) the stream stays failed and message() says why.
+  AlignStatus push(const Eigen::MatrixXd& rows);
+  /// Ends the stream: solves the rest and makes every remaining frame final. A stream shorter
+  /// than patch + 1 frames fails (InvalidInput).
+  AlignStatus finish();
+  /// The frames that became final since the last pull(): #frames by C output features, in order.
+  Eigen::MatrixXd pull();
+
+  AlignStatus status() const { return status_; }
+  bool ok() const { return status_ == AlignStatus::Success; }
+  const std::string& message() const { return message_; }
+  int received() const { return n_; }          ///< control frames pushed
+  int emitted() const { return emitted_; }     ///< frames made final (pulled or not)
+  int steps() const { return steps_; }         ///< solves run (cold and warm)
+  bool finished() const { return finished_; }  ///< finish() has run
+  int channels() const { return static_cast<int>(X_.cols()); }
+
+ private:
+  AlignStatus fail(AlignStatus s, const std::string& m);
+  void append(const Eigen::MatrixXd& rows, Eigen::Index first, Eigen::Index count);
+  bool step(bool last);
+  void grow_distances(int w0, int patches_end);
+  void trim(int w0);
+
+  Eigen::MatrixXd X_, Z_;  // original features; their principal coordinates (for distances)
+  AlignOptions opt_;
+  StreamOptions so_;
+  Constraints cons_;
+  int lx_ = 0;
+  double n_x_ = 1.0;
+  Eigen::MatrixXd D_X_;  // lx by lx, normalised
+  Eigen::MatrixXd U_X_, W_X_;
+  std::vector<int> masked_columns_;
+
+  AlignStatus status_ = AlignStatus::Success;
+  std::string message_;
+  bool finished_ = false;
+  int dims_ = -1;
+  int n_ = 0;        // control frames received
+  int emitted_ = 0;  // frames final
+  int steps_ = 0;
+  Eigen::MatrixXd y_;  // control frames [y0_, n_)
+  int y0_ = 0;
+  Eigen::MatrixXd d_y_;  // raw patch distances of patches [p0_, p1_)
+  int p0_ = 0, p1_ = 0;
+  Eigen::MatrixXd plan_;  // rows of patches [q0_, q0_ + rows), each summing to 1
+  int q0_ = 0;
+  Eigen::MatrixXd z_out_;  // emitted frames [z0_, emitted_) in Z's coordinates
+  int z0_ = 0;
+  Eigen::MatrixXd pending_;  // final, not yet pulled
+};
+
+}  // namespace mamm::align

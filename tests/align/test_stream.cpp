@@ -1,0 +1,206 @@
+// align::Stream: control pushed in chunks, final frames pulled, against the offline align() of the
+// same whole control on the bundled CMU walk (data/cmu_01_01_30fps.bvh, 30 fps).
+#include <gtest/gtest.h>
+
+#include "align_test_util.hpp"
+#include "mamm/align/align.hpp"
+#include "mamm/align/metrics.hpp"
+#include "mamm/align/stream.hpp"
+#include "mamm/motion/feet.hpp"
+#include "mamm/motion/physical_quality.hpp"
+#include "mamm/motion/stream_decode.hpp"
+
+using namespace mamm;
+
+namespace {
+
+motion::Motion walk() {
+  motion::Motion m = motion::resample(
+      io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string()), 30.0);
+  return motion::drop_leading(m, motion::leading_outliers(m));
+}
+
+struct Streamed {
+  Eigen::MatrixXd output;          // every pulled frame, in order
+  std::vector<int> emitted_at;     // control frames received when each frame was pulled
+  std::vector<Eigen::MatrixXd> pulls;
+};
+
+// Streams Y in chunks of `chunk` rows (0: all at once), pulling after every push.
+Streamed stream(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int chunk,
+           const align::StreamOptions& so = {}) {
+  align::Stream s(X, {}, so);
+  EXPECT_TRUE(s.ok()) << s.message();
+  Streamed run;
+  run.output.resize(0, X.cols());
+  auto take = [&] {
+    Eigen::MatrixXd f = s.pull();
+    if (f.rows() == 0) return;
+    run.pulls.push_back(f);
+    const Eigen::Index r = run.output.rows();
+    run.output.conservativeResize(r + f.rows(), Eigen::NoChange);
+    run.output.bottomRows(f.rows()) = f;
+    for (Eigen::Index i = 0; i < f.rows(); ++i) run.emitted_at.push_back(s.received());
+  };
+  const int step = chunk > 0 ? chunk : static_cast<int>(Y.rows());
+  for (int at = 0; at < Y.rows(); at += step) {
+    const int n = std::min<int>(step, static_cast<int>(Y.rows()) - at);
+    EXPECT_EQ(s.push(Y.middleRows(at, n)), align::AlignStatus::Success) << s.message();
+    take();
+  }
+  EXPECT_EQ(s.finish(), align::AlignStatus::Success) << s.message();
+  take();
+  EXPECT_EQ(s.emitted(), Y.rows());
+  return run;
+}
+
+}  // namespace
+
+TEST(Stream, ChunkingDoesNotChangeTheOutputBytesAndPulledFramesNeverChange) {
+  const Eigen::MatrixXd X = test::features(walk());
+  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  const Streamed one = stream(X, Y, 1);
+  const Streamed seven = stream(X, Y, 7);
+  const Streamed all = stream(X, Y, 0);
+  ASSERT_EQ(one.output.rows(), 200);
+  ASSERT_EQ(one.output.cols(), X.cols());
+  EXPECT_TRUE(one.output == seven.output);
+  EXPECT_TRUE(one.output == all.output);
+  // Finality: each pull, taken while the stream went on, is the same frames of the final output.
+  int at = 0;
+  for (const Eigen::MatrixXd& p : one.pulls) {
+    EXPECT_TRUE(p == all.output.middleRows(at, p.rows())) << "pull at frame " << at;
+    at += static_cast<int>(p.rows());
+  }
+  EXPECT_GT(one.pulls.size(), 30u);  // frames left a few at a time, not all at the end
+}
+
+TEST(Stream, EveryFrameIsFinalNoLaterThanTheLookaheadAfterItsControl) {
+  const Eigen::MatrixXd X = test::features(walk());
+  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  for (const auto& [lookahead, hop] : {std::pair{15, 5}, std::pair{20, 1}, std::pair{12, 12}}) {
+    align::StreamOptions so;
+    so.lookahead = lookahead;
+    so.hop = hop;
+    const Streamed run = stream(X, Y, 1, so);
+    int worst = 0;
+    // Frames before the stream's end: frame f is pulled once f + 1 + lookahead frames arrived.
+    for (int f = 0; f + 1 + lookahead <= 200; ++f) {
+      EXPECT_LE(run.emitted_at[static_cast<size_t>(f)], f + 1 + lookahead) << "frame " << f;
+      worst = std::max(worst, run.emitted_at[static_cast<size_t>(f)] - (f + 1));
+    }
+    // The bound is met, not far beaten (the solve really sees lookahead - hop + 1 frames ahead).
+    EXPECT_GE(worst, lookahead - hop + 1) << lookahead << "/" << hop;
+  }
+}
+
+TEST(Stream, QualityIsCloseToTheOfflineAlignmentOfTheWholeControl) {
+  const motion::Motion m = walk();
+  const Eigen::MatrixXd X = test::features(m);
+  for (const double period : {40.0, 60.0}) {
+    const Eigen::MatrixXd Y = test::sine(300, period);
+    const align::AlignResult offline = align::align(X, Y);
+    ASSERT_TRUE(offline.ok()) << offline.message;
+    const Streamed run = stream(X, Y, 4);
+    const align::Quality qo = align::quality(X, offline.output, Y, 11, false);
+    const align::Quality qs = align::quality(X, run.output, Y, 11, false);
+    EXPECT_GE(qs.structure, 0.9 * qo.structure) << period << ": offline " << qo.structure;
+    EXPECT_LE(qs.fidelity, 1.1 * qo.fidelity) << period << ": offline " << qo.fidelity;
+    std::cout << "period " << period << ": structure " << qs.structure << " (offline " << qo.structure
+              << "), fidelity " << qs.fidelity << " (offline " << qo.fidelity << ")\n";
+    const double p = align::dominant_period(run.output.leftCols(4));
+    EXPECT_NEAR(p, period, 0.1 * period) << "offline period "
+                                         << align::dominant_period(offline.output.leftCols(4));
+  }
+}
+
+TEST(Stream, DecodedChunkByChunkItIsTheWholeDecodeWithoutPopsAtSeams) {
+  const motion::Motion m = walk();
+  const motion::FeatureLayout layout = motion::feature_layout(m);
+  const Eigen::MatrixXd X = motion::encode(m, layout);
+  const Eigen::MatrixXd Y = test::sine(240, 45.0);
+  const Streamed run = stream(X, Y, 3);
+  motion::StreamDecoder dec(layout, m);
+  Eigen::MatrixXd translations(0, 3 * m.joints());
+  std::vector<Eigen::Quaterniond> rotations;
+  for (const Eigen::MatrixXd& p : run.pulls) {
+    const motion::Motion part = dec.decode(p);
+    ASSERT_EQ(part.frames(), p.rows());
+    const Eigen::Index r = translations.rows();
+    translations.conservativeResize(r + part.frames(), Eigen::NoChange);
+    translations.bottomRows(part.frames()) = part.translations;
+    rotations.insert(rotations.end(), part.rotations.begin(), part.rotations.end());
+  }
+  const motion::Motion whole = motion::decode(run.output, layout, m);
+  ASSERT_EQ(translations.rows(), whole.frames());
+  EXPECT_LE((translations - whole.translations).cwiseAbs().maxCoeff(), 1e-9);
+  for (size_t i = 0; i < rotations.size(); ++i)
+    ASSERT_LE(rotations[i].angularDistance(whole.rotations[i]), 1e-9) << i;
+  const motion::Feet feet = motion::find_feet(m.skeleton, layout.up);
+  const motion::PhysicalQuality pq = motion::physical_quality(whole, m, feet, layout.up);
+  const align::AlignResult offline = align::align(X, Y);
+  ASSERT_TRUE(offline.ok());
+  const motion::PhysicalQuality po =
+      motion::physical_quality(motion::decode(offline.output, layout, m), m, feet, layout.up);
+  EXPECT_EQ(pq.pops, 0) << "offline: " << po.pops;
+  EXPECT_EQ(pq.flips, 0) << "offline: " << po.flips;
+}
+
+TEST(Stream, NegativeRangeIsNeverUsedAndHardKeyframeIsPinned) {
+  Eigen::MatrixXd X = test::features(walk());
+  // Frames 0..150 lifted far up: any of their weight in a blend would lift the output.
+  X.topRows(151).col(0).array() += 50.0;
+  const double highest_allowed = X.bottomRows(X.rows() - 151).col(0).maxCoeff();
+  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  align::Constraints c;
+  c.negative.push_back({0, 150});
+  c.hard.push_back({120, 250});
+  align::Stream s(X, {}, {}, c);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(s.push(Y), align::AlignStatus::Success) << s.message();
+  ASSERT_EQ(s.finish(), align::AlignStatus::Success) << s.message();
+  const Eigen::MatrixXd out = s.pull();
+  ASSERT_EQ(out.rows(), 200);
+  EXPECT_LE(out.col(0).maxCoeff(), highest_allowed + 1e-9);
+  // The hard keyframe's patch (control frames 115..125) is the original's frames 245..255.
+  EXPECT_LE((out.middleRows(115, 11) - X.middleRows(245, 11)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Stream, BadInputFailsWithAMessageAndStaysFailed) {
+  const Eigen::MatrixXd X = test::features(walk());
+  {
+    align::StreamOptions so;
+    so.hop = 20;  // above the lookahead 15
+    align::Stream s(X, {}, so);
+    EXPECT_EQ(s.status(), align::AlignStatus::InvalidInput);
+    EXPECT_NE(s.message().find("hop must be from 1 to the lookahead 15"), std::string::npos)
+        << s.message();
+  }
+  {
+    align::Stream s(X);
+    ASSERT_EQ(s.push(Eigen::MatrixXd::Zero(3, 2)), align::AlignStatus::Success);
+    EXPECT_EQ(s.push(Eigen::MatrixXd::Zero(1, 3)), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(s.message(), "control frame 3 has 3 values, expected 2");
+    EXPECT_EQ(s.push(Eigen::MatrixXd::Zero(1, 2)), align::AlignStatus::InvalidInput);
+  }
+  {
+    align::Stream s(X);
+    Eigen::MatrixXd y = Eigen::MatrixXd::Zero(4, 1);
+    y(2, 0) = std::nan("");
+    EXPECT_EQ(s.push(y), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(s.message(), "control frame 2 contains NaN or infinity");
+  }
+  {
+    align::Stream s(X);
+    ASSERT_EQ(s.push(test::sine(8, 10.0)), align::AlignStatus::Success);
+    EXPECT_EQ(s.finish(), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(s.message(), "the stream has 8 control frames, fewer than two patches of 11");
+    EXPECT_EQ(s.pull().rows(), 0);
+  }
+  {
+    align::Constraints c;
+    c.soft.push_back({});
+    align::Stream s(X, {}, {}, c);
+    EXPECT_EQ(s.status(), align::AlignStatus::InvalidInput);
+  }
+}
