@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -45,8 +47,7 @@ std::vector<FlagSpec> stream_flags() {
       {"--fps", "F", "working rate: rows of wave/matrix input per second, output fps (default 30)"},
       {"--rate", "HZ", "audio: sample rate of the PCM input (required for audio)"},
       {"--hop", "N",
-       "solve every N control frames, 1 to the lookahead (default " + std::to_string(d.hop) +
-           ")"},
+       "solve every N control frames, 1 to the lookahead (default " + std::to_string(d.hop) + ")"},
       {"--window", "S",
        "seconds of control each solve covers (default " + std::to_string(d.window / 30) +
            "; at least 2 lookaheads + 2 patches)"},
@@ -63,7 +64,8 @@ bool blank(std::string_view s) {
 
 std::string_view trimmed(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -75,9 +77,8 @@ std::vector<double> numbers(std::string_view line, int& bad) {
   size_t at = 0;
   for (int field = 1;; ++field) {
     const size_t comma = line.find(',', at);
-    const std::string_view f =
-        trimmed(line.substr(at, comma == std::string_view::npos ? std::string_view::npos
-                                                                : comma - at));
+    const std::string_view f = trimmed(
+        line.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at));
     double x = 0.0;
     const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), x);
     if (f.empty() || ec != std::errc() || ptr != f.data() + f.size() || !std::isfinite(x)) {
@@ -343,7 +344,9 @@ std::vector<std::pair<double, std::string>> paced(const std::string& text, const
     if (nl == std::string::npos) nl = text.size() - 1;
     const std::string line = text.substr(at, nl - at + 1);
     at = nl + 1;
-    const std::string_view v = trimmed(line);
+    std::string_view v(line);
+    if (v.back() == '\n') v.remove_suffix(1);
+    v = trimmed(v);
     if (!blank(v) && v.front() != '#') {
       int bad = 0;
       const std::vector<double> n = numbers(v, bad);
@@ -423,21 +426,17 @@ int run_stream(const std::vector<std::string>& words) {
 
     motion::StreamDecoder decoder(original.layout, original.motion);
     motion::Motion whole;
-    bool header_written = false;
+    std::optional<io::BvhFrameWriter> writer;
     auto write_frames = [&](const Eigen::MatrixXd& features) {
       if (features.rows() == 0) return;
       const motion::Motion part = decoder.decode(features);
-      const std::string text = io::format_bvh(part);
-      const size_t motion_at = text.find("MOTION\n");
-      const size_t time_at = text.find("Frame Time:", motion_at);
-      const size_t lines_at = text.find('\n', time_at) + 1;
-      if (!header_written) {
-        std::string head = text.substr(0, motion_at) + "MOTION\nFrames: 0\n" +
-                           text.substr(time_at, lines_at - time_at);
+      if (!writer) {
+        writer.emplace(part);
+        const std::string head = writer->header(0);
         std::fwrite(head.data(), 1, head.size(), stdout);
-        header_written = true;
       }
-      for (size_t at = lines_at; at < text.size();) {
+      const std::string text = writer->lines(part);
+      for (size_t at = 0; at < text.size();) {
         const size_t nl = text.find('\n', at);
         std::fwrite(text.data() + at, 1, nl + 1 - at, stdout);
         std::fflush(stdout);
@@ -457,8 +456,8 @@ int run_stream(const std::vector<std::string>& words) {
     };
     auto check = [&](align::AlignStatus st) {
       if (st != align::AlignStatus::Success)
-        throw io::IoError(in_name, 0, "frame " + std::to_string(stream.received()) + ": " +
-                                          stream.message());
+        throw io::IoError(in_name, 0,
+                          "frame " + std::to_string(stream.received()) + ": " + stream.message());
     };
     auto deliver = [&](std::string_view bytes) {
       reader->feed(bytes);

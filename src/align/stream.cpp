@@ -66,7 +66,8 @@ int StreamOptions::frames_for(double seconds, double fps) {
 std::string StreamOptions::validate(int patch) const {
   std::string m;
   auto add = [&](const std::string& s) { m += (m.empty() ? "" : "; ") + s; };
-  if (lookahead < 1) add("lookahead must be at least 1 frame (got " + std::to_string(lookahead) + ")");
+  if (lookahead < 1)
+    add("lookahead must be at least 1 frame (got " + std::to_string(lookahead) + ")");
   if (hop < 1 || hop > std::max(lookahead, 1))
     add("hop must be from 1 to the lookahead " + std::to_string(lookahead) + " (got " +
         std::to_string(hop) + ")");
@@ -114,10 +115,10 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
   for (size_t k = 0; k < cons_.hard.size(); ++k) {
     const HardKeyframe& h = cons_.hard[k];
     if (h.frame < 0 || h.frame >= fx || h.control_frame < opt_.patch / 2) {
-      fail(AlignStatus::InvalidInput,
-           "hard keyframe " + std::to_string(k + 1) + ": original frame must be in 0.." +
-               std::to_string(fx - 1) + " and control frame at least " +
-               std::to_string(opt_.patch / 2) + " (half a patch)");
+      fail(AlignStatus::InvalidInput, "hard keyframe " + std::to_string(k + 1) +
+                                          ": original frame must be in 0.." +
+                                          std::to_string(fx - 1) + " and control frame at least " +
+                                          std::to_string(opt_.patch / 2) + " (half a patch)");
       return;
     }
   }
@@ -334,8 +335,7 @@ bool Stream::step(bool last) {
     for (int r = 0; r < so_.rounds; ++r) {
       // The W cost from the current output, its final frames as they were emitted.
       Eigen::MatrixXd zp = patch::blend(plan, Z_, spec, nw, spec, threads);
-      if (emitted_in_window > 0)
-        zp.topRows(emitted_in_window) = rows_of(z_out_, z0_, w0, emitted_);
+      if (emitted_in_window > 0) zp.topRows(emitted_in_window) = rows_of(z_out_, z0_, w0, emitted_);
       const Eigen::MatrixXd C = patch::distances(zp, spec, Z_, spec, false, threads) / n_x_;
       fo.check_distances = r == 0;
       ot::FsugwResult<double> res = ot::solve_fsugw<double>(

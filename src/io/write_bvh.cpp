@@ -74,6 +74,28 @@ void append_frame_time(std::string& out, double fps) {
 
 const char* const kRotName[3] = {"Xrotation", "Yrotation", "Zrotation"};
 
+// The frame lines of m: position channels where `positions` says, Euler angles in `order`, each
+// the solution nearest the previous frame's (`prev`, updated: the last frame's on return).
+void append_frames(std::string& out, const Motion& m, const std::vector<std::array<int, 3>>& order,
+                   const std::vector<bool>& positions, std::vector<Eigen::Vector3d>& prev) {
+  const int nj = m.joints();
+  for (int f = 0; f < m.frames(); ++f) {
+    for (int j = 0; j < nj; ++j) {
+      if (positions[j]) {
+        for (int a = 0; a < 3; ++a) {
+          append_number(out, m.translations(f, 3 * j + a));
+          out += ' ';
+        }
+      }
+      prev[j] = motion::quaternion_to_euler(m.rotation(f, j), order[j], prev[j]);
+      for (int a = 0; a < 3; ++a) {
+        append_number(out, prev[j][a]);
+        out += (j == nj - 1 && a == 2) ? '\n' : ' ';
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::string format_bvh(const Motion& m) {
@@ -144,21 +166,35 @@ std::string format_bvh(const Motion& m) {
   out += "MOTION\nFrames: " + std::to_string(m.frames()) + "\n";
   append_frame_time(out, m.fps);
   std::vector<Eigen::Vector3d> prev(nj, Eigen::Vector3d::Zero());
-  for (int f = 0; f < m.frames(); ++f) {
-    for (int j = 0; j < nj; ++j) {
-      if (positions[j]) {
-        for (int a = 0; a < 3; ++a) {
-          append_number(out, m.translations(f, 3 * j + a));
-          out += ' ';
-        }
-      }
-      prev[j] = motion::quaternion_to_euler(m.rotation(f, j), order[j], prev[j]);
-      for (int a = 0; a < 3; ++a) {
-        append_number(out, prev[j][a]);
-        out += (j == nj - 1 && a == 2) ? '\n' : ' ';
-      }
-    }
+  append_frames(out, m, order, positions, prev);
+  return out;
+}
+
+BvhFrameWriter::BvhFrameWriter(const Motion& first) {
+  const int nj = first.joints();
+  const double tolerance = kDropPositionTolerance * first.skeleton.rest_extent();
+  for (int j = 0; j < nj; ++j) {
+    order_.push_back(write_order(first.skeleton.joints[j]));
+    positions_.push_back(j == 0 || animated_translation(first, j, tolerance));
   }
+  prev_.assign(static_cast<size_t>(nj), Eigen::Vector3d::Zero());
+  const std::string text = format_bvh(first);
+  hierarchy_ = text.substr(0, text.find("MOTION\n"));
+  const size_t time_at = text.find("Frame Time:", hierarchy_.size());
+  frame_time_ = text.substr(time_at, text.find('\n', time_at) + 1 - time_at);
+}
+
+std::string BvhFrameWriter::header(int frames) const {
+  return hierarchy_ + "MOTION\nFrames: " + std::to_string(frames) + "\n" + frame_time_;
+}
+
+std::string BvhFrameWriter::lines(const Motion& piece) {
+  if (piece.joints() != static_cast<int>(order_.size())) {
+    throw std::invalid_argument("BvhFrameWriter: the piece has " + std::to_string(piece.joints()) +
+                                " joints, the header " + std::to_string(order_.size()));
+  }
+  std::string out;
+  append_frames(out, piece, order_, positions_, prev_);
   return out;
 }
 

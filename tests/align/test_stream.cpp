@@ -15,20 +15,20 @@ using namespace mamm;
 namespace {
 
 motion::Motion walk() {
-  motion::Motion m = motion::resample(
-      io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string()), 30.0);
+  motion::Motion m =
+      motion::resample(io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string()), 30.0);
   return motion::drop_leading(m, motion::leading_outliers(m));
 }
 
 struct Streamed {
-  Eigen::MatrixXd output;          // every pulled frame, in order
-  std::vector<int> emitted_at;     // control frames received when each frame was pulled
+  Eigen::MatrixXd output;       // every pulled frame, in order
+  std::vector<int> emitted_at;  // control frames received when each frame was pulled
   std::vector<Eigen::MatrixXd> pulls;
 };
 
 // Streams Y in chunks of `chunk` rows (0: all at once), pulling after every push.
 Streamed stream(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int chunk,
-           const align::StreamOptions& so = {}) {
+                const align::StreamOptions& so = {}) {
   align::Stream s(X, {}, so);
   EXPECT_TRUE(s.ok()) << s.message();
   Streamed run;
@@ -106,11 +106,12 @@ TEST(Stream, QualityIsCloseToTheOfflineAlignmentOfTheWholeControl) {
     const align::Quality qs = align::quality(X, run.output, Y, 11, false);
     EXPECT_GE(qs.structure, 0.9 * qo.structure) << period << ": offline " << qo.structure;
     EXPECT_LE(qs.fidelity, 1.1 * qo.fidelity) << period << ": offline " << qo.fidelity;
-    std::cout << "period " << period << ": structure " << qs.structure << " (offline " << qo.structure
-              << "), fidelity " << qs.fidelity << " (offline " << qo.fidelity << ")\n";
+    std::cout << "period " << period << ": structure " << qs.structure << " (offline "
+              << qo.structure << "), fidelity " << qs.fidelity << " (offline " << qo.fidelity
+              << ")\n";
     const double p = align::dominant_period(run.output.leftCols(4));
-    EXPECT_NEAR(p, period, 0.1 * period) << "offline period "
-                                         << align::dominant_period(offline.output.leftCols(4));
+    EXPECT_NEAR(p, period, 0.1 * period)
+        << "offline period " << align::dominant_period(offline.output.leftCols(4));
   }
 }
 

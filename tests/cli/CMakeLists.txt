@@ -189,3 +189,8 @@ mamm_cli_test(make_bad_pattern RC 1 ARGS make-control labels --pattern "walk:0" 
               STDERR "mamm make-control: --pattern:1: segment 'walk:0': the count must be a positive number of frames, or seconds with an 's' suffix")
 mamm_cli_test(control_no_out RC 2 ARGS control ${FIX}/circle.json
               STDERR "mamm control: missing --out\nusage: mamm control FILE --out Y.csv [--control-type T] [--fps F] [--plot Y.png]")
+
+# mamm stream end to end (tests/cli/stream_cli.sh): a wave through a fifo with frame lines out
+# before the input ends, --out read back, chunking, sketch, audio, --realtime, bad input.
+add_test(NAME cli.stream COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stream_cli.sh $<TARGET_FILE:mamm>
+                                 ${PROJECT_SOURCE_DIR} ${OUT}/stream)

@@ -1,7 +1,10 @@
 // BVH writer: the subset that Blender and three.js read the same way.
 #pragma once
 
+#include <Eigen/Core>
+#include <array>
 #include <string>
+#include <vector>
 
 #include "mamm/motion/motion.hpp"
 
@@ -25,6 +28,29 @@ inline constexpr double kDropPositionTolerance = 1e-5;
 /// (kMinFrameTime to kMaxFrameTime, read_bvh.hpp), rather than write a file that cannot be read
 /// back.
 std::string format_bvh(const motion::Motion& motion);
+
+/// A BVH written in pieces as its frames become known (mamm stream). The hierarchy is
+/// format_bvh's for the first piece (its position channels decided from that piece's frames);
+/// lines() gives each piece's frame lines, the Euler angles continuing from the previous piece's
+/// last frame, so the lines of all pieces are those format_bvh writes for all frames at once
+/// whenever it decides the same position channels (always for decoded alignments: their non-root
+/// joints keep their OFFSET).
+class BvhFrameWriter {
+ public:
+  /// `first`: at least the skeleton and fps of the motion (throws as format_bvh for the fps).
+  explicit BvhFrameWriter(const motion::Motion& first);
+  /// The hierarchy, "MOTION", "Frames: <frames>" and the Frame Time line.
+  std::string header(int frames) const;
+  /// The frame lines of the next piece (same skeleton; std::invalid_argument on another joint
+  /// count).
+  std::string lines(const motion::Motion& piece);
+
+ private:
+  std::vector<std::array<int, 3>> order_;
+  std::vector<bool> positions_;
+  std::vector<Eigen::Vector3d> prev_;
+  std::string hierarchy_, frame_time_;
+};
 
 /// Writes format_bvh(motion) to `path` through a temporary file and a rename
 /// (write_file_atomically).

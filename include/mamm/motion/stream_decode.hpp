@@ -28,9 +28,9 @@ class StreamDecoder {
   FeatureLayout layout_;
   Motion like_;
   int frames_ = 0;
-  Eigen::RowVectorXd last_;            // the last decoded frame's features
-  double heading_ = 0.0;               // its heading ψ, radians (integrated as decode does)
-  Eigen::Vector3d position_;           // its root translation
+  Eigen::RowVectorXd last_;   // the last decoded frame's features
+  double heading_ = 0.0;      // its heading ψ, radians (integrated as decode does)
+  Eigen::Vector3d position_;  // its root translation
 };
 
 }  // namespace mamm::motion

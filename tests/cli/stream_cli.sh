@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# mamm stream end to end: control piped in while it runs, BVH frame lines out as they are final,
+# --out readable by io::read_bvh (mamm inspect), bad input exits 1 with the line and no --out.
+# usage: stream_cli.sh MAMM REPO_DIR WORK_DIR
+set -u
+MAMM=$1
+MOTION=$2/data/cmu_01_01_30fps.bvh
+W=$3
+rm -rf "$W" && mkdir -p "$W"
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+frame_lines() { awk 'f {n++} /^Frame Time:/ {f=1} END {print n+0}' "$1"; }
+sine() { awk -v n="$1" -v p="$2" 'BEGIN {for (t = 0; t < n; t++) printf "%.9g\n", sin(6.283185307179586 * t / p)}'; }
+
+# 1. Frames leave while the control is still arriving: 100 rows in, wait for frame lines, then
+#    the rest. A fifo keeps the input open between the two parts.
+mkfifo "$W/in"
+"$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/wave.bvh" <"$W/in" >"$W/wave_stdout.bvh" 2>"$W/wave.err" &
+pid=$!
+exec 3>"$W/in"
+sine 200 40 | head -n 100 >&3
+seen=0
+for _ in $(seq 1 300); do
+  seen=$(frame_lines "$W/wave_stdout.bvh")
+  [ "$seen" -ge 70 ] && break
+  sleep 0.1
+done
+# 100 rows in, lookahead 15 frames: at least 100 - 15 frames are final before the input ends.
+[ "$seen" -ge 85 ] || fail "only $seen frame lines before the input ended (expected >= 85)"
+grep -q '^Frames: 0$' "$W/wave_stdout.bvh" || fail "stdout has no 'Frames: 0' line"
+sine 200 40 | tail -n 100 >&3
+exec 3>&-
+wait $pid || fail "wave stream exited $?: $(cat "$W/wave.err")"
+[ "$(frame_lines "$W/wave_stdout.bvh")" = 200 ] || fail "stdout has $(frame_lines "$W/wave_stdout.bvh") frame lines, expected 200"
+"$MAMM" inspect "$W/wave.bvh" >"$W/inspect.txt" || fail "--out is not readable: $(cat "$W/inspect.txt")"
+grep -q '^frames      200 at 30 fps' "$W/inspect.txt" || fail "--out: $(grep frames "$W/inspect.txt")"
+cmp -s <(sed '1,/^Frame Time:/d' "$W/wave_stdout.bvh") <(sed '1,/^Frame Time:/d' "$W/wave.bvh") ||
+  fail "the frame lines on stdout differ from --out's"
+grep -q 'mamm stream: 200 frames at 30 fps, lookahead 15 frames (0.5 s)' "$W/wave.err" || fail "summary: $(cat "$W/wave.err")"
+
+# 2. Chunking does not change the output: the same rows all at once.
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave >"$W/once.bvh" 2>/dev/null
+cmp -s "$W/once.bvh" "$W/wave_stdout.bvh" || fail "piped at once, the output differs from the fifo run"
+
+# 3. Bad input: the line and field named, exit 1, no --out file.
+printf 'value\n0.1\n0.2\nabc\n0.3\n' | "$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/bad.bvh" >/dev/null 2>"$W/bad.err"
+rc=$?
+[ $rc = 1 ] || fail "bad wave: exit $rc, expected 1"
+[ "$(cat "$W/bad.err")" = "mamm stream: stdin:4: field 1 is not a finite number: 'abc'" ] || fail "bad wave: $(cat "$W/bad.err")"
+[ -e "$W/bad.bvh" ] && fail "bad wave: --out was written"
+printf '1,2\n3,4\n5\n' | "$MAMM" stream --motion "$MOTION" --control-type matrix >/dev/null 2>"$W/bad2.err"
+[ "$(cat "$W/bad2.err")" = "mamm stream: stdin:3: expected 2 values (as the first row), got 1" ] || fail "bad matrix: $(cat "$W/bad2.err")"
+printf '0,0,0\n1,1,0.5\n2,2,0.4\n' | "$MAMM" stream --motion "$MOTION" --control-type sketch >/dev/null 2>"$W/bad3.err"
+[ "$(cat "$W/bad3.err")" = "mamm stream: stdin:3: time 0.400000 s is before the previous point's 0.500000 s" ] || fail "bad sketch: $(cat "$W/bad3.err")"
+sine 5 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/short.bvh" >/dev/null 2>"$W/short.err"
+[ $? = 1 ] || fail "short stream: not exit 1"
+grep -q "fewer than two patches of 11" "$W/short.err" || fail "short stream: $(cat "$W/short.err")"
+[ -e "$W/short.bvh" ] && fail "short stream: --out was written"
+
+# 4. A sketch: a circle drawn in 4 s, 20 points per second; frames at 30 fps over its times.
+awk 'BEGIN {for (i = 0; i <= 80; i++) {t = i / 20; printf "%.6f,%.6f,%.4f\n", 100 * cos(3.14159 * t), 100 * sin(3.14159 * t), t}}' |
+  "$MAMM" stream --motion "$MOTION" --control-type sketch --out "$W/sketch.bvh" >"$W/sketch_stdout.bvh" 2>"$W/sketch.err" ||
+  fail "sketch: $(cat "$W/sketch.err")"
+[ "$(frame_lines "$W/sketch_stdout.bvh")" = 121 ] || fail "sketch: $(frame_lines "$W/sketch_stdout.bvh") frames, expected 121"
+
+# 5. Audio: 3 s of a 440 Hz tone, raw float32 at 22050 Hz (perl packs native floats).
+if "$MAMM" stream --help | grep -q audio; then
+  perl -e 'for $i (0 .. 3 * 22050 - 1) { print pack("f", 0.5 * sin(2 * 3.14159265 * 440 * $i / 22050) * (1 + ($i / 11025) % 2)) }' >"$W/tone.f32"
+  "$MAMM" stream --motion "$MOTION" --control-type audio --rate 22050 <"$W/tone.f32" >"$W/audio.bvh" 2>"$W/audio.err" ||
+    fail "audio: $(cat "$W/audio.err")"
+  # 1 + floor(66150 / 735) = 91 MFCC frames, as the offline reader gives.
+  [ "$(frame_lines "$W/audio.bvh")" = 91 ] || fail "audio: $(frame_lines "$W/audio.bvh") frames, expected 91"
+  head -c 1001 "$W/tone.f32" | "$MAMM" stream --motion "$MOTION" --control-type audio --rate 22050 >/dev/null 2>"$W/audio_bad.err"
+  [ "$(cat "$W/audio_bad.err")" = "mamm stream: stdin: the input ends in the middle of a float32 sample (1001 bytes)" ] ||
+    fail "bad audio: $(cat "$W/audio_bad.err")"
+fi
+
+# 6. --realtime plays a 2 s wave at 30 rows per second: it takes about 2 s, and gives the same
+#    frames as the same rows piped at once.
+sine 60 30 >"$W/wave2s.csv"
+start=$(date +%s.%N)
+"$MAMM" stream --motion "$MOTION" --control-type wave --realtime "$W/wave2s.csv" >"$W/rt.bvh" 2>"$W/rt.err" || fail "realtime: $(cat "$W/rt.err")"
+took=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {print b - a}')
+awk -v t="$took" 'BEGIN {exit !(t >= 1.9)}' || fail "realtime took $took s, expected about 2 s"
+"$MAMM" stream --motion "$MOTION" --control-type wave <"$W/wave2s.csv" >"$W/rt_once.bvh" 2>/dev/null
+cmp -s "$W/rt.bvh" "$W/rt_once.bvh" || fail "realtime output differs from the piped one"
+
+[ $fails = 0 ] && echo "stream CLI: all checks passed"
+exit $((fails > 0))
