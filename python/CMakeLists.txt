@@ -3,8 +3,9 @@
 #   PYTHONPATH=<build>/python /usr/bin/python3 -c "import mamm"
 # Target mamm_python (the CLI owns the target name `mamm`); the file is mamm.<abi>.so.
 # NO_EXTRAS: no LTO (its linker notes). bind_motion.cpp: Motion, BVH I/O; bind_control.cpp: controls;
-# bind_align.cpp: align (through mamm::pipeline), metrics, the exception types.
-pybind11_add_module(mamm_python NO_EXTRAS mamm_module.cpp bind_motion.cpp bind_control.cpp bind_align.cpp)
+# bind_align.cpp: align (through mamm::pipeline), metrics, the exception types; bind_stream.cpp:
+# mamm.Stream (push/pull).
+pybind11_add_module(mamm_python NO_EXTRAS mamm_module.cpp bind_motion.cpp bind_control.cpp bind_align.cpp bind_stream.cpp)
 target_link_libraries(mamm_python PRIVATE mamm::ot mamm::io mamm::motion mamm::control mamm::patch
                                           mamm::align mamm::pipeline mamm_flags)
 set_target_properties(mamm_python PROPERTIES OUTPUT_NAME mamm LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

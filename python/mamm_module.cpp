@@ -167,6 +167,7 @@ sinkhorn_iterations, brief_report. Raises ValueError on invalid input (the C++ m
 void bind_motion(py::module_& m);   // bind_motion.cpp
 void bind_control(py::module_& m);  // bind_control.cpp
 void bind_align(py::module_& m);    // bind_align.cpp
+void bind_stream(py::module_& m);   // bind_stream.cpp
 
 PYBIND11_MODULE(mamm, m) {
   m.doc() = "mamm: Metric-Aligning Motion Matching (C++ library bindings)";
@@ -174,4 +175,5 @@ PYBIND11_MODULE(mamm, m) {
   bind_align(m);  // first: the exception types the others raise
   bind_motion(m);
   bind_control(m);
+  bind_stream(m);
 }
