@@ -122,7 +122,9 @@ class PyStream {
 }  // namespace
 
 void bind_stream(py::module_& m) {
-  py::class_<PyStream>(m, "Stream", R"doc(Streaming alignment: control frames pushed as they arrive, final output frames pulled.
+  py::class_<PyStream>(
+      m, "Stream",
+      R"doc(Streaming alignment: control frames pushed as they arrive, final output frames pulled.
 
 Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0)
 motion: a mamm.Motion or the path of a BVH file, prepared as mamm.align prepares it (resampled to

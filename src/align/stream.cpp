@@ -138,8 +138,14 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
   const Eigen::MatrixXd dx = patch::self_distances(Z_, spec, opt_.thread_count());
   n_x_ = normaliser(dx, opt_.normalize);
   D_X_ = dx / n_x_;
-  ot::low_rank_symmetric<double>(D_X_, std::min(opt_.rank_x, lx_), U_X_, W_X_, 12345,
-                                 opt_.thread_count());
+  if (opt_.single_precision()) {
+    D_Xf_ = D_X_.cast<float>();
+    ot::low_rank_symmetric<float>(D_Xf_, std::min(opt_.rank_x, lx_), U_Xf_, W_Xf_, 12345,
+                                  opt_.thread_count());
+  } else {
+    ot::low_rank_symmetric<double>(D_X_, std::min(opt_.rank_x, lx_), U_X_, W_X_, 12345,
+                                   opt_.thread_count());
+  }
   std::vector<bool> masked(static_cast<size_t>(lx_), false);
   for (const NegativeKeyframe& r : cons_.negative) {
     // Patch k covers frames k .. k+p-1: it overlaps [first, last] when k <= last, k+p-1 >= first.
@@ -285,12 +291,6 @@ bool Stream::step(bool last) {
   } else {
     const double n_y = normaliser(d_y_, opt_.normalize);
     const Eigen::MatrixXd D_Y = d_y_ / n_y;
-    ot::LowRankFactors<double> f;
-    ot::low_rank_symmetric<double>(D_Y, std::min(opt_.rank_y, ly), f.U_Y, f.W_Y, 12345, threads);
-    f.U_X = U_X_;
-    f.W_X = W_X_;
-    const Eigen::VectorXd a = Eigen::VectorXd::Constant(ly, 1.0 / ly);
-    const Eigen::VectorXd b = Eigen::VectorXd::Constant(lx_, 1.0 / lx_);
     // Start: the previous rows of the patches that were solved before; a new patch takes the
     // row of the nearest earlier window patch (D_Y; the latest on a tie).
     const int known_end = q0_ + static_cast<int>(plan_.rows());  // patches with a plan row
@@ -332,24 +332,44 @@ bool Stream::step(bool last) {
     fo.record_trace = false;
     fo.threads = threads;
     const int emitted_in_window = emitted_ - w0;  // frames [w0, emitted_) are final
-    for (int r = 0; r < so_.rounds; ++r) {
-      // The W cost from the current output, its final frames as they were emitted.
-      Eigen::MatrixXd zp = patch::blend(plan, Z_, spec, nw, spec, threads);
-      if (emitted_in_window > 0) zp.topRows(emitted_in_window) = rows_of(z_out_, z0_, w0, emitted_);
-      const Eigen::MatrixXd C = patch::distances(zp, spec, Z_, spec, false, threads) / n_x_;
-      fo.check_distances = r == 0;
-      ot::FsugwResult<double> res = ot::solve_fsugw<double>(
-          D_Y, D_X_, C, a, b, fo, &plan, mask.size() > 0 ? &mask : nullptr, fixed, &f);
-      if (res.status == ot::FsugwStatus::InvalidInput ||
-          res.status == ot::FsugwStatus::NumericalIssue || res.plan.size() == 0) {
-        fail(res.status == ot::FsugwStatus::InvalidInput ? AlignStatus::InvalidInput
-                                                         : AlignStatus::NumericalIssue,
-             "step at control frame " + std::to_string(n_) + ": " + res.message);
-        return false;
+    // The solves in the options' precision (single for the fast schedule, as align()'s): the
+    // distances, factors, cost and plan in S; blends and the kept plan in double.
+    auto rounds = [&]<typename S>(const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& D_X,
+                                  const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& U_X,
+                                  const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>& W_X) {
+      using MatS = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+      using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+      const MatS dy = D_Y.cast<S>();
+      ot::LowRankFactors<S> f;
+      ot::low_rank_symmetric<S>(dy, std::min(opt_.rank_y, ly), f.U_Y, f.W_Y, 12345, threads);
+      f.U_X = U_X;
+      f.W_X = W_X;
+      const VecS a = VecS::Constant(ly, S(1) / S(ly));
+      const VecS b = VecS::Constant(lx_, S(1) / S(lx_));
+      for (int r = 0; r < so_.rounds; ++r) {
+        // The W cost from the current output, its final frames as they were emitted.
+        Eigen::MatrixXd zp = patch::blend(plan, Z_, spec, nw, spec, threads);
+        if (emitted_in_window > 0)
+          zp.topRows(emitted_in_window) = rows_of(z_out_, z0_, w0, emitted_);
+        const MatS C = (patch::distances(zp, spec, Z_, spec, false, threads) / n_x_).cast<S>();
+        const MatS init = plan.cast<S>();
+        fo.check_distances = r == 0;
+        ot::FsugwResult<S> res = ot::solve_fsugw<S>(dy, D_X, C, a, b, fo, &init,
+                                                    mask.size() > 0 ? &mask : nullptr, fixed, &f);
+        if (res.status == ot::FsugwStatus::InvalidInput ||
+            res.status == ot::FsugwStatus::NumericalIssue || res.plan.size() == 0) {
+          fail(res.status == ot::FsugwStatus::InvalidInput ? AlignStatus::InvalidInput
+                                                           : AlignStatus::NumericalIssue,
+               "step at control frame " + std::to_string(n_) + ": " + res.message);
+          return false;
+        }
+        plan = res.plan.template cast<double>();
+        plan.topRows(pinned) = pinned_rows;  // rows under emitted frames stay as they were
       }
-      plan = std::move(res.plan);
-      plan.topRows(pinned) = pinned_rows;  // rows under emitted frames stay as they were
-    }
+      return true;
+    };
+    if (!(opt_.single_precision() ? rounds(D_Xf_, U_Xf_, W_Xf_) : rounds(D_X_, U_X_, W_X_)))
+      return false;
   }
   // Rows normalised to 1 for the next step's start.
   Eigen::MatrixXd rows = plan;

@@ -98,8 +98,9 @@ class Stream {
   Constraints cons_;
   int lx_ = 0;
   double n_x_ = 1.0;
-  Eigen::MatrixXd D_X_;  // lx by lx, normalised
-  Eigen::MatrixXd U_X_, W_X_;
+  Eigen::MatrixXd D_X_;                 // lx by lx, normalised
+  Eigen::MatrixXd U_X_, W_X_;           // its factors (double solves)
+  Eigen::MatrixXf D_Xf_, U_Xf_, W_Xf_;  // D_X and its factors for single-precision solves
   std::vector<int> masked_columns_;
 
   AlignStatus status_ = AlignStatus::Success;
