@@ -34,6 +34,15 @@ const std::string kUsage =
     "usage: mamm stream --motion M.bvh --control-type wave|matrix|sketch|audio [--latency S]\n"
     "                   [--fps F] [--rate HZ] [--out F.bvh] [--realtime FILE]\n";
 
+std::string shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+// StreamOptions' lookahead in seconds at RunOptions' fps (0.5 s: 15 frames at 30 fps).
+double default_latency() { return align::StreamOptions{}.lookahead / pipeline::RunOptions{}.fps; }
+
 std::vector<FlagSpec> stream_flags() {
   const align::StreamOptions d;
   return {
@@ -43,7 +52,9 @@ std::vector<FlagSpec> stream_flags() {
        "row), sketch (x,y,t rows, t in seconds) or audio (raw mono float32 PCM at --rate)"},
       {"--latency", "S",
        "lookahead in seconds: a frame is written at the latest S seconds of control after its "
-       "own (default 0.5)"},
+       "own (default " +
+           std::to_string(d.lookahead) +
+           " frames at the default fps: " + shortest(default_latency()) + ")"},
       {"--fps", "F", "working rate: rows of wave/matrix input per second, output fps (default 30)"},
       {"--rate", "HZ", "audio: sample rate of the PCM input (required for audio)"},
       {"--hop", "N",
@@ -393,7 +404,7 @@ int run_stream(const std::vector<std::string>& words) {
     pipeline::RunOptions opt;
     if (auto v = args.number("--fps", 1.0, 240.0)) opt.fps = *v;
     const double fps = opt.fps;
-    const double latency = args.number("--latency", 0.001, 60.0).value_or(0.5);
+    const double latency = args.number("--latency", 0.001, 60.0).value_or(default_latency());
     std::optional<double> rate = args.number("--rate", 1000.0, 384000.0);
     if (type == "audio" && !rate) throw UsageError("--control-type audio needs --rate HZ");
     if (type != "audio" && rate) throw UsageError("--rate applies to audio only");
