@@ -7,8 +7,9 @@
 // frame f is returned by pull(), on a simulated real-time clock: control frame n arrives at n / fps
 // s, each push starts when both it has arrived and the previous push has finished (so a step
 // slower than real time delays the ones after it). It is the lookahead (waiting for later control)
-// plus the compute time of the push that makes the frame final. Printed: median, 95th percentile
-// and max, next to the target lookahead + 50 ms. Then the real-time factor: the stream's duration
+// plus the compute time of the push that makes the frame final. Printed: median, 95th and 99th
+// percentiles and max, next to the target lookahead + 50 ms, and the step times (the first is the
+// cold align() of the first window). Then the real-time factor: the stream's duration
 // over its compute time, for `minutes` of each control (default 2; 60 = the Targets' hour).
 // Never asserts. Usage: bench_stream [minutes] [--threads N]
 #include <algorithm>
@@ -80,12 +81,13 @@ double run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
   const double seconds = static_cast<double>(Y.rows()) / fps;
   if (report_latency) {
     std::printf(
-        "%-7s %5lld frames x %2lld dims: latency median %6.1f ms, p95 %6.1f, max %6.1f (target "
-        "<= %.0f ms); step median %5.1f ms, max %5.1f; real-time factor %.1f\n",
+        "%-7s %5lld frames x %2lld dims: latency median %6.1f ms, p95 %6.1f, p99 %6.1f, max "
+        "%6.1f (target <= %.0f ms); step median %5.1f ms, max %5.1f, first (cold) %5.1f; "
+        "real-time factor %.1f\n",
         name, static_cast<long long>(Y.rows()), static_cast<long long>(Y.cols()),
-        pct(latency_ms, 0.5), pct(latency_ms, 0.95), pct(latency_ms, 1.0),
+        pct(latency_ms, 0.5), pct(latency_ms, 0.95), pct(latency_ms, 0.99), pct(latency_ms, 1.0),
         1e3 * align::StreamOptions{}.lookahead / fps + 50.0, pct(step_ms, 0.5), pct(step_ms, 1.0),
-        seconds / compute);
+        step_ms.front(), seconds / compute);
   } else {
     std::printf("%-7s %.0f min (%lld frames): compute %.1f s, real-time factor %.1f\n", name,
                 seconds / 60.0, static_cast<long long>(Y.rows()), compute, seconds / compute);
