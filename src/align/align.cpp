@@ -12,6 +12,7 @@
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
+#include "normaliser.hpp"
 
 namespace mamm::align {
 namespace {
@@ -21,17 +22,6 @@ using patch::PatchSpec;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Normaliser of a distance matrix: its max, or the mean of its off-diagonal entries.
-double normaliser(const Eigen::MatrixXd& D, Normalization how) {
-  double n = 0.0;
-  if (how == Normalization::Max) {
-    n = D.maxCoeff();
-  } else if (D.rows() > 1) {
-    n = D.sum() / static_cast<double>(D.rows() * (D.rows() - 1));  // zero diagonal
-  }
-  return n > 0.0 ? n : 1.0;
 }
 
 // Maps a frame of a sequence of `from` frames to the nearest frame of its resampling to `to`

@@ -7,21 +7,12 @@
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
+#include "normaliser.hpp"
 
 namespace mamm::align {
 namespace {
 
 using patch::PatchSpec;
-
-double normaliser(const Eigen::MatrixXd& D, Normalization how) {
-  double n = 0.0;
-  if (how == Normalization::Max) {
-    n = D.maxCoeff();
-  } else if (D.rows() > 1) {
-    n = D.sum() / static_cast<double>(D.rows() * (D.rows() - 1));  // zero diagonal
-  }
-  return n > 0.0 ? n : 1.0;
-}
 
 // X centred in its first `dims` principal coordinates (exact eigenvectors of the C x C
 // covariance, largest first); X centred when it has no more than `dims` columns. Distances

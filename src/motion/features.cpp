@@ -6,18 +6,11 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "angle.hpp"
 #include "mamm/motion/rotation.hpp"
 
 namespace mamm::motion {
 namespace {
-
-// Angle in (−π, π].
-double wrap(double a) {
-  constexpr double kPi = std::numbers::pi;
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a <= 0.0) a += 2.0 * kPi;
-  return a - kPi;
-}
 
 Eigen::Quaterniond yaw(double psi, const UpAxis& up) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(psi, up.vector()));
@@ -90,7 +83,7 @@ Eigen::MatrixXd encode(const Motion& motion, const FeatureLayout& layout) {
       x(f, 1) = s * d[ga];
       x(f, 2) = s * d[gb];
       x(f, 3) = layout.heading_weight *
-                wrap(psi[static_cast<size_t>(f)] - psi[static_cast<size_t>(f - 1)]);
+                wrap_angle(psi[static_cast<size_t>(f)] - psi[static_cast<size_t>(f - 1)]);
     }
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
       const int j = layout.rotation_joints[r];
@@ -133,7 +126,7 @@ Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, cons
       d[ga] = features(f, 1) / s;
       d[gb] = features(f, 2) / s;
       ground += yaw(psi, layout.up) * d;
-      psi = wrap(psi + features(f, 3) / layout.heading_weight);
+      psi = wrap_angle(psi + features(f, 3) / layout.heading_weight);
     }
     out.translations.block<1, 3>(f, 0) = (ground + (features(f, 0) / s) * u).transpose();
     for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {

@@ -1,21 +1,10 @@
 #include "mamm/motion/stream_decode.hpp"
 
 #include <cmath>
-#include <numbers>
+
+#include "angle.hpp"
 
 namespace mamm::motion {
-namespace {
-
-// The same wrap into (-pi, pi] as decode's, so the integrated heading is decode's to the bit.
-double wrap(double a) {
-  constexpr double kPi = std::numbers::pi;
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a <= 0.0) a += 2.0 * kPi;
-  return a - kPi;
-}
-
-}  // namespace
-
 StreamDecoder::StreamDecoder(const FeatureLayout& layout, const Motion& like)
     : layout_(layout), like_(like) {
   like_.resize(0);
@@ -59,7 +48,7 @@ Motion StreamDecoder::decode(const Eigen::MatrixXd& features, DecodeReport* repo
   }
   // The state after the chunk's last frame, integrated as decode does.
   for (int f = frames_ == 0 ? 1 : 0; f < n; ++f)
-    heading_ = wrap(heading_ + features(f, 3) / layout_.heading_weight);
+    heading_ = wrap_angle(heading_ + features(f, 3) / layout_.heading_weight);
   position_ = out.translation(n - 1, 0);
   last_ = features.row(n - 1);
   frames_ += n;
