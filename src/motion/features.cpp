@@ -5,9 +5,11 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <vector>
 
 #include "angle.hpp"
 #include "mamm/motion/rotation.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::motion {
 namespace {
@@ -103,7 +105,7 @@ Eigen::MatrixXd encode(const Motion& motion, const FeatureLayout& layout) {
 }
 
 Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like,
-              DecodeReport* report) {
+              DecodeReport* report, int threads) {
   if (features.cols() != layout.channels()) {
     throw std::invalid_argument("decode: feature matrix has " + std::to_string(features.cols()) +
                                 " columns, the layout expects " +
@@ -117,37 +119,60 @@ Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, cons
   const Eigen::Vector3d u = layout.up.vector();
   const auto [ga, gb] = layout.ground_axes();
   const double s = layout.position_scale;
-  DecodeReport rep;
-  double psi = layout.start_heading;
+  // The heading and the root's position, integrated frame by frame.
+  std::vector<double> psi(static_cast<size_t>(nf));
+  double heading = layout.start_heading;
   Eigen::Vector3d ground = layout.start_position - layout.start_position.dot(u) * u;
   for (int f = 0; f < nf; ++f) {
     if (f > 0) {
       Eigen::Vector3d d = Eigen::Vector3d::Zero();
       d[ga] = features(f, 1) / s;
       d[gb] = features(f, 2) / s;
-      ground += yaw(psi, layout.up) * d;
-      psi = wrap_angle(psi + features(f, 3) / layout.heading_weight);
+      ground += yaw(heading, layout.up) * d;
+      heading = wrap_angle(heading + features(f, 3) / layout.heading_weight);
     }
+    psi[static_cast<size_t>(f)] = heading;
     out.translations.block<1, 3>(f, 0) = (ground + (features(f, 0) / s) * u).transpose();
-    for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
-      const int j = layout.rotation_joints[r];
-      Eigen::Matrix3d m;
-      for (int a = 0; a < 3; ++a)
-        m.row(a) = features.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a);
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-      eig.computeDirect(m.transpose() * m, Eigen::EigenvaluesOnly);
-      const double smallest =
-          std::clamp(std::sqrt(std::max(eig.eigenvalues()[0], 0.0)), 0.0, 1.0);  // σ_min
-      const double spread = 2.0 * std::acos(smallest) * 180.0 / std::numbers::pi;
-      if (rep.worst_frame < 0 || spread > rep.worst_blend_degrees) {
-        rep.worst_blend_degrees = spread;
-        rep.worst_frame = f;
-        rep.worst_joint = j;
+  }
+  // The rotations, chunk by chunk: each chunk's blend check, then the first worst in frame order.
+  constexpr int kChunk = 64;
+  const int chunks = (nf + kChunk - 1) / kChunk;
+  std::vector<DecodeReport> part(static_cast<size_t>(chunks));
+  auto fit = [&](int chunk, int /*thread*/) {
+    DecodeReport& rep = part[static_cast<size_t>(chunk)];
+    for (int f = chunk * kChunk; f < std::min(nf, (chunk + 1) * kChunk); ++f) {
+      for (size_t r = 0; r < layout.rotation_joints.size(); ++r) {
+        const int j = layout.rotation_joints[r];
+        Eigen::Matrix3d m;
+        for (int a = 0; a < 3; ++a)
+          m.row(a) = features.block<1, 3>(f, FeatureLayout::block(static_cast<int>(r)) + 3 * a);
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+        eig.computeDirect(m.transpose() * m, Eigen::EigenvaluesOnly);
+        const double smallest =
+            std::clamp(std::sqrt(std::max(eig.eigenvalues()[0], 0.0)), 0.0, 1.0);  // σ_min
+        const double spread = 2.0 * std::acos(smallest) * 180.0 / std::numbers::pi;
+        if (rep.worst_frame < 0 || spread > rep.worst_blend_degrees) {
+          rep.worst_blend_degrees = spread;
+          rep.worst_frame = f;
+          rep.worst_joint = j;
+        }
+        Eigen::Quaterniond q(nearest_rotation(m));
+        if (j == 0) q = yaw(psi[static_cast<size_t>(f)], layout.up) * q;
+        out.rotation(f, j) = q.normalized();
       }
-      Eigen::Quaterniond q(nearest_rotation(m));
-      if (j == 0) q = yaw(psi, layout.up) * q;
-      out.rotation(f, j) = q.normalized();
     }
+  };
+  if (threads > 1 && chunks > 1) {
+    parallel::Lease lease(std::min(threads, chunks));
+    lease.workers().run(chunks, fit);
+  } else {
+    for (int c = 0; c < chunks; ++c) fit(c, 0);
+  }
+  DecodeReport rep;
+  for (const DecodeReport& p : part) {
+    if (p.worst_frame >= 0 &&
+        (rep.worst_frame < 0 || p.worst_blend_degrees > rep.worst_blend_degrees))
+      rep = p;
   }
   if (report != nullptr) *report = rep;
   return out;

@@ -140,7 +140,8 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
   for (const OriginalClip& c : original.clips) clip_first.push_back(c.first);
   o.provenance = provenance(o.result.plan, clip_first, original.frames(), control.frames(),
                             options.align.patch, options.align.loop);
-  o.output = motion::decode(o.result.output, original.layout, original.motion, &o.blend);
+  o.output = motion::decode(o.result.output, original.layout, original.motion, &o.blend,
+                            options.align.thread_count());
   const motion::UpAxis& up = original.layout.up;
   if (original.feet.found() && original.contacts.rows() == original.frames()) {
     o.contacts = vote_contacts(o.result.plan, original.contacts, control.frames(),

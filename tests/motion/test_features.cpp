@@ -145,3 +145,26 @@ TEST(Features, DecodeRejectsWrongWidth) {
   const motion::FeatureLayout layout = motion::feature_layout(m);
   EXPECT_THROW(motion::decode(Eigen::MatrixXd::Zero(4, 10), layout, m), std::invalid_argument);
 }
+
+TEST(Features, DecodeGivesTheSameBitsOnAnyThreadCount) {
+  // A blend (two frames' features averaged, as a plan does) of the bundled clip's frames: the
+  // rotations, the root path and the blend check are the same bits on 1, 2 and 3 threads.
+  const motion::Motion m = io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string());
+  const motion::FeatureLayout layout = motion::feature_layout(m);
+  const Eigen::MatrixXd X = motion::encode(m, layout);
+  const Eigen::Index n = X.rows() - 27;  // frames 20.. with frames 27.. (past the leading T-pose)
+  const Eigen::MatrixXd blend = 0.5 * (X.middleRows(20, n) + X.bottomRows(n));
+  motion::DecodeReport one, many;
+  const motion::Motion a = motion::decode(blend, layout, m, &one, 1);
+  for (const int threads : {2, 3}) {
+    const motion::Motion b = motion::decode(blend, layout, m, &many, threads);
+    ASSERT_EQ(a.translations, b.translations);
+    for (size_t i = 0; i < a.rotations.size(); ++i)
+      ASSERT_EQ(a.rotations[i].coeffs(), b.rotations[i].coeffs()) << i;
+    EXPECT_EQ(one.worst_blend_degrees, many.worst_blend_degrees);
+    EXPECT_EQ(one.worst_frame, many.worst_frame);
+    EXPECT_EQ(one.worst_joint, many.worst_joint);
+  }
+  EXPECT_GT(one.worst_blend_degrees, 1.0);  // a real blend, not a copy
+  EXPECT_GE(one.worst_frame, 64);           // ... whose worst lies past the first chunk
+}

@@ -78,7 +78,9 @@ struct DecodeReport {
 /// position are integrated from layout.start_heading and layout.start_position, the height is
 /// written as given. Joints other than the root keep their OFFSET as translation; joints outside
 /// rotation_joints get the identity rotation. `report`, when given, receives the blend check.
+/// `threads` >= 1 fit the rotations of fixed 64-frame chunks side by side (the heading is
+/// integrated first, in order): the output and the report are the same bits for any count.
 Motion decode(const Eigen::MatrixXd& features, const FeatureLayout& layout, const Motion& like,
-              DecodeReport* report = nullptr);
+              DecodeReport* report = nullptr, int threads = 1);
 
 }  // namespace mamm::motion
