@@ -10,9 +10,6 @@
 #include <fstream>
 #include <memory>
 #include <stdexcept>
-#include <system_error>
-#include <thread>
-#include <vector>
 
 #include "mamm/control/load.hpp"
 #include "mamm/io/error.hpp"
@@ -80,34 +77,6 @@ std::string plain_message(const char* text) {
 struct SndfileCloser {
   void operator()(SNDFILE* f) const { sf_close(f); }
 };
-
-/// Frames per read: decode_frames reads in blocks of this many from where it starts.
-constexpr sf_count_t kBlock = 65536;
-
-/// How decode_frames ended: all `count` frames decoded, the file ended first, or libsndfile
-/// reported an error.
-enum class DecodeStop { Done, Short, Error };
-
-/// Decodes up to `count` frames from `file`'s position, mixed down to mono (the mean of the
-/// channels), appended to `out`.
-DecodeStop decode_frames(SNDFILE* file, sf_count_t count, int channels, std::vector<float>& out) {
-  std::vector<float> block(static_cast<size_t>(kBlock) * static_cast<size_t>(channels));
-  const double inv = 1.0 / channels;
-  sf_count_t done = 0;
-  while (done < count) {
-    const sf_count_t got =
-        sf_readf_float(file, block.data(), std::min<sf_count_t>(kBlock, count - done));
-    if (sf_error(file) != SF_ERR_NO_ERROR) return DecodeStop::Error;
-    if (got <= 0) return DecodeStop::Short;
-    for (sf_count_t i = 0; i < got; ++i) {
-      double sum = 0.0;
-      for (int c = 0; c < channels; ++c) sum += block[static_cast<size_t>(i * channels + c)];
-      out.push_back(static_cast<float>(channels == 1 ? sum : sum * inv));
-    }
-    done += got;
-  }
-  return DecodeStop::Done;
-}
 
 #endif  // MAMM_WITH_AUDIO
 
@@ -199,69 +168,26 @@ AudioClip read_audio(const std::string& path, double start_seconds, double end_s
   clip.channels = channels;
   clip.start_seconds = static_cast<double>(first) / rate;
   clip.samples.reserve(static_cast<size_t>(wanted));
-  // A long range decodes in two halves at once: a second handle seeks to the middle and decodes
-  // the second half on its own thread while this one decodes the first. libsndfile's seek is
-  // sample-exact for WAV, FLAC and Ogg/Vorbis (tests/audio: the halves joined are the sequential
-  // decode, sample for sample, on every shared audio file), so the samples are the same; the
-  // second half is kept only when it decoded cleanly, else this handle goes on from the middle
-  // as a sequential decode would, so errors read as before. Below kSplitSeconds one thread.
-  // The middle is a whole number of blocks from the start, so a sequential decode that goes on
-  // from it reads the very blocks (and reports an error after the very frame) that one thread
-  // reading from the start would.
-  constexpr double kSplitSeconds = 10.0;
-  const sf_count_t mid = first + (wanted / 2) / kBlock * kBlock;
-  std::vector<float> second;
-  bool second_ok = false;
-  std::thread helper;
-  auto decode_second = [&] {
-    SF_INFO other{};
-    std::unique_ptr<SNDFILE, SndfileCloser> f(sf_open(path.c_str(), SFM_READ, &other));
-    if (!f || other.frames != info.frames || other.channels != channels ||
-        sf_seek(f.get(), mid, SEEK_SET) != mid) {
-      return;
-    }
-    const DecodeStop stop = decode_frames(f.get(), last - mid, channels, second);
-    second_ok = stop == DecodeStop::Done;
-  };
-  if (static_cast<double>(wanted) >= kSplitSeconds * rate && mid > first) {
-    try {
-      helper = std::thread([&]() noexcept {
-        try {
-          decode_second();
-        } catch (...) {  // out of memory: this thread decodes the second half instead
-          second_ok = false;
-        }
-      });
-    } catch (const std::system_error&) {  // no thread to be had: one thread decodes it all
-    }
-  }
-  // Joins the helper however this scope ends (an error in the first half included).
-  struct Join {
-    std::thread& t;
-    ~Join() {
-      if (t.joinable()) t.join();
-    }
-  } join{helper};
-  auto fail = [&](DecodeStop stop) {
-    if (stop == DecodeStop::Error) {
+  constexpr sf_count_t kBlock = 65536;
+  std::vector<float> block(static_cast<size_t>(kBlock) * static_cast<size_t>(channels));
+  const double inv = 1.0 / channels;
+  for (;;) {
+    const sf_count_t got = sf_readf_float(file.get(), block.data(),
+                                          std::min<sf_count_t>(kBlock, wanted - clip.frames()));
+    if (sf_error(file.get()) != SF_ERR_NO_ERROR) {
       throw IoError(path, 0,
                     "truncated or corrupt: decoding failed after " +
                         std::to_string(first + clip.frames()) + " of the " +
                         std::to_string(info.frames) + " frames the header declares (" +
                         plain_message(sf_strerror(file.get())) + ")");
     }
-  };
-  const sf_count_t head = helper.joinable() ? mid - first : wanted;
-  DecodeStop stop = decode_frames(file.get(), head, channels, clip.samples);
-  fail(stop);
-  if (helper.joinable()) {
-    helper.join();
-    if (stop == DecodeStop::Done && second_ok) {
-      clip.samples.insert(clip.samples.end(), second.begin(), second.end());
-    } else if (stop == DecodeStop::Done) {
-      stop = decode_frames(file.get(), last - mid, channels, clip.samples);  // as one thread would
-      fail(stop);
+    if (got <= 0) break;
+    for (sf_count_t i = 0; i < got; ++i) {
+      double sum = 0.0;
+      for (int c = 0; c < channels; ++c) sum += block[static_cast<size_t>(i * channels + c)];
+      clip.samples.push_back(static_cast<float>(channels == 1 ? sum : sum * inv));
     }
+    if (clip.frames() >= wanted) break;
   }
   if (clip.samples.empty()) throw IoError(path, 0, "no audio samples could be decoded");
   if (clip.frames() < wanted) {

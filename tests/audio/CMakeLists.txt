@@ -19,19 +19,7 @@ if(MAMM_SOX)
   set(sox "${MAMM_SOX}")
 endif()
 
-mamm_add_test(test_audio SOURCES test_mfcc.cpp test_audio_read.cpp test_mfcc_reference.cpp
-              test_audio_split.cpp DEPS mamm::control)
-# test_audio_split.cpp decodes with libsndfile itself, for a reference to compare read_audio with.
-find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
-  pkg_check_modules(TEST_SNDFILE QUIET IMPORTED_TARGET sndfile)
-endif()
-if(TEST_SNDFILE_FOUND)
-  target_link_libraries(test_audio PRIVATE PkgConfig::TEST_SNDFILE)
-  target_compile_definitions(test_audio PRIVATE MAMM_TEST_SNDFILE=1)
-else()
-  target_compile_definitions(test_audio PRIVATE MAMM_TEST_SNDFILE=0)
-endif()
+mamm_add_test(test_audio SOURCES test_mfcc.cpp test_audio_read.cpp test_mfcc_reference.cpp DEPS mamm::control)
 target_compile_definitions(test_audio PRIVATE
   MAMM_REF_PYTHON="${ref_python}" MAMM_SOX="${sox}"
   MAMM_MFCC_REFERENCE="${PROJECT_SOURCE_DIR}/tools/mfcc_reference.py")
