@@ -303,6 +303,15 @@ Feet find_feet(const Skeleton& skeleton, const UpAxis& up) {
 
 namespace {
 
+/// The 2nd percentile of `h` (not empty; sorted here), linearly interpolated.
+double second_percentile(std::vector<double>& h) {
+  std::sort(h.begin(), h.end());
+  const double at = 0.02 * static_cast<double>(h.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(at));
+  const size_t hi = std::min(lo + 1, h.size() - 1);
+  return h[lo] + (at - static_cast<double>(lo)) * (h[hi] - h[lo]);
+}
+
 double height(const Eigen::MatrixXd& fk, int f, int j, const UpAxis& up) {
   const double v = fk(f, 3 * j + up.axis);
   return up.positive ? v : -v;
@@ -321,11 +330,7 @@ double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& u
     for (int j : joints) h.push_back(height(fk, f, j, up));
   }
   if (h.empty()) return 0.0;
-  std::sort(h.begin(), h.end());
-  const double at = 0.02 * static_cast<double>(h.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(at));
-  const size_t hi = std::min(lo + 1, h.size() - 1);
-  return h[lo] + (at - static_cast<double>(lo)) * (h[hi] - h[lo]);
+  return second_percentile(h);
 }
 
 Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
@@ -340,17 +345,10 @@ Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk,
   const double max_speed = speed_tolerance * extent;
   for (int c = 0; c < nc; ++c) {
     const int j = joints[static_cast<size_t>(c)];
+    const std::vector<double> speed = ground_speeds(fk, j, up, motion.fps);
     for (int f = 0; f < nf; ++f) {
       if (height(fk, f, j, up) > max_height) continue;
-      double speed = 0.0;
-      if (nf > 1) {
-        const int a = std::max(f - 1, 0);
-        const int b = std::min(f + 1, nf - 1);
-        Eigen::Vector3d d = (fk.block<1, 3>(b, 3 * j) - fk.block<1, 3>(a, 3 * j)).transpose();
-        d[up.axis] = 0.0;
-        speed = d.norm() * motion.fps / static_cast<double>(b - a);
-      }
-      if (speed < max_speed) out(f, c) = 1.0;
+      if (speed[static_cast<size_t>(f)] < max_speed) out(f, c) = 1.0;
     }
   }
   return out;
@@ -404,13 +402,8 @@ SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, 
   for (size_t i = 0; i < edges.size(); ++i) {
     std::vector<double>& h = bins[i];
     if (h.size() < 10) continue;
-    std::sort(h.begin(), h.end());
-    const double at = 0.02 * static_cast<double>(h.size() - 1);
-    const size_t k = static_cast<size_t>(at);
-    const double frac = at - static_cast<double>(k);
-    const double p = k + 1 < h.size() ? h[k] + frac * (h[k + 1] - h[k]) : h[k];
     out.min_speed.push_back(edges[i] * extent);
-    out.height.push_back(p);
+    out.height.push_back(second_percentile(h));
   }
   return out;
 }
