@@ -49,6 +49,7 @@ align::Schedule g_schedule = align::Schedule::Fast;
 #define MAMM_CLI ""  // built without the CLI: no whole-command line
 #endif
 bool g_command = MAMM_CLI[0] != '\0';  // also time the whole `mamm align` command
+bool g_keep = false;  // --keep: leave the command's input files and print its command line
 
 // The clip's features at 30 fps, cut to `frames`, or extended to it by repeating the clip
 // (ping_pong: forwards, backwards, forwards... so that no seam jumps).
@@ -206,6 +207,11 @@ void run_command(const char* name, std::vector<std::string> args, int reps) {
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  if (g_keep) {
+    std::printf("  command:");
+    for (const std::string& a : args) std::printf(" %s", a.c_str());
+    std::printf("\n");
+  }
   std::vector<double> wall, aligned;
   std::vector<std::vector<double>> stage_s;
   for (int r = 0; r <= reps; ++r) {
@@ -257,10 +263,14 @@ int main(int argc, char** argv) {
       g_schedule = align::Schedule::Exact;
     } else if (a == "--no-command") {
       g_command = false;
+    } else if (a == "--keep") {
+      g_keep = true;
     } else if (a == "-h" || a == "--help") {
       std::printf(
           "usage: bench_align [300|594|1200|all] [repetitions] [--threads N] [--exact] "
-          "[--no-command]\n");
+          "[--no-command] [--keep]\n"
+          "  --keep: leave the whole command's input files in the temporary folder and print its\n"
+          "  command line (to profile or time it by hand)\n");
       return 0;
     } else {
       pos.push_back(a);
@@ -287,8 +297,10 @@ int main(int argc, char** argv) {
       std::ofstream(pen) << nlohmann::json{{"points", points}}.dump();
       run_command("a BVH of the walk repeated to 300 frames, the curve as a sketch file",
                   {"--motion", walk, "--trim", "none", "--control", pen}, reps);
-      std::filesystem::remove(walk);
-      std::filesystem::remove(pen);
+      if (!g_keep) {
+        std::filesystem::remove(walk);
+        std::filesystem::remove(pen);
+      }
     }
   }
   if (which == "594" || which == "all") {
