@@ -63,12 +63,58 @@ Eigen::Vector3d quaternion_to_euler(const Eigen::Quaterniond& q, const std::arra
   return best / kDeg;
 }
 
-Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
+namespace {
+
+// The nearest rotation by SVD: R = U V^T, the last column of U flipped when det(U V^T) < 0.
+Eigen::Matrix3d nearest_rotation_svd(const Eigen::Matrix3d& m) {
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d u = svd.matrixU();
   const Eigen::Matrix3d v = svd.matrixV();
   if ((u * v.transpose()).determinant() < 0.0) u.col(2) *= -1.0;
   return u * v.transpose();
+}
+
+}  // namespace
+
+// For det M > 0 the nearest rotation is the orthogonal factor U of the polar decomposition
+// M = U P (P symmetric positive definite), which is the SVD's U V^T. Newton's iteration
+// R <- (g R + R^-T / g) / 2 converges to it quadratically from R = M (Higham 1986), with the
+// Frobenius scaling g = sqrt(|R^-1|_F / |R|_F) while far from orthogonal and g = 1 near the end.
+// R^-T is the cofactor matrix over the determinant (rows: cross products of the other two rows).
+// A blend of nearby rotations takes a few steps of some 60 flops each, where a Jacobi SVD cost
+// the decode a tenth of a 300-frame command (issue 21's profile). It agrees with the SVD to
+// rounding (tests/motion: Rotation.NearestRotation*). A matrix with det <= 0 or near-singular (a
+// reflection, a blend of opposed rotations), or one that does not converge in 40 steps, takes
+// the SVD.
+Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
+  const double scale = m.norm();
+  if (!(scale > 0.0) || !std::isfinite(scale)) return nearest_rotation_svd(m);
+  Eigen::Matrix3d r = m / scale;  // |r|_F = 1: the determinant test below is scale-free
+  if (!(r.determinant() > 1e-6)) return nearest_rotation_svd(m);
+  bool scaled = true;
+  for (int step = 0; step < 40; ++step) {
+    Eigen::Matrix3d cof;
+    cof.row(0) = r.row(1).cross(r.row(2));
+    cof.row(1) = r.row(2).cross(r.row(0));
+    cof.row(2) = r.row(0).cross(r.row(1));
+    const double det = r.row(0).dot(cof.row(0));
+    if (!(det > 0.0)) return nearest_rotation_svd(m);
+    const Eigen::Matrix3d inv_t = cof / det;  // r^-T
+    const double g = scaled ? std::sqrt(std::sqrt(inv_t.squaredNorm() / r.squaredNorm())) : 1.0;
+    const Eigen::Matrix3d next = 0.5 * (g * r + inv_t / g);
+    const double change = (next - r).norm();
+    r = next;
+    if (change < 1e-2) scaled = false;
+    if (change < 1e-10) {
+      // Quadratic convergence: the error after this step is about change^2, below rounding.
+      // One more unscaled step settles the last bits.
+      cof.row(0) = r.row(1).cross(r.row(2));
+      cof.row(1) = r.row(2).cross(r.row(0));
+      cof.row(2) = r.row(0).cross(r.row(1));
+      return 0.5 * (r + cof / r.row(0).dot(cof.row(0)));
+    }
+  }
+  return nearest_rotation_svd(m);
 }
 
 }  // namespace mamm::motion

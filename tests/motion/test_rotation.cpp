@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
 #include <random>
 
 #include "mamm/motion/rotation.hpp"
@@ -73,4 +74,55 @@ TEST(Rotation, NearestRotationProjectsBlends) {
   EXPECT_LT((nearest_rotation(a) - a).norm(), 1e-12);
   // A reflection is mapped to a proper rotation, never det = -1.
   EXPECT_NEAR(nearest_rotation(-a).determinant(), 1.0, 1e-12);
+}
+
+// The reference: the nearest rotation from Eigen's SVD, U V^T with det +1.
+static Eigen::Matrix3d svd_rotation(const Eigen::Matrix3d& m) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d u = svd.matrixU();
+  if ((u * svd.matrixV().transpose()).determinant() < 0.0) u.col(2) *= -1.0;
+  return u * svd.matrixV().transpose();
+}
+
+TEST(Rotation, NearestRotationMatchesTheSvdOnBlends) {
+  // Blends of 2-5 random rotations spread up to 160 degrees apart with random weights, as the
+  // decoder meets them, scaled and perturbed: the polar factor must be the SVD's to rounding.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), w(0.05, 1.0);
+  double worst = 0.0;
+  for (int c = 0; c < 20000; ++c) {
+    const double spread = 160.0 * (c % 17) / 16.0;
+    const Eigen::Matrix3d base =
+        Eigen::AngleAxisd(M_PI * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+            .toRotationMatrix();
+    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    const int n = 2 + c % 4;
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+      m += w(rng) * base * Eigen::AngleAxisd(spread * 0.5 * u(rng) * M_PI / 180.0, axis);
+    }
+    if (c % 3 == 0) m += 1e-3 * Eigen::Matrix3d::NullaryExpr([&] { return u(rng); });
+    if (!(m.determinant() > 0.0)) continue;
+    const Eigen::Matrix3d r = nearest_rotation(m);
+    worst = std::max(worst, (r - svd_rotation(m)).norm());
+    ASSERT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-13) << c;
+    ASSERT_NEAR(r.determinant(), 1.0, 1e-13) << c;
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(Rotation, NearestRotationOfAKnownPolarProduct) {
+  // M = R P with P symmetric positive definite: the nearest rotation is R exactly, at any scale.
+  const Eigen::Matrix3d r = axis_rotation(2, 70) * axis_rotation(0, -35) * axis_rotation(1, 120);
+  Eigen::Matrix3d a;
+  a << 2.0, 0.3, -0.1, 0.3, 0.5, 0.2, -0.1, 0.2, 0.9;
+  const Eigen::Matrix3d p = a * a.transpose() + 0.05 * Eigen::Matrix3d::Identity();
+  for (const double s : {1e-6, 1.0, 1e6})
+    EXPECT_LT((nearest_rotation(s * r * p) - r).norm(), 1e-12);
+  // Singular, zero and non-finite inputs still give a rotation (the SVD's).
+  Eigen::Matrix3d flat = r;
+  flat.col(2).setZero();
+  EXPECT_NEAR(nearest_rotation(flat).determinant(), 1.0, 1e-12);
+  EXPECT_LT((nearest_rotation(flat) - svd_rotation(flat)).norm(), 1e-9);
+  EXPECT_NEAR(nearest_rotation(Eigen::Matrix3d::Zero()).determinant(), 1.0, 1e-12);
 }

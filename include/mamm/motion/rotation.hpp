@@ -18,7 +18,8 @@ Eigen::Quaterniond euler_to_quaternion(std::span<const int> axes, std::span<cons
 Eigen::Vector3d quaternion_to_euler(const Eigen::Quaterniond& q, const std::array<int, 3>& axes,
                                     const Eigen::Vector3d& previous = Eigen::Vector3d::Zero());
 
-/// Nearest rotation to a 3×3 matrix (polar decomposition via SVD, det = +1).
+/// Nearest rotation to a 3×3 matrix in the Frobenius norm (det = +1): the polar factor by Newton's
+/// iteration, or by SVD for a matrix with det <= 0 or near-singular.
 Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m);
 
 }  // namespace mamm::motion
