@@ -361,7 +361,9 @@ void bind_motion(py::module_& m) {
       "read alike: ROOT OFFSET 0 0 0 with 6 channels, 3 rotation channels elsewhere in each "
       "joint's original order (and position channels, with OFFSET 0 0 0, only where a joint's "
       "translation leaves its OFFSET), End Sites kept.");
-  m.def("format_bvh", &io::format_bvh, py::arg("motion"), "The BVH text write_bvh would write.");
+  m.def(
+      "format_bvh", [](const mamm::motion::Motion& motion) { return io::format_bvh(motion); },
+      py::arg("motion"), "The BVH text write_bvh would write.");
   m.def(
       "write_gltf",
       [](const py::object& path, const mo::Motion& motion, std::optional<double> scale,

@@ -306,7 +306,7 @@ int run_align(const std::vector<std::string>& words) {
     io::GltfOptions gltf;
     gltf.scale = gltf_scale.value_or(0.0);
     gltf.up = original.layout.up;  // the up axis the alignment used
-    io::write_motion(out_path, out, gltf);
+    io::write_motion(out_path, out, gltf, aopt.thread_count());
 
     if (auto dir = args.get("--plots")) {
       std::error_code ec;

@@ -11,6 +11,7 @@
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/motion/rotation.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::io {
 namespace {
@@ -76,29 +77,64 @@ const char* const kRotName[3] = {"Xrotation", "Yrotation", "Zrotation"};
 
 // The frame lines of m: position channels where `positions` says, Euler angles in `order`, each
 // the solution nearest the previous frame's (`prev`, updated: the last frame's on return).
+// Frames per formatting chunk of append_frames: fixed, so the text is the same on any thread count.
+constexpr int kFormatFrames = 32;
+
+// The frame lines of m appended to `out`. First the Euler angles, joint by joint in frame order
+// (each continuous with the frame before; `prev` holds the angles of the frame before the first
+// and is left at the last frame's), then the numbers formatted by chunks of kFormatFrames frames
+// side by side on up to `threads` threads, each into its own string, appended in order.
 void append_frames(std::string& out, const Motion& m, const std::vector<std::array<int, 3>>& order,
-                   const std::vector<bool>& positions, std::vector<Eigen::Vector3d>& prev) {
-  const int nj = m.joints();
-  for (int f = 0; f < m.frames(); ++f) {
-    for (int j = 0; j < nj; ++j) {
-      if (positions[j]) {
+                   const std::vector<bool>& positions, std::vector<Eigen::Vector3d>& prev,
+                   int threads = 1) {
+  const int nj = m.joints(), nf = m.frames();
+  if (nf == 0) return;
+  Eigen::MatrixXd angles(nf, 3 * nj);  // frame by (joint, channel in write order), degrees
+  const int joint_chunks = (nj + 7) / 8;
+  auto euler = [&](int chunk, int /*thread*/) {
+    for (int j = chunk * 8; j < std::min(nj, chunk * 8 + 8); ++j) {
+      Eigen::Vector3d p = prev[static_cast<size_t>(j)];
+      for (int f = 0; f < nf; ++f) {
+        p = motion::quaternion_to_euler(m.rotation(f, j), order[static_cast<size_t>(j)], p);
+        angles.block<1, 3>(f, 3 * j) = p.transpose();
+      }
+      prev[static_cast<size_t>(j)] = p;
+    }
+  };
+  const int frame_chunks = (nf + kFormatFrames - 1) / kFormatFrames;
+  std::vector<std::string> parts(static_cast<size_t>(frame_chunks));
+  auto format = [&](int chunk, int /*thread*/) {
+    std::string& text = parts[static_cast<size_t>(chunk)];
+    text.reserve(static_cast<size_t>(kFormatFrames) * nj * 3 * 12);
+    for (int f = chunk * kFormatFrames; f < std::min(nf, (chunk + 1) * kFormatFrames); ++f) {
+      for (int j = 0; j < nj; ++j) {
+        if (positions[static_cast<size_t>(j)]) {
+          for (int a = 0; a < 3; ++a) {
+            append_number(text, m.translations(f, 3 * j + a));
+            text += ' ';
+          }
+        }
         for (int a = 0; a < 3; ++a) {
-          append_number(out, m.translations(f, 3 * j + a));
-          out += ' ';
+          append_number(text, angles(f, 3 * j + a));
+          text += (j == nj - 1 && a == 2) ? '\n' : ' ';
         }
       }
-      prev[j] = motion::quaternion_to_euler(m.rotation(f, j), order[j], prev[j]);
-      for (int a = 0; a < 3; ++a) {
-        append_number(out, prev[j][a]);
-        out += (j == nj - 1 && a == 2) ? '\n' : ' ';
-      }
     }
+  };
+  if (threads > 1 && frame_chunks > 1) {
+    parallel::Lease lease(threads);
+    lease.workers().run(joint_chunks, euler);
+    lease.workers().run(frame_chunks, format);
+  } else {
+    for (int c = 0; c < joint_chunks; ++c) euler(c, 0);
+    for (int c = 0; c < frame_chunks; ++c) format(c, 0);
   }
+  for (const std::string& t : parts) out += t;
 }
 
 }  // namespace
 
-std::string format_bvh(const Motion& m) {
+std::string format_bvh(const Motion& m, int threads) {
   const int nj = m.joints();
   std::vector<std::array<int, 3>> order(nj);
   std::vector<bool> positions(nj, false);
@@ -166,7 +202,7 @@ std::string format_bvh(const Motion& m) {
   out += "MOTION\nFrames: " + std::to_string(m.frames()) + "\n";
   append_frame_time(out, m.fps);
   std::vector<Eigen::Vector3d> prev(nj, Eigen::Vector3d::Zero());
-  append_frames(out, m, order, positions, prev);
+  append_frames(out, m, order, positions, prev, threads);
   return out;
 }
 
@@ -198,8 +234,8 @@ std::string BvhFrameWriter::lines(const Motion& piece) {
   return out;
 }
 
-void write_bvh(const std::string& path, const Motion& motion) {
-  write_file_atomically(path, format_bvh(motion));
+void write_bvh(const std::string& path, const Motion& motion, int threads) {
+  write_file_atomically(path, format_bvh(motion, threads));
 }
 
 }  // namespace mamm::io

@@ -4,11 +4,12 @@
 
 namespace mamm::io {
 
-void write_motion(const std::string& path, const motion::Motion& motion, const GltfOptions& gltf) {
+void write_motion(const std::string& path, const motion::Motion& motion, const GltfOptions& gltf,
+                  int threads) {
   if (gltf_container_for(path)) {
     write_gltf(path, motion, gltf);
   } else {
-    write_bvh(path, motion);
+    write_bvh(path, motion, threads);
   }
 }
 

@@ -48,6 +48,23 @@ TEST(BvhRoundTrip, EverySharedFileReproducesJointPositions) {
   }
 }
 
+TEST(BvhRoundTrip, FormattingOnThreadsGivesTheSameText) {
+  // format_bvh formats its frame lines by chunks of 32 frames side by side: the text must be the
+  // sequential one byte for byte, whatever the thread count and however the frames split
+  // (one frame, a chunk and one, a long clip with position channels on non-root joints).
+  for (const char* clip : {"motion/cmu_cc/002_01.bvh", "motion/cmu_mb/01_01.bvh"}) {
+    SCOPED_TRACE(clip);
+    const motion::Motion m = io::read_bvh((test::shared_data() / clip).string());
+    for (const int frames : {1, 33, m.frames()}) {
+      motion::Motion part = m;
+      part.resize(frames);
+      const std::string one = io::format_bvh(part, 1);
+      EXPECT_EQ(io::format_bvh(part, 2), one) << frames << " frames";
+      EXPECT_EQ(io::format_bvh(part, 5), one) << frames << " frames";
+    }
+  }
+}
+
 TEST(BvhRoundTrip, WrittenFileUsesTheSafeSubset) {
   const motion::Motion m = io::read_bvh((test::repo_data() / "cmu_01_01_30fps.bvh").string());
   const std::string text = io::format_bvh(m);

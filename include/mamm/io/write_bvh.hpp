@@ -26,8 +26,9 @@ inline constexpr double kDropPositionTolerance = 1e-5;
 /// OFFSET and rotations only. Euler angles are chosen continuous from frame to frame. Throws
 /// std::invalid_argument when 1 / motion.fps is outside the Frame Time range parse_bvh reads
 /// (kMinFrameTime to kMaxFrameTime, read_bvh.hpp), rather than write a file that cannot be read
-/// back.
-std::string format_bvh(const motion::Motion& motion);
+/// back. `threads` (1 or more) format the frame lines side by side; the text is the same for any
+/// count.
+std::string format_bvh(const motion::Motion& motion, int threads = 1);
 
 /// A BVH written in pieces as its frames become known (mamm stream). The hierarchy is
 /// format_bvh's for the first piece (its position channels decided from that piece's frames);
@@ -53,7 +54,7 @@ class BvhFrameWriter {
 };
 
 /// Writes format_bvh(motion) to `path` through a temporary file and a rename
-/// (write_file_atomically).
-void write_bvh(const std::string& path, const motion::Motion& motion);
+/// (write_file_atomically), formatted on `threads` threads.
+void write_bvh(const std::string& path, const motion::Motion& motion, int threads = 1);
 
 }  // namespace mamm::io

@@ -10,8 +10,9 @@ namespace mamm::io {
 
 /// Writes `motion` to `path` atomically in the format of the path's extension: glTF 2.0 for
 /// ".glb" / ".gltf" (write_gltf with `gltf`), BVH for any other name (write_bvh). Throws IoError
-/// naming the path when it cannot be written.
+/// naming the path when it cannot be written. `threads`: for formatting a BVH (the same bytes for
+/// any count).
 void write_motion(const std::string& path, const motion::Motion& motion,
-                  const GltfOptions& gltf = {});
+                  const GltfOptions& gltf = {}, int threads = 1);
 
 }  // namespace mamm::io
