@@ -214,10 +214,11 @@ template <typename S>
 using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 
 // Blends the ordinary block of a plan into output frames (Xk: the stage's original frames in the
-// plan's precision) and pins the hard keyframes' frames.
+// plan's precision) and pins the hard keyframes' frames to `pins` (the stage's original frames
+// in double; s.Xk when null).
 template <typename S>
 Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S>& plan, int len_y,
-                            int threads = 1) {
+                            int threads = 1, const Eigen::MatrixXd* pins = nullptr) {
   Eigen::MatrixXd out;
   if constexpr (std::is_same_v<S, double>) {
     out = patch::blend(plan.topLeftCorner(s.ly, s.lx), Xk, s.spec_x, len_y, s.spec_y, threads);
@@ -228,9 +229,10 @@ Eigen::MatrixXd blend_stage(const StageProblem& s, const Mat<S>& Xk, const Mat<S
     out = patch::blend(whole ? plan : part, Xk, s.spec_x, len_y, s.spec_y, threads)
               .template cast<double>();
   }
+  const Eigen::MatrixXd& pin = pins != nullptr ? *pins : s.Xk;
   for (const auto& [row, col] : s.hard_patches) {
     for (int t = 0; t < s.spec_x.size; ++t)
-      out.row(s.spec_y.frame(row, t, len_y)) = s.Xk.row(col + t);
+      out.row(s.spec_y.frame(row, t, len_y)) = pin.row(col + t);
   }
   return out;
 }
@@ -605,12 +607,13 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     }
   }
   if (fast && last_stage != nullptr) {
-    // The output from the full original frames (the last stage is at the original's length).
-    StageProblem full = *last_stage;
-    full.Xk = resample_frames(X, lxs.back(), false);
-    Eigen::MatrixXd plan = Eigen::MatrixXd::Zero(full.ly + full.ne, full.lx + full.ne);
-    plan.topLeftCorner(full.ly, full.lx) = res.plan;
-    Xp = blend_stage<double>(full, full.Xk, plan, lys.back(), so.threads);
+    // The output from the full original frames (the last stage is at the original's length, so
+    // they are X itself; no copy of the stage, whose D_X and D_Y are tens of MB in the paper's
+    // case). The blend reads only the plan's ordinary block.
+    const Eigen::MatrixXd resampled =
+        lxs.back() == X.rows() ? Eigen::MatrixXd() : resample_frames(X, lxs.back(), false);
+    const Eigen::MatrixXd& full = lxs.back() == X.rows() ? X : resampled;
+    Xp = blend_stage<double>(*last_stage, full, res.plan, lys.back(), so.threads, &full);
   }
   res.output = Xp;
   res.seconds = seconds_since(t_start);
