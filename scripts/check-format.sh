@@ -10,8 +10,16 @@ if ! command -v clang-format >/dev/null; then
 fi
 mapfile -t files < <(git ls-files '*.cpp' '*.hpp' '*.h')
 if [[ "${1:-}" == "--fix" ]]; then
-  clang-format -i "${files[@]}"
-  echo "check-format.sh: formatted ${#files[@]} files"
+  # Names the files it changed (clang-format -i leaves the others untouched anyway).
+  changed=()
+  for f in "${files[@]}"; do
+    if ! clang-format --dry-run --Werror "$f" >/dev/null 2>&1; then
+      clang-format -i "$f"
+      changed+=("$f")
+    fi
+  done
+  echo "check-format.sh: formatted ${#changed[@]} of ${#files[@]} files"
+  if [[ ${#changed[@]} -gt 0 ]]; then printf '  %s\n' "${changed[@]}"; fi
   exit 0
 fi
 bad=()
