@@ -23,6 +23,8 @@
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
+#include "mamm/motion/foot_lock.hpp"
+#include "mamm/motion/physical_quality.hpp"
 #include "mamm/motion/stream_decode.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "option_flags.hpp"
@@ -32,7 +34,8 @@ namespace {
 
 const std::string kUsage =
     "usage: mamm stream --motion M.bvh --control-type wave|matrix|sketch|audio [--latency S]\n"
-    "                   [--fps F] [--rate HZ] [--out F.bvh] [--realtime FILE]\n";
+    "                   [--fps F] [--rate HZ] [--out F.bvh] [--foot-lock on|off] [--realtime "
+    "FILE]\n";
 
 std::string shortest(double v) {
   char buf[32];
@@ -63,6 +66,10 @@ std::vector<FlagSpec> stream_flags() {
        "seconds of control each solve covers (default " + std::to_string(d.window / 30) +
            "; at least 2 lookaheads + 2 patches)"},
       {"--out", "F.bvh", "also write the complete BVH file when the stream ends (atomically)"},
+      {"--foot-lock", "on|off",
+       "--out's feet: on (default) holds planted feet still over the whole take, as mamm align "
+       "does (the lines written as the stream goes are not locked: a lock needs each contact's "
+       "end); off: --out holds exactly the streamed lines"},
       {"--realtime", "FILE",
        "read the control from FILE instead of standard input, played at its own rate (rows at "
        "--fps, sketch points at their times, audio at --rate)"},
@@ -419,10 +426,21 @@ int run_stream(const std::vector<std::string>& words) {
     if (std::string m = so.validate(opt.align.patch); !m.empty()) throw UsageError(m);
     const std::string motion_path = *args.get("--motion");
     const std::optional<std::string> out_path = args.get("--out");
+    bool foot_lock = true;
+    if (auto v = args.get("--foot-lock")) {
+      if (*v != "on" && *v != "off")
+        throw UsageError("option '--foot-lock' expects on or off, got '" + *v + "'");
+      foot_lock = *v == "on";
+    }
 
     const pipeline::PreparedOriginal original =
         pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
     align::Stream stream(original.X, opt.align, so);
+    // The contact vote of every streamed frame (the original's contacts blended with its plan
+    // rows), for the foot lock of the --out file.
+    const bool lock_out = out_path && foot_lock && original.feet.found() &&
+                          original.contacts.rows() == original.frames();
+    if (lock_out) stream.carry(original.contacts);
     if (!stream.ok()) throw io::IoError(motion_path, 0, stream.message());
 
     const std::string in_name = args.has("--realtime") ? *args.get("--realtime") : "stdin";
@@ -437,8 +455,14 @@ int run_stream(const std::vector<std::string>& words) {
 
     motion::StreamDecoder decoder(original.layout, original.motion);
     motion::Motion whole;
+    Eigen::MatrixXd votes;  // whole's contact votes (lock_out)
     std::optional<io::BvhFrameWriter> writer;
     auto write_frames = [&](const Eigen::MatrixXd& features) {
+      if (lock_out) {
+        const Eigen::MatrixXd v = stream.pull_carried();
+        votes.conservativeResize(votes.rows() + v.rows(), v.cols());
+        votes.bottomRows(v.rows()) = v;
+      }
       if (features.rows() == 0) return;
       const motion::Motion part = decoder.decode(features);
       if (!writer) {
@@ -499,10 +523,27 @@ int run_stream(const std::vector<std::string>& words) {
     if (rows.rows() > 0) check(stream.push(rows));
     check(stream.finish());
     write_frames(stream.pull());
+    std::string locked;
+    if (lock_out && whole.frames() == votes.rows()) {
+      motion::FootLockOptions fl;
+      fl.swing = original.swing;
+      const motion::UpAxis& up = original.layout.up;
+      const motion::PhysicalQuality before =
+          motion::physical_quality(whole, original.motion, original.feet, up, false);
+      whole = motion::foot_lock(whole, original.feet, votes.cwiseMax(0.0).cwiseMin(1.0), up, fl);
+      const motion::PhysicalQuality after =
+          motion::physical_quality(whole, original.motion, original.feet, up, false);
+      char text[160];
+      std::snprintf(text, sizeof(text),
+                    " (feet locked: foot skate %.2fx the original's, %.2fx as streamed; pops %d, "
+                    "flips %d)",
+                    after.foot_skate_ratio, before.foot_skate_ratio, after.pops, after.flips);
+      locked = text;
+    }
     if (out_path) io::write_bvh(*out_path, whole);
-    std::fprintf(stderr, "mamm stream: %d frames at %g fps, lookahead %d frames (%g s)%s%s\n",
+    std::fprintf(stderr, "mamm stream: %d frames at %g fps, lookahead %d frames (%g s)%s%s%s\n",
                  stream.emitted(), fps, so.lookahead, so.lookahead / fps,
-                 out_path ? ", wrote " : "", out_path ? out_path->c_str() : "");
+                 out_path ? ", wrote " : "", out_path ? out_path->c_str() : "", locked.c_str());
     return kExitOk;
   });
 }

@@ -211,6 +211,30 @@ AlignStatus Stream::finish() {
 Eigen::MatrixXd Stream::pull() {
   Eigen::MatrixXd out = std::move(pending_);
   pending_.resize(0, X_.cols());
+  pulled_carried_ = std::move(pending_carried_);
+  pending_carried_.resize(0, carried_.cols());
+  return out;
+}
+
+void Stream::carry(const Eigen::MatrixXd& values) {
+  if (!ok()) return;
+  if (n_ > 0) {
+    fail(AlignStatus::InvalidInput, "carry() after the first push()");
+  } else if (values.size() > 0 && values.rows() != X_.rows()) {
+    fail(AlignStatus::InvalidInput, "the carried values have " + std::to_string(values.rows()) +
+                                        " rows, the original " + std::to_string(X_.rows()) +
+                                        " frames");
+  } else if (!values.allFinite()) {
+    fail(AlignStatus::InvalidInput, "the carried values contain NaN or infinity");
+  } else {
+    carried_ = values;
+    pending_carried_.resize(0, values.cols());
+  }
+}
+
+Eigen::MatrixXd Stream::pull_carried() {
+  Eigen::MatrixXd out = std::move(pulled_carried_);
+  pulled_carried_.resize(0, carried_.cols());
   return out;
 }
 
@@ -374,6 +398,8 @@ bool Stream::step(bool last) {
   // The new final frames [emitted_, target): blended from rows that are now all pinned.
   Eigen::MatrixXd xp = patch::blend(plan, X_, spec, nw, spec, threads);
   Eigen::MatrixXd zp = patch::blend(plan, Z_, spec, nw, spec, threads);
+  const bool carrying = carried_.size() > 0;
+  Eigen::MatrixXd cp = carrying ? patch::blend(plan, carried_, spec, nw, spec) : Eigen::MatrixXd();
   for (const HardKeyframe& h : cons_.hard) {
     const int row = h.control_frame - p / 2 - w0;
     const int col = std::clamp(h.frame - p / 2, 0, lx_ - 1);
@@ -382,8 +408,10 @@ bool Stream::step(bool last) {
       if (row + t + w0 < emitted_) continue;
       xp.row(row + t) = X_.row(col + t);
       zp.row(row + t) = Z_.row(col + t);
+      if (carrying) cp.row(row + t) = carried_.row(col + t);
     }
   }
+  if (carrying) append_rows(pending_carried_, cp.middleRows(emitted_ - w0, target - emitted_));
   append_rows(pending_, xp.middleRows(emitted_ - w0, target - emitted_));
   append_rows(z_out_, zp.middleRows(emitted_ - w0, target - emitted_));
   if (z_out_.rows() == target - emitted_) z0_ = emitted_;

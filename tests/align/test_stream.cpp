@@ -167,6 +167,50 @@ TEST(Stream, NegativeRangeIsNeverUsedAndHardKeyframeIsPinned) {
   EXPECT_LE((out.middleRows(115, 11) - X.middleRows(245, 11)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+TEST(Stream, CarriedValuesAreBlendedWithTheFeaturesPlan) {
+  // Carrying some of X's own columns must give exactly those columns of the pulled frames: the
+  // same plan rows, the same blend, the hard keyframe's pin included, for any chunking.
+  const Eigen::MatrixXd X = test::features(walk());
+  const Eigen::MatrixXd values = X.leftCols(4);
+  const Eigen::MatrixXd Y = test::sine(200, 50.0);
+  align::Constraints c;
+  c.hard.push_back({120, 250});
+  for (const int chunk : {1, 9, 200}) {
+    SCOPED_TRACE(chunk);
+    align::Stream s(X, {}, {}, c);
+    s.carry(values);
+    ASSERT_TRUE(s.ok()) << s.message();
+    Eigen::MatrixXd out(0, X.cols()), carried(0, values.cols());
+    auto take = [&] {
+      const Eigen::MatrixXd f = s.pull();
+      const Eigen::MatrixXd v = s.pull_carried();
+      ASSERT_EQ(v.rows(), f.rows());
+      out.conservativeResize(out.rows() + f.rows(), Eigen::NoChange);
+      out.bottomRows(f.rows()) = f;
+      carried.conservativeResize(carried.rows() + v.rows(), Eigen::NoChange);
+      carried.bottomRows(v.rows()) = v;
+    };
+    for (int at = 0; at < 200; at += chunk) {
+      ASSERT_EQ(s.push(Y.middleRows(at, std::min(chunk, 200 - at))), align::AlignStatus::Success);
+      take();
+    }
+    ASSERT_EQ(s.finish(), align::AlignStatus::Success);
+    take();
+    ASSERT_EQ(carried.rows(), 200);
+    EXPECT_LE((carried - out.leftCols(4)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_TRUE(carried.middleRows(115, 11) == values.middleRows(245, 11));
+  }
+  // Misuse fails the stream with a message.
+  align::Stream late(X);
+  ASSERT_EQ(late.push(Y.topRows(3)), align::AlignStatus::Success);
+  late.carry(values);
+  EXPECT_EQ(late.message(), "carry() after the first push()");
+  align::Stream rows(X);
+  rows.carry(values.topRows(10));
+  EXPECT_EQ(rows.status(), align::AlignStatus::InvalidInput);
+  EXPECT_NE(rows.message().find("the carried values have 10 rows"), std::string::npos);
+}
+
 TEST(Stream, BadInputFailsWithAMessageAndStaysFailed) {
   const Eigen::MatrixXd X = test::features(walk());
   {

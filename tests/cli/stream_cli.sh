@@ -15,7 +15,7 @@ sine() { awk -v n="$1" -v p="$2" 'BEGIN {for (t = 0; t < n; t++) printf "%.9g\n"
 # 1. Frames leave while the control is still arriving: 100 rows in, wait for frame lines, then
 #    the rest. A fifo keeps the input open between the two parts.
 mkfifo "$W/in"
-"$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/wave.bvh" <"$W/in" >"$W/wave_stdout.bvh" 2>"$W/wave.err" &
+"$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off --out "$W/wave.bvh" <"$W/in" >"$W/wave_stdout.bvh" 2>"$W/wave.err" &
 pid=$!
 exec 3>"$W/in"
 sine 200 40 | head -n 100 >&3
@@ -37,6 +37,24 @@ grep -q '^frames      200 at 30 fps' "$W/inspect.txt" || fail "--out: $(grep fra
 cmp -s <(sed '1,/^Frame Time:/d' "$W/wave_stdout.bvh") <(sed '1,/^Frame Time:/d' "$W/wave.bvh") ||
   fail "the frame lines on stdout differ from --out's"
 grep -q 'mamm stream: 200 frames at 30 fps, lookahead 15 frames (0.5 s)' "$W/wave.err" || fail "summary: $(cat "$W/wave.err")"
+
+# 1b. The default --out has its feet locked over the whole take (the streamed lines are not):
+#     the same frames otherwise, less foot skate, no pop or flip; a bad --foot-lock value is a
+#     usage error.
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/locked.bvh" >"$W/locked_stdout.bvh" 2>"$W/locked.err" ||
+  fail "locked stream exited $?: $(cat "$W/locked.err")"
+cmp -s "$W/locked_stdout.bvh" "$W/wave_stdout.bvh" || fail "the streamed lines depend on --foot-lock"
+cmp -s <(sed '1,/^Frame Time:/d' "$W/locked.bvh") <(sed '1,/^Frame Time:/d' "$W/wave.bvh") &&
+  fail "--out with the foot lock is the streamed lines unchanged"
+[ "$(frame_lines "$W/locked.bvh")" = 200 ] || fail "locked --out has $(frame_lines "$W/locked.bvh") frame lines"
+summary=$(grep -o 'feet locked: foot skate [0-9.]*x the original.s, [0-9.]*x as streamed; pops 0, flips 0' "$W/locked.err")
+[ -n "$summary" ] || fail "locked summary: $(cat "$W/locked.err")"
+locked=$(echo "$summary" | awk '{print $5}' | tr -d x)
+streamed=$(echo "$summary" | awk '{print $8}' | tr -d x)
+awk -v a="$locked" -v b="$streamed" 'BEGIN {exit !(a < b)}' || fail "foot skate locked ${locked}x, not below the streamed ${streamed}x"
+"$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock maybe </dev/null >/dev/null 2>"$W/lockbad.err"
+[ $? = 2 ] || fail "--foot-lock maybe: not exit 2"
+grep -q "option '--foot-lock' expects on or off, got 'maybe'" "$W/lockbad.err" || fail "--foot-lock maybe: $(cat "$W/lockbad.err")"
 
 # 2. Chunking does not change the output: the same rows all at once.
 sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave >"$W/once.bvh" 2>/dev/null

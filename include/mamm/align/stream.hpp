@@ -76,6 +76,15 @@ class Stream {
   /// The frames that became final since the last pull(): #frames by C output features, in order.
   Eigen::MatrixXd pull();
 
+  /// Values per original frame (#frames_x by K, e.g. the original's foot contact weights) to be
+  /// blended into every output frame with the same plan as its features, hard keyframes included:
+  /// what pipeline's vote_contacts does offline. Call before the first push(); a matrix with
+  /// another row count or a non-finite entry fails the stream (InvalidInput). Empty: none.
+  void carry(const Eigen::MatrixXd& values);
+  /// The carried values of the frames the last pull() returned (#frames by K, in order); empty
+  /// when nothing is carried.
+  Eigen::MatrixXd pull_carried();
+
   AlignStatus status() const { return status_; }
   bool ok() const { return status_ == AlignStatus::Success; }
   const std::string& message() const { return message_; }
@@ -118,7 +127,10 @@ class Stream {
   int q0_ = 0;
   Eigen::MatrixXd z_out_;  // emitted frames [z0_, emitted_) in Z's coordinates
   int z0_ = 0;
-  Eigen::MatrixXd pending_;  // final, not yet pulled
+  Eigen::MatrixXd pending_;          // final, not yet pulled
+  Eigen::MatrixXd carried_;          // #frames_x by K values blended like the features (carry())
+  Eigen::MatrixXd pending_carried_;  // their blends for the frames in pending_
+  Eigen::MatrixXd pulled_carried_;   // those of the last pull()
 };
 
 }  // namespace mamm::align
