@@ -16,7 +16,8 @@ set(MAMM_STUDIO_BUILT ON PARENT_SCOPE)
 
 # The HTTP-free core (request parsing, alignment jobs, result encoding), shared by the server
 # and the latency benchmark.
-add_library(mamm_studio_core STATIC request.cpp studio_core.cpp jobs.cpp workspaces.cpp access.cpp)
+add_library(mamm_studio_core STATIC request.cpp studio_core.cpp jobs.cpp workspaces.cpp access.cpp
+            live.cpp)
 target_include_directories(mamm_studio_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mamm_studio_core PUBLIC mamm::io mamm::motion mamm::align mamm::control mamm::pipeline
                       nlohmann_json::nlohmann_json Threads::Threads PRIVATE mamm_flags)

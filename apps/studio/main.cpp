@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 
 const char* kUsage =
     "usage: mamm-studio [--motion M.bvh] [--port 8080] [--open] [--web DIR] [--token T]\n"
-    "                   [--max-workspaces 16] [--workspace-idle 1800]\n"
+    "                   [--max-workspaces 16] [--workspace-idle 1800] [--live-idle 10]\n"
     "\n"
     "Serves the mamm studio (draw a curve, the character follows it) on http://127.0.0.1:PORT/ "
     "only.\n"
@@ -43,6 +43,8 @@ const char* kUsage =
     "  --max-workspaces N   workspaces kept, one per open page; the least recently used\n"
     "                  goes first (default 16)\n"
     "  --workspace-idle S   seconds unused before a page's workspace expires (default 1800)\n"
+    "  --live-idle S   seconds without samples before the server closes a live stream\n"
+    "                  (default 10; at most 4 live streams are open at once)\n"
     "  --help          this text\n"
     "\n"
     "exit codes: 0 stopped cleanly (SIGINT/SIGTERM), 1 bad motion or port, 2 bad usage\n";
@@ -124,9 +126,9 @@ int main(int argc, char** argv) {
             "option '--token' expects 1 to 256 letters, digits or -._~ (it goes into a URL and "
             "a cookie)");
       config.token = t;
-    } else if (a == "--max-workspaces" || a == "--workspace-idle") {
+    } else if (a == "--max-workspaces" || a == "--workspace-idle" || a == "--live-idle") {
       const char* v = value(a.c_str());
-      const long max = a == "--max-workspaces" ? 1000 : 7 * 24 * 3600;
+      const long max = a == "--max-workspaces" ? 1000 : a == "--live-idle" ? 3600 : 7 * 24 * 3600;
       char* end = nullptr;
       errno = 0;
       const long n = v ? std::strtol(v, &end, 10) : 0;
@@ -136,6 +138,8 @@ int main(int argc, char** argv) {
       }
       if (a == "--max-workspaces") {
         config.workspaces.max_workspaces = static_cast<size_t>(n);
+      } else if (a == "--live-idle") {
+        config.live.idle = std::chrono::seconds(n);
       } else {
         config.workspaces.idle = std::chrono::seconds(n);
       }

@@ -5,6 +5,7 @@
 // Eigen's product kernels.
 #include "access.hpp"
 #include "jobs.hpp"
+#include "live.hpp"
 #include "studio_core.hpp"
 #include "workspaces.hpp"
 #include "mamm/pipeline/run_options.hpp"
@@ -113,7 +114,9 @@ struct Refusal {
 // The media types each API route with a body accepts.
 std::vector<std::string> accepted_types(const httplib::Request& req) {
   if (req.path == "/api/motion") return {"application/octet-stream", "application/x-bvh"};
-  if (req.path == "/api/align" || req.path == "/api/workspaces") return {"application/json"};
+  if (req.path == "/api/align" || req.path == "/api/workspaces" ||
+      req.path.rfind("/api/live", 0) == 0)
+    return {"application/json"};
   return {};
 }
 
@@ -154,7 +157,8 @@ std::optional<Refusal> refusal(const httplib::Request& req, int port, const std:
   if (!safe && req.method != "DELETE") {
     const std::string type = media_type(req.get_header_value("Content-Type"));
     const std::vector<std::string> accepted = accepted_types(req);
-    const bool empty_ok = req.path == "/api/workspaces" && !has_body(req);
+    const bool empty_ok =
+        (req.path == "/api/workspaces" || req.path == "/api/live") && !has_body(req);
     if (!empty_ok && !accepted.empty() &&
         std::find(accepted.begin(), accepted.end(), type) == accepted.end()) {
       std::string list;
@@ -231,6 +235,10 @@ void run_guarded(const F& f, const httplib::Request& req, const std::string& bod
     send_error(res, 400, e.what());
   } catch (const WorkspaceGone& e) {
     send_error(res, 410, e.what());
+  } catch (const LiveGone& e) {
+    send_error(res, 404, e.what());
+  } catch (const LiveBusy& e) {
+    send_error(res, 503, e.what());
   } catch (const std::exception& e) {
     send_error(res, 500, std::string("internal error: ") + e.what());
   } catch (...) {
@@ -294,8 +302,104 @@ std::shared_ptr<Workspace> workspace_of(Workspaces& spaces, const httplib::Reque
   return spaces.find(id);
 }
 
-void add_routes(httplib::Server& svr, Workspaces& spaces, const int& port,
+json parse_body(const std::string& text) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw BadRequest("body: invalid JSON at line " +
+                     std::to_string(control::json_error_line(text, e.byte)) + " (byte " +
+                     std::to_string(e.byte) + ")");
+  } catch (const json::exception& e) {  // e.g. a number too large for a double
+    throw BadRequest(std::string("body: invalid JSON: ") + e.what());
+  }
+}
+
+// The live stream (live.hpp; docs/studio.md "Live stream"): samples in by POST, final frames out
+// as server-sent events on one long GET. Every route sits behind the same checks as the others
+// (pre_route and body_route: Host, Origin, token, content type).
+void add_live_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live, const int& port,
+                     const std::string& token) {
+  svr.Post("/api/live",
+           body_route(
+               port, token,
+               [&spaces, &live](const httplib::Request& req, const std::string& text,
+                                httplib::Response& res) {
+                 const auto w = workspace_of(spaces, req);
+                 const LiveRequest r = parse_live_request(text.empty() ? json() : parse_body(text));
+                 const auto s = live.create(w->id(), w->original(), r);
+                 send_json(
+                     res, 201,
+                     {{"stream", s->id()},
+                      {"fps", kFps},
+                      {"lookahead_frames", s->lookahead()},
+                      {"lookahead_seconds", s->lookahead() / kFps},
+                      {"idle_seconds", std::chrono::duration<double>(live.limits().idle).count()}});
+               }));
+
+  svr.Post(R"(/api/live/([^/]+)/samples)",
+           body_route(port, token,
+                      [&spaces, &live](const httplib::Request& req, const std::string& text,
+                                       httplib::Response& res) {
+                        const auto w = workspace_of(spaces, req);
+                        const auto s = live.find(req.matches[1], w->id());
+                        const json body = parse_body(text);
+                        if (!body.is_object()) throw BadRequest("body: expected a JSON object");
+                        for (const auto& [key, v] : body.items()) {
+                          if (key != "points" && key != "end")
+                            throw BadRequest(key + ": unknown field (expected points or end)");
+                        }
+                        if (body.contains("end") && !body["end"].is_boolean())
+                          throw BadRequest("end: expected true or false");
+                        const bool end = body.value("end", false);
+                        send_json(
+                            res, 200,
+                            s->push(body.contains("points") ? body["points"] : json::array(), end));
+                      }));
+
+  svr.Get(
+      R"(/api/live/([^/]+)/events)",
+      guarded([&spaces, &live](const httplib::Request& req, const std::string&,
+                               httplib::Response& res) {
+        const auto w = workspace_of(spaces, req);
+        const auto s = live.find(req.matches[1], w->id());
+        if (!s->attach())
+          return send_error(res, 409, "live stream " + s->id() + " already has its events channel");
+        res.status = 200;
+        res.set_header("Cache-Control", "no-store");
+        // Exactly text/event-stream: httplib never compresses that type (it would hold events
+        // back in the compressor).
+        res.set_chunked_content_provider(
+            "text/event-stream",
+            [s, &live](size_t, httplib::DataSink& sink) {
+              bool over = false;
+              std::string text = s->next_events(std::chrono::milliseconds(1000), over);
+              // A comment every second without events: the write that fails finds a page
+              // that went away.
+              if (text.empty()) text = ": ping\n\n";
+              if (!sink.write(text.data(), text.size())) return false;
+              if (over) sink.done();
+              return true;
+            },
+            [s, &live](bool) {
+              live.close(s->id(),
+                         s->over() ? "ended" : "closed: the page's events channel disconnected");
+            });
+      }));
+
+  auto close = [&spaces, &live](const httplib::Request& req, const std::string&,
+                                httplib::Response& res) {
+    const auto w = workspace_of(spaces, req);
+    const auto s = live.find(req.matches[1], w->id());
+    live.close(s->id(), "closed by the page");
+    send_json(res, 200, {{"closed", s->id()}});
+  };
+  svr.Delete(R"(/api/live/([^/]+))", guarded(close));
+  svr.Delete(R"(/api/live/([^/]+))", body_route(port, token, close));
+}
+
+void add_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live, const int& port,
                 const std::string& token) {
+  add_live_routes(svr, spaces, live, port, token);
   svr.Get("/api/defaults",
           guarded([&spaces](const httplib::Request&, const std::string&, httplib::Response& res) {
             send_json(res, 200, defaults_json(spaces.limits()));
@@ -495,7 +599,8 @@ int serve(const ServerConfig& config,
   svr.set_mount_point("/vendor/three", three.string(), {{"Cache-Control", "max-age=3600"}});
   svr.set_mount_point("/", app.string(), {{"Cache-Control", "no-cache"}});
   int port = config.port;
-  add_routes(svr, spaces, port, token);
+  LiveStreams live(config.live);
+  add_routes(svr, spaces, live, port, token);
   svr.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
     return pre_route(req, res, port, token);
   });
@@ -517,6 +622,7 @@ int serve(const ServerConfig& config,
     int sig = 0;
     sigwait(&signals, &sig);
     signalled = true;
+    live.close_all("closed: the studio stopped");  // ends the event channels' waits
     svr.stop();
   });
   on_listening(port, token);

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "live.hpp"
 #include "workspaces.hpp"
 
 namespace mamm::studio {
@@ -15,6 +16,7 @@ struct ServerConfig {
   int port = 8080;             ///< 0: any free port
   std::string token;           ///< the API's token; empty: a random one (access.hpp make_token)
   WorkspaceLimits workspaces;  ///< how many page workspaces, for how long, in how much memory
+  LiveLimits live;             ///< how many live streams, closed after how long without samples
 };
 
 /// Loads the motion, binds 127.0.0.1:port, calls on_listening(port, token) and serves until

@@ -39,6 +39,26 @@ add_test(NAME studio_e2e_projects
                  --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_projects)
 set_tests_properties(studio_e2e_projects PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 
+# The live stream (issue 20, item 3): samples in by POST, final frames out as server-sent events;
+# order, finality, bad samples, disconnects, the idle close, the bounds and access.
+add_test(NAME studio_live
+         COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/live.test.mjs)
+set_tests_properties(studio_live PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 120)
+
+# The live stream in the page: a stroke drawn in real time, frames shown while the pen is down,
+# the latency on the page; screenshots land in <build>/tests/studio/e2e_live/.
+add_test(NAME studio_e2e_live
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_live.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_live)
+set_tests_properties(studio_e2e_live PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+
+# The live stream's latency over HTTP, 3 s so that it keeps working (prints; fails only on missing
+# or disordered frames). Longer: node tests/studio/live_latency.mjs --server ... --seconds 60.
+add_test(NAME studio_live_latency_smoke
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/live_latency.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --seconds 3)
+set_tests_properties(studio_live_latency_smoke PROPERTIES TIMEOUT 60)
+
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
 set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)

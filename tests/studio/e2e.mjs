@@ -55,7 +55,7 @@ try {
   // A small, fast schedule for the test: 2 stages of 3 rounds, no separate preview; live follow
   // off until its own step (7b). The printed address (with ?token=) sets the cookie and comes back
   // without the token.
-  await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0&live=0'));
+  await page.goto(srv.pageUrl('stages=2&rounds=3&refine=0&live=0&follow=align'));
   check(!page.url().includes('token=') && page.url().includes('stages=2&rounds=3&refine=0'), `the token is gone from the address: ${page.url()}`);
   await page.waitForFunction(() => window.__mamm && window.__mamm.ready);
   const motion = await page.evaluate(() => ({ n: window.__mamm.motion.frame_count, extent: window.__mamm.motion.extent }));

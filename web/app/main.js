@@ -7,6 +7,7 @@ import { Viewer } from './viewer.js';
 import { fitKeys } from './project.js';
 import { installProjects } from './projects_ui.js';
 import { LiveFollow } from './live.js';
+import { LiveStream } from './live_stream.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -86,7 +87,24 @@ const timeline = new Timeline($('timeline'), state, {
 const projects = installProjects({ state, $, canvas, timeline, renderKeys, renderSuggestions, schedule, setStatus });
 // Follow while drawing (live.js): partial strokes aligned while the pen is down; their results
 // are shown but never downloaded, and the pen-up alignment replaces them.
-const live = new LiveFollow(canvas, {
+// The default is the stream (live_stream.js: the server's align::Stream, frames pushed as they
+// become final); ?follow=align keeps the request-based follow (live.js), which honours the keys.
+const liveHooksStream = {
+  api,
+  fetchRaw: (path, opts = {}) => fetch(path, { ...opts, headers: { ...(opts.headers || {}), ...(state.workspace ? { 'X-Mamm-Workspace': state.workspace } : {}) } }),
+  options: () => ({ alpha: Number($('alpha').value), lambda: Number($('lambda').value), epsilon: Number($('epsilon').value) }),
+  motion: () => state.motion,
+  begin: () => {
+    state.jobId = null; setDownloads(null); state.suggestions = []; renderSuggestions(); if (viewer.playing) togglePlay();
+    setStatus('drawing: the character moves with the pen (live stream); the full alignment runs when the pen lifts', { progress: 0 });
+  },
+  show: (clip, f) => {
+    if (viewer.clip !== clip) viewer.setClip(clip);
+    viewer.setFrame(f);
+  },
+  end: () => {},
+};
+const live = params.get('follow') === 'align' ? new LiveFollow(canvas, {
   api, buildRequest: () => buildRequest(),
   begin: () => {
     state.jobId = null; setDownloads(null); state.suggestions = []; renderSuggestions(); if (viewer.playing) togglePlay();
@@ -97,7 +115,7 @@ const live = new LiveFollow(canvas, {
     viewer.setFrame(r.frames.length - 1);  // the frame of the pen's newest sample
   },
   end: () => { if (!viewer.playing && state.result) togglePlay(); },
-}, $('live-lag'));
+}, $('live-lag')) : new LiveStream(canvas, liveHooksStream, $('live-lag'));
 $('live').checked = live.enabled;
 $('live').addEventListener('change', () => { live.enabled = $('live').checked; });
 $('trail').addEventListener('change', () => viewer.setTrail($('trail').checked));

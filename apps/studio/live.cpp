@@ -1,0 +1,314 @@
+#include "live.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <vector>
+
+#include "mamm/pipeline/run_options.hpp"
+
+namespace mamm::studio {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+std::string show(const json& v) {
+  std::string s = v.dump();
+  return s.size() > 40 ? s.substr(0, 40) + "..." : s;
+}
+
+double number(const json& v, const std::string& field) {
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    throw BadRequest(field + ": expected a finite number, got " + show(v));
+  return v.get<double>();
+}
+
+}  // namespace
+
+LiveRequest parse_live_request(const json& body) {
+  LiveRequest r;
+  if (body.is_null()) return r;
+  if (!body.is_object()) throw BadRequest("body: expected a JSON object, got " + show(body));
+  for (const auto& [key, value] : body.items()) {
+    if (key != "latency" && key != "alpha" && key != "lambda" && key != "epsilon")
+      throw BadRequest(key + ": unknown field (expected latency, alpha, lambda or epsilon)");
+  }
+  if (body.contains("latency")) {
+    r.latency = number(body["latency"], "latency");
+    if (r.latency < 0.1 || r.latency > 2.0)
+      throw BadRequest("latency: expected seconds from 0.1 to 2, got " + num(r.latency));
+  }
+  pipeline::RunOptions o;
+  for (const char* key : {"alpha", "lambda", "epsilon"}) {
+    if (!body.contains(key)) continue;
+    try {
+      pipeline::set_option(o, key, body[key]);
+    } catch (const pipeline::OptionError& e) {
+      throw BadRequest(e.key() + ": " + e.detail());
+    }
+  }
+  r.align = o.align;
+  return r;
+}
+
+namespace {
+
+align::StreamOptions stream_options(const LiveRequest& r) {
+  align::StreamOptions so;
+  so.lookahead = align::StreamOptions::frames_for(r.latency, kFps);
+  so.hop = std::min(so.hop, so.lookahead);
+  so.window = std::max(so.window, 2 * so.lookahead + 2 * r.align.patch);
+  return so;
+}
+
+}  // namespace
+
+LiveSession::LiveSession(std::string id, std::string workspace,
+                         std::shared_ptr<const Original> original, const LiveRequest& request)
+    : id_(std::move(id)),
+      workspace_(std::move(workspace)),
+      original_(std::move(original)),
+      lookahead_(stream_options(request).lookahead),
+      stream_(original_->X(), request.align, stream_options(request)),
+      decoder_(original_->prepared.layout, original_->prepared.motion),
+      last_input_(Clock::now()) {
+  if (!stream_.ok()) throw BadRequest("stream: " + stream_.message());
+  event("start", {{"stream", id_},
+                  {"fps", kFps},
+                  {"lookahead_frames", lookahead_},
+                  {"lookahead_seconds", lookahead_ / kFps}});
+}
+
+void LiveSession::event(const std::string& name, const json& data) {
+  queue_ += "event: " + name + "\ndata: " + data.dump() + "\n\n";
+  cv_.notify_all();
+}
+
+void LiveSession::fail_locked(const std::string& why) {
+  if (ended_ || closed_) return;
+  closed_ = true;
+  event("error", {{"error", why}});
+}
+
+void LiveSession::emit_frames() {
+  const Eigen::MatrixXd features = stream_.pull();
+  if (features.rows() == 0) return;
+  const motion::Motion part = decoder_.decode(features);
+  const json pos = positions_json(part);
+  const json& rows = pos["frames"];
+  // One event per frame: "frame" k of the output (the control frame at t0 + k / fps), the
+  // control frames received when it became final, and its joint positions (as GET /api/motion).
+  for (size_t i = 0; i < rows.size(); ++i) {
+    event("frame", {{"frame", frames_out_++}, {"received", stream_.received()}, {"positions", rows[i]}});
+  }
+}
+
+json LiveSession::push(const json& points, bool end) {
+  std::unique_lock lock(mu_);
+  if (closed_) throw LiveGone("live stream " + id_ + " is closed");
+  if (ended_) throw LiveGone("live stream " + id_ + " has ended");
+  last_input_ = Clock::now();
+  if (!points.is_array()) throw BadRequest("points: expected an array of [x, y, t], got " + show(points));
+  // Check the whole batch first, so that a bad point leaves the stream as it was.
+  double last = have_point_ ? t_ : -INFINITY;
+  std::vector<std::array<double, 3>> p;
+  p.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const std::string f = "points[" + std::to_string(i) + "]";
+    const json& q = points[i];
+    if (!q.is_array() || q.size() != 3)
+      throw BadRequest(f + ": expected [x, y, t] (t in seconds), got " + show(q));
+    std::array<double, 3> v{};
+    for (size_t c = 0; c < 3; ++c) {
+      v[c] = number(q[c], f + "[" + std::to_string(c) + "]");
+      if (std::abs(v[c]) > 1e7)
+        throw BadRequest(f + "[" + std::to_string(c) + "]: expected a number within +-1e7, got " +
+                         num(v[c]));
+    }
+    if (v[2] < last)
+      throw BadRequest(f + ": time " + num(v[2]) + " s goes back (previous " + num(last) + " s)");
+    const double t0 = have_point_ ? t0_ : p.empty() ? v[2] : p.front()[2];
+    if ((v[2] - t0) * kFps > kMaxRequestControlFrames) {
+      throw BadRequest(f + ": the stream would last " + num(v[2] - t0) + " s, more than the " +
+                       num(kMaxRequestControlFrames / kFps) + " s limit");
+    }
+    last = v[2];
+    p.push_back(v);
+  }
+  // Resample at kFps: frame k is the pen at t0 + k / kFps, linear between the points around it,
+  // made once a point at or after that time has come (as `mamm stream --control-type sketch`).
+  std::vector<Eigen::RowVector2d> rows;
+  for (const auto& v : p) {
+    if (!have_point_) {
+      t0_ = t_ = v[2];
+      x_ = v[0];
+      y_ = v[1];
+      have_point_ = true;
+    }
+    for (;; ++next_frame_) {
+      const double tk = t0_ + static_cast<double>(next_frame_) / kFps;
+      if (tk > v[2] + 1e-9) break;
+      const double w = v[2] > t_ ? std::clamp((tk - t_) / (v[2] - t_), 0.0, 1.0) : 1.0;
+      rows.emplace_back(x_ + w * (v[0] - x_), y_ + w * (v[1] - y_));
+    }
+    x_ = v[0];
+    y_ = v[1];
+    t_ = v[2];
+  }
+  if (!rows.empty()) {
+    Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), 2);
+    for (size_t i = 0; i < rows.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = rows[i];
+    if (stream_.push(m) != align::AlignStatus::Success) {
+      const std::string why = "stream: " + stream_.message();
+      fail_locked(why);
+      throw BadRequest(why);
+    }
+  }
+  emit_frames();
+  if (end) {
+    if (stream_.finish() != align::AlignStatus::Success) {
+      const std::string why = "stream: " + stream_.message();
+      fail_locked(why);
+      throw BadRequest(why);
+    }
+    emit_frames();
+    ended_ = true;
+    event("end", {{"frames", frames_out_}, {"received", stream_.received()}});
+  }
+  return {{"received", stream_.received()}, {"emitted", stream_.emitted()}, {"ended", ended_}};
+}
+
+bool LiveSession::attach() {
+  std::lock_guard lock(mu_);
+  if (attached_) return false;
+  attached_ = true;
+  return true;
+}
+
+std::string LiveSession::next_events(std::chrono::milliseconds wait, bool& over) {
+  std::unique_lock lock(mu_);
+  cv_.wait_for(lock, wait, [&] { return !queue_.empty() || last_taken_; });
+  std::string out;
+  out.swap(queue_);
+  if (ended_ || closed_) last_taken_ = true;
+  over = last_taken_;
+  return out;
+}
+
+void LiveSession::close(const std::string& why) {
+  std::lock_guard lock(mu_);
+  fail_locked(why);
+}
+
+bool LiveSession::over() const {
+  std::lock_guard lock(mu_);
+  return ended_ || closed_;
+}
+
+Clock::duration LiveSession::idle() const {
+  std::lock_guard lock(mu_);
+  return Clock::now() - last_input_;
+}
+
+// ---- the registry --------------------------------------------------------------------------------
+
+LiveStreams::LiveStreams(LiveLimits limits) : limits_(limits) {
+  reaper_ = std::thread([this] { reap(); });
+}
+
+LiveStreams::~LiveStreams() {
+  close_all("closed: the studio stopped");
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  reaper_.join();
+}
+
+void LiveStreams::forget_locked(const std::string& id, const std::string& why) {
+  const auto it = open_.find(id);
+  if (it == open_.end()) return;
+  it->second->close(why);
+  open_.erase(it);
+  gone_.emplace_back(id, why);
+  if (gone_.size() > 64) gone_.pop_front();
+}
+
+std::shared_ptr<LiveSession> LiveStreams::create(const std::string& workspace,
+                                                 std::shared_ptr<const Original> original,
+                                                 const LiveRequest& request) {
+  std::lock_guard lock(mu_);
+  const std::string id = std::to_string(next_id_);
+  for (auto it = open_.begin(); it != open_.end();) {
+    const auto next = std::next(it);
+    if (it->second->workspace() == workspace)
+      forget_locked(it->first, "closed: replaced by live stream " + id + " of the same page");
+    it = next;
+  }
+  if (open_.size() >= limits_.max_streams) {
+    throw LiveBusy(std::to_string(open_.size()) +
+                   " live streams are open, the studio's limit: one closes when its pen lifts, "
+                   "its page goes or it gets no samples for " +
+                   num(std::chrono::duration<double>(limits_.idle).count()) + " s");
+  }
+  auto s = std::make_shared<LiveSession>(id, workspace, std::move(original), request);
+  ++next_id_;
+  open_[id] = s;
+  return s;
+}
+
+std::shared_ptr<LiveSession> LiveStreams::find(const std::string& id,
+                                               const std::string& workspace) {
+  std::lock_guard lock(mu_);
+  const auto it = open_.find(id);
+  if (it != open_.end() && it->second->workspace() == workspace) return it->second;
+  for (const auto& [gid, why] : gone_) {
+    if (gid == id) throw LiveGone("live stream " + id + " is gone (" + why + ")");
+  }
+  throw LiveGone("no live stream " + id + " in this workspace");
+}
+
+void LiveStreams::close(const std::string& id, const std::string& why) {
+  std::lock_guard lock(mu_);
+  forget_locked(id, why);
+}
+
+void LiveStreams::close_all(const std::string& why) {
+  std::lock_guard lock(mu_);
+  while (!open_.empty()) forget_locked(open_.begin()->first, why);
+}
+
+size_t LiveStreams::count() const {
+  std::lock_guard lock(mu_);
+  return open_.size();
+}
+
+// Every 100 ms: streams idle past the limit are closed ("no samples for 10 s"), and ended ones
+// forgotten once idle too (their events had that long to go out).
+void LiveStreams::reap() {
+  std::unique_lock lock(mu_);
+  while (!stop_) {
+    cv_.wait_for(lock, std::chrono::milliseconds(100));
+    for (auto it = open_.begin(); it != open_.end();) {
+      const auto next = std::next(it);
+      if (it->second->idle() > limits_.idle) {
+        forget_locked(it->first, it->second->over()
+                                     ? "ended"
+                                     : "closed: no samples for " +
+                                           num(std::chrono::duration<double>(limits_.idle).count()) + " s");
+      }
+      it = next;
+    }
+  }
+}
+
+}  // namespace mamm::studio

@@ -1,0 +1,333 @@
+// The studio's live stream on loopback (docs/studio.md, "Live stream"): the real mamm-studio on a
+// free port; a sketch's samples go in by POST /api/live/{id}/samples, the final output frames come
+// back as server-sent events on GET /api/live/{id}/events. Checks: count and order of the frames,
+// frames that never change (the same samples in other chunks give the same frames), each frame
+// released within the lookahead, bad samples refused by name with the stream going on, a page
+// that disconnects mid-stream, the idle close, one stream per workspace and the studio's cap,
+// access (Origin, Host, token), and a clean stop with an events channel open.
+//
+//   MAMM_STUDIO=build/.../mamm-studio MAMM_WEB=web MAMM_DATA=data node --test tests/studio/live.test.mjs
+import { after, before, describe, test } from 'node:test';
+import assert from 'node:assert/strict';
+import http from 'node:http';
+import path from 'node:path';
+import { startServer } from './server_process.mjs';
+
+const BIN = process.env.MAMM_STUDIO;
+const WEB = process.env.MAMM_WEB || 'web';
+const DATA = process.env.MAMM_DATA || 'data';
+const SAMPLE = path.join(DATA, 'cmu_01_01_30fps.bvh');
+assert.ok(BIN, 'set MAMM_STUDIO to the mamm-studio binary');
+const IDLE_S = 2;  // the server's --live-idle for this test
+
+let srv;
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// One HTTP request with any headers; resolves {status, json, text}.
+function request(method, p, { headers = {}, body = null, auth = true } = {}) {
+  return new Promise((resolve, reject) => {
+    const h = { ...(auth ? srv.auth : {}), ...headers };
+    if (body !== null) h['Content-Type'] = h['Content-Type'] || 'application/json';
+    const req = http.request({ host: '127.0.0.1', port: srv.port, path: p, method, headers: h }, (res) => {
+      let text = '';
+      res.setEncoding('utf8');
+      res.on('data', (d) => { text += d; });
+      res.on('end', () => {
+        let json = null;
+        try { json = JSON.parse(text); } catch { /* not JSON */ }
+        resolve({ status: res.statusCode, json, text, headers: res.headers });
+      });
+    });
+    req.on('error', reject);
+    if (body !== null) req.write(typeof body === 'string' ? body : JSON.stringify(body));
+    req.end();
+  });
+}
+
+async function workspace() {
+  const r = await request('POST', '/api/workspaces');
+  assert.equal(r.status, 201, r.text);
+  return r.json.workspace;
+}
+
+// Opens the events channel: events arrive in `events` ({name, data, at: ms}); `done` resolves
+// when the response ends; `destroy()` drops the connection as a closed tab would.
+function events(id, ws, headers = {}) {
+  const out = { events: [], status: null };
+  out.opened = new Promise((resolveOpen, rejectOpen) => {
+    out.done = new Promise((resolveDone) => {
+      const req = http.request({ host: '127.0.0.1', port: srv.port, path: `/api/live/${id}/events`, method: 'GET', headers: { ...srv.auth, 'X-Mamm-Workspace': ws, ...headers } }, (res) => {
+        out.status = res.statusCode;
+        out.type = res.headers['content-type'];
+        resolveOpen(res.statusCode);
+        let buf = '';
+        res.setEncoding('utf8');
+        res.on('data', (d) => {
+          buf += d;
+          let cut;
+          while ((cut = buf.indexOf('\n\n')) >= 0) {
+            const block = buf.slice(0, cut);
+            buf = buf.slice(cut + 2);
+            const name = (/^event: (.*)$/m.exec(block) || [])[1];
+            const data = (/^data: (.*)$/m.exec(block) || [])[1];
+            if (name) out.events.push({ name, data: JSON.parse(data), at: performance.now() });
+            else out.body = (out.body || '') + block;
+          }
+        });
+        res.on('end', () => resolveDone());
+        res.on('close', () => resolveDone());
+        res.on('error', () => resolveDone());
+      });
+      req.on('error', (e) => { rejectOpen(e); resolveDone(); });
+      req.end();
+      out.destroy = () => req.destroy();
+    });
+  });
+  return out;
+}
+
+// A figure eight drawn for `seconds` at 60 samples a second: [x, y, t] canvas points.
+function figureEight(seconds = 6, t0 = 12.5) {
+  const n = Math.round(seconds * 60);
+  return Array.from({ length: n + 1 }, (_, i) => {
+    const a = (2 * Math.PI * i) / (n / 2);
+    return [Math.round((300 + 150 * Math.sin(a)) * 1000) / 1000, Math.round((200 + 100 * Math.sin(2 * a)) * 1000) / 1000, t0 + i / 60];
+  });
+}
+
+async function openStream(ws, body = {}) {
+  const r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body });
+  assert.equal(r.status, 201, r.text);
+  return r.json;
+}
+
+const push = (id, ws, points, end = false) => request('POST', `/api/live/${id}/samples`, { headers: { 'X-Mamm-Workspace': ws }, body: { points, end } });
+
+// Streams `points` in chunks of `chunk` and returns the events and the answers.
+async function streamAll(points, chunk) {
+  const ws = await workspace();
+  const s = await openStream(ws);
+  const ev = events(s.stream, ws);
+  assert.equal(await ev.opened, 200);
+  const answers = [];
+  for (let i = 0; i < points.length; i += chunk) {
+    const last = i + chunk >= points.length;
+    const r = await push(s.stream, ws, points.slice(i, i + chunk), last);
+    assert.equal(r.status, 200, r.text);
+    answers.push({ ...r.json, at: performance.now(), upTo: Math.min(i + chunk, points.length) });
+  }
+  await ev.done;
+  return { s, ws, ev, answers };
+}
+
+before(async () => { srv = await startServer(BIN, ['--web', WEB, '--motion', SAMPLE, '--live-idle', String(IDLE_S)]); });
+after(async () => {
+  if (!srv) return;
+  const r = await srv.stop();
+  assert.equal(r.code, 0, `exit ${r.code} signal ${r.signal}\n${srv.stderr}`);
+});
+
+describe('live stream', () => {
+  const points = figureEight(6);
+  const expected = Math.floor((points.at(-1)[2] - points[0][2]) * 30 + 1e-9) + 1;  // frames at 30 fps
+  let a;
+
+  test('streams a sketch: every output frame once, in order, each within the lookahead', async () => {
+    a = await streamAll(points, 4);
+    assert.equal(a.s.lookahead_frames, 15);
+    assert.equal(a.s.lookahead_seconds, 0.5);
+    assert.equal(a.ev.type, 'text/event-stream');
+    const names = a.ev.events.map((e) => e.name);
+    assert.equal(names[0], 'start');
+    assert.equal(names.at(-1), 'end');
+    const frames = a.ev.events.filter((e) => e.name === 'frame').map((e) => e.data);
+    assert.equal(frames.length, expected, 'one frame per control frame at 30 fps');
+    assert.deepEqual(frames.map((f) => f.frame), [...Array(expected).keys()], 'frames in order, none twice');
+    assert.equal(a.ev.events.at(-1).data.frames, expected);
+    // 31 joints and their end sites, 3 coordinates each, as GET /api/motion's frames
+    const m = (await request('GET', '/api/motion')).json;
+    for (const f of frames) assert.equal(f.positions.length, m.frames[0].length);
+    // Finality: frame k is final once control frame k + lookahead has come (k + 16 frames
+    // received; steps every hop = 5 frames); `received` is counted after the whole batch, which
+    // adds up to one frame here (4 samples at 60 Hz are 2 frames at 30). Frames that finish()
+    // released at the end are not counted.
+    const received = a.answers.at(-2).received;
+    for (const f of frames) {
+      if (f.frame < received - 15) assert.ok(f.received <= f.frame + 15 + 2, `frame ${f.frame} released at ${f.received} control frames`);
+    }
+    // Most frames left while the pen was still drawing (before the end request).
+    const beforeEnd = frames.filter((f) => f.received < expected).length;
+    assert.ok(beforeEnd >= expected - 20, `${beforeEnd} of ${expected} frames before the end`);
+    // The character moves: the root travels between the first and the last frame.
+    const r0 = frames[0].positions, r1 = frames.at(-1).positions;
+    assert.ok(Math.hypot(r1[0] - r0[0], r1[2] - r0[2]) > 1, 'the root moves');
+  });
+
+  test('frames never change: the same samples in other chunks give the same frames', async () => {
+    const b = await streamAll(points, 37);
+    const fa = a.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    const fb = b.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    assert.equal(fb.length, fa.length);
+    assert.deepEqual(fb, fa);
+  });
+
+  test('a bad sample is refused by name and the stream goes on', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    const ev = events(s.stream, ws);
+    await ev.opened;
+    assert.equal((await push(s.stream, ws, points.slice(0, 30))).status, 200);
+    let r = await push(s.stream, ws, [points[30], [1, 2, points[29][2] - 1]]);
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^points\[1\]: time [0-9.]+ s goes back \(previous [0-9.]+ s\)$/);
+    r = await push(s.stream, ws, [[1, 'x', 99]]);
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^points\[0\]\[1\]: expected a finite number, got "x"$/);
+    r = await push(s.stream, ws, [[1, 2]]);
+    assert.match(r.json.error, /^points\[0\]: expected \[x, y, t\]/);
+    r = await request('POST', `/api/live/${s.stream}/samples`, { headers: { 'X-Mamm-Workspace': ws }, body: '{"points": [' });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^body: invalid JSON/);
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { latency: 9 } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^latency: expected seconds from 0\.1 to 2, got 9$/);
+    // the refused batches left nothing behind: the rest streams as if they had not come
+    r = await push(s.stream, ws, points.slice(30), true);
+    assert.equal(r.status, 200, r.text);
+    await ev.done;
+    const frames = ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    const whole = a.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    assert.deepEqual(frames, whole);
+  });
+
+  test('a stream too short to align ends with a clear error', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    const ev = events(s.stream, ws);
+    await ev.opened;
+    const r = await push(s.stream, ws, points.slice(0, 5), true);
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^stream: /);
+    await ev.done;
+    assert.equal(ev.events.at(-1).name, 'error');
+  });
+
+  test('a page that disconnects mid-stream: the stream closes, the server goes on', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    const ev = events(s.stream, ws);
+    await ev.opened;
+    assert.equal((await push(s.stream, ws, points.slice(0, 120))).status, 200);
+    await sleep(100);
+    assert.ok(ev.events.some((e) => e.name === 'frame'), 'frames before the disconnect');
+    ev.destroy();
+    // the server notices at its next write (a ping each second without frames)
+    let r;
+    const t0 = Date.now();
+    for (;;) {
+      r = await push(s.stream, ws, points.slice(120, 121));
+      if (r.status !== 200 || Date.now() - t0 > 8000) break;
+      await sleep(200);
+    }
+    assert.equal(r.status, 404, r.text);
+    assert.match(r.json.error, /events channel disconnected/);
+    // the studio still answers, and the same page opens a new stream
+    assert.equal((await request('GET', '/api/defaults')).status, 200);
+    const again = await streamAll(points.slice(0, 60), 10);
+    assert.equal(again.ev.events.filter((e) => e.name === 'frame').length, 30);
+  });
+
+  test('a client that drops the samples request mid-body does not hang the stream', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    await new Promise((resolve) => {
+      const req = http.request({ host: '127.0.0.1', port: srv.port, path: `/api/live/${s.stream}/samples`, method: 'POST', headers: { ...srv.auth, 'X-Mamm-Workspace': ws, 'Content-Type': 'application/json', 'Content-Length': '1000' } });
+      req.on('error', () => resolve());
+      req.write('{"points": [[1, 2, 3], ');
+      setTimeout(() => { req.destroy(); resolve(); }, 100);
+    });
+    const r = await push(s.stream, ws, points.slice(0, 40), true);
+    assert.equal(r.status, 200, r.text);
+    assert.equal(r.json.emitted, 20);
+  });
+
+  test('a stream without samples is closed by the server', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    assert.equal(s.idle_seconds, IDLE_S);
+    const ev = events(s.stream, ws);
+    await ev.opened;
+    assert.equal((await push(s.stream, ws, points.slice(0, 10))).status, 200);
+    const t0 = Date.now();
+    await ev.done;
+    const waited = Date.now() - t0;
+    assert.ok(waited >= IDLE_S * 1000 - 300 && waited < IDLE_S * 1000 + 3000, `closed after ${waited} ms`);
+    assert.equal(ev.events.at(-1).name, 'error');
+    assert.match(ev.events.at(-1).data.error, new RegExp(`no samples for ${IDLE_S} s`));
+    const r = await push(s.stream, ws, points.slice(10, 20));
+    assert.equal(r.status, 404);
+    assert.match(r.json.error, /is gone \(closed: no samples for 2 s\)/);
+  });
+
+  test('one stream per workspace, one events channel per stream, at most 4 in the studio', async () => {
+    const ws = await workspace();
+    const first = await openStream(ws);
+    const ev = events(first.stream, ws);
+    assert.equal(await ev.opened, 200);
+    const second = events(first.stream, ws);
+    assert.equal(await second.opened, 409);
+    const other = await openStream(ws);
+    await ev.done;
+    assert.match(ev.events.at(-1).data.error, new RegExp(`replaced by live stream ${other.stream}`));
+    // another workspace cannot use it
+    const r = await push(other.stream, await workspace(), points.slice(0, 5));
+    assert.equal(r.status, 404);
+    assert.match(r.json.error, /no live stream/);
+    const more = [];
+    for (let i = 0; i < 3; ++i) more.push(await workspace());
+    for (const w of more) await openStream(w);
+    const full = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': await workspace() }, body: {} });
+    assert.equal(full.status, 503);
+    assert.match(full.json.error, /4 live streams are open/);
+    // closing one makes room
+    assert.equal((await request('DELETE', `/api/live/${other.stream}`, { headers: { 'X-Mamm-Workspace': ws } })).status, 200);
+    assert.equal((await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: {} })).status, 201);
+    await sleep(IDLE_S * 1000 + 600);  // the idle close empties the slots for the next tests
+  });
+
+  test('other sites are refused: Origin, Host, token', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    const evil = { Origin: 'http://evil.example', 'X-Mamm-Workspace': ws };
+    let r = await request('POST', '/api/live', { headers: evil, body: {} });
+    assert.equal(r.status, 403);
+    assert.match(r.json.error, /Origin 'http:\/\/evil\.example' is not this studio's page/);
+    r = await request('POST', `/api/live/${s.stream}/samples`, { headers: evil, body: { points: points.slice(0, 5) } });
+    assert.equal(r.status, 403);
+    r = await request('GET', `/api/live/${s.stream}/events`, { headers: evil });
+    assert.equal(r.status, 403);
+    r = await request('GET', `/api/live/${s.stream}/events`, { headers: { Host: 'evil.example', 'X-Mamm-Workspace': ws } });
+    assert.equal(r.status, 403);
+    r = await request('POST', `/api/live/${s.stream}/samples`, { headers: { 'X-Mamm-Workspace': ws }, body: { points: [] }, auth: false });
+    assert.equal(r.status, 401);
+    r = await request('POST', `/api/live/${s.stream}/samples`, { headers: { 'X-Mamm-Workspace': ws, 'Content-Type': 'text/plain' }, body: '{"points": []}' });
+    assert.equal(r.status, 415);
+    // the page's own origin is let in, and the refused requests changed nothing
+    r = await push(s.stream, ws, points.slice(0, 60), true);
+    assert.equal(r.status, 200, r.text);
+    assert.equal(r.json.emitted, 30);
+  });
+
+  test('the studio stops cleanly with an events channel open', async () => {
+    const ws = await workspace();
+    const s = await openStream(ws);
+    const ev = events(s.stream, ws);
+    await ev.opened;
+    await push(s.stream, ws, points.slice(0, 60));
+    const stopped = srv.stop();
+    await ev.done;
+    const r = await stopped;
+    srv = null;
+    assert.equal(r.code, 0, `exit ${r.code} signal ${r.signal}`);
+  });
+});
