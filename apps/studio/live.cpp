@@ -107,7 +107,8 @@ void LiveSession::emit_frames() {
   // One event per frame: "frame" k of the output (the control frame at t0 + k / fps), the
   // control frames received when it became final, and its joint positions (as GET /api/motion).
   for (size_t i = 0; i < rows.size(); ++i) {
-    event("frame", {{"frame", frames_out_++}, {"received", stream_.received()}, {"positions", rows[i]}});
+    event("frame",
+          {{"frame", frames_out_++}, {"received", stream_.received()}, {"positions", rows[i]}});
   }
 }
 
@@ -116,7 +117,8 @@ json LiveSession::push(const json& points, bool end) {
   if (closed_) throw LiveGone("live stream " + id_ + " is closed");
   if (ended_) throw LiveGone("live stream " + id_ + " has ended");
   last_input_ = Clock::now();
-  if (!points.is_array()) throw BadRequest("points: expected an array of [x, y, t], got " + show(points));
+  if (!points.is_array())
+    throw BadRequest("points: expected an array of [x, y, t], got " + show(points));
   // Check the whole batch first, so that a bad point leaves the stream as it was.
   double last = have_point_ ? t_ : -INFINITY;
   std::vector<std::array<double, 3>> p;
@@ -218,7 +220,8 @@ Clock::duration LiveSession::idle() const {
   return Clock::now() - last_input_;
 }
 
-// ---- the registry --------------------------------------------------------------------------------
+// ---- the registry
+// --------------------------------------------------------------------------------
 
 LiveStreams::LiveStreams(LiveLimits limits) : limits_(limits) {
   reaper_ = std::thread([this] { reap(); });
@@ -301,10 +304,11 @@ void LiveStreams::reap() {
     for (auto it = open_.begin(); it != open_.end();) {
       const auto next = std::next(it);
       if (it->second->idle() > limits_.idle) {
-        forget_locked(it->first, it->second->over()
-                                     ? "ended"
-                                     : "closed: no samples for " +
-                                           num(std::chrono::duration<double>(limits_.idle).count()) + " s");
+        forget_locked(it->first,
+                      it->second->over()
+                          ? "ended"
+                          : "closed: no samples for " +
+                                num(std::chrono::duration<double>(limits_.idle).count()) + " s");
       }
       it = next;
     }

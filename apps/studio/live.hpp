@@ -26,8 +26,8 @@
 namespace mamm::studio {
 
 struct LiveLimits {
-  size_t max_streams = 4;                   ///< open at once, all workspaces together (4)
-  std::chrono::milliseconds idle{10000};    ///< no samples for longer: closed (10 s)
+  size_t max_streams = 4;                 ///< open at once, all workspaces together (4)
+  std::chrono::milliseconds idle{10000};  ///< no samples for longer: closed (10 s)
 };
 
 /// The stream a request named is gone (closed, ended, replaced) or was never made: answered 404
@@ -84,7 +84,7 @@ class LiveSession {
 
  private:
   void event(const std::string& name, const nlohmann::json& data);  // mu_ held
-  void emit_frames();                                                // mu_ held
+  void emit_frames();                                               // mu_ held
   void fail_locked(const std::string& why);
 
   const std::string id_, workspace_;

@@ -57,15 +57,21 @@ void send_error(httplib::Response& res, int status, const std::string& message) 
   send_json(res, status, {{"error", message}});
 }
 
+// Most files one POST /api/library takes.
+constexpr size_t kMaxLibraryFiles = 64;
+
 // A name for an uploaded file usable in error messages: letters, digits, ._- only.
-std::string upload_name(const httplib::Request& req) {
-  std::string name = req.has_param("name") ? req.get_param_value("name") : "upload.bvh";
+std::string clean_name(const std::string& name) {
   std::string clean;
   for (char c : name) {
     if (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-') clean += c;
   }
   if (clean.empty()) clean = "upload.bvh";
   return clean.substr(0, 80);
+}
+
+std::string upload_name(const httplib::Request& req) {
+  return clean_name(req.has_param("name") ? req.get_param_value("name") : "upload.bvh");
 }
 
 json status_json(const JobStatus& s) {
@@ -114,7 +120,7 @@ struct Refusal {
 // The media types each API route with a body accepts.
 std::vector<std::string> accepted_types(const httplib::Request& req) {
   if (req.path == "/api/motion") return {"application/octet-stream", "application/x-bvh"};
-  if (req.path == "/api/align" || req.path == "/api/workspaces" ||
+  if (req.path == "/api/align" || req.path == "/api/workspaces" || req.path == "/api/library" ||
       req.path.rfind("/api/live", 0) == 0)
     return {"application/json"};
   return {};
@@ -431,6 +437,49 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live, con
     res.set_content(o->json, kJson);
   };
   svr.Post("/api/motion", body_route(port, token, upload));
+
+  // Several BVH files at once: a library original (make_library), the body JSON
+  // {"files": [{"name": "a.bvh", "bvh": "HIERARCHY ..."}, ...]} within the 8 MiB cap.
+  auto upload_library = [&spaces](const httplib::Request& req, const std::string& text,
+                                  httplib::Response& res) {
+    const auto w = workspace_of(spaces, req);
+    const json body = parse_body(text);
+    if (!body.is_object() || !body.contains("files") || !body["files"].is_array())
+      throw BadRequest("files: expected an array of {\"name\", \"bvh\"}");
+    const json& files = body["files"];
+    if (files.empty() || files.size() > kMaxLibraryFiles) {
+      throw BadRequest("files: expected 1 to " + std::to_string(kMaxLibraryFiles) +
+                       " BVH files, got " + std::to_string(files.size()));
+    }
+    std::vector<BvhFile> list;
+    for (size_t i = 0; i < files.size(); ++i) {
+      const std::string f = "files[" + std::to_string(i) + "]";
+      const json& e = files[i];
+      if (!e.is_object() || !e.contains("bvh") || !e["bvh"].is_string() || e["bvh"].empty())
+        throw BadRequest(f + ".bvh: expected the text of a BVH file");
+      if (e.contains("name") && !e["name"].is_string())
+        throw BadRequest(f + ".name: expected a file name");
+      list.push_back({clean_name(e.value("name", "clip" + std::to_string(i + 1) + ".bvh")),
+                      e["bvh"].get<std::string>()});
+    }
+    for (size_t i = 0; i < list.size(); ++i) {
+      for (size_t k = 0; k < i; ++k) {
+        if (list[k].name == list[i].name)
+          throw BadRequest("files[" + std::to_string(i) + "].name: \"" + list[i].name +
+                           "\" is the name of files[" + std::to_string(k) +
+                           "] too (keyframes name clips by name)");
+      }
+    }
+    auto o = make_library(list);
+    w->set_original(o);
+    spaces.enforce(w.get());
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
+    res.status = 200;
+    res.set_content(o->json, kJson);
+  };
+  svr.Post("/api/library", body_route(port, token, upload_library));
 
   svr.Post(
       "/api/align",

@@ -20,6 +20,10 @@ using nlohmann::json;
 
 double round4(double v) { return std::round(v * 1e4) / 1e4; }
 
+// Fills o.json (GET /api/motion) and o.quality_ref from o.prepared.
+void finish_original(Original& o, const std::string& name, const std::vector<std::string>& warnings,
+                     const pipeline::RunOptions& options);
+
 // The feet for the page's ground contacts: {"joints": contact joint indices (motion::Feet's
 // contact_joints, ankles and toes in leg order), "sides": "left"/"right" per joint (the leg's side,
 // from its names, "leg N" when they do not say), "frames": per frame one 0/1 per joint (1 where
@@ -84,10 +88,55 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
   pipeline::RunOptions options;
   options.fps = kFps;
   o->prepared = pipeline::prepare_original(src, options, name);
+  finish_original(*o, name, warnings, options);
+  return o;
+}
+
+std::shared_ptr<const Original> make_library(const std::vector<BvhFile>& files) {
+  if (files.empty()) throw BadRequest("files: expected at least one BVH file");
+  if (files.size() == 1) return make_original(files[0].text, files[0].name);
+  std::vector<motion::Motion> sources;
+  std::vector<std::string> names, warnings;
+  for (const BvhFile& f : files) {
+    std::vector<std::string> w;
+    sources.push_back(io::parse_bvh(f.text, f.name, {}, &w));
+    if (sources.back().frames() < 2)
+      throw io::IoError(f.name, 0,
+                        "has " + std::to_string(sources.back().frames()) +
+                            " frame(s); the studio needs a motion");
+    for (const std::string& m : w) warnings.push_back(f.name + ": " + m);
+    names.push_back(f.name);
+  }
+  auto o = std::make_shared<Original>();
+  pipeline::RunOptions options;
+  options.fps = kFps;
+  o->prepared = pipeline::prepare_library(sources, names, options);
+  finish_original(
+      *o, "library of " + std::to_string(files.size()) + " clips (" + files[0].name + ", ...)",
+      warnings, options);
+  return o;
+}
+
+namespace {
+
+void finish_original(Original& original, const std::string& name,
+                     const std::vector<std::string>& warnings,
+                     const pipeline::RunOptions& options) {
+  Original* o = &original;
   const pipeline::PreparedOriginal& p = o->prepared;
   json j = positions_json(p.motion);
   j["name"] = name;
   j["warnings"] = warnings;
+  // The clips in X's order (one for a single file): a library's frames are theirs end to end.
+  json clips = json::array();
+  for (const pipeline::OriginalClip& c : p.clips) {
+    clips.push_back(
+        {{"name", c.name},
+         {"first", c.first},
+         {"frames", c.frames},
+         {"source", {{"frames", c.source_frames}, {"fps", c.source_fps}, {"trimmed", c.trimmed}}}});
+  }
+  j["clips"] = std::move(clips);
   j["source"] = {{"frames", p.source_frames}, {"fps", p.source_fps}, {"trimmed", p.trimmed}};
   j["floor"] = p.floor;  // along the up axis: the clip's lowest foot height (2nd percentile)
   j["feet"] = feet_json(p.feet, p.contacts);  // planted feet per frame (motion::detect_contacts)
@@ -95,8 +144,9 @@ std::shared_ptr<const Original> make_original(const std::string& bvh_text,
       std::string(p.layout.up.positive ? "" : "-") + static_cast<char>('x' + p.layout.up.axis);
   o->json = j.dump();
   o->quality_ref = align::quality_reference(p.X, options.align.patch, options.align.thread_count());
-  return o;
 }
+
+}  // namespace
 
 size_t Original::bytes() const {
   return json.size() + bytes_of(prepared.X) + bytes_of(prepared.motion) +
@@ -191,6 +241,16 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
   j["suggestions"] = std::move(sugg);
   if (final)
     j["quality"] = pipeline::quality_json(outcome, req.options.foot_lock && po.feet.found());
+  // A library's provenance (pipeline::Provenance): per output frame the clip and the frame of it
+  // that the frame draws most from, and that clip's weight; per clip its share of the output.
+  const pipeline::Provenance& pv = outcome.provenance;
+  if (po.library() && static_cast<int>(pv.clip.size()) == m.frames()) {
+    json weight = json::array(), share = json::array();
+    for (const double w : pv.weight) weight.push_back(std::round(w * 1e3) / 1e3);
+    for (const double w : pv.share) share.push_back(std::round(w * 1e4) / 1e4);
+    j["provenance"] = {
+        {"clip", pv.clip}, {"frame", pv.frame}, {"weight", weight}, {"share", share}};
+  }
   out.json = j.dump();
   return true;
 }

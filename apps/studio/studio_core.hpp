@@ -7,6 +7,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
@@ -41,6 +42,18 @@ struct Original {
 /// Parses BVH text (throws io::IoError "NAME:LINE: message") and prepares it as the CLI would
 /// at kFps (io::IoError "NAME: too short ..." and the like).
 std::shared_ptr<const Original> make_original(const std::string& bvh_text, const std::string& name);
+
+/// One uploaded BVH file: its text and the name its messages use.
+struct BvhFile {
+  std::string name;
+  std::string text;
+};
+
+/// A library original from several files (pipeline::prepare_library at kFps: each clip resampled
+/// and trimmed on its own, no patch across a clip's end), in the given order; one file gives
+/// make_original's. Throws io::IoError naming the file ("NAME:LINE: ...", or the first file whose
+/// skeleton differs and the joint: "B.bvh: ... joint 3 ...") and BadRequest for an empty list.
+std::shared_ptr<const Original> make_library(const std::vector<BvhFile>& files);
 
 /// Joint positions of every frame as JSON: {"fps", "frame_count", "joints": {"names", "parents"},
 /// "end_sites": {"parents"}, "frames": [[x0, y0, z0, x1, ...], ...]} with joints then end sites

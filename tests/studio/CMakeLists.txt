@@ -59,6 +59,17 @@ add_test(NAME studio_live_latency_smoke
                  --web ${PROJECT_SOURCE_DIR}/web --seconds 3)
 set_tests_properties(studio_live_latency_smoke PROPERTIES TIMEOUT 60)
 
+# Library uploads (issue 19, item 1): several BVH files as one original, the skeleton-mismatch
+# error, keyframes naming a clip, provenance and per-clip shares; the server, then the page.
+add_test(NAME studio_library
+         COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/library.test.mjs)
+set_tests_properties(studio_library PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 120)
+add_test(NAME studio_e2e_library
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_library.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --data ${PROJECT_SOURCE_DIR}/data
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_library)
+set_tests_properties(studio_e2e_library PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
 set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)

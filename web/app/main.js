@@ -146,6 +146,15 @@ viewer.onFrame = (f) => {
   const clip = viewer.clip;
   $('scrub').value = f;
   $('frame-label').textContent = `${f} / ${clip ? clip.frames.length - 1 : 0}${state.showOriginal ? ' (original)' : ''}`;
+  // a library's provenance: the clip and frame output frame f draws most from
+  const pv = !state.showOriginal && clip === state.result && state.result.provenance;
+  const clips = state.motion && state.motion.clips;
+  if (state.showOriginal && clips && clips.length > 1) {
+    const c = clipOf(f);
+    $('provenance').textContent = `${clips[c].name} frame ${f - clips[c].first}`;
+  } else {
+    $('provenance').textContent = pv && f < pv.clip.length ? `from ${clips[pv.clip[f]].name} frame ${pv.frame[f]} (${Math.round(pv.weight[f] * 100)} %)` : '';
+  }
   const showingResult = !state.showOriginal && state.result;
   if (showingResult && state.result.matches) timeline.playing = state.result.matches[f];
   else timeline.playing = null;
@@ -325,8 +334,50 @@ function buildRequest() {
     seen.add(f);
     hard.push({ time: r3(clampT(k.time)), frame: k.frame });
   }
-  const negative = state.keys.negative.map((k) => ({ first: k.first, last: k.last }));
+  const negative = [];
+  for (const k of state.keys.negative) negative.push(...clipRange(k.first, k.last));
+  // A library names each key's clip and its frame in the clip (the server's keyframe fields).
+  for (const k of [...soft, ...hard]) Object.assign(k, clipFrame(k.frame));
   return { control, options, keyframes: { soft, hard, negative } };
+}
+
+// ---- libraries -----------------------------------------------------------------------------------
+
+// The clip (index) holding timeline frame f of the original.
+function clipOf(f) {
+  const clips = (state.motion && state.motion.clips) || [];
+  let c = 0;
+  while (c + 1 < clips.length && clips[c + 1].first <= f) c += 1;
+  return c;
+}
+
+// A timeline frame as the keyframe fields: {frame} for one clip, {clip, frame in it} for a library.
+function clipFrame(f) {
+  const clips = (state.motion && state.motion.clips) || [];
+  if (clips.length < 2) return { frame: f };
+  const c = clipOf(f);
+  return { clip: c, frame: f - clips[c].first };
+}
+
+// A negative range of timeline frames, split at the clips' ends for a library.
+function clipRange(first, last) {
+  const clips = (state.motion && state.motion.clips) || [];
+  if (clips.length < 2) return [{ first, last }];
+  const out = [];
+  for (let c = clipOf(first); c < clips.length && clips[c].first <= last; ++c) {
+    const a = Math.max(first, clips[c].first), b = Math.min(last, clips[c].first + clips[c].frames - 1);
+    if (a <= b) out.push({ clip: c, first: a - clips[c].first, last: b - clips[c].first });
+  }
+  return out;
+}
+
+// The clips under the timeline (names, frames), with each one's share of the output once a
+// library's result is in.
+function renderClips() {
+  const clips = (state.motion && state.motion.clips) || [];
+  const share = state.result && state.result.provenance && state.result.provenance.share;
+  $('clips').textContent = clips.length < 2 ? '' : `library of ${clips.length} clips: ` + clips.map((c, i) =>
+    `${c.name} (${c.frames} frames, ${c.first}–${c.first + c.frames - 1}${share ? `, ${Math.round(share[i] * 100)} % of the output` : ''})`).join(' · ');
 }
 
 let timer = null;
@@ -423,6 +474,7 @@ async function showResult(id) {
 // live update) is shown even when a picked pose of the original was on view.
 function putOnView(r, id) {
   state.result = r;
+  renderClips();
   state.resultJob = id;
   state.stale = false;
   $('view').classList.remove('stale');
@@ -433,8 +485,26 @@ function putOnView(r, id) {
 // ---- upload -----------------------------------------------------------------------------------------
 
 $('upload').addEventListener('change', async () => {
-  const file = $('upload').files[0];
+  const files = [...$('upload').files];
+  const file = files[0];
   if (!file) return;
+  if (files.length > 1) {
+    // several files: one library original (POST /api/library), the clips in name order
+    files.sort((a, b) => (a.name < b.name ? -1 : a.name > b.name ? 1 : 0));
+    setStatus(`uploading a library of ${files.length} files…`);
+    try {
+      const body = JSON.stringify({ files: await Promise.all(files.map(async (f) => ({ name: f.name, bvh: await f.text() }))) });
+      const m = await api('/api/library', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body });
+      setMotion(m);
+      setStatus(`loaded a library of ${m.clips.length} clips: ${m.frame_count} frames at ${m.fps} fps` + ((m.warnings || []).length ? ` · warning: ${m.warnings.join('; ')}` : ''));
+      schedule();
+    } catch (e) {
+      setStatus(`the library was not loaded: ${e.message}`, { error: true });
+    }
+    $('upload').value = '';
+    renderClips();
+    return;
+  }
   setStatus(`uploading ${file.name}…`);
   try {
     const m = await api(`/api/motion?name=${encodeURIComponent(file.name)}`, { method: 'POST', headers: { 'Content-Type': 'application/octet-stream' }, body: await file.text() });
@@ -445,6 +515,7 @@ $('upload').addEventListener('change', async () => {
     setStatus(`${file.name} was not loaded: ${e.message}`, { error: true });
   }
   $('upload').value = '';
+  renderClips();
 });
 
 function setMotion(m) {
@@ -460,6 +531,7 @@ function setMotion(m) {
   setDownloads(null);
   timeline.setMotion(m);
   renderKeys(); renderSuggestions();
+  renderClips();
   viewer.framed = false;
   showClip();
 }
