@@ -81,6 +81,20 @@ Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_
     }
   }
   Eigen::VectorXd total = plan.topLeftCorner(rows, cols).rowwise().sum();
+  // A hard keyframe's fixed row is one-hot (ALGORITHM.md §5), and its patch's output frames are
+  // the original's frames there exactly (the blend overwrites them): those frames draw all their
+  // weight from them, whatever the rows around them blend. -1: a free row.
+  std::vector<int> fixed_column(static_cast<size_t>(rows), -1);
+  for (int i = 0; i < rows; ++i) {
+    int nonzero = 0, at = -1;
+    for (int j = 0; j < cols && nonzero < 2; ++j) {
+      if (plan(i, j) != 0.0) {
+        ++nonzero;
+        at = j;
+      }
+    }
+    if (nonzero == 1) fixed_column[static_cast<size_t>(i)] = at;
+  }
   Provenance p;
   p.clip.assign(static_cast<size_t>(frames_y), 0);
   p.frame.assign(static_cast<size_t>(frames_y), 0);
@@ -91,8 +105,17 @@ Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_
   for (int f = 0; f < frames_y; ++f) {
     w.setZero();
     int n = 0;
+    bool pinned = false;
     for (const auto& [i, t] : covering[static_cast<size_t>(f)]) {
-      if (!(total[i] > 0.0)) continue;
+      if (const int j = fixed_column[static_cast<size_t>(i)]; j >= 0) {  // a pinned frame
+        w[j + t] = 1.0;
+        n = 1;
+        pinned = true;
+        break;
+      }
+    }
+    for (const auto& [i, t] : covering[static_cast<size_t>(f)]) {
+      if (pinned || !(total[i] > 0.0)) continue;  // a pinned frame draws from its one frame
       ++n;
       for (int j = 0; j < cols; ++j) {
         const double v = plan(i, j) / total[i];

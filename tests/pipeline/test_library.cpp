@@ -207,8 +207,13 @@ TEST(Library, KeyframeNamingAClipLandsInIt) {
   EXPECT_EQ(cons.negative[0].last, 140 - lib.clips[0].trimmed);
   const pipeline::Outcome out = pipeline::run_alignment(lib, y, o, cons);
   ASSERT_TRUE(out.ok()) << out.result.message;
-  EXPECT_EQ(out.provenance.clip[90], 2);
-  EXPECT_NEAR(out.provenance.frame[90], 60 - walk.trimmed, 1);
+  // Every frame of the keyframe's patch (output 85..95) is a copy of the walk's frames there:
+  // provenance names exactly those, with all the weight, whatever the rows around it blend.
+  for (int f = 85; f <= 95; ++f) {
+    EXPECT_EQ(out.provenance.clip[f], 2) << f;
+    EXPECT_EQ(out.provenance.frame[f], 60 - walk.trimmed + f - 90) << f;
+    EXPECT_EQ(out.provenance.weight[f], 1.0) << f;
+  }
   // The output frame is the walk's pose there: its features are the walk's frame.
   EXPECT_LE((out.result.output.row(90) - lib.X.row(cons.hard[0].frame)).cwiseAbs().maxCoeff(),
             1e-9);

@@ -35,7 +35,9 @@ struct Provenance {
 };
 
 /// Provenance of an output of `frames_y` frames through `plan` (#patches_y by #patches_x) over an
-/// original whose clips start at `clip_first` (ascending, first 0) in its `frames_x` frames.
+/// original whose clips start at `clip_first` (ascending, first 0) in its `frames_x` frames. A
+/// frame of a hard keyframe's patch (a one-hot plan row, whose frames the blend copies from the
+/// original) draws all its weight from the original frame it copies.
 Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_first, int frames_x,
                       int frames_y, int patch, bool loop);
 
