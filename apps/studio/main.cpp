@@ -34,7 +34,9 @@ const char* kUsage =
     "only.\n"
     "\n"
     "options:\n"
-    "  --motion M.bvh  the original motion (default: the bundled data/cmu_01_01_30fps.bvh)\n"
+    "  --motion M.bvh  the original motion (default: the bundled data/cmu_01_01_30fps.bvh);\n"
+    "                  repeat it, or name a folder (every .bvh inside, by name), for a library\n"
+    "                  of clips on one skeleton\n"
     "  --port N        TCP port on 127.0.0.1, 0 for any free one (default 8080)\n"
     "  --open          open the page in the desktop's browser (xdg-open)\n"
     "  --web DIR       the repository's web/ folder (default: found beside the build)\n"
@@ -107,8 +109,8 @@ int main(int argc, char** argv) {
       open = true;
     } else if (a == "--motion") {
       const char* v = value("--motion");
-      if (!v) return usage_error("option '--motion' needs a BVH file");
-      config.motion_path = v;
+      if (!v) return usage_error("option '--motion' needs a BVH file or folder");
+      config.motion_paths.push_back(v);
     } else if (a == "--web") {
       const char* v = value("--web");
       if (!v) return usage_error("option '--web' needs a folder");
@@ -170,7 +172,7 @@ int main(int argc, char** argv) {
                  "mamm-studio: cannot find the page (web/app/index.html); pass --web DIR\n");
     return 1;
   }
-  if (config.motion_path.empty()) {
+  if (config.motion_paths.empty()) {
     const std::string data =
         find_dir({here / "../share/mamm/data", here / "../../../../data", MAMM_STUDIO_DATA_DIR},
                  "cmu_01_01_30fps.bvh");
@@ -180,12 +182,14 @@ int main(int argc, char** argv) {
           "mamm-studio: cannot find the bundled data/cmu_01_01_30fps.bvh; pass --motion M.bvh\n");
       return 1;
     }
-    config.motion_path = (fs::path(data) / "cmu_01_01_30fps.bvh").string();
+    config.motion_paths = {(fs::path(data) / "cmu_01_01_30fps.bvh").string()};
   }
   return mamm::studio::serve(config, [&](int port, const std::string& token) {
     const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/?token=" + token;
+    std::string motion = config.motion_paths[0];
+    for (size_t i = 1; i < config.motion_paths.size(); ++i) motion += ", " + config.motion_paths[i];
     std::printf("mamm-studio: serving %s on %s (motion %s); Ctrl-C stops\n", config.web_dir.c_str(),
-                url.c_str(), config.motion_path.c_str());
+                url.c_str(), motion.c_str());
     std::fflush(stdout);
     if (open) open_browser(url);
   });

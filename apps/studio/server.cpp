@@ -6,6 +6,7 @@
 #include "access.hpp"
 #include "jobs.hpp"
 #include "live.hpp"
+#include "mamm/pipeline/prepared_original.hpp"
 #include "studio_core.hpp"
 #include "workspaces.hpp"
 #include "mamm/pipeline/run_options.hpp"
@@ -595,7 +596,10 @@ int serve(const ServerConfig& config,
   namespace fs = std::filesystem;
   std::shared_ptr<const Original> original;
   try {
-    original = make_original(io::read_file(config.motion_path), config.motion_path);
+    std::vector<BvhFile> files;
+    for (const std::string& path : pipeline::expand_motion_paths(config.motion_paths))
+      files.push_back({path, io::read_file(path)});
+    original = make_library(files);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mamm-studio: %s\n", e.what());
     return 1;

@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "live.hpp"
 #include "workspaces.hpp"
@@ -11,8 +12,10 @@
 namespace mamm::studio {
 
 struct ServerConfig {
-  std::string web_dir;         ///< folder with app/ (the page) and node_modules/three
-  std::string motion_path;     ///< the original loaded at start
+  std::string web_dir;  ///< folder with app/ (the page) and node_modules/three
+  /// The original loaded at start: one BVH file, or several files and folders (every .bvh inside,
+  /// by name) as one library, as `mamm align --motion` takes them.
+  std::vector<std::string> motion_paths;
   int port = 8080;             ///< 0: any free port
   std::string token;           ///< the API's token; empty: a random one (access.hpp make_token)
   WorkspaceLimits workspaces;  ///< how many page workspaces, for how long, in how much memory

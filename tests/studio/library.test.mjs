@@ -129,3 +129,29 @@ describe('library uploads', () => {
     assert.equal(out.provenance, undefined);
   });
 });
+
+describe('a library at start (--motion repeated or a folder)', () => {
+  test('two --motion files are the start original, in the given order', async () => {
+    const s = await startServer(BIN, ['--web', WEB, '--motion', path.join(DATA, 'cmu_01_03_30fps_12s.bvh'),
+      '--motion', path.join(DATA, 'cmu_01_01_30fps.bvh')]);
+    try {
+      const r = await fetch(`${s.base}/api/motion`, { headers: s.auth });
+      const m = await r.json();
+      assert.equal(r.status, 200);
+      assert.deepEqual(m.clips.map((c) => [path.basename(c.name), c.first, c.frames]),
+        [['cmu_01_03_30fps_12s.bvh', 0, 359], ['cmu_01_01_30fps.bvh', 359, 687]]);
+      assert.equal(m.frame_count, 1046);
+    } finally {
+      assert.deepEqual(await s.stop(), { code: 0, signal: null });
+    }
+  });
+
+  test('a file on another skeleton stops the start with the file and the joint named', async () => {
+    const dir = fs.mkdtempSync(path.join(process.env.TMPDIR || '/tmp', 'mamm-lib-'));
+    fs.writeFileSync(path.join(dir, 'a.bvh'), WALK);
+    fs.writeFileSync(path.join(dir, 'b.bvh'), RENAMED);
+    await assert.rejects(startServer(BIN, ['--web', WEB, '--motion', dir]),
+      (e) => /exited with 1/.test(e.message) && e.message.includes(`${path.join(dir, 'b.bvh')}: not the same skeleton as ${path.join(dir, 'a.bvh')}: joint 0 is 'CC_Base_Hip' here, 'Hips' in`));
+    fs.rmSync(dir, { recursive: true });
+  });
+});
