@@ -18,6 +18,7 @@
 #include <mamm/motion/features.hpp>
 #include <mamm/motion/motion.hpp>
 #include <mamm/patch/patches.hpp>
+#include <mamm/pipeline/library_cache.hpp>
 #include <mamm/pipeline/prepared_control.hpp>
 #include <mamm/pipeline/prepared_original.hpp>
 #include <mamm/pipeline/report.hpp>
@@ -133,10 +134,12 @@ void append(al::Constraints& to, const al::Constraints& from) {
 py::tuple run_align(const py::object& motion, const py::object& control, const py::iterable& soft,
                     const py::iterable& hard, const py::iterable& negative,
                     const py::object& keyframes, const py::object& progress,
-                    const py::kwargs& kwargs) {
+                    const py::object& cache, const py::kwargs& kwargs) {
   const pl::RunOptions opt = options_from(kwargs);
   if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
     throw py::type_error("progress must be callable or None");
+  const std::optional<std::string> cache_mode = as_path(cache);
+  if (!cache_mode) throw py::type_error("cache must be 'auto', 'off' or the path of a cache file");
 
   // The original as the CLI prepares it: one motion, or a library (a list of motions and paths,
   // a folder path as its .bvh files in name order) on one skeleton.
@@ -162,19 +165,51 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
     }
   };
   const bool listed = py::isinstance<py::list>(motion) || py::isinstance<py::tuple>(motion);
+  std::vector<py::object> items;
   if (listed) {
-    const auto items = py::reinterpret_borrow<py::sequence>(motion);
-    if (items.size() == 0) throw py::value_error("motion: the list of motions is empty");
-    for (size_t i = 0; i < items.size(); ++i) add(items[i], "motion[" + std::to_string(i) + "]");
+    for (const py::handle& h : py::reinterpret_borrow<py::sequence>(motion))
+      items.push_back(py::reinterpret_borrow<py::object>(h));
+    if (items.empty()) throw py::value_error("motion: the list of motions is empty");
   } else {
-    add(motion, "motion");
+    items.push_back(motion);
+  }
+  // Only paths: read file by file, or from the library's cache (pipeline::read_library, as the
+  // CLI). With a mamm.Motion among them, the sources as given (nothing to cache).
+  std::vector<std::string> motion_args;
+  for (const py::object& item : items) {
+    const std::optional<std::string> path =
+        py::isinstance<mo::Motion>(item) ? std::nullopt : as_path(item);
+    if (!path) {
+      motion_args.clear();
+      break;
+    }
+    motion_args.push_back(*path);
   }
   pl::PreparedOriginal original;
-  try {
-    original = pl::prepare_library(sources, names, opt);
-  } catch (const io::IoError& e) {
-    if (all_paths) throw;
-    throw py::value_error(e.what());
+  if (!motion_args.empty()) {
+    const std::vector<std::string> paths = pl::expand_motion_paths(motion_args);
+    std::vector<std::string> warnings;
+    pl::LibraryRead read;
+    try {
+      read = pl::read_library(paths, opt, pl::library_cache_path({*cache_mode}, motion_args),
+                              &warnings);
+    } catch (...) {
+      warn_all(warnings);  // the reader's warnings before the error, as for one file
+      throw;
+    }
+    warn_all(warnings);
+    original = std::move(read.original);
+  } else {
+    if (*cache_mode != "auto" && *cache_mode != "off")
+      throw py::value_error("cache: a cache file holds a library read from files, not mamm.Motion");
+    for (size_t i = 0; i < items.size(); ++i)
+      add(items[i], listed ? "motion[" + std::to_string(i) + "]" : "motion");
+    try {
+      original = pl::prepare_library(sources, names, opt);
+    } catch (const io::IoError& e) {
+      if (all_paths) throw;
+      throw py::value_error(e.what());
+    }
   }
 
   // The control: a file (as the CLI loads it), a Motion (encoded with its own features at its
@@ -343,7 +378,7 @@ void bind_align(py::module_& m) {
       });
 
   const std::string doc =
-      R"doc(align(motion, control, *, soft=(), hard=(), negative=(), keyframes=None, progress=None, **options)
+      R"doc(align(motion, control, *, soft=(), hard=(), negative=(), keyframes=None, progress=None, cache="auto", **options)
 
 Metric-Aligning Motion Matching: re-times and re-composes `motion` to follow `control`, through the
 library's pipeline, the same calls as `mamm align` (mamm::pipeline): the motion is resampled to
@@ -372,6 +407,11 @@ keyframes: the path of a keyframes file, or a dict of the same form ({"soft": [.
   original_frames/original_times).
 progress: callable(mamm.Progress) called after every solve (with the GIL); return False to
   cancel (raises mamm.Cancelled); an exception it raises stops the alignment and propagates.
+cache: the library's prepared features, reused while its files and the options that shape them
+  are the same (as `mamm align --cache`): "auto" caches a motion given as one folder path in
+  FOLDER/.mamm-cache/library.mammcache, "off" never caches, a path caches a motion given as paths
+  in that file. A damaged cache is rebuilt, one that cannot be written is skipped, each with a
+  warning (docs/libraries.md).
 options: any of the run options below, by the names the report uses (`lam` for lambda); defaults
   in mamm.ALIGN_DEFAULTS (read from the C++ structs):
 )doc" +
@@ -387,7 +427,7 @@ message), mamm.IoError for bad files, mamm.Cancelled, mamm.NumericalIssue.)doc";
   m.def("align", &run_align, py::arg("motion"), py::arg("control"), py::kw_only(),
         py::arg("soft") = py::tuple(), py::arg("hard") = py::tuple(),
         py::arg("negative") = py::tuple(), py::arg("keyframes") = py::none(),
-        py::arg("progress") = py::none(), doc.c_str());
+        py::arg("progress") = py::none(), py::arg("cache") = "auto", doc.c_str());
 
   const al::AlignOptions d;
   m.def(

@@ -25,6 +25,7 @@
 #include "mamm/io/write_motion.hpp"
 #include "mamm/patch/patches.hpp"
 #include "mamm/pipeline/format_number.hpp"
+#include "mamm/pipeline/library_cache.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/report.hpp"
@@ -67,6 +68,10 @@ std::vector<FlagSpec> align_flags() {
        "write a JSON report: options used, per-stage losses and seconds, quality"},
       {"--plots", "DIR", "write PNG heat maps of D_Y, D_X' and the plan into DIR"},
       {"--keyframes", "K.json", "soft, hard and negative keyframes (format in the README)"},
+      {"--cache", "auto|off|FILE",
+       "the library's prepared features, reused while its files and the options that shape them "
+       "are the same: auto caches a --motion FOLDER in FOLDER/.mamm-cache/, FILE caches any "
+       "original there (default: auto; docs/libraries.md)"},
   };
   // Every alignment option, from the library's one table (pipeline::option_table).
   for (FlagSpec& o : option_flags()) f.push_back(std::move(o));
@@ -187,6 +192,15 @@ int run_align(const std::vector<std::string>& words) {
                          [&](const std::string& m) { return same_file(p, m); });
     };
     if (is_input(out_path)) throw UsageError("--out " + out_path + " would overwrite an input");
+    const std::string cache_path =
+        pipeline::library_cache_path({args.get("--cache").value_or("auto")}, args.all("--motion"));
+    if (!cache_path.empty()) {
+      if (same_file(cache_path, out_path)) throw UsageError("--cache and --out name the same file");
+      if (is_input(cache_path))
+        throw UsageError("--cache " + cache_path + " would overwrite an input");
+      if (args.has("--report") && same_file(cache_path, *args.get("--report")))
+        throw UsageError("--cache and --report name the same file");
+    }
     if (args.has("--report")) {
       const std::string rp = *args.get("--report");
       if (same_file(rp, out_path)) throw UsageError("--report and --out name the same file");
@@ -226,11 +240,10 @@ int run_align(const std::vector<std::string>& words) {
     // The original and the control as every front end prepares them (pipeline::prepare_*), side
     // by side: the original on a second thread while this one decodes the control (audio is the
     // longest part). Errors are reported as before, the original's first.
-    std::vector<std::string> bvh_warnings;
-    std::future<pipeline::PreparedOriginal> original_job = std::async(std::launch::async, [&] {
-      std::vector<motion::Motion> clips;
-      for (const std::string& p : motion_paths) clips.push_back(io::read_bvh(p, {}, &bvh_warnings));
-      return pipeline::prepare_library(clips, motion_paths, opt);
+    // A library is read file by file, or from its cache (pipeline::read_library).
+    std::vector<std::string> original_warnings;  // the BVH reader's and the cache's
+    std::future<pipeline::LibraryRead> original_job = std::async(std::launch::async, [&] {
+      return pipeline::read_library(motion_paths, opt, cache_path, &original_warnings);
     });
     std::optional<pipeline::PreparedControl> control_or;
     std::exception_ptr control_error;
@@ -239,9 +252,11 @@ int run_align(const std::vector<std::string>& words) {
     } catch (...) {
       control_error = std::current_exception();
     }
-    const pipeline::PreparedOriginal original = original_job.get();  // its error comes first
-    for (const std::string& w : bvh_warnings)
+    pipeline::LibraryRead read = original_job.get();  // its error comes first
+    for (const std::string& w : original_warnings)
       std::fprintf(stderr, "mamm align: warning: %s\n", w.c_str());
+    if (!read.cache_note.empty()) std::fprintf(stderr, "mamm align: %s\n", read.cache_note.c_str());
+    const pipeline::PreparedOriginal original = std::move(read.original);
     if (control_error) std::rethrow_exception(control_error);
     const pipeline::PreparedControl control = std::move(*control_or);
     for (const std::string& w : control.y.warnings)

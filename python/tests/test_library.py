@@ -123,3 +123,48 @@ def test_same_bvh_as_the_cli(tmp_path):
     py_out, _, py_report = mamm.align([str(HOPS), str(TAKE3)], str(control), **FAST)
     assert out.read_text() == mamm.format_bvh(py_out)
     assert json.loads(report.read_text())["provenance"] == py_report["provenance"]
+
+
+def _same_motion(a, b):
+    return (a.frames == b.frames and np.array_equal(a.translations, b.translations)
+            and np.array_equal(a.rotations, b.rotations))
+
+
+def test_a_folder_is_cached_next_to_it_and_the_cache_gives_the_same_output(tmp_path):
+    """cache="auto" (the default) writes FOLDER/.mamm-cache/library.mammcache and reads it back;
+    the output and the original's features are the same bits as with cache="off"; a truncated
+    cache gives one UserWarning naming it and the same output (docs/libraries.md)."""
+    lib = tmp_path / "takes"
+    lib.mkdir()
+    shutil.copy(HOPS, lib / "a.bvh")
+    shutil.copy(TAKE3, lib / "b.bvh")
+    labels = str(labels_file(tmp_path))
+    cache = lib / ".mamm-cache" / "library.mammcache"
+    off, _, off_report = mamm.align(str(lib), labels, cache="off", **FAST)
+    assert not (lib / ".mamm-cache").exists()
+    first, _, first_report = mamm.align(str(lib), labels, **FAST)
+    assert cache.is_file()
+    written = cache.read_bytes()
+    second, _, second_report = mamm.align(lib, labels, cache="auto", **FAST)
+    assert cache.read_bytes() == written
+    for out, report in ((first, first_report), (second, second_report)):
+        assert _same_motion(out, off)
+        assert np.array_equal(report["features"]["original"], off_report["features"]["original"])
+    cache.write_bytes(written[:1000])
+    with pytest.warns(UserWarning, match=str(cache) + ": not a usable library cache: truncated"):
+        again, _, _ = mamm.align(str(lib), labels, **FAST)
+    assert _same_motion(again, off)
+    assert cache.read_bytes() == written
+
+
+def test_a_named_cache_holds_a_list_of_paths_and_refuses_motions(tmp_path):
+    labels = str(labels_file(tmp_path))
+    named = tmp_path / "lib.mammcache"
+    a, _, _ = mamm.align([str(HOPS), str(TAKE3)], labels, cache=named, **FAST)
+    assert named.is_file()
+    b, _, _ = mamm.align([str(HOPS), str(TAKE3)], labels, cache=str(named), **FAST)
+    assert _same_motion(a, b)
+    with pytest.raises(ValueError, match="a cache file holds a library read from files"):
+        mamm.align([mamm.read_bvh(str(HOPS)), str(TAKE3)], labels, cache=str(named), **FAST)
+    with pytest.raises(TypeError, match="cache must be 'auto', 'off' or the path of a cache file"):
+        mamm.align(str(HOPS), labels, cache=3, **FAST)

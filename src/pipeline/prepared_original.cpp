@@ -179,37 +179,73 @@ PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
   if (names.size() != sources.size())
     throw std::invalid_argument("a library needs one name per motion");
   if (sources.size() == 1) return prepare_original(sources[0], options, names[0]);
-  if (options.range) {
-    throw io::IoError(names[1], 0,
-                      "a range (" + to_string(*options.range) +
-                          " s) applies to a single original, not to a library of " +
-                          std::to_string(sources.size()) + " clips");
-  }
-  for (size_t i = 1; i < sources.size(); ++i) {
-    if (const std::string d =
-            skeleton_difference(sources[0].skeleton, names[0], sources[i].skeleton);
+  // The builder's checks and order: a range, then the skeletons, then the clips' preparation.
+  LibraryBuilder builder(options, sources.size());
+  for (size_t i = 0; i < sources.size(); ++i) builder.add(sources[i], names[i]);
+  return builder.finish();
+}
+
+LibraryBuilder::LibraryBuilder(const RunOptions& options, size_t clips)
+    : options_(options), expected_(clips) {
+  if (clips == 0) throw std::invalid_argument("a library needs at least one motion");
+  clips_.reserve(clips);
+}
+
+void LibraryBuilder::add(const motion::Motion& source, const std::string& name) {
+  if (added_ >= expected_)
+    throw std::logic_error("LibraryBuilder: more clips added than announced");
+  if (added_ == 0) {
+    first_skeleton_ = source.skeleton;
+    first_name_ = name;
+  } else {
+    if (options_.range) {
+      throw io::IoError(name, 0,
+                        "a range (" + to_string(*options_.range) +
+                            " s) applies to a single original, not to a library of " +
+                            std::to_string(expected_) + " clips");
+    }
+    if (const std::string d = skeleton_difference(first_skeleton_, first_name_, source.skeleton);
         !d.empty()) {
-      throw io::IoError(names[i], 0, "not the same skeleton as " + names[0] + ": " + d);
+      throw io::IoError(name, 0, "not the same skeleton as " + first_name_ + ": " + d);
     }
   }
-  PreparedOriginal lib = prepare_original(sources[0], options, names[0]);
-  RunOptions same_up = options;
-  same_up.up = lib.layout.up;
-  std::vector<PreparedOriginal> rest;
-  int total = lib.frames();
-  for (size_t i = 1; i < sources.size(); ++i) {
-    rest.push_back(prepare_original(sources[i], same_up, names[i]));
-    PreparedOriginal& c = rest.back();
+  ++added_;
+  if (failed_) return;  // only the skeletons are checked after a clip that failed
+  try {
+    if (clips_.empty()) {
+      clips_.push_back(prepare_original(source, options_, name));
+      return;
+    }
+    const PreparedOriginal& first = clips_.front();
+    RunOptions same_up = options_;
+    same_up.up = first.layout.up;
+    PreparedOriginal c = prepare_original(source, same_up, name);
     // The first clip's layout with this clip's own start: the same channels and forward axis.
-    motion::FeatureLayout layout = lib.layout;
+    motion::FeatureLayout layout = first.layout;
     layout.start_position = c.motion.translation(0, 0);
     layout.start_heading =
         motion::heading_of(c.motion.rotation(0, 0), layout.up, layout.forward_axis);
     c.X = motion::encode(c.motion, layout);
     if (!c.X.allFinite())
-      throw io::IoError(names[i], 0, "the motion's values give NaN or infinite features");
-    total += c.frames();
+      throw io::IoError(name, 0, "the motion's values give NaN or infinite features");
+    clips_.push_back(std::move(c));
+  } catch (...) {
+    failed_ = std::current_exception();
+    clips_.clear();
   }
+}
+
+PreparedOriginal LibraryBuilder::finish() {
+  if (added_ != expected_)
+    throw std::logic_error("LibraryBuilder: " + std::to_string(added_) + " of " +
+                           std::to_string(expected_) + " clips added");
+  if (failed_) std::rethrow_exception(failed_);
+  std::vector<PreparedOriginal> clips = std::move(clips_);
+  clips_.clear();
+  if (clips.size() == 1) return std::move(clips.front());
+  PreparedOriginal& lib = clips.front();
+  int total = 0;
+  for (const PreparedOriginal& c : clips) total += c.frames();
   // Concatenate: X, the motion's frames and the contacts, clip after clip.
   const int joints = lib.motion.joints();
   Eigen::MatrixXd X(total, lib.X.cols());
@@ -219,19 +255,24 @@ PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
   rotations.reserve(static_cast<size_t>(total) * static_cast<size_t>(joints));
   double floor_sum = 0.0;
   int at = 0;
-  auto append = [&](const PreparedOriginal& c) {
-    X.middleRows(at, c.frames()) = c.X;
-    translations.middleRows(at, c.frames()) = c.motion.translations;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    PreparedOriginal& c = clips[i];
+    const int n = c.frames();
+    X.middleRows(at, n) = c.X;
+    translations.middleRows(at, n) = c.motion.translations;
     rotations.insert(rotations.end(), c.motion.rotations.begin(), c.motion.rotations.end());
-    if (contacts.rows() > 0) contacts.middleRows(at, c.frames()) = c.contacts;
-    floor_sum += c.floor * c.frames();
-    at += c.frames();
-  };
-  append(lib);
-  for (const PreparedOriginal& c : rest) {
-    append(c);
-    lib.clips.push_back({c.name, at - c.frames(), c.frames(), c.source_frames, c.source_fps,
-                         c.trimmed, c.trimmed_outliers});
+    if (contacts.rows() > 0) contacts.middleRows(at, n) = c.contacts;
+    floor_sum += c.floor * n;
+    if (i > 0) {
+      lib.clips.push_back(
+          {c.name, at, n, c.source_frames, c.source_fps, c.trimmed, c.trimmed_outliers});
+      // Its copy is in the library now: drop it (the swing clearance below keeps its own).
+      c.X = Eigen::MatrixXd();
+      c.motion.translations = Eigen::MatrixXd();
+      c.motion.rotations = {};
+      c.contacts = Eigen::MatrixXd();
+    }
+    at += n;
   }
   lib.X = std::move(X);
   lib.motion.translations = std::move(translations);
@@ -244,14 +285,10 @@ PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
   // any of its clips lets one pass.
   if (lib.feet.found()) {
     std::map<double, double> lowest;
-    for (const PreparedOriginal* c : [&] {
-           std::vector<const PreparedOriginal*> all = {&lib};
-           for (const PreparedOriginal& r : rest) all.push_back(&r);
-           return all;
-         }()) {
-      for (size_t i = 0; i < c->swing.min_speed.size(); ++i) {
-        const auto [it, added] = lowest.emplace(c->swing.min_speed[i], c->swing.height[i]);
-        if (!added) it->second = std::min(it->second, c->swing.height[i]);
+    for (const PreparedOriginal& c : clips) {
+      for (size_t i = 0; i < c.swing.min_speed.size(); ++i) {
+        const auto [it, added] = lowest.emplace(c.swing.min_speed[i], c.swing.height[i]);
+        if (!added) it->second = std::min(it->second, c.swing.height[i]);
       }
     }
     lib.swing = {};
@@ -261,7 +298,7 @@ PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
       lib.swing.height.push_back(height);
     }
   }
-  return lib;
+  return std::move(lib);
 }
 
 }  // namespace mamm::pipeline

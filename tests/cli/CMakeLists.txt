@@ -192,6 +192,11 @@ mamm_cli_test(align_library_folder RC 0
               STDERR_HAS "mamm align: share of the output by clip: ${FIX}/library/cmu_01_01_30fps.bvh 0."
               STDOUT_HAS "wrote ${OUT}/lib.bvh: 300 frames at 30 fps")
 mamm_cli_test(align_help_library RC 0 ARGS align --help STDOUT_HAS "repeat it, or name a folder")
+# The library's feature cache (tests/cli/library_cache_cli.sh, docs/libraries.md): outputs
+# byte-identical with the cache off, written and read; rebuilds; a damaged or unwritable cache.
+add_test(NAME cli.align_library_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_cache_cli.sh
+                                              $<TARGET_FILE:mamm> ${PROJECT_SOURCE_DIR} ${OUT}/library_cache)
+mamm_cli_test(align_help_cache RC 0 ARGS align --help STDOUT_HAS "--cache auto|off|FILE")
 
 # The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).
 mamm_add_test(test_cli_memory SOURCES test_memory_estimate.cpp DEPS mamm_cli_memory)

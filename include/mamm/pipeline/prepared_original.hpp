@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -92,5 +93,34 @@ std::vector<std::string> expand_motion_paths(const std::vector<std::string>& pat
 /// options.range with more than one clip (a range names one file's seconds), or no sources.
 PreparedOriginal prepare_library(const std::vector<motion::Motion>& sources,
                                  const std::vector<std::string>& names, const RunOptions& options);
+
+/// prepare_library one clip at a time, so that a front end reading files holds one file's text
+/// and one parsed source at once, never the whole library's: read a file, add() it (prepared at
+/// once, the source may then be dropped), read the next; finish() concatenates. The result and
+/// the errors are prepare_library's, in its order: a range with several clips and a skeleton
+/// that differs from the first are thrown by the add() of the clip they name; an error preparing
+/// a clip (too short, ...) is kept while the later clips' skeletons are still checked (they are
+/// no longer prepared), and thrown by finish().
+class LibraryBuilder {
+ public:
+  /// `clips`: how many add() calls will follow (at least one).
+  LibraryBuilder(const RunOptions& options, size_t clips);
+  /// Prepares `source` as clip number added() of the library, named `name`.
+  void add(const motion::Motion& source, const std::string& name);
+  /// The clips added so far.
+  size_t added() const { return added_; }
+  /// The library; throws the first clip's preparation error, or std::logic_error unless exactly
+  /// `clips` were added.
+  PreparedOriginal finish();
+
+ private:
+  RunOptions options_;
+  size_t expected_;
+  size_t added_ = 0;
+  motion::Skeleton first_skeleton_;
+  std::string first_name_;
+  std::exception_ptr failed_;  ///< the first error preparing a clip
+  std::vector<PreparedOriginal> clips_;
+};
 
 }  // namespace mamm::pipeline
