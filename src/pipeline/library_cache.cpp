@@ -18,6 +18,7 @@
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/io/read_bvh.hpp"
+#include "mamm_preparation_hash.hpp"  // MAMM_PREPARATION_HASH (src/pipeline/CMakeLists.txt)
 
 #ifndef MAMM_VERSION
 #define MAMM_VERSION "unknown"
@@ -30,8 +31,9 @@ static_assert(std::endian::native == std::endian::little,
               "the library cache stores little-endian values by copying them");
 static_assert(std::numeric_limits<double>::is_iec559, "the library cache stores IEEE-754 doubles");
 
-// Bump when prepare_original / prepare_library (or the motion:: functions they call) change what
-// they produce for the same file and options: every cache written before then is rebuilt.
+// Bump when preparation changes what it produces for the same file and options in a way the
+// code hash (MAMM_PREPARATION_HASH: the sources of motion/, the BVH reader, prepared_original and
+// this file, with the compiler and flags) cannot see: every cache written before then is rebuilt.
 constexpr int kPreparationRevision = 1;
 
 constexpr char kMagic[8] = {'M', 'A', 'M', 'M', 'L', 'I', 'B', 'C'};
@@ -65,6 +67,7 @@ class Writer {
     bytes.append(s);
   }
   void doubles(const double* d, size_t n) {
+    if (n == 0) return;  // `d` may be an empty matrix's null data
     bytes.append(reinterpret_cast<const char*>(d), n * sizeof(double));
   }
   void vec3(const Eigen::Vector3d& v) { doubles(v.data(), 3); }
@@ -225,6 +228,7 @@ class Reader {
   }
   void doubles(double* out, size_t n, const char* what) {
     if (n > left() / sizeof(double)) fail(std::string("truncated in ") + what);
+    if (n == 0) return;  // `out` may be an empty matrix's null data
     std::memcpy(out, bytes_.data() + at_, n * sizeof(double));
     at_ += n * sizeof(double);
   }
@@ -549,10 +553,10 @@ std::uint64_t skeleton_hash(const motion::Skeleton& skeleton) {
 }
 
 std::string preparation_key(const RunOptions& options) {
-  std::string k = std::string("mamm ") + MAMM_VERSION + " prep " +
-                  std::to_string(kPreparationRevision) + "; fps " + num17(options.fps) + "; trim " +
-                  (options.trim < 0 ? std::string("auto") : std::to_string(options.trim)) +
-                  "; range ";
+  std::string k =
+      std::string("mamm ") + MAMM_VERSION + " prep " + std::to_string(kPreparationRevision) +
+      " code " + MAMM_PREPARATION_HASH + "; fps " + num17(options.fps) + "; trim " +
+      (options.trim < 0 ? std::string("auto") : std::to_string(options.trim)) + "; range ";
   k += options.range ? num17(options.range->start) + ":" + num17(options.range->end) : "all";
   k += "; up ";
   k += options.up ? std::string(options.up->positive ? "+" : "-") + "XYZ"[options.up->axis]

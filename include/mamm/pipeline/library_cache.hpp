@@ -4,10 +4,10 @@
 //
 // The cache holds exactly what prepare_library produced (the working-rate motion, X, contacts,
 // swing clearance, floor, clip table) and the BVH reader's warnings, keyed by what shaped them:
-// the preparation options and the mamm version (preparation_key), each source file's name as
-// given, size, modification time and content hash (hash_bytes of its bytes), and the first clip's
-// skeleton hash. A cache is used only when every one of these matches; anything else is a miss,
-// and the library is prepared from the files and the cache rewritten.
+// the preparation options, the mamm version and the preparation code's hash (preparation_key), each
+// source file's name as given, size, modification time and content hash (hash_bytes of its bytes),
+// and the first clip's skeleton hash. A cache is used only when every one of these matches;
+// anything else is a miss, and the library is prepared from the files and the cache rewritten.
 //
 // File format (version kLibraryCacheVersion), little-endian throughout:
 //   bytes 0-7    magic "MAMMLIBC"
@@ -64,9 +64,10 @@ std::uint64_t hash_bytes(std::string_view bytes, std::uint64_t hash = 0xcbf29ce4
 /// channels, OFFSETs and end sites.
 std::uint64_t skeleton_hash(const motion::Skeleton& skeleton);
 
-/// The options that shape preparation, as one line: the mamm version and preparation revision,
-/// fps, trim, range, up axis and patch length ("mamm 0.1.0 prep 1; fps 30; trim auto; ...").
-/// Two runs whose keys are equal prepare the same files to the same bits.
+/// The options that shape preparation, as one line: the mamm version, the preparation revision
+/// and the preparation code's hash (its sources, compiler and flags, taken at build time), then
+/// fps, trim, range, up axis and patch length ("mamm 0.1.0 prep 1 code 3f2a...; fps 30; trim
+/// auto; ..."). Two runs whose keys are equal prepare the same files to the same bits.
 std::string preparation_key(const RunOptions& options);
 
 /// The cache file's bytes (header and payload).
