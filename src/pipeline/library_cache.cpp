@@ -114,14 +114,9 @@ class Writer {
   }
 };
 
-void write_original(Writer& w, const PreparedOriginal& o) {
-  w.str(o.name);
-  w.i32(o.source_frames);
-  w.f64(o.source_fps);
-  w.i32(o.trimmed);
-  w.i32(o.trimmed_outliers);
-  // The motion: skeleton, rate, translations, rotations (w, x, y, z).
-  const motion::Skeleton& s = o.motion.skeleton;
+// The skeleton as the cache stores it (and as skeleton_hash hashes it): joints in order with
+// name, parent, OFFSET, channels and End Site.
+void write_skeleton(Writer& w, const motion::Skeleton& s) {
   w.u64(s.joints.size());
   for (const motion::Joint& j : s.joints) {
     w.str(j.name);
@@ -132,6 +127,17 @@ void write_original(Writer& w, const PreparedOriginal& o) {
     w.u8(j.end_site.has_value());
     w.vec3(j.end_site.value_or(Eigen::Vector3d::Zero()));
   }
+}
+
+void write_original(Writer& w, const PreparedOriginal& o) {
+  w.str(o.name);
+  w.i32(o.source_frames);
+  w.f64(o.source_fps);
+  w.i32(o.trimmed);
+  w.i32(o.trimmed_outliers);
+  // The motion: skeleton, rate, translations, rotations (w, x, y, z).
+  const motion::Skeleton& s = o.motion.skeleton;
+  write_skeleton(w, s);
   w.f64(o.motion.fps);
   w.matrix(o.motion.translations);
   // Rotations as 4 columns per joint (Eigen's coefficient order x, y, z, w) over the frames.
@@ -539,16 +545,7 @@ std::uint64_t hash_bytes(std::string_view bytes, std::uint64_t hash) {
 
 std::uint64_t skeleton_hash(const motion::Skeleton& skeleton) {
   Writer w;
-  w.u64(skeleton.joints.size());
-  for (const motion::Joint& j : skeleton.joints) {
-    w.str(j.name);
-    w.i32(j.parent);
-    w.vec3(j.offset);
-    w.u64(j.channels.size());
-    for (const motion::Channel c : j.channels) w.pod(static_cast<std::uint8_t>(c));
-    w.u8(j.end_site.has_value());
-    w.vec3(j.end_site.value_or(Eigen::Vector3d::Zero()));
-  }
+  write_skeleton(w, skeleton);
   return hash_bytes(w.bytes);
 }
 
