@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "mamm/align/stream.hpp"
 #include "mamm/control/mfcc.hpp"
+#include "mamm/control/sketch_stream.hpp"
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/read_bvh.hpp"
 #include "mamm/io/write_bvh.hpp"
@@ -226,47 +227,25 @@ class RowReader : public LineReader {
   int width_ = 0;
 };
 
-// sketch: x,y,t points, t in seconds, not decreasing; blank lines between strokes (the pen-up
-// gap is crossed in a straight line, as sketch_to_sequence does). Frame k is the position at
-// t0 + k / fps, linear between the points around it: final once a point at or after that time
-// has arrived. No smoothing and no centring (a stream has no whole curve; only the patch
-// distances, normalised per window, reach the solver).
+// sketch: x,y,t points, t in seconds, not decreasing; blank lines between strokes, resampled
+// as they arrive by control::SketchStream (frame k final once a point at or after its time has
+// come; no smoothing and no centring).
 class SketchReader : public LineReader {
  public:
-  SketchReader(std::string name, double fps) : LineReader(std::move(name)), fps_(fps) {}
+  SketchReader(std::string name, double fps) : LineReader(std::move(name)), pen_(fps) {}
 
  private:
   void values(const std::vector<double>& v, const std::string&) override {
     if (v.size() != 3)
       fail("a sketch point is x,y,t (t in seconds), got " + std::to_string(v.size()) + " values");
-    if (have_ && v[2] < t_) {
+    if (pen_.started() && v[2] < pen_.last_time()) {
       fail("time " + std::to_string(v[2]) + " s is before the previous point's " +
-           std::to_string(t_) + " s");
+           std::to_string(pen_.last_time()) + " s");
     }
-    if (!have_) {
-      t0_ = v[2];
-      x_ = v[0];
-      y_ = v[1];
-      t_ = v[2];
-      have_ = true;
-    }
-    // Frames at or before this point's time, between the previous point and this one.
-    for (;; ++k_) {
-      const double tk = t0_ + static_cast<double>(k_) / fps_;
-      if (tk > v[2] + 1e-9) break;
-      const double w = v[2] > t_ ? std::clamp((tk - t_) / (v[2] - t_), 0.0, 1.0) : 1.0;
-      Eigen::RowVectorXd r(2);
-      r << x_ + w * (v[0] - x_), y_ + w * (v[1] - y_);
-      emit(r);
-    }
-    x_ = v[0];
-    y_ = v[1];
-    t_ = v[2];
+    const Eigen::MatrixXd rows = pen_.add(v[0], v[1], v[2]);
+    for (Eigen::Index i = 0; i < rows.rows(); ++i) emit(rows.row(i));
   }
-  double fps_;
-  bool have_ = false;
-  double t0_ = 0, t_ = 0, x_ = 0, y_ = 0;
-  long long k_ = 0;
+  control::SketchStream pen_;
 };
 
 // audio: raw mono float32 PCM (native byte order) at `rate` Hz, turned into 40 MFCC per frame

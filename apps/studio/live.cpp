@@ -120,7 +120,7 @@ json LiveSession::push(const json& points, bool end) {
   if (!points.is_array())
     throw BadRequest("points: expected an array of [x, y, t], got " + show(points));
   // Check the whole batch first, so that a bad point leaves the stream as it was.
-  double last = have_point_ ? t_ : -INFINITY;
+  double last = pen_.started() ? pen_.last_time() : -INFINITY;
   std::vector<std::array<double, 3>> p;
   p.reserve(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
@@ -137,7 +137,7 @@ json LiveSession::push(const json& points, bool end) {
     }
     if (v[2] < last)
       throw BadRequest(f + ": time " + num(v[2]) + " s goes back (previous " + num(last) + " s)");
-    const double t0 = have_point_ ? t0_ : p.empty() ? v[2] : p.front()[2];
+    const double t0 = pen_.started() ? pen_.start_time() : p.empty() ? v[2] : p.front()[2];
     if ((v[2] - t0) * kFps > kMaxRequestControlFrames) {
       throw BadRequest(f + ": the stream would last " + num(v[2] - t0) + " s, more than the " +
                        num(kMaxRequestControlFrames / kFps) + " s limit");
@@ -145,25 +145,12 @@ json LiveSession::push(const json& points, bool end) {
     last = v[2];
     p.push_back(v);
   }
-  // Resample at kFps: frame k is the pen at t0 + k / kFps, linear between the points around it,
-  // made once a point at or after that time has come (as `mamm stream --control-type sketch`).
+  // Resample at kFps as the points come (control::SketchStream, as `mamm stream --control-type
+  // sketch`): frame k is the pen at t0 + k / kFps, final once a point at or after it has come.
   std::vector<Eigen::RowVector2d> rows;
   for (const auto& v : p) {
-    if (!have_point_) {
-      t0_ = t_ = v[2];
-      x_ = v[0];
-      y_ = v[1];
-      have_point_ = true;
-    }
-    for (;; ++next_frame_) {
-      const double tk = t0_ + static_cast<double>(next_frame_) / kFps;
-      if (tk > v[2] + 1e-9) break;
-      const double w = v[2] > t_ ? std::clamp((tk - t_) / (v[2] - t_), 0.0, 1.0) : 1.0;
-      rows.emplace_back(x_ + w * (v[0] - x_), y_ + w * (v[1] - y_));
-    }
-    x_ = v[0];
-    y_ = v[1];
-    t_ = v[2];
+    const Eigen::MatrixXd made = pen_.add(v[0], v[1], v[2]);
+    for (Eigen::Index i = 0; i < made.rows(); ++i) rows.emplace_back(made.row(i));
   }
   if (!rows.empty()) {
     Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), 2);

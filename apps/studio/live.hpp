@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "mamm/align/stream.hpp"
+#include "mamm/control/sketch_stream.hpp"
 #include "mamm/motion/stream_decode.hpp"
 #include "studio_core.hpp"
 
@@ -98,9 +99,7 @@ class LiveSession {
   bool attached_ = false, ended_ = false, closed_ = false, last_taken_ = false;
   std::chrono::steady_clock::time_point last_input_;
   // the sketch resampler: the last point, the first point's time, the next frame to make
-  bool have_point_ = false;
-  double t0_ = 0.0, t_ = 0.0, x_ = 0.0, y_ = 0.0;
-  long long next_frame_ = 0;
+  control::SketchStream pen_{kFps};  // the pen's samples, resampled at the working rate
   int frames_out_ = 0;
 };
 

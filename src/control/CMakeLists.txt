@@ -20,7 +20,7 @@ else()
 endif()
 set(MAMM_AUDIO_ENABLED ${mamm_audio} CACHE INTERNAL "Whether audio controls are built")
 
-mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp sketch.cpp generate.cpp audio.cpp mfcc.cpp
+mamm_add_stage(control SOURCES sequence.cpp load.cpp keyframes.cpp sketch.cpp sketch_stream.cpp generate.cpp audio.cpp mfcc.cpp
                DEPS mamm::io mamm::motion mamm::parallel)
 target_link_libraries(mamm_control PUBLIC nlohmann_json::nlohmann_json)
 if(mamm_audio)

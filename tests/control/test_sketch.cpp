@@ -8,6 +8,7 @@
 #include "control_test_util.hpp"
 #include "mamm/control/load.hpp"
 #include "mamm/control/sketch.hpp"
+#include "mamm/control/sketch_stream.hpp"
 
 using namespace mamm;
 using test::io_error_of;
@@ -217,4 +218,28 @@ TEST(ControlSketch, EmptyStrokesAreSkipped) {
   EXPECT_EQ(strokes[0].rows(), 2);
   const std::string only_empty = dir.write("o.json", R"({"strokes": [[], []]})");
   EXPECT_EQ(io_error_of([&] { control::read_sketch(only_empty); }), only_empty + ": no points");
+}
+
+TEST(SketchStream, FramesAreThePenAtFixedTimesFinalOnceAPointReachesThem) {
+  // Points at 0, 0.25 and 1 s (10 fps): frame k is the pen at k / 10 s, linear between the
+  // points around it, made final by the first point at or after that time.
+  control::SketchStream pen(10.0);
+  const Eigen::MatrixXd a = pen.add(0.0, 0.0, 0.0);  // frame 0 only
+  ASSERT_EQ(a.rows(), 1);
+  EXPECT_EQ(a.row(0), Eigen::RowVector2d(0.0, 0.0));
+  const Eigen::MatrixXd b = pen.add(2.5, -5.0, 0.25);  // frames 1 and 2 (0.1 s, 0.2 s)
+  ASSERT_EQ(b.rows(), 2);
+  EXPECT_NEAR(b(0, 0), 1.0, 1e-12);
+  EXPECT_NEAR(b(0, 1), -2.0, 1e-12);
+  EXPECT_NEAR(b(1, 0), 2.0, 1e-12);
+  const Eigen::MatrixXd c = pen.add(2.5, 2.5, 1.0);  // frames 3..10
+  ASSERT_EQ(c.rows(), 8);
+  EXPECT_NEAR(c(0, 1), -5.0 + 7.5 * (0.3 - 0.25) / 0.75, 1e-12);
+  EXPECT_EQ(c.row(7), Eigen::RowVector2d(2.5, 2.5));
+  EXPECT_EQ(pen.frames(), 11);
+  EXPECT_DOUBLE_EQ(pen.start_time(), 0.0);
+  EXPECT_DOUBLE_EQ(pen.last_time(), 1.0);
+  // A held pen (the same time again) makes no frame; a later point continues from it.
+  EXPECT_EQ(pen.add(3.0, 3.0, 1.0).rows(), 0);
+  EXPECT_EQ(pen.add(3.0, 3.0, 1.1).rows(), 1);
 }
