@@ -488,16 +488,7 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live, con
           port, token,
           [&spaces](const httplib::Request& req, const std::string& text, httplib::Response& res) {
             const auto w = workspace_of(spaces, req);
-            json body;
-            try {
-              body = json::parse(text);
-            } catch (const json::parse_error& e) {
-              throw BadRequest("body: invalid JSON at line " +
-                               std::to_string(control::json_error_line(text, e.byte)) + " (byte " +
-                               std::to_string(e.byte) + ")");
-            } catch (const json::exception& e) {  // e.g. a number too large for a double
-              throw BadRequest(std::string("body: invalid JSON: ") + e.what());
-            }
+            const json body = parse_body(text);
             auto original = w->original();
             AlignRequest r = parse_align_request(body, *original);
             const int frames = r.control.frames();
