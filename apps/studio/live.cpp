@@ -224,12 +224,12 @@ LiveStreams::~LiveStreams() {
   reaper_.join();
 }
 
-void LiveStreams::forget_locked(const std::string& id, const std::string& why) {
+void LiveStreams::forget_locked(std::string id, const std::string& why) {
   const auto it = open_.find(id);
   if (it == open_.end()) return;
   it->second->close(why);
   open_.erase(it);
-  gone_.emplace_back(id, why);
+  gone_.emplace_back(std::move(id), why);
   if (gone_.size() > 64) gone_.pop_front();
 }
 

@@ -127,7 +127,9 @@ class LiveStreams {
 
  private:
   void reap();
-  void forget_locked(const std::string& id, const std::string& why);
+  /// Closes and drops stream `id` (mu_ held). `id` by value: callers pass keys of open_, whose
+  /// node this erases (a reference would dangle; AddressSanitizer caught it in reap()).
+  void forget_locked(std::string id, const std::string& why);
 
   const LiveLimits limits_;
   mutable std::mutex mu_;
