@@ -482,20 +482,19 @@ void add_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live, con
   };
   svr.Post("/api/library", body_route(port, token, upload_library));
 
-  svr.Post(
-      "/api/align",
-      body_route(
-          port, token,
-          [&spaces](const httplib::Request& req, const std::string& text, httplib::Response& res) {
-            const auto w = workspace_of(spaces, req);
-            const json body = parse_body(text);
-            auto original = w->original();
-            AlignRequest r = parse_align_request(body, *original);
-            const int frames = r.control.frames();
-            const std::string id = w->jobs().submit(std::move(original), std::move(r));
-            spaces.enforce(w.get());
-            send_json(res, 202, {{"id", id}, {"frames", frames}});
-          }));
+  svr.Post("/api/align", body_route(port, token,
+                                    [&spaces](const httplib::Request& req, const std::string& text,
+                                              httplib::Response& res) {
+                                      const auto w = workspace_of(spaces, req);
+                                      const json body = parse_body(text);
+                                      auto original = w->original();
+                                      AlignRequest r = parse_align_request(body, *original);
+                                      const int frames = r.control.frames();
+                                      const std::string id =
+                                          w->jobs().submit(std::move(original), std::move(r));
+                                      spaces.enforce(w.get());
+                                      send_json(res, 202, {{"id", id}, {"frames", frames}});
+                                    }));
 
   auto no_job = [](const std::string& id) {
     return "no job " + id +
