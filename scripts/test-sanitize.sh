@@ -13,4 +13,7 @@ cmake --preset asan
 cmake --build --preset asan
 # Three of the clean-motion families run 20 alignments each and take 1.5-3 min under ASan; the
 # Character Creator family and the foot-lock case cover the same code (the normal suite runs all).
-ctest --preset asan -j2 -E '^test_pipeline\.CleanMotion\.(CmuCgspeed|SecondLife|BundledWalk)$'
+# studio_e2e_live checks what a user sees while drawing (frames on screen while the pen is down,
+# latency under 2 s): a sanitizer's slowdown makes the page fall behind (a median of 4.8 s), so
+# it runs in the normal suite only; the live server's logic runs here in studio_live.
+ctest --preset asan -j2 -E '^(test_pipeline\.CleanMotion\.(CmuCgspeed|SecondLife|BundledWalk)|studio_e2e_live)$'
