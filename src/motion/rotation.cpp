@@ -91,13 +91,19 @@ Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
   if (!(scale > 0.0) || !std::isfinite(scale)) return nearest_rotation_svd(m);
   Eigen::Matrix3d r = m / scale;  // |r|_F = 1: the determinant test below is scale-free
   if (!(r.determinant() > 1e-6)) return nearest_rotation_svd(m);
+  // The cofactor matrix of a (a^-T det a) and det a.
+  auto cofactors = [](const Eigen::Matrix3d& a, double& det) {
+    Eigen::Matrix3d cof;
+    cof.row(0) = a.row(1).cross(a.row(2));
+    cof.row(1) = a.row(2).cross(a.row(0));
+    cof.row(2) = a.row(0).cross(a.row(1));
+    det = a.row(0).dot(cof.row(0));
+    return cof;
+  };
   bool scaled = true;
   for (int step = 0; step < 40; ++step) {
-    Eigen::Matrix3d cof;
-    cof.row(0) = r.row(1).cross(r.row(2));
-    cof.row(1) = r.row(2).cross(r.row(0));
-    cof.row(2) = r.row(0).cross(r.row(1));
-    const double det = r.row(0).dot(cof.row(0));
+    double det = 0.0;
+    const Eigen::Matrix3d cof = cofactors(r, det);
     if (!(det > 0.0)) return nearest_rotation_svd(m);
     const Eigen::Matrix3d inv_t = cof / det;  // r^-T
     const double g = scaled ? std::sqrt(std::sqrt(inv_t.squaredNorm() / r.squaredNorm())) : 1.0;
@@ -108,10 +114,8 @@ Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
     if (change < 1e-10) {
       // Quadratic convergence: the error after this step is about change^2, below rounding.
       // One more unscaled step settles the last bits.
-      cof.row(0) = r.row(1).cross(r.row(2));
-      cof.row(1) = r.row(2).cross(r.row(0));
-      cof.row(2) = r.row(0).cross(r.row(1));
-      return 0.5 * (r + cof / r.row(0).dot(cof.row(0)));
+      const Eigen::Matrix3d last = cofactors(r, det);
+      return 0.5 * (r + last / det);
     }
   }
   return nearest_rotation_svd(m);
