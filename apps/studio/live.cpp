@@ -116,14 +116,14 @@ json LiveSession::push(const json& points, bool end) {
   std::unique_lock lock(mu_);
   if (closed_) throw LiveGone("live stream " + id_ + " is closed");
   if (ended_) throw LiveGone("live stream " + id_ + " has ended");
-  // Idle counts from the end of the last batch's handling, not its arrival: a batch that takes
-  // the solver longer than the idle limit (the cold first step under a sanitizer, a loaded
-  // machine) must not get its own stream closed as idle before the page can send the next one.
+  // Idle counts from the end of this batch's handling (on every way out), not its arrival: a
+  // batch that takes the solver longer than the idle limit (the cold first step under a
+  // sanitizer, a loaded machine) must not get its own stream closed as idle before the page can
+  // send the next one. idle() waits for mu_, so nothing reads the time while the batch runs.
   struct Touch {
     Clock::time_point& at;
     ~Touch() { at = Clock::now(); }
   } touch{last_input_};
-  last_input_ = Clock::now();
   if (!points.is_array())
     throw BadRequest("points: expected an array of [x, y, t], got " + show(points));
   // Check the whole batch first, so that a bad point leaves the stream as it was.
