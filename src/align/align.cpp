@@ -613,7 +613,24 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     const Eigen::MatrixXd resampled =
         lxs.back() == X.rows() ? Eigen::MatrixXd() : resample_frames(X, lxs.back(), false);
     const Eigen::MatrixXd& full = lxs.back() == X.rows() ? X : resampled;
-    Xp = blend_stage<double>(*last_stage, full, res.plan, lys.back(), so.threads, &full);
+    if (lxs.back() == X.rows() && X.rows() < X.cols()) {
+      // The frame weights kept (align::quality's distances come from them): blend_stage's
+      // arithmetic, the hard keyframes' frames as one-hot rows of F (exactly their frames).
+      const StageProblem& s = *last_stage;
+      Eigen::MatrixXd F = patch::blend_weights(res.plan, static_cast<int>(X.rows()), s.spec_x,
+                                               lys.back(), s.spec_y, so.threads);
+      for (const auto& [row, col] : s.hard_patches) {
+        for (int t = 0; t < s.spec_x.size; ++t) {
+          auto r = F.row(s.spec_y.frame(row, t, lys.back()));
+          r.setZero();
+          r[col + t] = 1.0;
+        }
+      }
+      Xp = patch::blend_product(F, X, so.threads);
+      res.output_weights = std::move(F);
+    } else {
+      Xp = blend_stage<double>(*last_stage, full, res.plan, lys.back(), so.threads, &full);
+    }
   }
   res.output = Xp;
   res.seconds = seconds_since(t_start);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "mamm/patch/patches.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::align {
 namespace {
@@ -55,14 +56,87 @@ double mean_second_difference(const Eigen::MatrixXd& X) {
   return d2.rowwise().squaredNorm().mean();
 }
 
+// Fixed row chunks of the Gram products below (the same bits for any thread count).
+constexpr Eigen::Index kGramRows = 128;
+
+// M = A B^T (#rows(A) square; A and B have the same shape) where M is symmetric in exact
+// arithmetic: only the lower triangle is formed, by fixed chunks of kGramRows rows on up to
+// `threads` threads, then mirrored, so M is exactly symmetric.
+Eigen::MatrixXd symmetric_product(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, int threads) {
+  const Eigen::Index n = A.rows();
+  Eigen::MatrixXd M(n, n);
+  const int chunks = static_cast<int>((n + kGramRows - 1) / kGramRows);
+  auto chunk = [&](int c) {
+    const Eigen::Index r0 = c * kGramRows, h = std::min<Eigen::Index>(kGramRows, n - r0);
+    M.block(r0, 0, h, r0 + h).noalias() = A.middleRows(r0, h) * B.topRows(r0 + h).transpose();
+  };
+  threads = std::clamp(threads, 1, std::max(chunks, 1));
+  if (threads == 1) {
+    for (int c = 0; c < chunks; ++c) chunk(c);
+  } else {
+    parallel::Lease lease(threads);
+    lease.workers().run(chunks, [&](int c, int) { chunk(c); });
+  }
+  for (Eigen::Index j = 1; j < n; ++j) M.col(j).head(j) = M.row(j).head(j).transpose();
+  return M;
+}
+
+// A K^T by fixed chunks of kGramRows rows of A (the same bits for any thread count).
+Eigen::MatrixXd product_transposed(const Eigen::MatrixXd& A, const Eigen::MatrixXd& K,
+                                   int threads) {
+  Eigen::MatrixXd M(A.rows(), K.rows());
+  const int chunks = static_cast<int>((A.rows() + kGramRows - 1) / kGramRows);
+  auto chunk = [&](int c) {
+    const Eigen::Index r0 = c * kGramRows, h = std::min<Eigen::Index>(kGramRows, A.rows() - r0);
+    M.middleRows(r0, h).noalias() = A.middleRows(r0, h) * K.transpose();
+  };
+  threads = std::clamp(threads, 1, std::max(chunks, 1));
+  if (threads == 1) {
+    for (int c = 0; c < chunks; ++c) chunk(c);
+  } else {
+    parallel::Lease lease(threads);
+    lease.workers().run(chunks, [&](int c, int) { chunk(c); });
+  }
+  return M;
+}
+
+// Squared distances between rows from their Gram entries: d2(i, k) = a_i + b_k - 2 g(i, k),
+// clamped at 0 (rounding), as patch::squared_frame_distances forms them.
+Eigen::MatrixXd squared_from_gram(const Eigen::MatrixXd& g, const Eigen::VectorXd& a,
+                                  const Eigen::VectorXd& b) {
+  Eigen::MatrixXd d(g.rows(), g.cols());
+  for (Eigen::Index k = 0; k < g.cols(); ++k)
+    d.col(k) = ((-2.0 * g.col(k) + a).array() + b[k]).cwiseMax(0.0).matrix();
+  return d;
+}
+
+// The distances from patches of `spec` to themselves made exactly symmetric with a zero diagonal,
+// as patch::self_distances returns them.
+Eigen::MatrixXd symmetrised(Eigen::MatrixXd d) {
+  d = 0.5 * (d + d.transpose()).eval();
+  d.diagonal().setZero();
+  return d;
+}
+
 }  // namespace
 
 QualityReference quality_reference(const Eigen::MatrixXd& X, int p, int threads) {
   QualityReference r;
   r.X = X;
   r.patch = p;
-  const std::vector<double> ux =
-      upper_triangle(patch::self_distances(X, patch::PatchSpec{p, false}, threads));
+  const patch::PatchSpec spec{p, false};
+  Eigen::MatrixXd self;
+  if (X.rows() < X.cols()) {
+    // The Gram matrix of the centred frames, and X's own patch distances from it.
+    const Eigen::MatrixXd centred = X.rowwise() - X.colwise().mean();
+    r.gram = symmetric_product(centred, centred, threads);
+    const Eigen::VectorXd norms = r.gram.diagonal();
+    self = symmetrised(patch::distances_from_squared(squared_from_gram(r.gram, norms, norms), spec,
+                                                     spec, threads));
+  } else {
+    self = patch::self_distances(X, spec, threads);
+  }
+  const std::vector<double> ux = upper_triangle(self);
   r.mean_distance = mean(ux);
   std::vector<double> sorted = ux;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
@@ -80,15 +154,33 @@ QualityReference quality_reference(const Eigen::MatrixXd& X, int p, int threads)
 }
 
 Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                bool loop, int threads) {
+                bool loop, int threads, const Eigen::MatrixXd* weights) {
   Quality q;
   const patch::PatchSpec sx{ref.patch, false};
   const patch::PatchSpec sy{ref.patch, loop};
-  const std::vector<double> uxp = upper_triangle(patch::self_distances(Xp, sy, threads));
+  // Through the Gram matrix when the output is a known blend of X (Xp = F X, rows of F summing to
+  // 1, so Xp - mean = F Xc): Xp's Gram is F G F^T, its cross Gram with X is F G. Shapes:
+  // F #frames_y x #frames_x, G #frames_x square.
+  const bool by_gram = weights != nullptr && ref.gram.size() > 0 && weights->rows() == Xp.rows() &&
+                       weights->cols() == ref.gram.rows() &&
+                       ((weights->rowwise().sum().array() - 1.0).abs() <= 1e-9).all();
+  Eigen::MatrixXd self_xp, cross;
+  if (by_gram) {
+    const Eigen::MatrixXd K = product_transposed(*weights, ref.gram, threads);  // F G (G = G^T)
+    const Eigen::MatrixXd H = symmetric_product(K, *weights, threads);          // F G F^T
+    const Eigen::VectorXd hn = H.diagonal();
+    const Eigen::VectorXd gn = ref.gram.diagonal();
+    self_xp =
+        symmetrised(patch::distances_from_squared(squared_from_gram(H, hn, hn), sy, sy, threads));
+    cross = patch::distances_from_squared(squared_from_gram(K, hn, gn), sy, sx, threads);
+  } else {
+    self_xp = patch::self_distances(Xp, sy, threads);
+    cross = patch::distances(Xp, sy, ref.X, sx, false, threads);
+  }
+  const std::vector<double> uxp = upper_triangle(self_xp);
   const std::vector<double> uy = upper_triangle(patch::self_distances(Y, sy, threads));
   q.structure = pearson(uxp, uy);
   q.spread = ref.mean_distance > 0 ? mean(uxp) / ref.mean_distance : 0.0;
-  const Eigen::MatrixXd cross = patch::distances(Xp, sy, ref.X, sx, false, threads);
   q.fidelity =
       ref.median_distance > 0 ? cross.rowwise().minCoeff().mean() / ref.median_distance : 0.0;
   const Eigen::VectorXd sp = speeds(Xp);

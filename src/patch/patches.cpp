@@ -259,13 +259,51 @@ Mat<S> blend_product(const Mat<S>& F, const Mat<S>& X, int threads) {
 }  // namespace
 
 Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x,
-                              int frames_out, const PatchSpec& spec_out) {
-  return blend_weights_t<double>(W, frames_x, spec_x, frames_out, spec_out);
+                              int frames_out, const PatchSpec& spec_out, int threads) {
+  return blend_weights_t<double>(W, frames_x, spec_x, frames_out, spec_out, threads);
 }
 
 Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x,
-                              int frames_out, const PatchSpec& spec_out) {
-  return blend_weights_t<float>(W, frames_x, spec_x, frames_out, spec_out);
+                              int frames_out, const PatchSpec& spec_out, int threads) {
+  return blend_weights_t<float>(W, frames_x, spec_x, frames_out, spec_out, threads);
+}
+
+Eigen::MatrixXd blend_product(const Eigen::MatrixXd& F, const Eigen::MatrixXd& X, int threads) {
+  if (F.cols() != X.rows())
+    throw std::invalid_argument("patch::blend_product: weight columns do not match the frames");
+  return blend_product<double>(F, X, threads);
+}
+
+Eigen::MatrixXd distances_from_squared(const Eigen::MatrixXd& d2, const PatchSpec& spec_a,
+                                       const PatchSpec& spec_b, int threads) {
+  if (spec_a.size != spec_b.size)
+    throw std::invalid_argument("patch::distances_from_squared: patch sizes differ");
+  const int p = spec_a.size;
+  const int na = static_cast<int>(d2.rows()), nb = static_cast<int>(d2.cols());
+  const int la = spec_a.count(na), lb = spec_b.count(nb);
+  // The unrolled frames of each side (a circular spec's wrap-around rows and columns gathered),
+  // so that patch i starts at row i and patch k at column k, as distances() unrolls the frames.
+  // Linear specs read d2 itself.
+  Eigen::MatrixXd gathered;
+  if (spec_a.circular || spec_b.circular) {
+    const int ra = la > 0 ? la + p - 1 : 0, rb = lb > 0 ? lb + p - 1 : 0;
+    gathered.resize(ra, rb);
+    for (int g = 0; g < rb; ++g) {
+      const int cg = spec_b.frame(0, g, nb);
+      for (int e = 0; e < ra; ++e) gathered(e, g) = d2(spec_a.frame(0, e, na), cg);
+    }
+  }
+  const Eigen::MatrixXd& u = gathered.size() > 0 ? gathered : d2;
+  Eigen::MatrixXd d(la, lb);
+  if (la == 0 || lb == 0) return d;
+  const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
+  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
+    const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
+    Eigen::MatrixXd part;
+    diagonal_sums(Eigen::MatrixXd(u.middleCols(k0, w + p - 1)), p, la, w, 1.0, part);
+    d.middleCols(k0, w) = part;
+  });
+  return d;
 }
 
 Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const PatchSpec& spec_x,

@@ -190,9 +190,11 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
   o.physical = motion::physical_quality(o.output, original.motion, original.feet, up,
                                         options.align.loop, clip_first);
   o.quality = quality_ref != nullptr && quality_ref->patch == options.align.patch
-                  ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, threads)
-                  : align::quality(original.X, o.result.output, Y, options.align.patch,
-                                   options.align.loop, threads);
+                  ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, threads,
+                                   &o.result.output_weights)
+                  : align::quality(
+                        align::quality_reference(original.X, options.align.patch, threads),
+                        o.result.output, Y, options.align.loop, threads, &o.result.output_weights);
   return o;
 }
 

@@ -5,6 +5,7 @@
 #include "mamm/align/align.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/patch/patches.hpp"
 
 using namespace mamm;
 
@@ -198,5 +199,49 @@ TEST(AlignPrecision, SingleKeepsJointPositionsWithin1e3OfDouble) {
         "%s: largest joint-position difference single vs double %.2e of the skeleton height\n",
         align::to_string(s), worst);
     EXPECT_FALSE(pd == pf);  // it did run in single precision
+  }
+}
+
+TEST(AlignQuality, OutputWeightsGiveTheOutputAndTheSameFigures) {
+  // The fast schedule keeps the final blend's frame weights F when the original has fewer frames
+  // than channels (the 100-joint CC rig): output = F X bit for bit, the keyed frames one-hot, and
+  // quality() through F and X's Gram matrix gives the figures quality() gives from the frames.
+  MAMM_REQUIRE_SHARED();
+  Eigen::MatrixXd X = test::features(test::clip("cmu_cc/007_04.bvh"));
+  if (X.rows() >= X.cols()) X = X.topRows(X.cols() / 2).eval();
+  ASSERT_LT(X.rows(), X.cols());
+  for (const bool loop : {false, true}) {
+    align::AlignOptions o = quick();
+    o.loop = loop;
+    const Eigen::MatrixXd Y = test::sine(150, 50.0);
+    align::Constraints c;
+    c.hard.push_back({60, 30});
+    const align::AlignResult r = align::align(X, Y, o, c);
+    ASSERT_TRUE(r.ok()) << r.message;
+    const Eigen::MatrixXd& F = r.output_weights;
+    ASSERT_EQ(F.rows(), r.output.rows());
+    ASSERT_EQ(F.cols(), X.rows());
+    EXPECT_EQ((patch::blend_product(F, X, 2) - r.output).cwiseAbs().maxCoeff(), 0.0) << loop;
+    EXPECT_LT((F.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12) << loop;
+    for (int t = -5; t <= 5; ++t) {  // the keyed patch: exactly the original's frames
+      EXPECT_EQ((r.output.row(60 + t) - X.row(30 + t)).cwiseAbs().maxCoeff(), 0.0) << t;
+    }
+    const align::QualityReference ref = align::quality_reference(X, o.patch, 2);
+    ASSERT_GT(ref.gram.size(), 0);
+    const align::Quality by_frames = align::quality(X, r.output, Y, o.patch, loop, 1);
+    // To rounding: |a|^2 + |b|^2 - 2 a.b leaves ~1e-16 |x|^2 of noise either way, whose square
+    // root is all that remains of the distance between equal patches (the keyed ones).
+    for (const int threads : {1, 2}) {
+      const align::Quality by_gram = align::quality(ref, r.output, Y, loop, threads, &F);
+      EXPECT_NEAR(by_gram.structure, by_frames.structure, 1e-7 * std::abs(by_frames.structure));
+      EXPECT_NEAR(by_gram.spread, by_frames.spread, 1e-7 * by_frames.spread);
+      EXPECT_NEAR(by_gram.fidelity, by_frames.fidelity, 1e-7 * by_frames.fidelity);
+      EXPECT_EQ(by_gram.static_frames, by_frames.static_frames);
+      EXPECT_EQ(by_gram.jitter, by_frames.jitter);
+    }
+    // Weights that do not describe the output (rows not summing to 1) are not used.
+    const Eigen::MatrixXd half = 0.5 * F;
+    const align::Quality ignored = align::quality(ref, r.output, Y, loop, 1, &half);
+    EXPECT_EQ(ignored.fidelity, by_frames.fidelity);
   }
 }

@@ -124,3 +124,42 @@ TEST(Patches, BlendAveragesOverlappingPatches) {
   EXPECT_DOUBLE_EQ(out(2, 0), 0.5 * (2 + 4));
   EXPECT_DOUBLE_EQ(out(3, 0), 5.0);
 }
+
+TEST(Patches, DistancesFromSquaredMatchDistances) {
+  // Patch distances from a given squared frame-distance matrix equal distances() from the frames
+  // (linear and circular specs on either side, several chunks of columns, 1 and 2 threads).
+  const Eigen::MatrixXd a = random_frames(300, 7, 21), b = random_frames(170, 7, 22);
+  const Eigen::MatrixXd d2 = patch::squared_frame_distances(a, b);
+  for (const bool ca : {false, true}) {
+    for (const bool cb : {false, true}) {
+      const PatchSpec sa{11, ca}, sb{11, cb};
+      const Eigen::MatrixXd ref = patch::distances(a, sa, b, sb);
+      for (const int threads : {1, 2}) {
+        const Eigen::MatrixXd d = patch::distances_from_squared(d2, sa, sb, threads);
+        ASSERT_EQ(d.rows(), ref.rows());
+        ASSERT_EQ(d.cols(), ref.cols());
+        EXPECT_LT((d - ref).cwiseAbs().maxCoeff(), 1e-12 * ref.maxCoeff()) << ca << cb;
+      }
+    }
+  }
+  EXPECT_THROW(patch::distances_from_squared(d2, PatchSpec{11, false}, PatchSpec{9, false}),
+               std::invalid_argument);
+}
+
+TEST(Patches, BlendIsItsWeightsTimesTheFrames) {
+  // blend() = blend_product(blend_weights()) bit for bit, for 1 and 3 threads; rows sum to 1.
+  const Eigen::MatrixXd x = random_frames(260, 5, 31);
+  for (const bool circular : {false, true}) {
+    const PatchSpec sx{11, false}, so{11, circular};
+    const int frames_out = 301;
+    const Eigen::MatrixXd w = random_frames(so.count(frames_out), sx.count(260), 32).cwiseAbs();
+    const Eigen::MatrixXd blended = patch::blend(w, x, sx, frames_out, so, 2);
+    for (const int threads : {1, 3}) {
+      const Eigen::MatrixXd f = patch::blend_weights(w, 260, sx, frames_out, so, threads);
+      EXPECT_LT((f.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+      EXPECT_EQ((patch::blend_product(f, x, threads) - blended).cwiseAbs().maxCoeff(), 0.0)
+          << circular << threads;
+    }
+  }
+  EXPECT_THROW(patch::blend_product(Eigen::MatrixXd::Ones(3, 4), x), std::invalid_argument);
+}

@@ -43,6 +43,11 @@ struct AlignResult {
   Eigen::MatrixXd output;
   /// #patches_y by #patches_x final plan (rows = output patches, columns = original patches).
   Eigen::MatrixXd plan;
+  /// #frames_y by #frames_x frame weights of the output: output = output_weights · X exactly
+  /// (patch::blend_weights of the plan, hard keyframes' frames as one-hot rows; each row sums to
+  /// 1). Filled by the fast schedule when the original has fewer frames than channels (then it
+  /// is smaller than the output; align::quality takes its distances through it); else empty.
+  Eigen::MatrixXd output_weights;
   std::vector<StageReport> stages;
   double seconds = 0.0;
   long long gw_evaluations = 0;  ///< GW gradients evaluated in total

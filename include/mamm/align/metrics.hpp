@@ -30,11 +30,22 @@ struct QualityReference {
   double still_threshold = 0;  ///< 0.1 x the median frame speed of X
   double still_fraction = 0;   ///< fraction of X's frames below it
   double jitter = 0;           ///< mean squared 2nd difference of X
+  /// Filled only when X has fewer frames than channels (then it is smaller than X): the Gram
+  /// matrix G = Xc Xc^T of X's centred frames (Xc = X minus its mean frame), #frames_x square,
+  /// from which quality() takes every distance of a blended output (see there). Else empty.
+  Eigen::MatrixXd gram;
 };
 QualityReference quality_reference(const Eigen::MatrixXd& X, int patch, int threads = 1);
 /// quality(X, Xp, Y, ref.patch, loop) with X's figures taken from `ref`; the same numbers.
+/// weights (optional): #frames_y by #frames_x blend weights with Xp = weights · X, every row
+/// summing to 1 (align::AlignResult::output_weights). With them and ref.gram, the distances of
+/// Xp's frames among themselves and to X's come from K = weights · G and K · weights^T
+/// (#frames_x-long products instead of C-long ones: fewer flops whenever X has fewer frames than
+/// channels), the same figures to rounding (within 1e-7 relative: equal patches, as hard keyframes
+/// make, are at a distance of rounding noise either way). Without them, or when their shape
+/// or row sums do not fit, the figures are computed from the frames.
 Quality quality(const QualityReference& ref, const Eigen::MatrixXd& Xp, const Eigen::MatrixXd& Y,
-                bool loop, int threads = 1);
+                bool loop, int threads = 1, const Eigen::MatrixXd* weights = nullptr);
 
 /// Dominant period in frames: the first autocorrelation peak of the mean-removed rows (summed over
 /// channels) that reaches 0.7 of the highest peak; 0 when there is none.

@@ -80,11 +80,25 @@ Eigen::MatrixXd blend(const Eigen::MatrixXd& W, const Eigen::MatrixXd& X, const 
 Eigen::MatrixXf blend(const Eigen::MatrixXf& W, const Eigen::MatrixXf& X, const PatchSpec& spec_x,
                       int frames_out, const PatchSpec& spec_out, int threads = 1);
 
-/// The #frames_out by #frames_x frame weight matrix F of blend(): blend(W, X, ...) = F · X.
+/// The #frames_out by #frames_x frame weight matrix F of blend(): blend(W, X, ...) = F · X, bit
+/// for bit as blend_product(F, X). Each row sums to 1 (a convex blend), or is 0 for a frame no
+/// patch covers. threads: by chunks of 128 frames (the same result for any count); default 1.
 Eigen::MatrixXd blend_weights(const Eigen::MatrixXd& W, int frames_x, const PatchSpec& spec_x,
-                              int frames_out, const PatchSpec& spec_out);
+                              int frames_out, const PatchSpec& spec_out, int threads = 1);
 /// blend_weights() in single precision.
 Eigen::MatrixXf blend_weights(const Eigen::MatrixXf& W, int frames_x, const PatchSpec& spec_x,
-                              int frames_out, const PatchSpec& spec_out);
+                              int frames_out, const PatchSpec& spec_out, int threads = 1);
+/// F · X (#frames_out by C) as blend() forms it, by fixed chunks of 128 output frames on up to
+/// `threads` threads (the same result for any count).
+Eigen::MatrixXd blend_product(const Eigen::MatrixXd& F, const Eigen::MatrixXd& X, int threads = 1);
+
+/// distances() from the squared frame distances instead of the frames: d2 is #frames_a by
+/// #frames_b with d2(f, g) = |a_f - b_g|^2 (>= 0); returns #patches(A) by #patches(B), the sums
+/// of d2 along the patch diagonals (in order of t) and their square roots, as distances() forms
+/// them from its own d2. For a caller that has the frames' Gram matrix rather than the frames
+/// (align::quality with blend weights). threads: by chunks of 128 columns from 2^15 entries (the
+/// same bits for any count); default 1.
+Eigen::MatrixXd distances_from_squared(const Eigen::MatrixXd& d2, const PatchSpec& spec_a,
+                                       const PatchSpec& spec_b, int threads = 1);
 
 }  // namespace mamm::patch
