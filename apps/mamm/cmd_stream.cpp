@@ -68,9 +68,11 @@ std::vector<FlagSpec> stream_flags() {
            "; at least 2 lookaheads + 2 patches)"},
       {"--out", "F.bvh", "also write the complete BVH file when the stream ends (atomically)"},
       {"--foot-lock", "on|off",
-       "--out's feet: on (default) holds planted feet still over the whole take, as mamm align "
-       "does (the lines written as the stream goes are not locked: a lock needs each contact's "
-       "end); off: --out holds exactly the streamed lines"},
+       "on (default): planted feet held still. The lines written as the stream goes are locked "
+       "frame by frame (a causal lock: a contact's spot is where the foot lands, the leg eased "
+       "out over 4 frames after lift-off, a skimming foot lifted looking back only); --out is "
+       "locked over the whole take, "
+       "as mamm align does. off: neither; --out holds exactly the streamed lines"},
       {"--realtime", "FILE",
        "read the control from FILE instead of standard input, played at its own rate (rows at "
        "--fps, sketch points at their times, audio at --rate)"},
@@ -372,10 +374,11 @@ int run_stream(const std::vector<std::string>& words) {
           "%s\nAligns the motion to a control that arrives while it runs: standard output gets "
           "the BVH\n"
           "header, then one MOTION line per output frame as soon as it is final (flushed per "
-          "frame).\n"
-          "The 'Frames:' line reads 0 there (the count is not known while streaming); --out "
-          "writes the\n"
-          "complete file with its count at the end. See docs/streaming.md.\n\noptions:\n%s",
+          "frame),\n"
+          "its planted feet held still frame by frame (--foot-lock). The 'Frames:' line reads 0\n"
+          "there (the count is not known while streaming); --out writes the complete file with "
+          "its\n"
+          "count at the end. See docs/streaming.md.\n\noptions:\n%s",
           kUsage.c_str(), format_flags(flags).c_str());
       return kExitOk;
     }
@@ -416,10 +419,18 @@ int run_stream(const std::vector<std::string>& words) {
         pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
     align::Stream stream(original.X, opt.align, so);
     // The contact vote of every streamed frame (the original's contacts blended with its plan
-    // rows), for the foot lock of the --out file.
-    const bool lock_out = out_path && foot_lock && original.feet.found() &&
-                          original.contacts.rows() == original.frames();
-    if (lock_out) stream.carry(original.contacts);
+    // rows), for the foot lock of the streamed lines (frame by frame) and of the --out file (the
+    // whole take at the end).
+    const bool lock =
+        foot_lock && original.feet.found() && original.contacts.rows() == original.frames();
+    const bool lock_out = lock && out_path;
+    if (lock) stream.carry(original.contacts);
+    std::optional<motion::FootLockStream> live_lock;
+    if (lock) {
+      motion::FootLockOptions fl;
+      fl.swing = original.swing;
+      live_lock.emplace(original.feet, original.layout.up, fl);
+    }
     if (!stream.ok()) throw io::IoError(motion_path, 0, stream.message());
 
     const std::string in_name = args.has("--realtime") ? *args.get("--realtime") : "stdin";
@@ -433,40 +444,44 @@ int run_stream(const std::vector<std::string>& words) {
     }
 
     motion::StreamDecoder decoder(original.layout, original.motion);
-    motion::Motion whole;
-    Eigen::MatrixXd votes;  // whole's contact votes (lock_out)
+    motion::Motion whole;     // the frames as blended (--out)
+    motion::Motion streamed;  // as written to standard output (--out with the lock: its figures)
+    Eigen::MatrixXd votes;    // whole's contact votes (lock_out)
     std::optional<io::BvhFrameWriter> writer;
+    auto append = [](motion::Motion& to, const motion::Motion& part) {
+      if (to.frames() == 0) {
+        to = part;
+        return;
+      }
+      const int r = to.frames();
+      to.translations.conservativeResize(r + part.frames(), Eigen::NoChange);
+      to.translations.bottomRows(part.frames()) = part.translations;
+      to.rotations.insert(to.rotations.end(), part.rotations.begin(), part.rotations.end());
+    };
     auto write_frames = [&](const Eigen::MatrixXd& features) {
+      Eigen::MatrixXd v;
+      if (lock) v = stream.pull_carried().cwiseMax(0.0).cwiseMin(1.0);
       if (lock_out) {
-        const Eigen::MatrixXd v = stream.pull_carried();
         votes.conservativeResize(votes.rows() + v.rows(), v.cols());
         votes.bottomRows(v.rows()) = v;
       }
       if (features.rows() == 0) return;
       const motion::Motion part = decoder.decode(features);
+      const motion::Motion shown = live_lock ? live_lock->lock(part, v) : part;
       if (!writer) {
-        writer.emplace(part);
+        writer.emplace(shown);
         const std::string head = writer->header(0);
         std::fwrite(head.data(), 1, head.size(), stdout);
       }
-      const std::string text = writer->lines(part);
+      const std::string text = writer->lines(shown);
       for (size_t at = 0; at < text.size();) {
         const size_t nl = text.find('\n', at);
         std::fwrite(text.data() + at, 1, nl + 1 - at, stdout);
         std::fflush(stdout);
         at = nl + 1;
       }
-      if (out_path) {
-        if (whole.frames() == 0) {
-          whole = part;
-        } else {
-          const int r = whole.frames();
-          whole.translations.conservativeResize(r + part.frames(), Eigen::NoChange);
-          whole.translations.bottomRows(part.frames()) = part.translations;
-          whole.rotations.insert(whole.rotations.end(), part.rotations.begin(),
-                                 part.rotations.end());
-        }
-      }
+      if (out_path) append(whole, part);
+      if (lock_out) append(streamed, shown);
     };
     auto check = [&](align::AlignStatus st) {
       if (st != align::AlignStatus::Success)
@@ -509,14 +524,17 @@ int run_stream(const std::vector<std::string>& words) {
       const motion::UpAxis& up = original.layout.up;
       const motion::PhysicalQuality before =
           motion::physical_quality(whole, original.motion, original.feet, up, false);
-      whole = motion::foot_lock(whole, original.feet, votes.cwiseMax(0.0).cwiseMin(1.0), up, fl);
+      const motion::PhysicalQuality live =
+          motion::physical_quality(streamed, original.motion, original.feet, up, false);
+      whole = motion::foot_lock(whole, original.feet, votes, up, fl);
       const motion::PhysicalQuality after =
           motion::physical_quality(whole, original.motion, original.feet, up, false);
-      char text[160];
+      char text[320];
       std::snprintf(text, sizeof(text),
-                    " (feet locked: foot skate %.2fx the original's, %.2fx as streamed; pops %d, "
-                    "flips %d)",
-                    after.foot_skate_ratio, before.foot_skate_ratio, after.pops, after.flips);
+                    " (feet locked: foot skate %.2fx the original's, %.2fx unlocked; pops %d, "
+                    "flips %d; the streamed lines, locked as they went: %.2fx, pops %d, flips %d)",
+                    after.foot_skate_ratio, before.foot_skate_ratio, after.pops, after.flips,
+                    live.foot_skate_ratio, live.pops, live.flips);
       locked = text;
     }
     if (out_path) io::write_bvh(*out_path, whole);

@@ -45,6 +45,24 @@ bool descends_from(const Skeleton& s, int j, int ancestor) {
 
 int parent_of(const Motion& m, int j) { return m.skeleton.joints[static_cast<size_t>(j)].parent; }
 
+/// Throws std::invalid_argument (prefixed by `who`) unless every leg of `feet` is a chain of
+/// `motion`'s joints below the root (hip above knee above ankle).
+void check_legs(const Motion& motion, const Feet& feet, const char* who) {
+  const int nj = motion.joints();
+  for (const Leg& leg : feet.legs) {
+    for (const int j : {leg.hip, leg.knee, leg.ankle}) {
+      if (j < 0 || j >= nj)
+        throw std::invalid_argument(std::string(who) + ": leg '" + leg.side + "' has no joint " +
+                                    std::to_string(j));
+    }
+    if (parent_of(motion, leg.hip) < 0 || !descends_from(motion.skeleton, leg.knee, leg.hip) ||
+        !descends_from(motion.skeleton, leg.ankle, leg.knee)) {
+      throw std::invalid_argument(std::string(who) + ": leg '" + leg.side +
+                                  "' is not a chain below the root (hip above knee above ankle)");
+    }
+  }
+}
+
 /// A run of planted frames: frames start .. start + length - 1, unwrapped (indices past the last
 /// frame continue into the first with options.loop).
 struct Run {
@@ -145,6 +163,14 @@ double smoothstep(double x) {
 /// it bent to before.
 class BendTracker {
  public:
+  BendTracker() = default;
+  /// Continues from a state saved by state() (FootLockStream, between chunks).
+  BendTracker(bool have_previous, const Vector3d& previous_normal)
+      : have_previous_(have_previous), previous_normal_(previous_normal) {}
+  void state(bool& have_previous, Vector3d& previous_normal) const {
+    have_previous = have_previous_;
+    previous_normal = previous_normal_;
+  }
   /// The unit bend normal at frame f of `base` (positions fk, global rotations g at f); false
   /// where the leg has a zero-length bone (nothing to solve).
   bool next(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<Quaterniond>& g, int f,
@@ -298,18 +324,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   }
   if (options.blend_frames < 0)
     throw std::invalid_argument("foot_lock: blend_frames must be at least 0");
-  for (const Leg& leg : feet.legs) {
-    for (const int j : {leg.hip, leg.knee, leg.ankle}) {
-      if (j < 0 || j >= nj)
-        throw std::invalid_argument("foot_lock: leg '" + leg.side + "' has no joint " +
-                                    std::to_string(j));
-    }
-    if (parent_of(motion, leg.hip) < 0 || !descends_from(motion.skeleton, leg.knee, leg.hip) ||
-        !descends_from(motion.skeleton, leg.ankle, leg.knee)) {
-      throw std::invalid_argument("foot_lock: leg '" + leg.side +
-                                  "' is not a chain below the root (hip above knee above ankle)");
-    }
-  }
+  check_legs(motion, feet, "foot_lock");
 
   Motion out = motion;
   if (nf == 0) return out;
@@ -409,6 +424,137 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
       }
     }
   }
+  return out;
+}
+
+FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLockOptions& options)
+    : feet_(feet), up_(up), options_(options), legs_(feet.legs.size()) {
+  if (options.blend_frames < 0)
+    throw std::invalid_argument("FootLockStream: blend_frames must be at least 0");
+  if (options.loop) throw std::invalid_argument("FootLockStream: a stream does not loop");
+}
+
+Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contacts) {
+  const int nf = motion.frames();
+  const std::vector<int> columns = feet_.contact_joints();
+  if (contacts.rows() != nf || contacts.cols() != static_cast<Eigen::Index>(columns.size())) {
+    throw std::invalid_argument("FootLockStream: contacts is " + std::to_string(contacts.rows()) +
+                                " by " + std::to_string(contacts.cols()) + ", expected " +
+                                std::to_string(nf) + " frames by " +
+                                std::to_string(columns.size()) + " contact joints");
+  }
+  if (joints_ >= 0 && motion.joints() != joints_) {
+    throw std::invalid_argument("FootLockStream: frames of " + std::to_string(motion.joints()) +
+                                " joints after frames of " + std::to_string(joints_));
+  }
+  check_legs(motion, feet_, "FootLockStream");
+  joints_ = motion.joints();
+  Motion out = motion;
+  if (nf == 0) return out;
+  const Vector3d upv = up_.vector();
+  const int blend = options_.blend_frames;
+
+  std::vector<Quaterniond> g;
+  for (size_t l = 0; l < feet_.legs.size(); ++l) {
+    const Leg& leg = feet_.legs[l];
+    LegState& st = legs_[l];
+    const auto col = std::find(columns.begin(), columns.end(), leg.ankle);
+    if (col == columns.end()) continue;
+    const Eigen::Index c = col - columns.begin();
+    const auto tcol =
+        leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
+    const Eigen::Index ct = tcol == columns.end() ? -1 : tcol - columns.begin();
+    auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
+    // The pose this leg starts from (earlier legs already solved), as foot_lock.
+    const Motion base = out;
+    const Eigen::MatrixXd fk = forward_kinematics(base);
+    BendTracker bends(st.have_normal, st.normal);
+    std::vector<int> since_run(static_cast<size_t>(nf), -1);  // frames since a planted one
+    for (int f = 0; f < nf; ++f) {
+      const bool planted = std::max(weight(f, c), weight(f, ct)) >= options_.threshold;
+      if (planted && !st.in_run) {
+        // A run starts: its pin is chosen now (later frames are not known yet), its spot is the
+        // pin's ground position here, so the lock starts where the input's foot is.
+        st.pin = ct >= 0 && weight(f, ct) > weight(f, c) ? leg.toe : leg.ankle;
+        st.spot = ground(at(fk, f, st.pin), upv);
+      } else if (planted) {
+        // Inside a run the pin passes to the other joint when that one is planted more now (a
+        // heel strike rolling onto the toes): its spot is where the lock has it at this frame, so
+        // the correction carries on unchanged and nothing jumps.
+        const int other = st.pin == leg.ankle ? leg.toe : leg.ankle;
+        const Eigen::Index co = st.pin == leg.ankle ? ct : c, cp = st.pin == leg.ankle ? c : ct;
+        if (ct >= 0 && weight(f, co) >= options_.threshold && weight(f, co) > weight(f, cp)) {
+          st.pin = other;
+          st.spot = ground(at(fk, f, other), upv) + st.end_offset;
+        }
+      }
+      st.in_run = planted;
+      if (planted) {
+        st.since_run = 0;
+        st.end_offset = st.spot - ground(at(fk, f, st.pin), upv);
+      } else if (st.since_run >= 0) {
+        ++st.since_run;
+      }
+      since_run[static_cast<size_t>(f)] = st.since_run;
+      global_rotations(base, f, g);
+      Vector3d n;
+      if (!bends.next(base, fk, g, f, leg, n)) continue;
+      if (st.since_run < 0 || st.since_run > blend) continue;
+      double w = 1.0;
+      if (!planted) {
+        const double x = 1.0 - static_cast<double>(st.since_run) / static_cast<double>(blend + 1);
+        w = x * x * (3.0 - 2.0 * x);  // smoothstep: 1 at the run, 0 past the blend
+      }
+      solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + st.end_offset, w, out);
+    }
+    bends.state(st.have_normal, st.normal);
+
+    if (options_.swing.empty()) continue;
+    // The locked leg lifted where it skims the floor, looking back only (the header says how).
+    const Motion locked = out;
+    const Eigen::MatrixXd lfk = forward_kinematics(locked);
+    const bool toe = leg.toe >= 0 && leg.toe < joints_;
+    const double tiny = 1e-9 * locked.skeleton.rest_extent();
+    const double span = static_cast<double>(blend + 1);
+    BendTracker lifts(st.have_lift_normal, st.lift_normal);
+    for (int f = 0; f < nf; ++f) {
+      const bool planted = std::max(weight(f, c), weight(f, ct)) >= options_.threshold;
+      const Vector3d ankle = at(lfk, f, leg.ankle);
+      const Vector3d toe_at = toe ? at(lfk, f, leg.toe) : ankle;
+      double need = 0.0;
+      if (!planted && st.have_last) {
+        for (const auto& [now, before] : {std::pair{ankle, st.last_ankle}, {toe_at, st.last_toe}}) {
+          const double speed = ground(now - before, upv).norm() * locked.fps;
+          const double h = now.dot(upv) - options_.swing.floor;
+          need = std::max(need, options_.swing.at(speed) - h);
+        }
+      }
+      st.have_last = true;
+      st.last_ankle = ankle;
+      st.last_toe = toe_at;
+      st.needs.push_back(need);
+      if (static_cast<int>(st.needs.size()) > blend + 1) st.needs.erase(st.needs.begin());
+      double lift = 0.0;
+      for (int k = 0; k < static_cast<int>(st.needs.size()); ++k) {
+        const double need_k = st.needs[st.needs.size() - 1 - static_cast<size_t>(k)];
+        lift = std::max(lift, need_k * smoothstep(1.0 - static_cast<double>(k) / span));
+      }
+      // Faded in after a run.
+      const int since = since_run[static_cast<size_t>(f)];
+      if (planted) lift = 0.0;
+      if (since >= 0) lift *= smoothstep(static_cast<double>(since) / span);
+      // Faded out as the contact vote rises towards the threshold (the next run is not known
+      // yet; the vote of a foot about to land rises over a few frames).
+      lift *= smoothstep(1.0 - std::max(weight(f, c), weight(f, ct)) / options_.threshold);
+      global_rotations(locked, f, g);
+      Vector3d n;
+      if (!lifts.next(locked, lfk, g, f, leg, n)) continue;
+      if (lift <= tiny) continue;
+      solve_leg(locked, lfk, g, f, leg, n, ankle + lift * upv, 1.0, out);
+    }
+    lifts.state(st.have_lift_normal, st.lift_normal);
+  }
+  frames_ += nf;
   return out;
 }
 

@@ -38,26 +38,41 @@ cmp -s <(sed '1,/^Frame Time:/d' "$W/wave_stdout.bvh") <(sed '1,/^Frame Time:/d'
   fail "the frame lines on stdout differ from --out's"
 grep -q 'mamm stream: 200 frames at 30 fps, lookahead 15 frames (0.5 s)' "$W/wave.err" || fail "summary: $(cat "$W/wave.err")"
 
-# 1b. The default --out has its feet locked over the whole take (the streamed lines are not):
-#     the same frames otherwise, less foot skate, no pop or flip; a bad --foot-lock value is a
-#     usage error.
+# 1b. The default locks the feet: the streamed lines frame by frame (causally), --out over the
+#     whole take. Both differ from the unlocked lines, with the same frame count, less foot skate
+#     than unlocked and no pop or flip; a bad --foot-lock value is a usage error.
 sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --out "$W/locked.bvh" >"$W/locked_stdout.bvh" 2>"$W/locked.err" ||
   fail "locked stream exited $?: $(cat "$W/locked.err")"
-cmp -s "$W/locked_stdout.bvh" "$W/wave_stdout.bvh" || fail "the streamed lines depend on --foot-lock"
+cmp -s "$W/locked_stdout.bvh" "$W/wave_stdout.bvh" && fail "the streamed lines are not locked"
+[ "$(frame_lines "$W/locked_stdout.bvh")" = 200 ] || fail "locked stdout has $(frame_lines "$W/locked_stdout.bvh") frame lines"
 cmp -s <(sed '1,/^Frame Time:/d' "$W/locked.bvh") <(sed '1,/^Frame Time:/d' "$W/wave.bvh") &&
   fail "--out with the foot lock is the streamed lines unchanged"
 [ "$(frame_lines "$W/locked.bvh")" = 200 ] || fail "locked --out has $(frame_lines "$W/locked.bvh") frame lines"
-summary=$(grep -o 'feet locked: foot skate [0-9.]*x the original.s, [0-9.]*x as streamed; pops 0, flips 0' "$W/locked.err")
+summary=$(grep -o 'feet locked: foot skate [0-9.]*x the original.s, [0-9.]*x unlocked; pops 0, flips 0; the streamed lines, locked as they went: [0-9.]*x, pops 0, flips 0' "$W/locked.err")
 [ -n "$summary" ] || fail "locked summary: $(cat "$W/locked.err")"
 locked=$(echo "$summary" | awk '{print $5}' | tr -d x)
-streamed=$(echo "$summary" | awk '{print $8}' | tr -d x)
-awk -v a="$locked" -v b="$streamed" 'BEGIN {exit !(a < b)}' || fail "foot skate locked ${locked}x, not below the streamed ${streamed}x"
+unlocked=$(echo "$summary" | awk '{print $8}' | tr -d x)
+live=$(echo "$summary" | awk '{print $21}' | tr -d x,)
+awk -v a="$locked" -v b="$unlocked" 'BEGIN {exit !(a < b)}' || fail "foot skate locked ${locked}x, not below the unlocked ${unlocked}x"
+awk -v a="$live" -v b="$unlocked" 'BEGIN {exit !(a < 0.5 * b)}' || fail "streamed lines' foot skate ${live}x, not below half the unlocked ${unlocked}x"
+# The streamed lines, locked, are the same whatever the chunking: the same rows through the fifo
+# in two parts.
+rm -f "$W/in2" && mkfifo "$W/in2"
+"$MAMM" stream --motion "$MOTION" --control-type wave <"$W/in2" >"$W/locked_fifo.bvh" 2>/dev/null &
+pid=$!
+exec 4>"$W/in2"
+sine 200 40 | head -n 37 >&4
+sleep 0.3
+sine 200 40 | tail -n 163 >&4
+exec 4>&-
+wait $pid || fail "locked fifo stream exited $?"
+cmp -s "$W/locked_fifo.bvh" "$W/locked_stdout.bvh" || fail "the locked lines depend on the chunking"
 "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock maybe </dev/null >/dev/null 2>"$W/lockbad.err"
 [ $? = 2 ] || fail "--foot-lock maybe: not exit 2"
 grep -q "option '--foot-lock' expects on or off, got 'maybe'" "$W/lockbad.err" || fail "--foot-lock maybe: $(cat "$W/lockbad.err")"
 
 # 2. Chunking does not change the output: the same rows all at once.
-sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave >"$W/once.bvh" 2>/dev/null
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off >"$W/once.bvh" 2>/dev/null
 cmp -s "$W/once.bvh" "$W/wave_stdout.bvh" || fail "piped at once, the output differs from the fifo run"
 
 # 3. Bad input: the line and field named, exit 1, no --out file.

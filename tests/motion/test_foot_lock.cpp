@@ -532,3 +532,181 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
                       motion::foot_lock(s.input, s.feet, contacts, s.up, {}).rotation(f, leg.knee)),
               1e-15);
 }
+
+namespace {
+
+/// Frames [first, first + count) of `m`.
+motion::Motion slice(const motion::Motion& m, int first, int count) {
+  motion::Motion out = m;
+  out.translations = m.translations.middleRows(first, count);
+  const size_t nj = static_cast<size_t>(m.joints());
+  out.rotations.assign(m.rotations.begin() + static_cast<std::ptrdiff_t>(first * nj),
+                       m.rotations.begin() + static_cast<std::ptrdiff_t>((first + count) * nj));
+  return out;
+}
+
+/// `m` locked by a FootLockStream fed `chunk` frames at a time, the chunks joined.
+motion::Motion stream_locked(const motion::Motion& m, const motion::Feet& feet,
+                             const Eigen::MatrixXd& contacts, const motion::UpAxis& up, int chunk,
+                             const motion::FootLockOptions& options = {}) {
+  motion::FootLockStream lock(feet, up, options);
+  motion::Motion out = m;
+  out.rotations.clear();
+  for (int at = 0; at < m.frames(); at += chunk) {
+    const int n = std::min(chunk, m.frames() - at);
+    const motion::Motion part = lock.lock(slice(m, at, n), contacts.middleRows(at, n));
+    out.translations.middleRows(at, n) = part.translations;
+    out.rotations.insert(out.rotations.end(), part.rotations.begin(), part.rotations.end());
+  }
+  EXPECT_EQ(lock.frames(), m.frames());
+  return out;
+}
+
+/// The walk with a drift added to its root (0.003 skeleton heights per frame), as
+/// BlendsOutOfEachContactWithoutSnapping makes it.
+motion::Motion drifted(const motion::Motion& original, const motion::UpAxis& up) {
+  motion::Motion input = original;
+  const Vector3d drift = 0.003 * original.skeleton.rest_extent() * up.vector().unitOrthogonal();
+  for (int f = 0; f < input.frames(); ++f)
+    input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
+  return input;
+}
+
+}  // namespace
+
+TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
+  // With the ankles' contacts only, every run pins its ankle in both locks, and without a swing
+  // clearance the causal lock is foot_lock frame for frame, however the frames are chunked.
+  const motion::Motion original = walk();
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  const motion::Motion input = drifted(original, up);
+  const int nf = input.frames();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
+  const double floor = motion::floor_height(fk0, feet, up);
+  Eigen::MatrixXd contacts = motion::detect_contacts(original, fk0, feet, up, floor);
+  for (const motion::Leg& leg : feet.legs) contacts.col(column_of(feet, leg.toe)).setZero();
+  ASSERT_GT(contacts.sum(), 40.0);
+  const motion::Motion whole = motion::foot_lock(input, feet, contacts, up);
+  for (const int chunk : {1, 7, nf}) {
+    const motion::Motion s = stream_locked(input, feet, contacts, up, chunk);
+    double worst = 0.0;
+    for (int f = 0; f < nf; ++f) {
+      for (int j = 0; j < input.joints(); ++j)
+        worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
+    }
+    EXPECT_LT(worst, 1e-12) << "chunks of " << chunk;
+    EXPECT_EQ(s.translations, input.translations);  // the root is never moved
+  }
+}
+
+TEST(FootLockStream, ChunkingGivesTheSameFramesAndPlantedFeetStayStill) {
+  // The walk's own contacts, toes included, averaged over 11 frames as a blend of 11-frame
+  // patches spreads them (a stream's votes rise and fall over a few frames): any chunking gives
+  // the same frames bit for bit, and the pinned joint of every run stays on its spot.
+  const motion::Motion original = walk();
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  const motion::Motion input = drifted(original, up);
+  const int nf = input.frames();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
+  const Eigen::MatrixXd sharp =
+      motion::detect_contacts(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, sharp.cols());
+  for (int f = 0; f < nf; ++f) {
+    const int lo = std::max(0, f - 5), hi = std::min(nf - 1, f + 5);
+    contacts.row(f) = sharp.middleRows(lo, hi - lo + 1).colwise().mean();
+  }
+  motion::FootLockOptions lifted;
+  lifted.swing =
+      motion::swing_clearance(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
+  ASSERT_FALSE(lifted.swing.empty());
+  const motion::Motion one = stream_locked(input, feet, contacts, up, 1);
+  const motion::Motion one_lifted = stream_locked(input, feet, contacts, up, 1, lifted);
+  for (const int chunk : {5, 13, nf}) {
+    const motion::Motion s = stream_locked(input, feet, contacts, up, chunk);
+    const motion::Motion sl = stream_locked(input, feet, contacts, up, chunk, lifted);
+    ASSERT_EQ(s.rotations.size(), one.rotations.size());
+    for (size_t i = 0; i < s.rotations.size(); ++i) {
+      ASSERT_EQ(s.rotations[i].coeffs(), one.rotations[i].coeffs()) << "chunks of " << chunk;
+      ASSERT_EQ(sl.rotations[i].coeffs(), one_lifted.rotations[i].coeffs())
+          << "chunks of " << chunk << ", swing lift";
+    }
+  }
+  // The swing lift raises some frames between contacts, and none inside one; where a run starts,
+  // the frame before it is raised by at most 1 % of the skeleton height (the foot comes down).
+  int raised = 0;
+  double landing = 0.0;
+  {
+    const Eigen::MatrixXd a = motion::forward_kinematics(one);
+    const Eigen::MatrixXd b = motion::forward_kinematics(one_lifted);
+    const Vector3d u = up.vector();
+    for (const motion::Leg& leg : feet.legs) {
+      const int ca = column_of(feet, leg.ankle), ct = column_of(feet, leg.toe);
+      for (int f = 0; f < nf; ++f) {
+        const double dh = (at(b, f, leg.ankle) - at(a, f, leg.ankle)).dot(u);
+        EXPECT_GE(dh, -1e-9) << "frame " << f;
+        if (std::max(contacts(f, ca), contacts(f, ct)) >= 0.3) {
+          EXPECT_LT(std::abs(dh), 1e-9) << "frame " << f;
+        }
+        if (dh > 1e-6 * original.skeleton.rest_extent()) ++raised;
+        if (f + 1 < nf && std::max(contacts(f + 1, ca), contacts(f + 1, ct)) >= 0.3 &&
+            std::max(contacts(f, ca), contacts(f, ct)) < 0.3)
+          landing = std::max(landing, dh / original.skeleton.rest_extent());
+      }
+    }
+  }
+  std::cout << "[ figures  ] streamed swing lift: " << raised << " frames raised, at most "
+            << landing << " heights in the frame before a run\n";
+  EXPECT_GT(raised, 0);
+  EXPECT_LT(landing, 0.01);
+  // Between two planted frames the pinned joint (the ankle or the toe, whichever is planted more;
+  // the pin passes from one to the other inside a run) keeps its ground position: the nearer of
+  // the two to standing still moves less than a tenth of what it does in the input.
+  const Eigen::MatrixXd fk = motion::forward_kinematics(one);
+  const Eigen::MatrixXd fk_in = motion::forward_kinematics(input);
+  const Vector3d u = up.vector();
+  const double height = original.skeleton.rest_extent();
+  int pairs = 0;
+  double sum = 0.0, sum_in = 0.0;
+  for (const motion::Leg& leg : feet.legs) {
+    const int ca = column_of(feet, leg.ankle), ct = column_of(feet, leg.toe);
+    auto planted = [&](int f) { return std::max(contacts(f, ca), contacts(f, ct)) >= 0.3; };
+    auto still = [&](const Eigen::MatrixXd& m, int f) {
+      return std::min(ground(at(m, f, leg.ankle) - at(m, f - 1, leg.ankle), u).norm(),
+                      ground(at(m, f, leg.toe) - at(m, f - 1, leg.toe), u).norm()) /
+             height;
+    };
+    for (int f = 1; f < nf; ++f) {
+      if (!planted(f) || !planted(f - 1)) continue;
+      ++pairs;
+      sum += still(fk, f);
+      sum_in += still(fk_in, f);
+    }
+  }
+  std::cout << "[ figures  ] drifted walk, streamed lock: " << pairs
+            << " planted frame pairs, the stiller foot joint moves " << sum / pairs
+            << " heights per frame (input " << sum_in / pairs << ")\n";
+  EXPECT_GT(pairs, 100);
+  EXPECT_LT(sum, 0.1 * sum_in);
+}
+
+TEST(FootLockStream, RejectsLoopsAndContactsOfTheWrongShape) {
+  const motion::Motion original = walk();
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  motion::FootLockOptions o;
+  o.loop = true;
+  EXPECT_THROW(motion::FootLockStream(feet, up, o), std::invalid_argument);
+  o.loop = false;
+  o.blend_frames = -1;
+  EXPECT_THROW(motion::FootLockStream(feet, up, o), std::invalid_argument);
+  motion::FootLockStream lock(feet, up);
+  EXPECT_THROW(lock.lock(slice(original, 0, 5), Eigen::MatrixXd::Zero(4, 4)),
+               std::invalid_argument);
+  EXPECT_EQ(lock.frames(), 0);
+  const motion::Motion none = lock.lock(slice(original, 0, 5), Eigen::MatrixXd::Zero(5, 4));
+  EXPECT_EQ(none.rotations.size(), slice(original, 0, 5).rotations.size());
+  for (size_t i = 0; i < none.rotations.size(); ++i)
+    EXPECT_EQ(none.rotations[i].coeffs(), original.rotations[i].coeffs());
+}

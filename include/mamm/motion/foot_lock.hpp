@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "mamm/motion/feet.hpp"
 #include "mamm/motion/motion.hpp"
@@ -63,5 +64,68 @@ struct FootLockOptions {
 /// leg's joints are missing or are not a chain below the root (hip above knee above ankle).
 Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
                  const UpAxis& up, const FootLockOptions& options = {});
+
+/// The foot lock of a motion that arrives a few frames at a time and whose frames, once locked,
+/// never change (the lines `mamm stream` writes as it goes; docs/streaming.md, "Foot lock"). It
+/// is foot_lock made causal: frame f is locked from frames up to f only, so the frames of all
+/// lock() calls together do not depend on how the motion was chunked.
+///
+/// Per leg and frame, as foot_lock: planted where the ankle's or the toe's weight is at or above
+/// options.threshold; a run's spot is its pinned joint's ground position at the run's first frame
+/// (so the lock starts where the input's foot is: no blend in is needed); inside a run the ankle
+/// is moved so that the pin stays on its spot; for options.blend_frames frames after a run the
+/// correction the run ended with is faded out by the same smoothstep slerp; the same two-bone IK
+/// (bone lengths kept, the knee in its own bend plane, the ankle's global orientation kept).
+/// What differs, because later frames are not known:
+///  - the pinned joint is chosen at the run's first frame (the toe where its weight there is above
+///    the ankle's, else the ankle; foot_lock picks the joint planted more of the whole run), and
+///    passes to the other joint inside the run when that one's weight is higher (a heel strike
+///    rolling onto the toes), its spot then where the lock has it, so the correction goes on
+///    unchanged;
+///  - the swing clearance (options.swing given) looks back only: a frame's need (the clearance at
+///    the ankle's or toe's ground speed, from the frame before, minus its height) is spread
+///    forward over blend_frames frames by the same smoothstep fade, and faded in after each run
+///    over blend_frames + 1 frames; it is not faded out before the next run (not known yet), so
+///    a lifted foot comes down in the frame its run starts (clearances are small at the low speeds
+///    of a foot about to land).
+/// options.loop must be false.
+class FootLockStream {
+ public:
+  /// Throws std::invalid_argument when options.blend_frames is negative or options.loop is set.
+  FootLockStream(const Feet& feet, const UpAxis& up, const FootLockOptions& options = {});
+
+  /// The next #frames(motion) frames locked. `motion` continues the frames of earlier calls (the
+  /// same skeleton); contacts: its #frames by Feet::contact_joints().size() weights in [0, 1]
+  /// (NaN: not planted). Throws std::invalid_argument as foot_lock does (contacts of another
+  /// shape, a leg that is not a chain below the root), and when the joint count changes.
+  Motion lock(const Motion& motion, const Eigen::MatrixXd& contacts);
+
+  int frames() const { return frames_; }  ///< frames locked so far
+
+ private:
+  /// One leg's state between frames.
+  struct LegState {
+    bool in_run = false;                             ///< the last frame was planted
+    int pin = -1;                                    ///< the current or last run's pinned joint
+    Eigen::Vector3d spot = Eigen::Vector3d::Zero();  ///< its ground position (file units)
+    Eigen::Vector3d end_offset = Eigen::Vector3d::Zero();  ///< spot - pin at the last planted frame
+    int since_run = -1;        ///< frames since the last planted frame; -1: none yet
+    bool have_normal = false;  ///< the bend tracker's state (foot_lock's BendTracker)
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< last bend normal, in the hip's frame
+    // The swing lift's state: the lift pass's bend tracker, the last locked frame's ankle and toe
+    // positions (for their speeds), the needs of the last blend_frames frames (newest last).
+    bool have_lift_normal = false;
+    Eigen::Vector3d lift_normal = Eigen::Vector3d::Zero();
+    bool have_last = false;
+    Eigen::Vector3d last_ankle = Eigen::Vector3d::Zero(), last_toe = Eigen::Vector3d::Zero();
+    std::vector<double> needs;
+  };
+  Feet feet_;
+  UpAxis up_;
+  FootLockOptions options_;
+  std::vector<LegState> legs_;
+  int frames_ = 0;
+  int joints_ = -1;
+};
 
 }  // namespace mamm::motion
