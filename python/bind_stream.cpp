@@ -6,9 +6,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <deque>
 #include <mamm/align/stream.hpp>
 #include <mamm/io/error.hpp>
 #include <mamm/io/read_bvh.hpp>
+#include <mamm/motion/foot_lock.hpp>
 #include <mamm/motion/stream_decode.hpp>
 #include <mamm/pipeline/prepared_original.hpp>
 #include <mamm/pipeline/run_options.hpp>
@@ -31,7 +33,8 @@ using namespace mamm::python;
 
 class PyStream {
  public:
-  PyStream(const py::object& motion, double latency, int hop, double window, double fps) {
+  PyStream(const py::object& motion, double latency, int hop, double window, double fps,
+           bool foot_lock) {
     check_fps(fps, "fps");
     pl::RunOptions opt;
     opt.fps = fps;
@@ -62,6 +65,15 @@ class PyStream {
     stream_ = std::make_unique<al::Stream>(original_.X, opt.align, so);
     if (!stream_->ok()) throw py::value_error(stream_->message());
     decoder_ = std::make_unique<mo::StreamDecoder>(original_.layout, original_.motion);
+    // The foot lock of `mamm stream`'s streamed lines: the original's contacts carried with the
+    // plan, each decoded chunk locked causally (motion::FootLockStream, the swing lift included).
+    if (foot_lock && original_.feet.found() && original_.contacts.rows() == original_.frames()) {
+      mo::FootLockOptions fl;
+      fl.swing = original_.swing;
+      lock_ = std::make_unique<mo::FootLockStream>(original_.feet, original_.layout.up, fl);
+      contact_columns_ = original_.contacts.cols();
+      stream_->carry(original_.contacts);
+    }
     lookahead_ = so.lookahead;
     hop_ = so.hop;
     window_ = so.window;
@@ -86,7 +98,45 @@ class PyStream {
     check(s);
   }
 
-  Eigen::MatrixXd pull() { return stream_->pull(); }
+  Eigen::MatrixXd pull() {
+    Eigen::MatrixXd out = stream_->pull();
+    const Eigen::MatrixXd carried = stream_->pull_carried();
+    if (lock_) {
+      for (Eigen::Index i = 0; i < carried.rows(); ++i)
+        votes_.emplace_back(carried.row(i).head(contact_columns_).cwiseMax(0.0).cwiseMin(1.0));
+    }
+    if (user_columns_ > 0) {
+      pulled_ = carried.rightCols(user_columns_);
+    } else {
+      pulled_.resize(out.rows(), 0);
+    }
+    return out;
+  }
+
+  void carry(const py::object& values) {
+    if (stream_->received() > 0) throw py::value_error("carry() must come before the first push()");
+    Eigen::MatrixXd v = frames_matrix(values, "values");
+    if (v.rows() != original_.frames()) {
+      throw py::value_error("values need one row per frame of the prepared original (" +
+                            std::to_string(original_.frames()) + "), got " +
+                            std::to_string(v.rows()));
+    }
+    if (!v.allFinite()) throw py::value_error("values contain NaN or infinity");
+    user_columns_ = v.cols();
+    if (lock_) {
+      Eigen::MatrixXd both(v.rows(), contact_columns_ + v.cols());
+      both << original_.contacts, v;
+      v = std::move(both);
+    }
+    stream_->carry(v);
+    if (!stream_->ok()) throw py::value_error(stream_->message());
+  }
+
+  Eigen::MatrixXd pull_carried() {
+    Eigen::MatrixXd out = std::move(pulled_);
+    pulled_.resize(0, user_columns_);
+    return out;
+  }
 
   mo::Motion decode(const py::object& frames) {
     const Eigen::MatrixXd f = frames_matrix(frames, "frames");
@@ -94,7 +144,20 @@ class PyStream {
       throw py::value_error("frames need " + std::to_string(stream_->channels()) +
                             " feature columns (got " + std::to_string(f.cols()) + ")");
     }
-    return decoder_->decode(f);
+    if (!lock_) return decoder_->decode(f);
+    // The lock needs each frame's contact vote: the frames must be the pulled ones, in order.
+    if (static_cast<size_t>(f.rows()) > votes_.size()) {
+      throw py::value_error(
+          "with foot_lock, decode() takes the frames pull() returned, in order (" +
+          std::to_string(votes_.size()) + " pulled frames not decoded yet, got " +
+          std::to_string(f.rows()) + ")");
+    }
+    Eigen::MatrixXd v(f.rows(), contact_columns_);
+    for (Eigen::Index i = 0; i < f.rows(); ++i) {
+      v.row(i) = votes_.front();
+      votes_.pop_front();
+    }
+    return lock_->lock(decoder_->decode(f), v);
   }
 
   int received() const { return stream_->received(); }
@@ -104,6 +167,8 @@ class PyStream {
   int window() const { return window_; }
   double fps() const { return fps_; }
   Eigen::MatrixXd original_features() const { return original_.X; }
+  Eigen::MatrixXd original_contacts() const { return original_.contacts; }
+  bool foot_lock() const { return lock_ != nullptr; }
 
  private:
   void check(al::AlignStatus s) const {
@@ -115,6 +180,10 @@ class PyStream {
   pl::PreparedOriginal original_;
   std::unique_ptr<al::Stream> stream_;
   std::unique_ptr<mo::StreamDecoder> decoder_;
+  std::unique_ptr<mo::FootLockStream> lock_;
+  Eigen::Index contact_columns_ = 0, user_columns_ = 0;
+  std::deque<Eigen::RowVectorXd> votes_;  // contact votes of pulled frames not yet decoded
+  Eigen::MatrixXd pulled_;                // the user's carried values of the last pull()
   int lookahead_ = 0, hop_ = 0, window_ = 0;
   double fps_ = 30.0;
 };
@@ -126,18 +195,21 @@ void bind_stream(py::module_& m) {
       m, "Stream",
       R"doc(Streaming alignment: control frames pushed as they arrive, final output frames pulled.
 
-Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0)
+Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0, foot_lock=False)
 motion: a mamm.Motion or the path of a BVH file, prepared as mamm.align prepares it (resampled to
   fps, leading outlier frames trimmed).
 latency: the lookahead in seconds: a frame is final, and returned by pull(), at the latest once
   the control frame latency seconds after it has been pushed.
 hop: solve every hop control frames (0: 5, or the lookahead when shorter); window: seconds of
   control each solve covers (0: 4 s, at least 2 lookaheads + 2 patches).
+foot_lock: decode() holds planted feet still as `mamm stream` does on the lines it writes (a
+  causal lock, frame by frame: motion::FootLockStream); decode() then takes the frames pull()
+  returned, in order. False when the original has no legs found.
 Steps happen at fixed frame counts, so any chunking of the same frames gives the same output.
 See docs/streaming.md.)doc")
-      .def(py::init<const py::object&, double, int, double, double>(), py::arg("motion"),
+      .def(py::init<const py::object&, double, int, double, double, bool>(), py::arg("motion"),
            py::kw_only(), py::arg("latency") = 0.5, py::arg("hop") = 0, py::arg("window") = 0.0,
-           py::arg("fps") = 30.0)
+           py::arg("fps") = 30.0, py::arg("foot_lock") = false)
       .def("push", &PyStream::push, py::arg("frames"),
            "Appends control frames: (F,) or (F, dims) at fps (the first push sets dims). Raises "
            "ValueError (the library's message) on a bad frame or after finish(); the stream "
@@ -150,7 +222,17 @@ See docs/streaming.md.)doc")
            "changed later.")
       .def("decode", &PyStream::decode, py::arg("frames"),
            "Decodes the next pulled frames on the original's skeleton (a mamm.Motion of k "
-           "frames), continuing heading and position from the frames decoded before.")
+           "frames), continuing heading and position from the frames decoded before; with "
+           "foot_lock, their planted feet held still (ValueError for more frames than pulled "
+           "and not yet decoded).")
+      .def("carry", &PyStream::carry, py::arg("values"),
+           "Values per frame of the prepared original, (F_x,) or (F_x, K) (e.g. its contacts: "
+           "original_contacts), blended into every output frame with the same plan as its "
+           "features. Before the first push(); ValueError on another row count or a non-finite "
+           "value.")
+      .def("pull_carried", &PyStream::pull_carried,
+           "The carried values of the frames the last pull() returned: (k, K); (k, 0) when "
+           "nothing is carried.")
       .def_property_readonly("received", &PyStream::received, "control frames pushed")
       .def_property_readonly("emitted", &PyStream::emitted, "frames final so far")
       .def_property_readonly("lookahead", &PyStream::lookahead, "the lookahead in frames")
@@ -158,5 +240,9 @@ See docs/streaming.md.)doc")
       .def_property_readonly("window", &PyStream::window, "control frames per solve")
       .def_property_readonly("fps", &PyStream::fps, "the working rate")
       .def_property_readonly("original_features", &PyStream::original_features,
-                             "(F_x, C) features of the prepared original");
+                             "(F_x, C) features of the prepared original")
+      .def_property_readonly("original_contacts", &PyStream::original_contacts,
+                             "(F_x, J) contact weights of the prepared original (1: planted), one "
+                             "column per contact joint; (F_x, 0) without legs")
+      .def_property_readonly("foot_lock", &PyStream::foot_lock, "whether decode() locks the feet");
 }

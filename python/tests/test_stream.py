@@ -80,3 +80,102 @@ def test_bad_input_raises_the_library_message():
         mamm.Stream(str(CLIP), latency=0.2, hop=10)
     with pytest.raises(TypeError, match="motion must be a mamm.Motion"):
         mamm.Stream(3)
+
+
+def cli_stream_lines(tmp_path, rows, *flags):
+    """`mamm stream` (MAMM_CLI) on a wave of `rows`: (its stdout text, stderr)."""
+    import os
+    import subprocess
+    cli = os.environ.get("MAMM_CLI")
+    if not cli or not pathlib.Path(cli).exists():
+        pytest.skip("MAMM_CLI (the mamm binary) not given")
+    text = "".join("%.17g\n" % v for v in rows)  # exact: the stream is sensitive to rounding
+    r = subprocess.run([cli, "stream", "--motion", str(CLIP), "--control-type", "wave", *flags],
+                       input=text, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return r.stdout, r.stderr
+
+
+def streamed_motion(chunk, foot_lock):
+    """Y streamed in chunks through mamm.Stream, each pull decoded: the decoded pieces."""
+    s = mamm.Stream(str(CLIP), foot_lock=foot_lock)
+    assert s.foot_lock == foot_lock
+    pieces = []
+    for at in range(0, len(Y), chunk):
+        s.push(Y[at:at + chunk])
+        f = s.pull()
+        if len(f):
+            pieces.append(s.decode(f))
+    s.finish()
+    pieces.append(s.decode(s.pull()))
+    return pieces
+
+
+def test_foot_lock_gives_the_cli_streamed_lines(tmp_path):
+    # mamm stream's stdout (the foot lock on by default) is, frame for frame, what mamm.Stream
+    # with foot_lock=True decodes; --foot-lock off is foot_lock=False. Joint positions within
+    # 1e-6 of the skeleton height (the CLI writes 6 decimals).
+    for lock, flags in ((True, ()), (False, ("--foot-lock", "off"))):
+        out, _ = cli_stream_lines(tmp_path, Y, *flags)
+        head, lines = out.split("Frame Time:", 1)
+        lines = lines.split("\n", 1)[1]
+        count = lines.count("\n")
+        assert count == len(Y)
+        cli = mamm.parse_bvh(out.replace("Frames: 0\n", "Frames: %d\n" % count))
+        pieces = streamed_motion(7, lock)
+        py = np.concatenate([m.positions() for m in pieces])
+        assert py.shape == cli.positions().shape
+        err = np.abs(py - cli.positions()).max() / cli.rest_extent
+        assert err <= 1e-6, (lock, err)
+    # The lock moves the legs: the two Python outputs differ by more than the rounding.
+    locked = np.concatenate([m.positions() for m in streamed_motion(len(Y), True)])
+    free = np.concatenate([m.positions() for m in streamed_motion(len(Y), False)])
+    assert np.abs(locked - free).max() / cli.rest_extent > 1e-3
+
+
+def test_foot_lock_does_not_depend_on_the_chunking():
+    a = np.concatenate([m.positions() for m in streamed_motion(1, True)])
+    b = np.concatenate([m.positions() for m in streamed_motion(13, True)])
+    assert np.array_equal(a, b)
+
+
+def test_carried_values_are_blended_like_the_features():
+    # Carrying the original's own features gives back the pulled features (the same plan rows),
+    # with or without the foot lock's own carried contacts beside them.
+    for lock in (False, True):
+        s = mamm.Stream(str(CLIP), foot_lock=lock)
+        s.carry(s.original_features[:, :3])
+        assert s.original_contacts.shape[0] == s.original_features.shape[0]
+        got, want = [], []
+        for at in range(0, len(Y), 20):
+            s.push(Y[at:at + 20])
+            f = s.pull()
+            c = s.pull_carried()
+            assert c.shape == (len(f), 3)
+            assert s.pull_carried().shape == (0, 3)  # taken
+            got.append(c)
+            want.append(f[:, :3])
+        s.finish()
+        f = s.pull()
+        got.append(s.pull_carried())
+        want.append(f[:, :3])
+        np.testing.assert_allclose(np.concatenate(got), np.concatenate(want), atol=1e-12)
+    plain = mamm.Stream(str(CLIP))
+    plain.push(Y[:40])
+    assert plain.pull_carried().shape[1] == 0
+    with pytest.raises(ValueError, match="before the first push"):
+        plain.carry(plain.original_contacts)
+    fresh = mamm.Stream(str(CLIP))
+    with pytest.raises(ValueError, match="one row per frame of the prepared original"):
+        fresh.carry(np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        fresh.carry(np.full(fresh.original_features.shape[0], np.nan))
+
+
+def test_foot_lock_decode_takes_the_pulled_frames():
+    s = mamm.Stream(str(CLIP), foot_lock=True)
+    s.push(Y[:60])
+    f = s.pull()
+    assert len(f) > 0
+    with pytest.raises(ValueError, match="takes the frames pull\\(\\) returned"):
+        s.decode(np.concatenate([f, f]))
