@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "mamm/control/keyframes.hpp"
 #include "mamm/pipeline/run_options.hpp"
 
 namespace mamm::studio {
@@ -33,13 +34,37 @@ double number(const json& v, const std::string& field) {
 
 }  // namespace
 
-LiveRequest parse_live_request(const json& body) {
+LiveRequest parse_live_request(const json& body, const Original& original) {
   LiveRequest r;
   if (body.is_null()) return r;
   if (!body.is_object()) throw BadRequest("body: expected a JSON object, got " + show(body));
   for (const auto& [key, value] : body.items()) {
-    if (key != "latency" && key != "alpha" && key != "lambda" && key != "epsilon")
-      throw BadRequest(key + ": unknown field (expected latency, alpha, lambda or epsilon)");
+    if (key != "latency" && key != "alpha" && key != "lambda" && key != "epsilon" &&
+        key != "keyframes")
+      throw BadRequest(key +
+                       ": unknown field (expected latency, alpha, lambda, epsilon or keyframes)");
+  }
+  if (body.contains("keyframes") && !body["keyframes"].is_null()) {
+    const json& kf = body["keyframes"];
+    if (!kf.is_object()) throw BadRequest("keyframes: expected an object, got " + show(kf));
+    constexpr size_t kMaxEach = 64;  // as POST /api/align
+    for (const char* name : {"soft", "hard", "negative"}) {
+      if (kf.contains(name) && kf[name].is_array() && kf[name].size() > kMaxEach) {
+        throw BadRequest(std::string("keyframes.") + name + ": more than " +
+                         std::to_string(kMaxEach));
+      }
+    }
+    if (kf.contains("soft") && !(kf["soft"].is_array() && kf["soft"].empty()))
+      throw BadRequest(
+          "keyframes.soft: a live stream takes no soft keys (hard keys and negative "
+          "ranges it does)");
+    // The stream's control is not stretched: "time" is seconds of it as drawn.
+    const control::KeyframeTiming timing = original.prepared.keyframe_timing(kFps);
+    try {
+      r.constraints = control::keyframes_from_json(kf, timing, control::KeyframeNames::Studio);
+    } catch (const control::KeyframeError& e) {
+      throw BadRequest(std::string("keyframes.") + e.what());
+    }
   }
   if (body.contains("latency")) {
     r.latency = number(body["latency"], "latency");
@@ -77,14 +102,16 @@ LiveSession::LiveSession(std::string id, std::string workspace,
       workspace_(std::move(workspace)),
       original_(std::move(original)),
       lookahead_(stream_options(request).lookahead),
-      stream_(original_->X(), request.align, stream_options(request)),
+      stream_(original_->X(), request.align, stream_options(request), request.constraints),
       decoder_(original_->prepared.layout, original_->prepared.motion),
       last_input_(Clock::now()) {
-  if (!stream_.ok()) throw BadRequest("stream: " + stream_.message());
+  if (!stream_.ok()) throw BadRequest("keyframes: " + stream_.message());
   event("start", {{"stream", id_},
                   {"fps", kFps},
                   {"lookahead_frames", lookahead_},
-                  {"lookahead_seconds", lookahead_ / kFps}});
+                  {"lookahead_seconds", lookahead_ / kFps},
+                  {"hard_keys", request.constraints.hard.size()},
+                  {"negative_ranges", request.constraints.negative.size()}});
 }
 
 void LiveSession::event(const std::string& name, const json& data) {

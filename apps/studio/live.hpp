@@ -44,13 +44,18 @@ class LiveBusy : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The settings a page asks for in POST /api/live: {"latency": S, "alpha", "lambda", "epsilon"}
-/// (all optional). Throws BadRequest naming the field.
+/// The settings a page asks for in POST /api/live: {"latency": S, "alpha", "lambda", "epsilon",
+/// "keyframes": {"hard": [...], "negative": [...]}} (all optional). The keyframes are the page's,
+/// in the fields POST /api/align takes (docs/studio.md); a hard key's "time" counts seconds of the
+/// stream's control (frame k is the pen at t0 + k / kFps), its "frame" the original's working
+/// frame; negative ranges mask those original frames in every step. Soft keys are refused (a
+/// stream has none). Throws BadRequest naming the field.
 struct LiveRequest {
   double latency = 0.5;  ///< lookahead in seconds (0.1 to 2), rounded to frames at kFps
   align::AlignOptions align;
+  align::Constraints constraints;  ///< hard keys and negative ranges (no soft keys)
 };
-LiveRequest parse_live_request(const nlohmann::json& body);
+LiveRequest parse_live_request(const nlohmann::json& body, const Original& original);
 
 /// One live stream: sketch samples in, final output frames out as server-sent events.
 class LiveSession {

@@ -332,14 +332,18 @@ void add_live_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live
                [&spaces, &live](const httplib::Request& req, const std::string& text,
                                 httplib::Response& res) {
                  const auto w = workspace_of(spaces, req);
-                 const LiveRequest r = parse_live_request(text.empty() ? json() : parse_body(text));
-                 const auto s = live.create(w->id(), w->original(), r);
+                 const auto original = w->original();  // the same one for the keys and the stream
+                 const LiveRequest r =
+                     parse_live_request(text.empty() ? json() : parse_body(text), *original);
+                 const auto s = live.create(w->id(), original, r);
                  send_json(
                      res, 201,
                      {{"stream", s->id()},
                       {"fps", kFps},
                       {"lookahead_frames", s->lookahead()},
                       {"lookahead_seconds", s->lookahead() / kFps},
+                      {"hard_keys", r.constraints.hard.size()},
+                      {"negative_ranges", r.constraints.negative.size()},
                       {"idle_seconds", std::chrono::duration<double>(live.limits().idle).count()}});
                }));
 

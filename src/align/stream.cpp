@@ -149,6 +149,19 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
     fail(AlignStatus::InvalidInput, "the negative keyframes leave no original patch usable");
     return;
   }
+  // A hard keyframe's patch (centred on its frame) must be usable: found here, not at the step
+  // that reaches it, mid-stream.
+  for (size_t k = 0; k < cons_.hard.size(); ++k) {
+    const HardKeyframe& h = cons_.hard[k];
+    const int col = std::clamp(h.frame - opt_.patch / 2, 0, lx_ - 1);
+    if (masked[static_cast<size_t>(col)]) {
+      fail(AlignStatus::InvalidInput,
+           "hard keyframe " + std::to_string(k + 1) + ": original frame " +
+               std::to_string(h.frame) + " is within half a patch (" +
+               std::to_string(opt_.patch / 2) + " frames) of a negative keyframe's range");
+      return;
+    }
+  }
   pending_.resize(0, X.cols());
   z_out_.resize(0, Z_.cols());
 }

@@ -236,6 +236,19 @@ TEST(Stream, BadInputFailsWithAMessageAndStaysFailed) {
     EXPECT_EQ(s.message(), "control frame 2 contains NaN or infinity");
   }
   {
+    // A hard keyframe whose patch a negative range masks fails at once, not at its step.
+    align::Constraints c;
+    c.negative.push_back({0, 150});
+    c.hard.push_back({120, 155});  // its patch starts at 150
+    align::Stream s(X, {}, {}, c);
+    EXPECT_EQ(s.status(), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(s.message(),
+              "hard keyframe 1: original frame 155 is within half a patch (5 frames) of a "
+              "negative keyframe's range");
+    c.hard[0].frame = 156;  // its patch starts after the range
+    EXPECT_TRUE(align::Stream(X, {}, {}, c).ok());
+  }
+  {
     align::Stream s(X);
     ASSERT_EQ(s.push(test::sine(8, 10.0)), align::AlignStatus::Success);
     EXPECT_EQ(s.finish(), align::AlignStatus::InvalidInput);

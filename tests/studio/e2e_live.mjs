@@ -81,6 +81,30 @@ try {
   const cold = await waitDone(fin.job);
   check(!fin.error && !cold.error && fin.warm === false && JSON.stringify(cold.matches) === JSON.stringify(fin.matches),
     `after pen-up the full alignment ran from scratch (warm ${fin.warm}) and equals the drawing aligned without live (${fin.matches && fin.matches.length} frames)`);
+
+  // The page's hard keys and negative ranges go with POST /api/live (soft keys stay with the
+  // pen-up alignment), and the stream runs with them while another stroke is drawn.
+  const liveBodies = [];
+  page.on('request', (q) => { if (q.method() === 'POST' && new URL(q.url()).pathname === '/api/live') liveBodies.push(JSON.parse(q.postData() || '{}')); });
+  await page.evaluate(() => {
+    const s = window.__mamm.state;
+    s.keys.hard = [{ id: 'e2e-hard', time: 2, frame: 600 }, { id: 'e2e-early', time: 0.05, frame: 10 }];
+    s.keys.negative = [{ id: 'e2e-neg', first: 0, last: 449 }];
+    s.keys.soft = [{ id: 'e2e-soft', time: 1, frame: 100 }];
+    window.__mamm.live.enabled = true;
+  });
+  await page.mouse.move(cx - r, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= 30; ++i) {
+    await page.mouse.move(cx - r + (2 * r * i) / 30, cy + r * 0.3 * Math.sin(i / 3));
+    await page.waitForTimeout(67);
+  }
+  const keyed = await page.evaluate(() => ({ frames: window.__mamm.live.frames.length, errors: window.__mamm.live.errors }));
+  await page.mouse.up();
+  const body = liveBodies.at(-1) || {};
+  check(JSON.stringify(body.keyframes) === JSON.stringify({ hard: [{ time: 2, frame: 600 }], negative: [{ first: 0, last: 449 }] }),
+    `POST /api/live carries the hard keys (the one within half a patch of the start left out) and negative ranges, no soft keys: ${JSON.stringify(body.keyframes)}`);
+  check(keyed.errors.length === 0 && keyed.frames > 0, `the stream ran with the keys (${keyed.frames} frames, errors ${JSON.stringify(keyed.errors)})`);
   check(pageErrors.length === 0, `no page errors (${pageErrors.join(' | ')})`);
 } catch (e) {
   fail(e);

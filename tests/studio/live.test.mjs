@@ -104,9 +104,9 @@ async function openStream(ws, body = {}) {
 const push = (id, ws, points, end = false) => request('POST', `/api/live/${id}/samples`, { headers: { 'X-Mamm-Workspace': ws }, body: { points, end } });
 
 // Streams `points` in chunks of `chunk` and returns the events and the answers.
-async function streamAll(points, chunk) {
+async function streamAll(points, chunk, body = {}) {
   const ws = await workspace();
-  const s = await openStream(ws);
+  const s = await openStream(ws, body);
   const ev = events(s.stream, ws);
   assert.equal(await ev.opened, 200);
   const answers = [];
@@ -169,6 +169,70 @@ describe('live stream', () => {
     const fb = b.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
     assert.equal(fb.length, fa.length);
     assert.deepEqual(fb, fa);
+  });
+
+  test("the page's hard keys and negative ranges hold in the stream", async () => {
+    const m = (await request('GET', '/api/motion')).json;
+    // A pose up to heading and position: each joint's distance from the root.
+    const shape = (p) => {
+      const out = [];
+      for (let j = 0; j < p.length; j += 3) out.push(Math.hypot(p[j] - p[0], p[j + 1] - p[1], p[j + 2] - p[2]));
+      return out;
+    };
+    const gap = (p, q) => Math.max(...shape(p).map((v, i) => Math.abs(v - shape(q)[i])));
+    const free = a.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    // A hard key at 2 s of the stream (control frame 60) on the original's frame 300: output
+    // frame 60 is that pose; without the key it is not.
+    const keyed = await streamAll(points, 16, { keyframes: { hard: [{ time: 2, frame: 300 }] } });
+    assert.equal(keyed.s.hard_keys, 1);
+    assert.equal(keyed.ev.events[0].data.hard_keys, 1);
+    const fk = keyed.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    assert.equal(fk.length, free.length);
+    const tol = 1e-3 * m.extent;
+    assert.ok(gap(fk[60], m.frames[300]) < tol, `keyed frame off the key's pose by ${gap(fk[60], m.frames[300])}`);
+    assert.ok(gap(free[60], m.frames[300]) > 10 * tol, 'the unkeyed stream is already at the pose');
+    // A negative range over the original's frames 0..449 (two thirds of it): the output's
+    // stretches of 11 frames (a patch) are much more often nearest a stretch of the original after
+    // it than without the range (nearest: the least sum of squared differences of the poses;
+    // blends of patches are no original stretch, so not all are: measured 0.53 against 0.12).
+    const neg = await streamAll(points, 16, { keyframes: { negative: [{ first: 0, last: 449 }] } });
+    assert.equal(neg.s.negative_ranges, 1);
+    const fn = neg.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    const orig = m.frames.map(shape);
+    const nearest = (out, k) => {
+      let best = -1, bestCost = Infinity;
+      for (let f = 5; f + 5 < orig.length; ++f) {
+        let cost = 0;
+        for (let t = -5; t <= 5 && cost < bestCost; ++t) {
+          const o = out[k + t], q = orig[f + t];
+          for (let i = 0; i < o.length; ++i) cost += (o[i] - q[i]) ** 2;
+        }
+        if (cost < bestCost) { bestCost = cost; best = f; }
+      }
+      return best;
+    };
+    const share = (frames) => {
+      const out = frames.map(shape);
+      let n = 0, allowed = 0;
+      for (let k = 5; k + 5 < out.length; k += 2, ++n) if (nearest(out, k) >= 450) ++allowed;
+      return allowed / n;
+    };
+    const masked = share(fn), unmasked = share(free);
+    assert.ok(masked >= 0.4 && masked >= 2.5 * unmasked, `${masked} of the stretches nearest allowed ones, ${unmasked} without the range`);
+    // Bad keys are refused by name before a stream opens; soft keys are the pen-up alignment's.
+    const ws = await workspace();
+    let r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { negative: [{ first: 5, last: 99999 }] } } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^keyframes: negative keyframe 1: range must lie in 0\.\.\d+$/);
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { hard: [{ time: 2, frame: 300 }], negative: [{ first: 0, last: 449 }] } } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^keyframes: hard keyframe 1: original frame 300 is within half a patch/);
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { hard: [{ time: 'x', frame: 3 }] } } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^keyframes\.hard\[0\]\.time: /);
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { soft: [{ time: 1, frame: 3 }] } } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^keyframes\.soft: a live stream takes no soft keys/);
   });
 
   test('a bad sample is refused by name and the stream goes on', async () => {

@@ -88,11 +88,12 @@ const projects = installProjects({ state, $, canvas, timeline, renderKeys, rende
 // Follow while drawing (live.js): partial strokes aligned while the pen is down; their results
 // are shown but never downloaded, and the pen-up alignment replaces them.
 // The default is the stream (live_stream.js: the server's align::Stream, frames pushed as they
-// become final); ?follow=align keeps the request-based follow (live.js), which honours the keys.
+// become final), with the page's hard keys and negative ranges; ?follow=align keeps the
+// request-based follow (live.js), which honours the soft keys too.
 const liveHooksStream = {
   api,
   fetchRaw: (path, opts = {}) => fetch(path, { ...opts, headers: { ...(opts.headers || {}), ...(state.workspace ? { 'X-Mamm-Workspace': state.workspace } : {}) } }),
-  options: () => ({ alpha: Number($('alpha').value), lambda: Number($('lambda').value), epsilon: Number($('epsilon').value) }),
+  options: () => ({ alpha: Number($('alpha').value), lambda: Number($('lambda').value), epsilon: Number($('epsilon').value), keyframes: liveKeys() }),
   motion: () => state.motion,
   begin: () => {
     state.jobId = null; setDownloads(null); state.suggestions = []; renderSuggestions(); if (viewer.playing) togglePlay();
@@ -326,19 +327,35 @@ function buildRequest() {
   const clampT = (t) => Math.min(Math.max(t, 0), dur);
   const soft = state.keys.soft.map((k) => (k.point ? { point: k.point.map(r3), frame: k.frame }
     : k.value ? { value: k.value.map(r3), frame: k.frame } : { time: r3(clampT(k.time)), frame: k.frame }));
+  for (const k of soft) Object.assign(k, clipFrame(k.frame));
+  return { control, options, keyframes: { soft, ...hardAndNegativeKeys(clampT) } };
+}
+
+// The page's hard keys (one per control frame, times through `timeOf`) and negative ranges in the
+// server's keyframe fields (a library names each key's clip and its frame in the clip).
+function hardAndNegativeKeys(timeOf) {
   const seen = new Set();
   const hard = [];
   for (const k of state.keys.hard) {
-    const f = Math.round(clampT(k.time) * FPS);
+    const f = Math.round(timeOf(k.time) * FPS);
     if (seen.has(f)) continue;  // one hard keyframe per control frame
     seen.add(f);
-    hard.push({ time: r3(clampT(k.time)), frame: k.frame });
+    hard.push({ time: r3(timeOf(k.time)), frame: k.frame });
   }
   const negative = [];
   for (const k of state.keys.negative) negative.push(...clipRange(k.first, k.last));
-  // A library names each key's clip and its frame in the clip (the server's keyframe fields).
-  for (const k of [...soft, ...hard]) Object.assign(k, clipFrame(k.frame));
-  return { control, options, keyframes: { soft, hard, negative } };
+  for (const k of hard) Object.assign(k, clipFrame(k.frame));
+  return { hard, negative };
+}
+
+// The live stream's keys: its control is the pen as drawn (not stretched to the seconds box), so
+// hard keys keep their times; keys within half a patch of the start are left out (the stream's
+// first rows cannot be pinned); soft keys apply to the pen-up alignment only (a stream has none).
+function liveKeys() {
+  const half = Math.floor((params.has('patch') ? Number(params.get('patch')) : 11) / 2);
+  const keys = hardAndNegativeKeys((t) => Math.max(t, 0));
+  keys.hard = keys.hard.filter((k) => Math.round(k.time * FPS) >= half);
+  return keys;
 }
 
 // ---- libraries -----------------------------------------------------------------------------------
