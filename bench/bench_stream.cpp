@@ -8,10 +8,11 @@
 // s, each push starts when both it has arrived and the previous push has finished (so a step
 // slower than real time delays the ones after it). It is the lookahead (waiting for later control)
 // plus the compute time of the push that makes the frame final. Printed: median, 95th and 99th
-// percentiles and max, next to the target lookahead + 50 ms, and the step times (the first is the
-// cold align() of the first window). Then the real-time factor: the stream's duration
-// over its compute time, for `minutes` of each control (default 2; 60 = the Targets' hour).
-// Never asserts. Usage: bench_stream [minutes] [--threads N]
+// percentiles and max, next to the target lookahead + 50 ms, and the step times (pushes that ran
+// a step; the cold solve is the align() at patch + 1 frames, which releases nothing; the first
+// release the warm step that releases the first frames). Then the real-time factor: the stream's
+// duration over its compute time, for `minutes` of each control (default 2; 60 = the Targets'
+// hour). Never asserts. Usage: bench_stream [minutes] [--threads N]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -58,16 +59,20 @@ double run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
   std::vector<double> latency_ms, step_ms;
   double clock = 0.0, compute = 0.0;
   int pulled = 0;
+  double cold_ms = 0.0, first_release_ms = -1.0;
   for (Eigen::Index n = 0; n < Y.rows(); ++n) {
     const double arrival = static_cast<double>(n) / fps;
     clock = std::max(clock, arrival);
+    const int steps_before = s.steps();
     const auto t0 = Clock::now();
     s.push(Y.row(n));
     const Eigen::MatrixXd out = s.pull();
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
     compute += dt;
     clock += dt;
-    if (out.rows() > 0) step_ms.push_back(1e3 * dt);
+    if (s.steps() > steps_before) step_ms.push_back(1e3 * dt);
+    if (steps_before == 0 && s.steps() > 0) cold_ms = 1e3 * dt;
+    if (out.rows() > 0 && first_release_ms < 0.0) first_release_ms = 1e3 * dt;
     for (Eigen::Index i = 0; i < out.rows(); ++i, ++pulled)
       latency_ms.push_back(1e3 * (clock - static_cast<double>(pulled) / fps));
   }
@@ -82,12 +87,12 @@ double run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
   if (report_latency) {
     std::printf(
         "%-7s %5lld frames x %2lld dims: latency median %6.1f ms, p95 %6.1f, p99 %6.1f, max "
-        "%6.1f (target <= %.0f ms); step median %5.1f ms, max %5.1f, first (cold) %5.1f; "
-        "real-time factor %.1f\n",
+        "%6.1f (target <= %.0f ms); step median %5.1f ms, max %5.1f, cold solve %5.1f, first "
+        "release %5.1f; real-time factor %.1f\n",
         name, static_cast<long long>(Y.rows()), static_cast<long long>(Y.cols()),
         pct(latency_ms, 0.5), pct(latency_ms, 0.95), pct(latency_ms, 0.99), pct(latency_ms, 1.0),
         1e3 * align::StreamOptions{}.lookahead / fps + 50.0, pct(step_ms, 0.5), pct(step_ms, 1.0),
-        step_ms.front(), seconds / compute);
+        cold_ms, first_release_ms, seconds / compute);
   } else {
     std::printf("%-7s %.0f min (%lld frames): compute %.1f s, real-time factor %.1f\n", name,
                 seconds / 60.0, static_cast<long long>(Y.rows()), compute, seconds / compute);

@@ -192,14 +192,24 @@ AlignStatus Stream::push(const Eigen::MatrixXd& rows) {
                   "control frame " + std::to_string(n_ + r) + " contains NaN or infinity");
     }
   }
-  // Frame by frame up to each step boundary: a step sees exactly the frames before it.
+  // Frame by frame up to each step boundary: a step sees exactly the frames before it. The
+  // boundaries are the multiples of hop and, before the first solve, patch + 1 (the first count
+  // with two patches): the cold solve runs there, emitting nothing, so that the step which
+  // releases the first frames is a warm one (the cold align() took 6x a warm step, and the
+  // frames it released waited for it on top of the lookahead).
+  const int early = opt_.patch + 1;
   Eigen::Index at = 0;
   while (at < rows.rows()) {
-    const int to_boundary = so_.hop - n_ % so_.hop;
+    int to_boundary = so_.hop - n_ % so_.hop;
+    if (plan_.rows() == 0 && n_ < early) to_boundary = std::min(to_boundary, early - n_);
     const Eigen::Index take = std::min<Eigen::Index>(to_boundary, rows.rows() - at);
     append(rows, at, take);
     at += take;
-    if (n_ % so_.hop == 0 && !step(false)) return status_;
+    if (n_ % so_.hop == 0) {
+      if (!step(false)) return status_;
+    } else if (n_ == early && plan_.rows() == 0) {
+      if (!step(false, true)) return status_;
+    }
   }
   return status_;
 }
@@ -289,11 +299,11 @@ void Stream::trim(int w0) {
   drop_before(z_out_, z0_, w0);
 }
 
-bool Stream::step(bool last) {
+bool Stream::step(bool last, bool solve_only) {
   const int p = opt_.patch;
   const int m = so_.lookahead - so_.hop + 1;  // frames kept unemitted behind the newest frame
   const int target = last ? n_ : n_ - m;      // frames final after this step
-  if (target <= emitted_) return true;
+  if (target <= emitted_ && !solve_only) return true;
   if (n_ < p + 1) return true;  // not yet two patches (finish() checks the length)
   const int w0 = std::max(0, n_ - so_.window);
   const int nw = n_ - w0;  // window frames
@@ -407,6 +417,10 @@ bool Stream::step(bool last) {
   }
   plan_ = std::move(rows);
   q0_ = w0;
+  if (solve_only || target <= emitted_) {
+    ++steps_;
+    return true;
+  }
 
   // The new final frames [emitted_, target): blended from rows that are now all pinned.
   Eigen::MatrixXd xp = patch::blend(plan, X_, spec, nw, spec, threads);

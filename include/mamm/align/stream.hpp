@@ -20,7 +20,8 @@ struct StreamOptions {
   /// fps).
   int lookahead = 15;
   /// Solve every `hop` control frames, 1 to lookahead: steps happen when the count of frames
-  /// received is a multiple of hop (and at finish()), never depending on how the frames were
+  /// received is a multiple of hop (and at finish(), and the first cold solve at patch + 1),
+  /// never depending on how the frames were
   /// chunked into push() calls, so any chunking gives the same output bytes. Default: 5.
   int hop = 5;
   /// Control frames one step solves over (the latest ones, lookahead included), >= 2 lookahead +
@@ -54,8 +55,9 @@ struct StreamOptions {
 ///    coverage weight lambda scaled by min(1, window patches / original patches) (a window too
 ///    short to cover the original is not pulled to spread over all of it).
 /// Then every frame more than lookahead - hop frames behind the newest control frame is blended
-/// from pinned rows only, is final, and goes to pull(). The first step, when the first frames can
-/// be emitted, runs a cold align() of the window instead.
+/// from pinned rows only, is final, and goes to pull(). The first solve is a cold align() of the
+/// window instead, run when patch + 1 frames have arrived (whatever the hop) and releasing
+/// nothing, so the step that releases the first frames is a warm one.
 ///
 /// Constraints: negative ranges (original frames never used) and hard keyframes (stream control
 /// frame -> original frame, pinned in the solve and the blend when their patch is solved) hold;
@@ -97,7 +99,7 @@ class Stream {
  private:
   AlignStatus fail(AlignStatus s, const std::string& m);
   void append(const Eigen::MatrixXd& rows, Eigen::Index first, Eigen::Index count);
-  bool step(bool last);
+  bool step(bool last, bool solve_only = false);  // solve_only: the early cold solve, no emission
   void grow_distances(int w0, int patches_end);
   void trim(int w0);
 
