@@ -149,6 +149,19 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
     fail(AlignStatus::InvalidInput, "the negative keyframes leave no original patch usable");
     return;
   }
+  // A hard keyframe's patch (centred on its frame) must be usable: found here, not at the step
+  // that reaches it, mid-stream.
+  for (size_t k = 0; k < cons_.hard.size(); ++k) {
+    const HardKeyframe& h = cons_.hard[k];
+    const int col = std::clamp(h.frame - opt_.patch / 2, 0, lx_ - 1);
+    if (masked[static_cast<size_t>(col)]) {
+      fail(AlignStatus::InvalidInput,
+           "hard keyframe " + std::to_string(k + 1) + ": original frame " +
+               std::to_string(h.frame) + " is within half a patch (" +
+               std::to_string(opt_.patch / 2) + " frames) of a negative keyframe's range");
+      return;
+    }
+  }
   pending_.resize(0, X.cols());
   z_out_.resize(0, Z_.cols());
 }
@@ -179,14 +192,24 @@ AlignStatus Stream::push(const Eigen::MatrixXd& rows) {
                   "control frame " + std::to_string(n_ + r) + " contains NaN or infinity");
     }
   }
-  // Frame by frame up to each step boundary: a step sees exactly the frames before it.
+  // Frame by frame up to each step boundary: a step sees exactly the frames before it. The
+  // boundaries are the multiples of hop and, before the first solve, patch + 1 (the first count
+  // with two patches): the cold solve runs there, emitting nothing, so that the step which
+  // releases the first frames is a warm one (the cold align() took 6x a warm step, and the
+  // frames it released waited for it on top of the lookahead).
+  const int early = opt_.patch + 1;
   Eigen::Index at = 0;
   while (at < rows.rows()) {
-    const int to_boundary = so_.hop - n_ % so_.hop;
+    int to_boundary = so_.hop - n_ % so_.hop;
+    if (plan_.rows() == 0 && n_ < early) to_boundary = std::min(to_boundary, early - n_);
     const Eigen::Index take = std::min<Eigen::Index>(to_boundary, rows.rows() - at);
     append(rows, at, take);
     at += take;
-    if (n_ % so_.hop == 0 && !step(false)) return status_;
+    if (n_ % so_.hop == 0) {
+      if (!step(false)) return status_;
+    } else if (n_ == early && plan_.rows() == 0) {
+      if (!step(false, true)) return status_;
+    }
   }
   return status_;
 }
@@ -276,11 +299,11 @@ void Stream::trim(int w0) {
   drop_before(z_out_, z0_, w0);
 }
 
-bool Stream::step(bool last) {
+bool Stream::step(bool last, bool solve_only) {
   const int p = opt_.patch;
   const int m = so_.lookahead - so_.hop + 1;  // frames kept unemitted behind the newest frame
   const int target = last ? n_ : n_ - m;      // frames final after this step
-  if (target <= emitted_) return true;
+  if (target <= emitted_ && !solve_only) return true;
   if (n_ < p + 1) return true;  // not yet two patches (finish() checks the length)
   const int w0 = std::max(0, n_ - so_.window);
   const int nw = n_ - w0;  // window frames
@@ -394,6 +417,10 @@ bool Stream::step(bool last) {
   }
   plan_ = std::move(rows);
   q0_ = w0;
+  if (solve_only || target <= emitted_) {
+    ++steps_;
+    return true;
+  }
 
   // The new final frames [emitted_, target): blended from rows that are now all pinned.
   Eigen::MatrixXd xp = patch::blend(plan, X_, spec, nw, spec, threads);
