@@ -256,6 +256,24 @@ void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<
   out.rotation(f, leg.ankle) = ankle;
 }
 
+/// A planted foot's spot `held` (ground plane), moved towards `here` (where the input has the
+/// pinned joint on the ground plane at frame f, in the same frame of reference) just far enough
+/// that the leg reaches it to within `slack` (file units): holding `held` asks for the ankle at
+/// A + s d (d = held - here, s = 1); the largest s in [0, 1] with |A - H + s d| <= L, where L is
+/// the leg's length (hip to knee plus knee to ankle) plus the slack and |A - H| <= the length
+/// always, is the root of a quadratic. An IK target out of reach by e leaves the ankle at most e
+/// above it, so the slack bounds how far holding lifts the foot.
+Vector3d within_reach(const Eigen::MatrixXd& fk, int f, const Leg& leg, const Vector3d& held,
+                      const Vector3d& here, double slack) {
+  const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
+  const Vector3d a = A - H, d = held - here;
+  const double L = (K - H).norm() + (A - K).norm() + slack;
+  if ((a + d).norm() <= L || d.squaredNorm() == 0.0) return held;
+  const double dd = d.squaredNorm(), ad = a.dot(d);
+  const double disc = std::max(ad * ad - dd * (a.squaredNorm() - L * L), 0.0);
+  return here + std::clamp((-ad + std::sqrt(disc)) / dd, 0.0, 1.0) * d;
+}
+
 /// Per frame, the lift (file units, >= 0) that brings one leg's ankle and toe (`joints`) of `fk`
 /// up to `swing`'s clearance at their speed, outside the planted frames, spread and faded as
 /// foot_lock's comment says.
@@ -324,6 +342,9 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   }
   if (options.blend_frames < 0)
     throw std::invalid_argument("foot_lock: blend_frames must be at least 0");
+  if (!(options.lift >= 0.0))
+    throw std::invalid_argument("foot_lock: lift must be at least 0 (got " +
+                                std::to_string(options.lift) + ")");
   check_legs(motion, feet, "foot_lock");
 
   Motion out = motion;
@@ -369,16 +390,22 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     // Each run pins the joint that is planted more of the run: the toe (heel lifted or flat foot)
     // or the ankle (heel strike, toes up). The ankle keeps its global orientation, so moving the
     // ankle by the pin's correction moves the pin by the same amount.
-    std::vector<Vector3d> spot;
+    // spot: per planted frame, where its run holds the pin on the ground plane, in the unwrapped
+    // frame of a loop (its round's travel added), so that the spot stays put across the seam.
+    std::vector<Vector3d> spot(static_cast<size_t>(nf), Vector3d::Zero());
     std::vector<int> pin;
+    // The input's pin on the ground plane at planted frame f, unwrapped likewise.
+    auto input_pin = [&](int f, int joint) {
+      const int rounds = unwrapped[static_cast<size_t>(f)] / nf;
+      return Vector3d(ground(at(fk, f, joint), upv) + rounds * travel);
+    };
     auto offset = [&](const Hold& h) {
-      const int rounds = unwrapped[static_cast<size_t>(h.anchor)] / nf;
-      return Vector3d(spot[static_cast<size_t>(h.run)] - rounds * travel -
-                      ground(at(fk, h.anchor, pin[static_cast<size_t>(h.run)]), upv));
+      return Vector3d(spot[static_cast<size_t>(h.anchor)] -
+                      input_pin(h.anchor, pin[static_cast<size_t>(h.run)]));
     };
     runs = find_runs(planted, loop, run_of, unwrapped);
-    spot.assign(runs.size(), Vector3d::Zero());
     pin.assign(runs.size(), leg.ankle);
+    const double slack = options.lift * motion.skeleton.rest_extent();
     for (size_t r = 0; r < runs.size(); ++r) {
       double ankle_sum = 0.0, toe_sum = 0.0;
       for (int k = 0; k < runs[r].length; ++k) {
@@ -387,7 +414,13 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
         toe_sum += weight(f, ct);
       }
       if (ct >= 0 && toe_sum > ankle_sum) pin[r] = leg.toe;
-      spot[r] = ground(at(fk, runs[r].start, pin[r]), upv);
+      // Planted where the run starts; dragged along where the leg would not reach it.
+      Vector3d held = input_pin(runs[r].start, pin[r]);
+      for (int k = 0; k < runs[r].length; ++k) {
+        const int f = (runs[r].start + k) % nf;
+        held = within_reach(fk, f, leg, held, input_pin(f, pin[r]), slack);
+        spot[static_cast<size_t>(f)] = held;
+      }
     }
 
     if (!runs.empty()) {
@@ -432,6 +465,9 @@ FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLoc
   if (options.blend_frames < 0)
     throw std::invalid_argument("FootLockStream: blend_frames must be at least 0");
   if (options.loop) throw std::invalid_argument("FootLockStream: a stream does not loop");
+  if (!(options.lift >= 0.0))
+    throw std::invalid_argument("FootLockStream: lift must be at least 0 (got " +
+                                std::to_string(options.lift) + ")");
 }
 
 Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contacts) {
@@ -453,6 +489,7 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
   if (nf == 0) return out;
   const Vector3d upv = up_.vector();
   const int blend = options_.blend_frames;
+  const double slack = options_.lift * motion.skeleton.rest_extent();
 
   std::vector<Quaterniond> g;
   for (size_t l = 0; l < feet_.legs.size(); ++l) {
@@ -490,6 +527,8 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
       }
       st.in_run = planted;
       if (planted) {
+        // Dragged along where the leg would not reach the spot, as foot_lock does.
+        st.spot = within_reach(fk, f, leg, st.spot, ground(at(fk, f, st.pin), upv), slack);
         st.since_run = 0;
         st.end_offset = st.spot - ground(at(fk, f, st.pin), upv);
       } else if (st.since_run >= 0) {

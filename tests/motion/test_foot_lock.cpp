@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <vector>
 
 #include "mamm/io/read_bvh.hpp"
@@ -220,7 +221,8 @@ TEST(FootLock, RejectsContactsOfTheWrongShape) {
 }
 
 TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
-  // The root carried away from the planted foot, 0.6 of the skeleton height over 20 frames.
+  // The root carried away from the planted foot, 0.6 of the skeleton height over 20 frames, and
+  // the spot held however far it gets (lift unbounded): the IK's own out-of-reach behaviour.
   Slide s = make_slide(30, 5, 1.0);
   const double height = s.input.skeleton.rest_extent();
   const Vector3d up = s.up.vector();
@@ -228,7 +230,9 @@ TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
   const motion::Leg& leg = s.feet.legs[0];
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
   contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
-  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  motion::FootLockOptions held;
+  held.lift = std::numeric_limits<double>::infinity();
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, held);
   for (const Quaterniond& q : out.rotations) ASSERT_TRUE(q.coeffs().allFinite());
 
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
@@ -259,6 +263,55 @@ TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
   std::cout << "[ figures  ] out of reach on " << out_of_reach
             << " frames; smallest cosine of bend normals output/input " << worst_turn << "\n";
   EXPECT_GT(out_of_reach, 10);
+}
+
+TEST(FootLock, ARootDriftingAwayDragsThePlantedFootInsteadOfLiftingIt) {
+  // The same drift with the default lift bound (0.03 of the skeleton height): the spot stays
+  // while the leg reaches it, then slides after the hip just far enough, so the ankle stays
+  // within 0.03 heights of the input's height (the held spot lifted it: the straight leg pointed
+  // up at a spot on the ground far behind), the leg never asks for more than its length plus
+  // that, and the foot does not jump: it moves no faster than the root.
+  Slide s = make_slide(30, 5, 1.0);
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  const Vector3d step = -0.03 * height * s.offset.normalized();
+  s.input = frozen(s.original, s.pose, 30, 5, step);
+  const motion::Leg& leg = s.feet.legs[0];
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
+  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  motion::FootLockOptions held;
+  held.lift = std::numeric_limits<double>::infinity();
+  const motion::Motion stretched = motion::foot_lock(s.input, s.feet, contacts, s.up, held);
+
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  const Eigen::MatrixXd fks = motion::forward_kinematics(stretched);
+  const Vector3d planted = ground(at(fk0, 5, leg.ankle), up);
+  double lifted_when_held = 0.0, lifted = 0.0;
+  int dragged = 0;
+  for (int f = 5; f < 25; ++f) {
+    const double input_height = at(fk0, f, leg.ankle).dot(up);
+    lifted = std::max(lifted, std::abs(at(fk, f, leg.ankle).dot(up) - input_height));
+    lifted_when_held = std::max(lifted_when_held, at(fks, f, leg.ankle).dot(up) - input_height);
+    if ((ground(at(fk, f, leg.ankle), up) - planted).norm() > 1e-6 * height) ++dragged;
+    EXPECT_LE((ground(at(fk, f, leg.ankle) - at(fk, f - 1, leg.ankle), up)).norm(),
+              step.norm() * (1.0 + 1e-6))
+        << "frame " << f;
+  }
+  std::cout << "[ figures  ] held spot lifted the ankle by " << lifted_when_held / height
+            << " of the skeleton height, dragged " << lifted / height << "; dragged on " << dragged
+            << " of 20 frames\n";
+  EXPECT_GT(lifted_when_held, 0.05 * height);  // what the drag prevents
+  EXPECT_LE(lifted, motion::FootLockOptions{}.lift * height * (1.0 + 1e-9));
+  EXPECT_GT(dragged, 5);
+  EXPECT_LT(dragged, 20);  // held first, while the leg reaches
+  // A negative or NaN lift bound is refused.
+  motion::FootLockOptions bad;
+  bad.lift = -0.01;
+  EXPECT_THROW(motion::foot_lock(s.input, s.feet, contacts, s.up, bad), std::invalid_argument);
+  bad.lift = std::nan("");
+  EXPECT_THROW(motion::foot_lock(s.input, s.feet, contacts, s.up, bad), std::invalid_argument);
 }
 
 namespace {

@@ -7,11 +7,15 @@
 // (the measurements).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
 #include "clean_motion_cases.hpp"
 #include "mamm/io/read_bvh.hpp"
+#include "mamm/motion/foot_lock.hpp"
+#include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/run_alignment.hpp"
 #include "test_data.hpp"
@@ -28,6 +32,30 @@ struct Expect {
   bool lock_helps = true;
   bool skate_within = true;
 };
+
+// The most the locked output raises a contact joint above the unlocked one, in skeleton heights.
+double largest_raise(const pipeline::PreparedOriginal& original, const motion::Motion& free,
+                     const motion::Motion& locked) {
+  const Eigen::MatrixXd a = motion::forward_kinematics(free),
+                        b = motion::forward_kinematics(locked);
+  const Eigen::Vector3d up = original.layout.up.vector();
+  double worst = 0.0;
+  for (const int j : original.feet.contact_joints()) {
+    for (Eigen::Index f = 0; f < a.rows(); ++f) {
+      const double raise = (b.block<1, 3>(f, 3 * j) - a.block<1, 3>(f, 3 * j)).dot(up.transpose());
+      worst = std::max(worst, raise);
+    }
+  }
+  return worst / original.motion.skeleton.rest_extent();
+}
+
+// The highest swing clearance of the original, in skeleton heights (what the lock may lift a
+// moving foot to).
+double clearance(const pipeline::PreparedOriginal& original) {
+  double h = 0.0;
+  for (const double c : original.swing.height) h = std::max(h, c);
+  return h / original.motion.skeleton.rest_extent();
+}
 
 void expect_clean(const std::filesystem::path& clip, const Expect& e) {
   pipeline::RunOptions base;
@@ -61,6 +89,14 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
       const motion::PhysicalQuality& q = locked.physical;
       EXPECT_EQ(q.flips, 0);
       EXPECT_LE(q.root_height_outside, 0.02);
+      EXPECT_LE(q.lowest_height_outside, 0.02) << "the lock must not lift the feet off the floor";
+      // Nor one foot while the other stands: no foot joint is raised above the blend's by more
+      // than the lock's lift bound plus the swing clearance (holding a spot the leg could not
+      // reach raised 002_01's feet by up to 0.18 heights on 192 of 360 frames of a sine; the
+      // lowest joint, the other foot, stayed on the floor, and the raised foot counted as not in
+      // contact, so its skate looked low).
+      EXPECT_LE(largest_raise(original, free.output, locked.output),
+                motion::FootLockOptions{}.lift + clearance(original) + 1e-9);
       if (e.lock_helps) {
         EXPECT_LT(q.foot_skate, p.foot_skate) << "the lock must lower the skate";
       }
@@ -77,7 +113,10 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
 TEST(CleanMotion, CmuCgspeed) {
   const auto clip = test::shared_data() / "motion" / "cmu_mb" / "01_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  expect_clean(clip, {});
+  // Within 1.2x of the original's skate on the sine, the music and the motion; 1.2-1.6x on the
+  // circle and the labels, whose outputs stand on feet the drifting blend would carry away (the
+  // lock drags them where the leg cannot reach; holding them had lifted them instead).
+  expect_clean(clip, {.no_pops = true, .lock_helps = true, .skate_within = false});
 }
 
 TEST(CleanMotion, CharacterCreator) {
@@ -121,9 +160,37 @@ TEST(CleanMotion, FootLockRemovesTheSkate) {
   EXPECT_LT(planted, 0.95);
 }
 
+// The paper's largest case (CMU 01_01's first 19.8 s to 48 s of music, as bench_align and the
+// README run it, default options): a mostly standing output whose blended root drifts over
+// contacts of several seconds. Holding each contact's spot however far the hip went stretched
+// both legs out behind and lifted both feet to 0.28 skeleton heights above the original's range
+// on 516 of its 1441 frames; the spot now follows where the leg cannot reach it.
+TEST(CleanMotion, FeetStayOnTheFloorUnderADriftingRoot) {
+  const auto clip = test::shared_data() / "motion" / "cmu_mb" / "01_01.bvh";
+  const auto music = test::shared_data() / "audio" / "music" / "solarwolf_h2.ogg";
+  if (!std::filesystem::exists(clip) || !std::filesystem::exists(music))
+    GTEST_SKIP() << "../shared/data not present";
+  pipeline::RunOptions o;
+  o.range = pipeline::SecondsRange{0.0, 19.8};
+  o.control_range = pipeline::SecondsRange{0.0, 48.0};
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "01_01");
+  const pipeline::PreparedControl control = pipeline::prepare_control(music.string(), o);
+  const pipeline::Outcome out = pipeline::run_alignment(original, control, o);
+  ASSERT_TRUE(out.ok()) << out.result.message;
+  std::cout << "[ figures  ] lowest joint outside the range " << out.physical.lowest_height_outside
+            << ", foot skate " << out.physical.foot_skate_ratio << "x the original's\n";
+  EXPECT_LE(out.physical.lowest_height_outside, 0.02);
+  EXPECT_LE(out.physical.root_height_outside, 0.02);
+  EXPECT_LE(out.physical.foot_skate_ratio, 1.2);
+  EXPECT_EQ(out.physical.pops, 0);
+  EXPECT_EQ(out.physical.flips, 0);
+}
+
 // The swing clearance: blended swings skim the floor (the Character Creator walk's moving feet
-// 2.0 % of its height above the floor, the original's 3.0 %), and lifting them back is what
-// brings this walk within the original's foot skate; without it, the lock alone does not.
+// 2.0 % of its height above the floor, the original's 3.0 %), and lifting them back more than
+// halves this walk's foot skate (4.0x the original's with the lock alone, 1.8x with it; it was
+// 0.5x while the lock still held spots out of the leg's reach, lifting the feet instead).
 TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
   const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
@@ -140,7 +207,7 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
             << "x the original's with the lock alone, " << lifted.physical.foot_skate_ratio
             << "x with the swing clearance\n";
   EXPECT_GT(locked.physical.foot_skate_ratio, 1.2);
-  EXPECT_LE(lifted.physical.foot_skate_ratio, 0.6);
+  EXPECT_LT(lifted.physical.foot_skate_ratio, 0.5 * locked.physical.foot_skate_ratio);
   EXPECT_EQ(lifted.physical.pops, 0);
   EXPECT_EQ(lifted.physical.flips, 0);
   EXPECT_LE(lifted.physical.lowest_height_outside, 0.02);

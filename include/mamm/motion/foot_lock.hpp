@@ -20,6 +20,18 @@ struct FootLockOptions {
   double threshold = 0.3;
   /// Frames over which the lock is blended out after a contact ends. Default: 4.
   int blend_frames = 4;
+  /// How far a held spot may lift a planted foot above the input's height, as a fraction of the
+  /// skeleton's rest extent. A spot the leg cannot reach is approached as far as the leg reaches,
+  /// which leaves the ankle short of it, above the ground, by at most the distance it is out of
+  /// reach; so where the spot would be more than this out of reach, it is dragged along towards
+  /// the input's foot just far enough (the foot slides) instead. Found on the paper's case (CMU
+  /// 01_01 to music): a standing output whose root drifts over contacts of several seconds had
+  /// both feet lifted to 0.28 skeleton heights above the original's range (516 of 1441 frames).
+  /// 0.03, the contact band of ALGORITHM.md §7's foot skate: over bench_clean_motion --quick's
+  /// 600 alignments it took the worst height outside the original's range from 0.41 to 0.094 and
+  /// the cases within 2 % from 431 to 489, the clean ones from 173 to 176; 0.01 dragged feet
+  /// where 0.03 holds them (clean cases 144). Infinity: the spot is always held. Default: 0.03.
+  double lift = 0.03;
   /// The output loops: contacts may run across the last frame into the first. Default: false.
   bool loop = false;
   /// The original's swing clearance (swing_clearance). Given, a foot that is not planted and
@@ -33,7 +45,10 @@ struct FootLockOptions {
 /// order) is at or above options.threshold, the run pins the joint planted more of the run (the
 /// toe: heel lifted or flat foot; the ankle: heel strike), whose target is its position at the
 /// run's first frame projected to the ground plane, at its own height per frame (so heel lifts
-/// remain); the ankle moves by the pin's correction. Hip and knee rotations are solved by a
+/// remain); the ankle moves by the pin's correction. Frame by frame through the run, the spot is
+/// kept while the leg reaches it to within options.lift: where it would not, it moves on the ground
+/// plane towards the input's pin just far enough (a slide), so a long contact under a drifting
+/// root never stretches the leg up off the ground. Hip and knee rotations are solved by a
 /// two-bone IK (knee bends in the plane it already bends in, bone lengths kept exactly), and the
 /// ankle's global orientation is kept, so the foot does not tilt (also in the blends) and the toe
 /// moves with the ankle. Root motion and every other joint are unchanged. Out-of-reach targets are
@@ -60,8 +75,9 @@ struct FootLockOptions {
 /// the first's plus one step, the mean of the two steps beside the seam; 0 for a loop in place).
 ///
 /// contacts: #frames by Feet::contact_joints().size() weights in [0, 1] (NaN: not planted).
-/// Throws std::invalid_argument when contacts has another shape, blend_frames is negative, or a
-/// leg's joints are missing or are not a chain below the root (hip above knee above ankle).
+/// Throws std::invalid_argument when contacts has another shape, blend_frames is negative, lift is
+/// negative (or NaN), or a leg's joints are missing or are not a chain below the root (hip above
+/// knee above ankle).
 Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
                  const UpAxis& up, const FootLockOptions& options = {});
 
@@ -72,8 +88,9 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 ///
 /// Per leg and frame, as foot_lock: planted where the ankle's or the toe's weight is at or above
 /// options.threshold; a run's spot is its pinned joint's ground position at the run's first frame
-/// (so the lock starts where the input's foot is: no blend in is needed); inside a run the ankle
-/// is moved so that the pin stays on its spot; for options.blend_frames frames after a run the
+/// (so the lock starts where the input's foot is: no blend in is needed), dragged along frame by
+/// frame where the leg would not reach it to within options.lift; inside a run the ankle is moved
+/// so that the pin stays on its spot; for options.blend_frames frames after a run the
 /// correction the run ended with is faded out by the same smoothstep slerp; the same two-bone IK
 /// (bone lengths kept, the knee in its own bend plane, the ankle's global orientation kept).
 /// What differs, because later frames are not known:
@@ -91,7 +108,8 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 /// options.loop must be false.
 class FootLockStream {
  public:
-  /// Throws std::invalid_argument when options.blend_frames is negative or options.loop is set.
+  /// Throws std::invalid_argument when options.blend_frames or options.lift is negative (or lift
+  /// NaN), or options.loop is set.
   FootLockStream(const Feet& feet, const UpAxis& up, const FootLockOptions& options = {});
 
   /// The next #frames(motion) frames locked. `motion` continues the frames of earlier calls (the
