@@ -26,6 +26,7 @@
 #include "mamm/patch/patches.hpp"
 #include "mamm/pipeline/format_number.hpp"
 #include "mamm/pipeline/library_cache.hpp"
+#include "mamm/pipeline/library_schedule.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/report.hpp"
@@ -279,9 +280,22 @@ int run_align(const std::vector<std::string>& words) {
       std::fprintf(stderr, "mamm align: a library of %d clips on one skeleton\n",
                    static_cast<int>(original.clips.size()));
     }
-    const MemoryEstimate memory = estimate_peak_memory(
-        {static_cast<int>(X.rows()), y.frames(), aopt.patch, static_cast<int>(cons.soft.size()),
-         aopt.loop, aopt.schedule == align::Schedule::Exact});
+    AlignSize size{
+        static_cast<int>(X.rows()),         y.frames(), aopt.patch,
+        static_cast<int>(cons.soft.size()), aopt.loop,  aopt.schedule == align::Schedule::Exact};
+    size.library =
+        pipeline::effective_schedule(opt, static_cast<int>(X.rows())) == align::Schedule::Library;
+    size.library_budget = aopt.library_budget;
+    size.channels = static_cast<int>(X.cols());
+    size.joints = original.motion.joints();
+    size.pca_dims = aopt.pca_dims;
+    if (size.library && aopt.schedule == align::Schedule::Fast) {
+      std::fprintf(stderr,
+                   "mamm align: %d original frames: above %d the fast schedule switches to the "
+                   "library schedule (%d frames kept; --schedule exact stays dense)\n",
+                   static_cast<int>(X.rows()), pipeline::kLibraryAutoFrames, aopt.library_budget);
+    }
+    const MemoryEstimate memory = estimate_peak_memory(size);
     const double need_mb = std::ceil(memory.peak_bytes / kBytesPerMB);
     if (memory.peak_bytes / kBytesPerMB > max_memory_mb) {
       std::fprintf(stderr,
@@ -299,6 +313,8 @@ int run_align(const std::vector<std::string>& words) {
         original, control, opt, cons,
         [&](const align::Progress& p) { return printer(p) && !signals.received(); });
     const align::AlignResult& r = outcome.result;
+    if (outcome.library.used)
+      std::fprintf(stderr, "mamm align: %s\n", outcome.library.note.c_str());
     if (r.status == align::AlignStatus::Cancelled && signals.received())
       return interrupted("; nothing written");
     if (!r.ok()) {

@@ -10,6 +10,24 @@
 namespace mamm::cli {
 
 MemoryEstimate estimate_peak_memory(const AlignSize& s) {
+  if (s.library) {
+    AlignSize dense = s;
+    dense.library = false;
+    dense.frames_x = std::min(s.frames_x, s.library_budget + 4 * s.patch);
+    MemoryEstimate e = estimate_peak_memory(dense);
+    const double nx = std::max(0, s.frames_x), c = s.channels, j = s.joints;
+    const double held = 8.0 * nx * (c + 7.0 * j);
+    // The candidates: at most 50,000 patches of patch x pca doubles, twice (patches, chunk work).
+    const double candidates = std::min(nx / 4.0, 50000.0) * s.patch * s.pca_dims;
+    const double selection = 8.0 * std::max(nx * (c + s.pca_dims + 8.0), 2.0 * candidates);
+    const double sub = 8.0 * dense.frames_x * (c + 7.0 * j);
+    e.library_bytes = held + selection;
+    e.peak_bytes =
+        kBaseBytes +
+        kAllocatorSlack *
+            (held + std::max(selection, sub + std::max(e.solver_bytes, e.distances_bytes)));
+    return e;
+  }
   const double px = std::max(0, s.frames_x - s.patch + 1);
   const double py = s.loop ? std::max(0, s.frames_y) : std::max(0, s.frames_y - s.patch + 1);
   const double lx = px + s.soft;

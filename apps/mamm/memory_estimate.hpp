@@ -16,6 +16,14 @@ struct AlignSize {
   int soft = 0;        ///< soft keyframes (each adds one example patch to both sides)
   bool loop = false;   ///< circular control patches: Ny of them instead of Ny - patch + 1
   bool exact = false;  ///< the exact schedule (else fast)
+  /// The library schedule (pipeline::effective_schedule): the dense fast step runs on at most
+  /// library_budget frames selected from the library; then `channels` and `joints` size the
+  /// library itself, which the estimate counts (it grows linearly with frames_x).
+  bool library = false;
+  int library_budget = 4000;
+  int channels = 0;  ///< feature channels C of the original
+  int joints = 0;    ///< the skeleton's joints
+  int pca_dims = 32;
 };
 
 /// Bytes of one MB as printed and parsed here (2^20, as /usr/bin/time's kbytes are 2^10).
@@ -30,6 +38,10 @@ constexpr double kBaseBytes = 18.0 * kBytesPerMB;
 constexpr double kAllocatorSlack = 1.10;
 
 struct MemoryEstimate {
+  /// Library schedule only (else 0): the library held (X, translations, rotations: 8 Nx (C + 7 J))
+  /// and the selection's peak beside it (the centred copy and range finder of the principal
+  /// coordinates, 8 Nx (C + pca + 8), or the candidate patches and their k-means).
+  double library_bytes = 0;
   double solver_bytes = 0;     ///< align::align's solves in the last (full-length) stage
   double distances_bytes = 0;  ///< building patch-distance matrices (make_stage, align::quality)
   double peak_bytes = 0;       ///< kBaseBytes + kAllocatorSlack x the larger of the two
@@ -45,6 +57,9 @@ struct MemoryEstimate {
 /// then D_Y per stage, align::quality D_X, D_X', D_Y and the cross distances while the final plan
 /// is alive). The distances term is the peak when the control is about twice the original's
 /// length or more, or the original 3.6 times the control's. Matches src/align at 5a2109a.
+/// Library schedule: kBaseBytes + kAllocatorSlack (library_bytes + the larger of the dense
+/// fast estimate (solver, distances) at min(Nx, library_budget + 4 patch) frames plus that
+/// sub-library's copy), so the peak grows linearly in Nx.
 MemoryEstimate estimate_peak_memory(const AlignSize& size);
 
 /// "512", "512M", "512MB", "2G", "2GB", "1.5G", "1T" (case-insensitive unit; MB when none) in MB;

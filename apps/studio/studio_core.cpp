@@ -179,7 +179,12 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
     throw std::runtime_error(std::string("alignment failed (") + align::to_string(r.status) +
                              "): " + r.message);
   const bool scaled = !final && preview.scaled;
-  const int gx = final ? fx : preview.frames_x;
+  // Under the library schedule the plan's columns are the selected sub-library's patches: its
+  // frames map back to the library's through frame_of (empty otherwise).
+  const std::vector<int>& sub_frames = outcome.library.frame_of;
+  auto library_frame = [&](int g) { return sub_frames.empty() ? g : sub_frames[g]; };
+  const int gx =
+      final ? (sub_frames.empty() ? fx : static_cast<int>(sub_frames.size())) : preview.frames_x;
   const int gy = final ? fy : preview.frames_y;
   const motion::Motion& m = outcome.output;
   out.bvh = io::format_bvh(m);
@@ -210,7 +215,7 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
     Eigen::Index best = 0;
     if (gpy > 0) r.plan.row(row).maxCoeff(&best);
     const int frame = std::clamp(static_cast<int>(best) + options.patch / 2, 0, gx - 1);
-    matches.push_back(scaled ? pipeline::map_frame(frame, gx, fx) : frame);
+    matches.push_back(scaled ? pipeline::map_frame(frame, gx, fx) : library_frame(frame));
   }
   // The output's planted feet: the full run's plan-weighted vote (pipeline::Outcome::contacts);
   // a preview has none, so each output frame takes its matched original frame's.
@@ -226,7 +231,8 @@ bool run_alignment(const Original& orig, const AlignRequest& req, bool final,
   json sugg = json::array();
   for (const pipeline::Suggestion& s : pipeline::suggest_keyframes(r.plan, gy, gx, options)) {
     const int cf = scaled ? pipeline::map_frame(s.output_frame, gy, fy) : s.output_frame;
-    const int of = scaled ? pipeline::map_frame(s.original_frame, gx, fx) : s.original_frame;
+    const int of =
+        scaled ? pipeline::map_frame(s.original_frame, gx, fx) : library_frame(s.original_frame);
     json e = {{"output_frame", cf},
               {"output_time", cf / kFps},
               {"original_frame", of},

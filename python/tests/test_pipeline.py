@@ -197,7 +197,8 @@ def test_align_defaults_come_from_the_cpp_struct():
     d = mamm.ALIGN_DEFAULTS
     assert d == {"alpha": 0.8, "lambda": 0.05, "epsilon": 1.0, "stages": 6, "rounds": 20, "patch": 11,
                  "normalize": "max", "iterations": 25, "loop": False, "schedule": "fast",
-                 "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32, "pca_dims": 32,
+                 "library_budget": 4000, "precision": "auto", "threads": 0, "rank_x": 16, "rank_y": 32,
+                 "pca_dims": 32,
                  "fps": 30.0, "trim": "auto", "range": None, "control_type": None, "control_fps": None,
                  "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None,
                  "up": "auto", "foot_lock": True}
@@ -280,7 +281,7 @@ def test_schedule_precision_and_threads(clip, aligned):
     oute, plane, reporte = mamm.align(clip, sine(60, 20), schedule="exact", **FAST)
     assert reporte["options"]["schedule"] == "exact" and reporte["options"]["precision"] == "double"
     assert plane.shape == aligned[1].shape
-    with pytest.raises(ValueError, match="^schedule: expected fast or exact, got 'quick'$"):
+    with pytest.raises(ValueError, match="^schedule: expected fast, exact or library, got 'quick'$"):
         mamm.align(clip, sine(60, 20), schedule="quick")
     with pytest.raises(ValueError, match="^precision: expected auto, single or double, got 'half'$"):
         mamm.align(clip, sine(60, 20), precision="half")

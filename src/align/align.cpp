@@ -480,7 +480,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   // Fast schedule: the original's frames in their first pca_dims principal coordinates. Only
   // distances between frames enter the solver, and they barely change (ALGORITHM.md §8); the
   // output is blended from the full frames with the final plan.
-  const bool fast = opt.schedule == Schedule::Fast;
+  const bool fast = opt.schedule != Schedule::Exact;  // Library: Fast on the X given
   const Eigen::MatrixXd Xw = fast ? principal_coordinates(X, opt.pca_dims) : X;
   const StageProblem* last_stage = nullptr;
   StageProblem final_stage;

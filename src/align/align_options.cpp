@@ -9,7 +9,17 @@ namespace mamm::align {
 
 const char* to_string(Normalization n) { return n == Normalization::Max ? "max" : "mean"; }
 
-const char* to_string(Schedule s) { return s == Schedule::Exact ? "exact" : "fast"; }
+const char* to_string(Schedule s) {
+  switch (s) {
+    case Schedule::Exact:
+      return "exact";
+    case Schedule::Library:
+      return "library";
+    case Schedule::Fast:
+      break;
+  }
+  return "fast";
+}
 
 const char* to_string(Precision p) {
   switch (p) {
@@ -31,7 +41,7 @@ std::optional<Normalization> parse_normalization(std::string_view t) {
 }
 
 std::optional<Schedule> parse_schedule(std::string_view t) {
-  for (const auto s : {Schedule::Fast, Schedule::Exact}) {
+  for (const auto s : {Schedule::Fast, Schedule::Exact, Schedule::Library}) {
     if (t == to_string(s)) return s;
   }
   return std::nullopt;
@@ -89,6 +99,10 @@ std::string AlignOptions::validate() const {
     bad("threads must be from 0 (one per core) to 64 (got " + std::to_string(threads) + ")");
   if (pca_dims < 1 || pca_dims > 1024)
     bad("pca_dims must be from 1 to 1024 (got " + std::to_string(pca_dims) + ")");
+  if (library_budget < 200 || library_budget > 100000) {
+    bad("library_budget must be from 200 to 100000 frames (got " + std::to_string(library_budget) +
+        ")");
+  }
   return msg.str();
 }
 

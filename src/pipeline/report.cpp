@@ -63,6 +63,16 @@ json report_json(const PreparedOriginal& original, const PreparedControl& contro
   j["seconds"] = r.seconds;
   j["gw_evaluations"] = r.gw_evaluations;
   j["warm_started"] = r.warm_started;
+  // The schedule that ran (the fast one may have switched to library by itself) and, under the
+  // library schedule, what it selected.
+  j["schedule"] = outcome.library.used ? "library" : align::to_string(options.align.schedule);
+  if (outcome.library.used) {
+    const LibraryScheduleReport& l = outcome.library;
+    j["library_schedule"] = {{"automatic", l.automatic},   {"library_frames", l.library_frames},
+                             {"frames", l.frames},         {"segments", l.segments},
+                             {"candidates", l.candidates}, {"clusters", l.clusters},
+                             {"seconds", l.seconds},       {"note", l.note}};
+  }
   j["quality"] = quality_json(outcome, options.foot_lock && original.feet.found());
   const motion::UpAxis& up = original.layout.up;
   j["inputs"]["up"] = std::string(up.positive ? "" : "-") + static_cast<char>('x' + up.axis);

@@ -7,6 +7,8 @@
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/foot_lock.hpp"
 #include "mamm/patch/patches.hpp"
+#include "mamm/pipeline/library_schedule.hpp"
+#include "run_dense.hpp"
 
 namespace mamm::pipeline {
 
@@ -146,6 +148,15 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
                       const RunOptions& options, const align::Constraints& constraints,
                       const align::ProgressCallback& progress, const align::WarmStart* warm,
                       const align::QualityReference* quality_ref) {
+  if (effective_schedule(options, original.frames()) == align::Schedule::Library)
+    return run_library_schedule(original, control, options, constraints, progress);
+  return run_dense_alignment(original, control, options, constraints, progress, warm, quality_ref);
+}
+
+Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedControl& control,
+                            const RunOptions& options, const align::Constraints& constraints,
+                            const align::ProgressCallback& progress, const align::WarmStart* warm,
+                            const align::QualityReference* quality_ref) {
   Outcome o;
   if (std::string m = check_constraints(constraints, original, control, options.align.patch);
       !m.empty()) {

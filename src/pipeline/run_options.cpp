@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "mamm/pipeline/format_number.hpp"
+#include "mamm/pipeline/library_schedule.hpp"
 
 namespace mamm::pipeline {
 namespace {
@@ -195,16 +196,26 @@ const std::vector<Entry>& entries() {
         [](R& o, const json& v, const std::string& k) { o.align.loop = boolean(v, k); },
         [](const R& o) { return json(o.align.loop); });
     add(
-        "schedule", "fast|exact",
-        std::string("fast (low-rank GW, plan reuse) or the paper's exact schedule (default ") +
+        "schedule", "fast|exact|library",
+        std::string("fast (low-rank GW, plan reuse; above ") + std::to_string(kLibraryAutoFrames) +
+            " original frames it switches to library), the paper's exact schedule, or library "
+            "(align to library_budget frames selected from a large library) (default " +
             align::to_string(a.schedule) + ")",
         [](R& o, const json& v, const std::string& k) {
           const auto t = as_text(v);
           const auto s = t ? align::parse_schedule(*t) : std::nullopt;
-          if (!s) throw OptionError(k, "expected fast or exact, got " + shown(v));
+          if (!s) throw OptionError(k, "expected fast, exact or library, got " + shown(v));
           o.align.schedule = *s;
         },
         [](const R& o) { return json(align::to_string(o.align.schedule)); });
+    add(
+        "library_budget", "N",
+        "library schedule: frames of the library the alignment keeps, 200..100000 (default " +
+            std::to_string(a.library_budget) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.align.library_budget = whole_in(v, k, 200, 100000);
+        },
+        [](const R& o) { return json(o.align.library_budget); });
     add(
         "precision", "auto|single|double",
         std::string("the solver's floating point: auto is single with the fast schedule, double "

@@ -197,6 +197,10 @@ mamm_cli_test(align_help_library RC 0 ARGS align --help STDOUT_HAS "repeat it, o
 add_test(NAME cli.align_library_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_cache_cli.sh
                                               $<TARGET_FILE:mamm> ${PROJECT_SOURCE_DIR} ${OUT}/library_cache)
 mamm_cli_test(align_help_cache RC 0 ARGS align --help STDOUT_HAS "--cache auto|off|FILE")
+# The library schedule (tests/cli/library_schedule_cli.sh, docs/libraries.md): the automatic switch
+# above 12000 frames and its estimate, exact never switching, --schedule library and its report.
+add_test(NAME cli.align_library_schedule COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_schedule_cli.sh
+                                                 $<TARGET_FILE:mamm> ${PROJECT_SOURCE_DIR} ${OUT}/library_schedule)
 
 # The peak-memory estimate behind `mamm align --max-memory` (apps/mamm/memory_estimate.*).
 mamm_add_test(test_cli_memory SOURCES test_memory_estimate.cpp DEPS mamm_cli_memory)

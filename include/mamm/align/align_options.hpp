@@ -26,9 +26,14 @@ enum class Schedule {
   /// on a full solve every third round, the rounds between reusing its plan corrected exactly for
   /// the change in the W cost (no GW gradient evaluated).
   Fast,
+  /// For libraries of many frames (docs/libraries.md, "The library schedule"): a coarse solve
+  /// against k-means representatives of the library's patches selects about `library_budget`
+  /// frames (select_library), then the fast schedule aligns to those. The selection is
+  /// pipeline::run_alignment's; align() itself runs it as Schedule::Fast on the X it is given.
+  Library,
 };
 
-/// "exact" or "fast".
+/// "exact", "fast" or "library".
 const char* to_string(Schedule s);
 /// The schedule named by to_string; nullopt for any other text.
 std::optional<Schedule> parse_schedule(std::string_view text);
@@ -83,10 +88,13 @@ struct AlignOptions {
   /// traffic and twice the SIMD width; the quality figures agree with double to 3 decimals,
   /// bench_quality).
   Precision precision = Precision::Auto;
+  /// Library schedule: frames of the library the dense fast alignment sees, 200 to 100000.
+  /// Default: 4000 (docs/libraries.md has the measurements behind it).
+  int library_budget = 4000;
   /// Whether solves run in single precision under these options.
   bool single_precision() const {
     return precision == Precision::Single ||
-           (precision == Precision::Auto && schedule == Schedule::Fast);
+           (precision == Precision::Auto && schedule != Schedule::Exact);
   }
   /// Threads for the whole alignment (the solver's plan-sized work, FsugwOptions::threads, the W
   /// cost, the blend and each stage's set-up), 0 to 64: 0 is one per core

@@ -30,12 +30,14 @@ nlohmann::json terms_json(const ot::FsugwTerms& t);
 /// "labels"}, "options": options_json(options), "keyframes":
 /// {"soft", "hard", "negative"} counts, "stages": [{"frames_x", "frames_y", "patches_x",
 /// "patches_y", "seconds", "solves", "gw_evaluations", "losses"}], "seconds", "gw_evaluations",
-/// "warm_started", "quality" (quality_json of the outcome), "output": {"frames", "fps"},
-/// "provenance" (when the alignment succeeded): {"clip", "frame", "weight"} (one entry per output
-/// frame: Provenance::clip, ::frame, ::weight), "share" (one per clip, summing to 1)}. "inputs"
-/// also lists "clips": [{"motion", "first_frame" (in the frames used), "frames_used",
-/// "motion_frames", "motion_fps", "leading_frames_dropped"}], one entry for a single original;
-/// the other "inputs" fields describe the first clip, except "frames_used" (all clips).
+/// "warm_started", "schedule" (the one that ran: "library" when the fast one switched),
+/// "library_schedule" (only when it ran: LibraryScheduleReport's fields), "quality" (quality_json
+/// of the outcome), "output": {"frames", "fps"}, "provenance" (when the alignment succeeded):
+/// {"clip", "frame", "weight"} (one entry per output frame: Provenance::clip, ::frame, ::weight),
+/// "share" (one per clip, summing to 1)}. "inputs" also lists "clips": [{"motion", "first_frame"
+/// (in the frames used), "frames_used", "motion_frames", "motion_fps", "leading_frames_dropped"}],
+/// one entry for a single original; the other "inputs" fields describe the first clip, except
+/// "frames_used" (all clips).
 nlohmann::json report_json(const PreparedOriginal& original, const PreparedControl& control,
                            const RunOptions& options, const align::Constraints& constraints,
                            const Outcome& outcome);

@@ -41,6 +41,24 @@ struct Provenance {
 Provenance provenance(const Eigen::MatrixXd& plan, const std::vector<int>& clip_first, int frames_x,
                       int frames_y, int patch, bool loop);
 
+/// What the library schedule did in a run (docs/libraries.md, "The library schedule").
+struct LibraryScheduleReport {
+  bool used = false;       ///< the run aligned to a selection of the library
+  bool automatic = false;  ///< the fast schedule switched to it by itself (kLibraryAutoFrames)
+  int library_frames = 0;  ///< the whole library's frames
+  int frames = 0;          ///< frames selected (what the dense step aligned to)
+  int segments = 0;        ///< their segments (each a clip of the sub-library)
+  int candidates = 0;      ///< library patches clustered (0: everything usable was kept)
+  int clusters = 0;        ///< representatives
+  double seconds = 0.0;    ///< the selection's time (the dense step's is result.seconds)
+  /// Each frame of the sub-library (result.plan's columns are its patches): its frame in the
+  /// library's X. Empty unless used.
+  std::vector<int> frame_of;
+  /// One line for stderr and the report: "library schedule (automatic above 12000 frames):
+  /// 4012 of 100000 frames in 131 segments, from 512 representatives of 25000 patches, 3.2 s".
+  std::string note;
+};
+
 /// What a run produced.
 struct Outcome {
   align::AlignResult result;  ///< status, output features (#frames_y by C), plan, stages
@@ -55,6 +73,11 @@ struct Outcome {
   Eigen::MatrixXd contacts;
   /// Per output frame the clip and frame it draws most from, per clip its share (empty unless ok).
   Provenance provenance;
+  /// The library schedule's selection (`used` false under the dense schedules). When used,
+  /// result.plan's columns are the patches of the selected sub-library (pipeline::sub_original),
+  /// not of the whole library, and `quality` is measured against the sub-library; provenance is
+  /// mapped back to the real clips and frames.
+  LibraryScheduleReport library;
 
   bool ok() const { return result.ok(); }
 };
@@ -78,6 +101,9 @@ Eigen::MatrixXd vote_contacts(const Eigen::MatrixXd& plan, const Eigen::MatrixXd
 /// alignment that does not succeed is returned as its status and message (nothing decoded); the
 /// front ends report it as the alignment's failure, not the control file's. `quality_ref`, when
 /// given, must be quality_reference(original.X, options.align.patch) (the studio keeps it).
+/// Under the library schedule (effective_schedule: asked for, or the fast schedule above
+/// kLibraryAutoFrames) it selects part of the library and aligns to that (library_schedule.hpp,
+/// Outcome::library); `warm` and `quality_ref` are then not used (warm_message says so).
 Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& control,
                       const RunOptions& options, const align::Constraints& constraints = {},
                       const align::ProgressCallback& progress = {},
