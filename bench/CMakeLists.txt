@@ -22,3 +22,5 @@ endif()
 mamm_add_bench(bench_quality SOURCES bench_quality.cpp DEPS mamm::align mamm::io mamm::motion)
 mamm_add_bench(bench_clean_motion SOURCES bench_clean_motion.cpp DEPS mamm::pipeline mamm::io mamm::motion mamm::control)
 mamm_add_bench(bench_stream SOURCES bench_stream.cpp DEPS mamm::align mamm::io mamm::motion mamm::control)
+# The library schedule against the dense fast one on one library (docs/libraries.md).
+mamm_add_bench(bench_library SOURCES bench_library.cpp DEPS mamm::pipeline mamm::align mamm::control)

@@ -168,3 +168,24 @@ def test_a_named_cache_holds_a_list_of_paths_and_refuses_motions(tmp_path):
         mamm.align([mamm.read_bvh(str(HOPS)), str(TAKE3)], labels, cache=str(named), **FAST)
     with pytest.raises(TypeError, match="cache must be 'auto', 'off' or the path of a cache file"):
         mamm.align(str(HOPS), labels, cache=3, **FAST)
+
+
+def test_library_schedule_keeps_part_of_the_library_and_reports_it(tmp_path):
+    # docs/libraries.md, "The library schedule": asked for by name, with a budget below the library.
+    out, plan, report = mamm.align([str(HOPS), str(TAKE3)], str(labels_file(tmp_path)),
+                                   schedule="library", library_budget=400, **FAST)
+    assert report["schedule"] == "library"
+    assert report["options"]["schedule"] == "library" and report["options"]["library_budget"] == 400
+    lib = report["library_schedule"]
+    assert not lib["automatic"]
+    assert lib["library_frames"] == report["inputs"]["frames_used"]
+    assert 400 <= lib["frames"] < lib["library_frames"]
+    # The plan's columns are the selected sub-library's patches.
+    assert plan.shape[1] == lib["frames"] - report["options"]["patch"] + 1
+    # Provenance names the real clips and frames inside them.
+    clips = report["inputs"]["clips"]
+    prov = report["provenance"]
+    assert len(prov["share"]) == 2 and abs(sum(prov["share"]) - 1.0) < 1e-9
+    for c, f in zip(prov["clip"], prov["frame"]):
+        assert 0 <= f < clips[c]["frames_used"]
+    assert out.frames == len(prov["clip"])

@@ -64,20 +64,26 @@ Eigen::MatrixXd squared_distances(const Eigen::MatrixXd& P, const Eigen::VectorX
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // Each candidate's nearest centroid and squared distance to it (lowest index on a tie), by fixed
-// chunks of rows on the workers: the same for any thread count.
-void assign(const Eigen::MatrixXd& P, const Eigen::VectorXd& pn, const Eigen::MatrixXd& C,
+// chunks of candidates on the workers: the same for any thread count. PT holds one candidate per
+// column (D x n), CT one centroid per column; the distance products in single precision (the
+// assignment needs the order of distances, not their digits).
+void assign(const Eigen::MatrixXf& PT, const Eigen::VectorXf& pn, const Eigen::MatrixXd& CT,
             parallel::Workers& workers, std::vector<int>& label, Eigen::VectorXd& dist) {
   constexpr int kChunk = 2048;
-  const int n = static_cast<int>(P.rows());
-  const Eigen::VectorXd cn = C.rowwise().squaredNorm();
+  const int n = static_cast<int>(PT.cols());
+  const Eigen::MatrixXf Cf = CT.cast<float>();
+  const Eigen::VectorXf cn = Cf.colwise().squaredNorm().transpose();
   label.assign(static_cast<size_t>(n), 0);
   dist.resize(n);
   workers.run((n + kChunk - 1) / kChunk, [&](int task, int) {
-    const int r0 = task * kChunk, rows = std::min(kChunk, n - r0);
-    const Eigen::MatrixXd d = squared_distances(P.middleRows(r0, rows), pn.segment(r0, rows), C, cn);
-    for (int i = 0; i < rows; ++i) {
+    const int r0 = task * kChunk, cols = std::min(kChunk, n - r0);
+    // k x cols: column i holds candidate r0 + i's squared distances to the centroids.
+    Eigen::MatrixXf d = -2.0f * (Cf.transpose() * PT.middleCols(r0, cols));
+    d.colwise() += cn;
+    d.rowwise() += pn.segment(r0, cols).transpose();
+    for (int i = 0; i < cols; ++i) {
       Eigen::Index best = 0;
-      dist[r0 + i] = d.row(i).minCoeff(&best);
+      dist[r0 + i] = std::max(0.0f, d.col(i).minCoeff(&best));
       label[static_cast<size_t>(r0 + i)] = static_cast<int>(best);
     }
   });
@@ -86,22 +92,22 @@ void assign(const Eigen::MatrixXd& P, const Eigen::VectorXd& pn, const Eigen::Ma
 // k-means++ seeding on an evenly spaced subsample of the candidates (8 per cluster: the seeding
 // is K passes over its points, so over all of them it would cost as much as K/8 Lloyd rounds'
 // data traffic each), then Lloyd rounds on all of them. An emptied cluster keeps its centroid.
-Eigen::MatrixXd kmeans(const Eigen::MatrixXd& P, int k, int rounds, parallel::Workers& workers,
+// PT: D x n, one candidate per column. Returns the centroids, k x D.
+Eigen::MatrixXd kmeans(const Eigen::MatrixXf& PT, int k, int rounds, parallel::Workers& workers,
                        std::vector<int>& label, Eigen::VectorXd& dist) {
-  const int n = static_cast<int>(P.rows());
+  const int n = static_cast<int>(PT.cols());
+  const Eigen::Index D = PT.rows();
   const int m = std::min(n, 8 * k);
-  std::vector<int> sample(static_cast<size_t>(m));
+  Eigen::MatrixXd S(D, m);  // the subsample, one per column
   for (int i = 0; i < m; ++i)
-    sample[static_cast<size_t>(i)] = static_cast<int>(static_cast<std::int64_t>(i) * n / m);
-  Eigen::MatrixXd S(m, P.cols());
-  for (int i = 0; i < m; ++i) S.row(i) = P.row(sample[static_cast<size_t>(i)]);
+    S.col(i) = PT.col(static_cast<int>(static_cast<std::int64_t>(i) * n / m)).cast<double>();
   std::mt19937_64 rng(20261217);
-  Eigen::MatrixXd C(k, P.cols());
+  Eigen::MatrixXd CT(D, k);
   std::vector<char> taken(static_cast<size_t>(m), 0);
   int first = static_cast<int>(rng() % static_cast<std::uint64_t>(m));
-  C.row(0) = S.row(first);
+  CT.col(0) = S.col(first);
   taken[static_cast<size_t>(first)] = 1;
-  Eigen::VectorXd mind = (S.rowwise() - C.row(0)).rowwise().squaredNorm();
+  Eigen::VectorXd mind = (S.colwise() - CT.col(0)).colwise().squaredNorm().transpose();
   for (int c = 1; c < k; ++c) {
     const double total = mind.sum();
     int pick = -1;
@@ -122,24 +128,24 @@ Eigen::MatrixXd kmeans(const Eigen::MatrixXd& P, int k, int rounds, parallel::Wo
       if (pick < 0) pick = c % m;
     }
     taken[static_cast<size_t>(pick)] = 1;
-    C.row(c) = S.row(pick);
-    mind = mind.cwiseMin((S.rowwise() - C.row(c)).rowwise().squaredNorm());
+    CT.col(c) = S.col(pick);
+    mind = mind.cwiseMin((S.colwise() - CT.col(c)).colwise().squaredNorm().transpose());
   }
-  const Eigen::VectorXd pn = P.rowwise().squaredNorm();
+  const Eigen::VectorXf pn = PT.colwise().squaredNorm().transpose();
   for (int r = 0; r < rounds; ++r) {
-    assign(P, pn, C, workers, label, dist);
-    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(k, P.cols());
+    assign(PT, pn, CT, workers, label, dist);
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(D, k);
     std::vector<int> count(static_cast<size_t>(k), 0);
     for (int i = 0; i < n; ++i) {
-      sum.row(label[static_cast<size_t>(i)]) += P.row(i);
+      sum.col(label[static_cast<size_t>(i)]) += PT.col(i).cast<double>();
       ++count[static_cast<size_t>(label[static_cast<size_t>(i)])];
     }
     for (int c = 0; c < k; ++c) {
-      if (count[static_cast<size_t>(c)] > 0) C.row(c) = sum.row(c) / count[static_cast<size_t>(c)];
+      if (count[static_cast<size_t>(c)] > 0) CT.col(c) = sum.col(c) / count[static_cast<size_t>(c)];
     }
   }
-  assign(P, pn, C, workers, label, dist);
-  return C;
+  assign(PT, pn, CT, workers, label, dist);
+  return CT.transpose();
 }
 
 // The output patches (ly x p d, frame-major) of a plan over the representatives: each row's blend
@@ -179,8 +185,7 @@ std::string SelectOptions::validate(int patch) const {
   if (clusters < 1) bad("clusters must be >= 1");
   if (kmeans_rounds < 0) bad("kmeans_rounds must be >= 0");
   if (coarse_solves < 1) bad("coarse_solves must be >= 1");
-  if (coarse_frames < patch + 1)
-    bad("coarse_frames must be at least " + std::to_string(patch + 1));
+  if (coarse_frames < patch + 1) bad("coarse_frames must be at least " + std::to_string(patch + 1));
   if (!(row_mass > 0.0 && row_mass <= 1.0)) bad("row_mass must be in (0, 1]");
   if (row_clusters < 1) bad("row_clusters must be >= 1");
   if (widen < -1) bad("widen must be >= 0, or -1 for the patch size");
@@ -194,7 +199,7 @@ int Selection::segment_of(int f) const {
   if (it == segments.begin()) return -1;
   const int s = static_cast<int>(it - segments.begin()) - 1;
   return f < segments[static_cast<size_t>(s)].first + segments[static_cast<size_t>(s)].frames ? s
-                                                                                               : -1;
+                                                                                              : -1;
 }
 
 Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
@@ -206,7 +211,8 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     throw std::invalid_argument("library selection: " + m);
   const int fx = static_cast<int>(X.rows());
   const int p = opt.patch, half = p / 2;
-  if (const std::string m = cons.validate(fx, static_cast<int>(Y.rows()), static_cast<int>(Y.cols()));
+  if (const std::string m =
+          cons.validate(fx, static_cast<int>(Y.rows()), static_cast<int>(Y.cols()));
       !m.empty()) {
     throw std::invalid_argument(m);
   }
@@ -269,8 +275,8 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     long long starts = 0;
     for (const Piece& q : pieces) starts += q.end - q.first - p + 1;
     if (starts > sel.max_candidates)
-      stride = std::max(stride, static_cast<int>((starts + sel.max_candidates - 1) /
-                                                 sel.max_candidates));
+      stride = std::max(stride,
+                        static_cast<int>((starts + sel.max_candidates - 1) / sel.max_candidates));
     std::vector<int> start, start_piece;
     for (size_t q = 0; q < pieces.size(); ++q) {
       const int last = pieces[q].end - p;
@@ -284,18 +290,38 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
       }
     }
     const int n = static_cast<int>(start.size());
-    const Eigen::MatrixXd Z = detail::principal_coordinates(X, opt.pca_dims);
-    const int d = static_cast<int>(Z.cols());
-    Eigen::MatrixXd P(n, static_cast<Eigen::Index>(p) * d);  // flattened patches, frame-major
+    // The frames in principal coordinates: the axes from at most kSample evenly spaced frames,
+    // every frame projected by chunks on the workers (no centred copy of the whole library), one
+    // frame per column of ZT.
+    constexpr int kSample = 16384, kRows = 4096;
+    parallel::Workers workers(sel.threads);
+    const int samples = std::min(fx, kSample);
+    Eigen::MatrixXd sample(samples, X.cols());
+    for (int i = 0; i < samples; ++i)
+      sample.row(i) = X.row(static_cast<int>(static_cast<std::int64_t>(i) * fx / samples));
+    Eigen::RowVectorXd mean;
+    const Eigen::MatrixXd V = detail::principal_axes(sample, opt.pca_dims, mean);
+    sample.resize(0, 0);
+    const int d = static_cast<int>(V.cols());
+    Eigen::MatrixXd ZT(d, fx);
+    workers.run((fx + kRows - 1) / kRows, [&](int task, int) {
+      const int r0 = task * kRows, rows = std::min(kRows, fx - r0);
+      ZT.middleCols(r0, rows).noalias() =
+          V.transpose() * (X.middleRows(r0, rows).rowwise() - mean).transpose();
+    });
+    // Flattened patches (frame-major), one per column, in single precision: half the memory and
+    // traffic.
+    Eigen::MatrixXf PT(static_cast<Eigen::Index>(p) * d, n);
     for (int i = 0; i < n; ++i) {
       for (int t = 0; t < p; ++t)
-        P.row(i).segment(static_cast<Eigen::Index>(t) * d, d) = Z.row(start[static_cast<size_t>(i)] + t);
+        PT.col(i).segment(static_cast<Eigen::Index>(t) * d, d) =
+            ZT.col(start[static_cast<size_t>(i)] + t).cast<float>();
     }
+    ZT.resize(0, 0);
     const int k = std::min(sel.clusters, std::max(1, n / 4));  // at least ~4 members each
-    parallel::Workers workers(sel.threads);
     std::vector<int> label;
     Eigen::VectorXd dist;
-    const Eigen::MatrixXd C = kmeans(P, k, sel.kmeans_rounds, workers, label, dist);
+    const Eigen::MatrixXd C = kmeans(PT, k, sel.kmeans_rounds, workers, label, dist);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(k);
     for (int i = 0; i < n; ++i) b[label[static_cast<size_t>(i)]] += 1.0 / n;
     out.candidates = n;
@@ -332,8 +358,8 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
         const Eigen::VectorXd on = O.rowwise().squaredNorm();
         cost = squared_distances(O, on, C, cn).cwiseSqrt() / n_r;
       }
-      ot::FsugwResult<double> r = ot::solve_fsugw<double>(D_Y, D_R, cost, a, b, so,
-                                                          plan.size() > 0 ? &plan : nullptr);
+      ot::FsugwResult<double> r =
+          ot::solve_fsugw<double>(D_Y, D_R, cost, a, b, so, plan.size() > 0 ? &plan : nullptr);
       if (r.plan.size() == 0 || !r.plan.allFinite()) {
         throw std::invalid_argument("library selection: the coarse solve failed: " + r.message);
       }
@@ -357,7 +383,8 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     }
     // Members of each cluster, nearest to its centroid first.
     std::vector<std::vector<int>> members(static_cast<size_t>(k));
-    for (int i = 0; i < n; ++i) members[static_cast<size_t>(label[static_cast<size_t>(i)])].push_back(i);
+    for (int i = 0; i < n; ++i)
+      members[static_cast<size_t>(label[static_cast<size_t>(i)])].push_back(i);
     for (auto& m : members) {
       std::stable_sort(m.begin(), m.end(), [&](int u, int v) { return dist[u] < dist[v]; });
     }
@@ -380,7 +407,8 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
       if (frames >= sel.budget) break;
       const double quota = left * score[c] / total;
       int added = 0;
-      while (frames < sel.budget && next[static_cast<size_t>(c)] < members[static_cast<size_t>(c)].size() &&
+      while (frames < sel.budget &&
+             next[static_cast<size_t>(c)] < members[static_cast<size_t>(c)].size() &&
              (added == 0 || added < quota)) {
         added += add_member(c);
       }

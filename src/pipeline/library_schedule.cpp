@@ -53,8 +53,7 @@ PreparedOriginal sub_original(const PreparedOriginal& original,
     if (s.first + s.frames > clip.first + clip.frames)
       throw std::invalid_argument("sub_original: a segment spans two clips");
     sub.X.middleRows(at, s.frames) = original.X.middleRows(s.first, s.frames);
-    sub.motion.translations.middleRows(at, s.frames) =
-        m.translations.middleRows(s.first, s.frames);
+    sub.motion.translations.middleRows(at, s.frames) = m.translations.middleRows(s.first, s.frames);
     std::copy(m.rotations.begin() + static_cast<std::ptrdiff_t>(s.first) * joints,
               m.rotations.begin() + static_cast<std::ptrdiff_t>(s.first + s.frames) * joints,
               sub.motion.rotations.begin() + static_cast<std::ptrdiff_t>(at) * joints);
@@ -62,8 +61,8 @@ PreparedOriginal sub_original(const PreparedOriginal& original,
       sub.contacts.middleRows(at, s.frames) = original.contacts.middleRows(s.first, s.frames);
     OriginalClip part = clip;
     const int offset = s.first - clip.first;
-    part.name = clip.name + " frames " + std::to_string(offset) + "-" +
-                std::to_string(offset + s.frames);
+    part.name =
+        clip.name + " frames " + std::to_string(offset) + "-" + std::to_string(offset + s.frames);
     part.first = at;
     part.frames = s.frames;
     part.trimmed = clip.trimmed + offset;
@@ -139,17 +138,17 @@ Outcome run_library_schedule(const PreparedOriginal& original, const PreparedCon
   for (const align::Segment& s : sel.segments) {
     for (int f = s.first; f < s.first + s.frames; ++f) r.frame_of.push_back(f);
   }
-  r.note = std::string("library schedule") +
-           (r.automatic ? " (the fast schedule switches to it above " +
-                              std::to_string(kLibraryAutoFrames) + " frames)"
-                        : "") +
-           ": kept " + std::to_string(r.frames) + " of " + std::to_string(r.library_frames) +
-           " frames in " + std::to_string(r.segments) + " segments" +
-           (r.candidates > 0 ? ", chosen through " + std::to_string(r.clusters) +
-                                   " representatives of " + std::to_string(r.candidates) +
-                                   " patches"
-                             : " (every usable frame fits the budget)") +
-           ", in " + format_number(std::round(r.seconds * 10.0) / 10.0) + " s";
+  r.note =
+      std::string("library schedule") +
+      (r.automatic ? " (the fast schedule switches to it above " +
+                         std::to_string(kLibraryAutoFrames) + " frames)"
+                   : "") +
+      ": kept " + std::to_string(r.frames) + " of " + std::to_string(r.library_frames) +
+      " frames in " + std::to_string(r.segments) + " segments" +
+      (r.candidates > 0 ? ", chosen through " + std::to_string(r.clusters) +
+                              " representatives of " + std::to_string(r.candidates) + " patches"
+                        : " (every usable frame fits the budget)") +
+      ", in " + format_number(std::round(r.seconds * 10.0) / 10.0) + " s";
   if (!o.ok()) return o;
 
   // Provenance over the real clips: the segments of one clip (adjacent in the sub-library) form one
@@ -175,7 +174,8 @@ Outcome run_library_schedule(const PreparedOriginal& original, const PreparedCon
     const int c = group_clip[static_cast<size_t>(grp)];
     const int at = group_first[static_cast<size_t>(grp)] + g.frame[f];  // frame of the sub-library
     const int s = sub.clip_of(at);
-    const int x = sel.segments[static_cast<size_t>(s)].first + at - sub.clips[static_cast<size_t>(s)].first;
+    const int x =
+        sel.segments[static_cast<size_t>(s)].first + at - sub.clips[static_cast<size_t>(s)].first;
     p.clip[f] = c;
     p.frame[f] = x - original.clips[static_cast<size_t>(c)].first;
   }

@@ -31,6 +31,34 @@ TEST(MemoryEstimate, FastScheduleCountsFourPlansAndTheDistances) {
   EXPECT_DOUBLE_EQ(e.peak_bytes, kBaseBytes + mamm::cli::kAllocatorSlack * e.solver_bytes);
 }
 
+// The library schedule: the dense estimate at the budget (plus a few patches), the library held
+// and the selection, so the peak grows linearly with the library's frames; 100,000 frames of the
+// 100-joint CC skeleton (904 channels) stay far below the dense schedule's.
+TEST(MemoryEstimate, LibraryScheduleGrowsLinearly) {
+  auto library = [](int frames) {
+    AlignSize s{frames, 1801, 11, 0, false, false};
+    s.library = true;
+    s.library_budget = 4000;
+    s.channels = 904;
+    s.joints = 100;
+    return estimate_peak_memory(s);
+  };
+  // Past a few hundred thousand frames the selection outweighs the dense step: exactly linear.
+  const auto l2 = library(200000), l4 = library(400000), l8 = library(800000);
+  EXPECT_NEAR((l8.peak_bytes - l4.peak_bytes) / (l4.peak_bytes - l2.peak_bytes), 2.0, 1e-9);
+  const auto a = library(100000);
+  EXPECT_DOUBLE_EQ(a.library_bytes, 8.0 * 100000 * (904 + 700) + 8.0 * 100000 * (904 + 32 + 8));
+  // The dense step is the fast estimate at 4000 + 44 frames.
+  const auto dense_part = estimate_peak_memory({4044, 1801, 11, 0, false, false});
+  EXPECT_DOUBLE_EQ(a.solver_bytes, dense_part.solver_bytes);
+  EXPECT_LT(a.peak_bytes, 4.0 * 1024 * 1024 * 1024);  // the 4 GiB
+  const auto dense = estimate_peak_memory({100000, 1801, 11, 0, false, false});
+  EXPECT_GT(dense.peak_bytes, 30.0 * a.peak_bytes);
+  // A library below the budget: the dense step at the library's own length.
+  EXPECT_DOUBLE_EQ(library(3000).solver_bytes,
+                   estimate_peak_memory({3000, 1801, 11, 0, false, false}).solver_bytes);
+}
+
 TEST(MemoryEstimate, ExactScheduleKeepsNoFullPlan) {
   const auto e = estimate_peak_memory({2059, 2400, 11, 0, false, true});
   EXPECT_DOUBLE_EQ(e.solver_bytes,

@@ -137,11 +137,11 @@ TEST(LibrarySchedule, SelectionIsDeterministicAndRespectsClipsNegativesAndKeyfra
     align::select_library(lib.X, y.y.values, o.align, bad, sel);
     ADD_FAILURE() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("hard keyframe 1: frame " +
-                                              std::to_string(c1.first + 50) +
-                                              " lies in a negative range",
-                                          0),
-              0u)
+    EXPECT_EQ(
+        std::string(e.what()).rfind(
+            "hard keyframe 1: frame " + std::to_string(c1.first + 50) + " lies in a negative range",
+            0),
+        0u)
         << e.what();
   }
 }
@@ -202,10 +202,11 @@ TEST(LibrarySchedule, RunOnASelectionIsValidExactAtKeyframesAndCloseToDense) {
   }
   // §7 figures near the dense run's (docs/libraries.md has the measured differences), and the
   // clean-motion figures as good.
-  std::printf("dense: structure %.3f fidelity %.3f pops %d | library: structure %.3f fidelity %.3f "
-              "pops %d, %d frames\n",
-              dense.quality.structure, dense.quality.fidelity, dense.physical.pops,
-              out.quality.structure, out.quality.fidelity, out.physical.pops, r.frames);
+  std::printf(
+      "dense: structure %.3f fidelity %.3f pops %d | library: structure %.3f fidelity %.3f "
+      "pops %d, %d frames\n",
+      dense.quality.structure, dense.quality.fidelity, dense.physical.pops, out.quality.structure,
+      out.quality.fidelity, out.physical.pops, r.frames);
   EXPECT_GE(out.quality.structure, dense.quality.structure - 0.05);
   EXPECT_LE(out.quality.fidelity, dense.quality.fidelity * 1.5 + 0.05);
   EXPECT_LE(out.physical.pops, dense.physical.pops + 1);
