@@ -53,10 +53,11 @@ int main(int argc, char** argv) {
   s.values.resize(frames, 1);
   for (int f = 0; f < frames; ++f) s.values(f, 0) = std::sin(2.0 * M_PI * f / period);
   const pipeline::PreparedControl y = pipeline::prepare_control(s, base, "sine");
-  std::printf("library %s: %d frames in %zu clips, read in %.1f s%s; control: sine of period %.0f "
-              "frames, %d frames\n",
-              argv[1], lib.frames(), lib.clips.size(), read_s, read.from_cache ? " (cache)" : "",
-              period, y.frames());
+  std::printf(
+      "library %s: %d frames in %zu clips, read in %.1f s%s; control: sine of period %.0f "
+      "frames, %d frames\n",
+      argv[1], lib.frames(), lib.clips.size(), read_s, read.from_cache ? " (cache)" : "", period,
+      y.frames());
   std::printf("%-8s %8s %8s %8s %9s %8s %7s %5s %5s %7s %7s\n", "schedule", "frames", "select_s",
               "align_s", "structure", "fidelity", "period", "pops", "flips", "height", "skate");
   std::stringstream list(schedules);

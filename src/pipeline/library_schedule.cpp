@@ -100,7 +100,7 @@ align::Constraints constraints_on(const align::Constraints& constraints,
 
 Outcome run_library_schedule(const PreparedOriginal& original, const PreparedControl& control,
                              const RunOptions& options, const align::Constraints& constraints,
-                             const align::ProgressCallback& progress) {
+                             const align::ProgressCallback& progress, bool warm_asked) {
   Outcome o;
   const int patch = options.align.patch;
   if (std::string m = check_constraints(constraints, original, control, patch); !m.empty()) {
@@ -125,6 +125,10 @@ Outcome run_library_schedule(const PreparedOriginal& original, const PreparedCon
   RunOptions dense = options;
   dense.align.schedule = align::Schedule::Fast;
   o = run_dense_alignment(sub, control, dense, sub_cons, progress, nullptr, nullptr);
+  if (warm_asked) {
+    o.result.warm_message =
+        "full alignment: the library schedule selects afresh each run (no warm start)";
+  }
 
   LibraryScheduleReport& r = o.library;
   r.used = true;

@@ -149,7 +149,7 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
                       const align::ProgressCallback& progress, const align::WarmStart* warm,
                       const align::QualityReference* quality_ref) {
   if (effective_schedule(options, original.frames()) == align::Schedule::Library)
-    return run_library_schedule(original, control, options, constraints, progress);
+    return run_library_schedule(original, control, options, constraints, progress, warm != nullptr);
   return run_dense_alignment(original, control, options, constraints, progress, warm, quality_ref);
 }
 

@@ -210,6 +210,15 @@ TEST(LibrarySchedule, RunOnASelectionIsValidExactAtKeyframesAndCloseToDense) {
   EXPECT_GE(out.quality.structure, dense.quality.structure - 0.05);
   EXPECT_LE(out.quality.fidelity, dense.quality.fidelity * 1.5 + 0.05);
   EXPECT_LE(out.physical.pops, dense.physical.pops + 1);
+  // A warm start (the studio's edits) is not taken: each run selects afresh, and says so.
+  align::WarmStart warm;
+  warm.plan = out.result.plan;
+  const pipeline::Outcome again = pipeline::run_alignment(lib, y, o, cons, {}, &warm);
+  ASSERT_TRUE(again.ok()) << again.result.message;
+  EXPECT_FALSE(again.result.warm_started);
+  EXPECT_EQ(again.result.warm_message,
+            "full alignment: the library schedule selects afresh each run (no warm start)");
+  EXPECT_EQ(again.result.output, out.result.output);  // the same selection, the same output
 }
 
 // The purity target under the library schedule: three distinct actions (dance,
