@@ -17,6 +17,7 @@
 #include "mamm/align/metrics.hpp"
 #include "mamm/pipeline/library_cache.hpp"
 #include "mamm/pipeline/prepared_control.hpp"
+#include "mamm/pipeline/prepared_original.hpp"
 #include "mamm/pipeline/run_alignment.hpp"
 
 using namespace mamm;
@@ -42,7 +43,8 @@ int main(int argc, char** argv) {
   pipeline::RunOptions base;
   if (budget > 0) base.align.library_budget = budget;
   const auto t0 = std::chrono::steady_clock::now();
-  const pipeline::LibraryRead read = pipeline::read_library({argv[1]}, base, cache);
+  const pipeline::LibraryRead read =
+      pipeline::read_library(pipeline::expand_motion_paths({argv[1]}), base, cache);
   const double read_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const pipeline::PreparedOriginal& lib = read.original;
