@@ -318,10 +318,24 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
             ZT.col(start[static_cast<size_t>(i)] + t).cast<float>();
     }
     ZT.resize(0, 0);
-    const int k = std::min(sel.clusters, std::max(1, n / 4));  // at least ~4 members each
+    const int k_asked = std::min(sel.clusters, std::max(1, n / 4));  // at least ~4 members each
     std::vector<int> label;
     Eigen::VectorXd dist;
-    const Eigen::MatrixXd C = kmeans(PT, k, sel.kmeans_rounds, workers, label, dist);
+    const Eigen::MatrixXd C_all = kmeans(PT, k_asked, sel.kmeans_rounds, workers, label, dist);
+    // Clusters left without members (repeated takes give many identical candidates, and k-means++
+    // then seeds centroids that no candidate ends nearest to) are dropped: a representative of
+    // mass 0 has no place in the marginal b.
+    std::vector<int> members_of(static_cast<size_t>(k_asked), 0),
+        renumber(static_cast<size_t>(k_asked), -1);
+    for (int i = 0; i < n; ++i) ++members_of[static_cast<size_t>(label[static_cast<size_t>(i)])];
+    int k = 0;
+    for (int c = 0; c < k_asked; ++c)
+      if (members_of[static_cast<size_t>(c)] > 0) renumber[static_cast<size_t>(c)] = k++;
+    Eigen::MatrixXd C(k, C_all.cols());
+    for (int c = 0; c < k_asked; ++c)
+      if (renumber[static_cast<size_t>(c)] >= 0)
+        C.row(renumber[static_cast<size_t>(c)]) = C_all.row(c);
+    for (int& l : label) l = renumber[static_cast<size_t>(l)];
     Eigen::VectorXd b = Eigen::VectorXd::Zero(k);
     for (int i = 0; i < n; ++i) b[label[static_cast<size_t>(i)]] += 1.0 / n;
     out.candidates = n;

@@ -271,3 +271,31 @@ TEST(LibrarySchedule, FastSwitchesAboveTheThresholdExactNever) {
   EXPECT_THROW(pipeline::set_option(o, "library_budget", "50"), pipeline::OptionError);
   EXPECT_THROW(pipeline::set_option(o, "schedule", "sparse"), pipeline::OptionError);
 }
+
+// A library of one take repeated (the 100,000- and 1,000,000-frame benchmarks link takes many
+// times): most candidates have identical twins, k-means++ seeds more centroids than there are
+// distinct patches, and the clusters left empty must not enter the coarse solve with mass 0.
+TEST(LibrarySchedule, RepeatedTakesLeaveNoEmptyRepresentative) {
+  const std::string clip = (test::repo_data() / "cmu_01_01_30fps.bvh").string();
+  pipeline::RunOptions o = short_options();
+  const motion::Motion m = io::read_bvh(clip);
+  const pipeline::PreparedOriginal lib = pipeline::prepare_library(
+      std::vector<motion::Motion>(8, m), std::vector<std::string>(8, clip), o);
+  const pipeline::PreparedControl y = sine(300, 60.0, o);
+  align::Constraints cons;
+  cons.clips = lib.clip_frames();
+  align::SelectOptions sel;
+  sel.budget = 600;
+  const align::Selection s = align::select_library(lib.X, y.y.values, o.align, cons, sel);
+  const int distinct = (lib.clips[0].frames - o.align.patch) / sel.stride + 2;  // one take's starts
+  EXPECT_GT(s.candidates, 4 * distinct);
+  EXPECT_GE(s.clusters, 1);
+  EXPECT_LE(s.clusters, distinct);
+  EXPECT_GE(s.frames, sel.budget);
+  // Through the pipeline too.
+  o.align.schedule = align::Schedule::Library;
+  o.align.library_budget = 600;
+  const pipeline::Outcome out = pipeline::run_alignment(lib, y, o);
+  ASSERT_TRUE(out.ok()) << out.result.message;
+  EXPECT_EQ(out.output.frames(), y.frames());
+}
