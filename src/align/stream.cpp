@@ -122,8 +122,10 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
     }
   }
   X_ = X;
-  Z_ = opt_.schedule == Schedule::Fast ? principal_coordinates(X, opt_.pca_dims)
-                                       : Eigen::MatrixXd(X.rowwise() - X.colwise().mean());
+  // The library schedule streams as the fast one does over the whole original (its selection
+  // needs the whole control).
+  Z_ = opt_.schedule != Schedule::Exact ? principal_coordinates(X, opt_.pca_dims)
+                                        : Eigen::MatrixXd(X.rowwise() - X.colwise().mean());
   const PatchSpec spec{opt_.patch, false};
   lx_ = spec.count(fx);
   const Eigen::MatrixXd dx = patch::self_distances(Z_, spec, opt_.thread_count());

@@ -256,6 +256,18 @@ void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<
   out.rotation(f, leg.ankle) = ankle;
 }
 
+/// Throws std::invalid_argument unless contacts is #frames by #contact joints (`who` names the
+/// caller in the message).
+void check_contacts(const Eigen::MatrixXd& contacts, int frames, const std::vector<int>& columns,
+                    const char* who) {
+  if (contacts.rows() != frames || contacts.cols() != static_cast<Eigen::Index>(columns.size())) {
+    throw std::invalid_argument(
+        std::string(who) + ": contacts is " + std::to_string(contacts.rows()) + " by " +
+        std::to_string(contacts.cols()) + ", expected " + std::to_string(frames) + " frames by " +
+        std::to_string(columns.size()) + " contact joints");
+  }
+}
+
 /// A planted foot's spot `held` (ground plane), moved towards `here` (where the input has the
 /// pinned joint on the ground plane at frame f, in the same frame of reference) just far enough
 /// that the leg reaches it to within `slack` (file units): holding `held` asks for the ankle at
@@ -334,12 +346,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   const int nf = motion.frames();
   const int nj = motion.joints();
   const std::vector<int> columns = feet.contact_joints();
-  if (contacts.rows() != nf || contacts.cols() != static_cast<Eigen::Index>(columns.size())) {
-    throw std::invalid_argument("foot_lock: contacts is " + std::to_string(contacts.rows()) +
-                                " by " + std::to_string(contacts.cols()) + ", expected " +
-                                std::to_string(nf) + " frames by " +
-                                std::to_string(columns.size()) + " contact joints");
-  }
+  check_contacts(contacts, nf, columns, "foot_lock");
   if (options.blend_frames < 0)
     throw std::invalid_argument("foot_lock: blend_frames must be at least 0");
   if (!(options.lift >= 0.0))
@@ -473,12 +480,7 @@ FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLoc
 Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contacts) {
   const int nf = motion.frames();
   const std::vector<int> columns = feet_.contact_joints();
-  if (contacts.rows() != nf || contacts.cols() != static_cast<Eigen::Index>(columns.size())) {
-    throw std::invalid_argument("FootLockStream: contacts is " + std::to_string(contacts.rows()) +
-                                " by " + std::to_string(contacts.cols()) + ", expected " +
-                                std::to_string(nf) + " frames by " +
-                                std::to_string(columns.size()) + " contact joints");
-  }
+  check_contacts(contacts, nf, columns, "FootLockStream");
   if (joints_ >= 0 && motion.joints() != joints_) {
     throw std::invalid_argument("FootLockStream: frames of " + std::to_string(motion.joints()) +
                                 " joints after frames of " + std::to_string(joints_));
