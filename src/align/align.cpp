@@ -13,6 +13,7 @@
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
 #include "normaliser.hpp"
+#include "principal_coordinates.hpp"
 
 namespace mamm::align {
 namespace {
@@ -307,37 +308,6 @@ void pin_fixed_rows(const StageProblem& s, Eigen::MatrixXd& plan) {
   }
 }
 
-// Rows of X in its first `dims` principal coordinates (centred). When X has no more than `dims`
-// columns, X centred (the distances are exactly X's). Found by a randomized range finder on the
-// centred frames (dims + 8 probes from a fixed seed, two power iterations): Z = Q U S where
-// B = Q^T Xc = U S V^T, so Z = Xc V on the captured subspace. O(T C dims) instead of a C x C
-// eigenproblem.
-Eigen::MatrixXd principal_coordinates(const Eigen::MatrixXd& X, int dims) {
-  const Eigen::MatrixXd centred = X.rowwise() - X.colwise().mean();
-  if (X.cols() <= dims) return centred;
-  const Eigen::Index probes = std::min<Eigen::Index>(dims + 8, std::min(X.rows(), X.cols()));
-  std::mt19937_64 rng(2025);
-  std::normal_distribution<double> g;
-  Eigen::MatrixXd omega(X.cols(), probes);
-  for (Eigen::Index j = 0; j < probes; ++j) {
-    for (Eigen::Index i = 0; i < X.cols(); ++i) omega(i, j) = g(rng);
-  }
-  auto orthonormal = [&](const Eigen::MatrixXd& Y) {
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(Y);
-    Eigen::MatrixXd q = Eigen::MatrixXd::Identity(Y.rows(), Y.cols());
-    qr.householderQ().applyThisOnTheLeft(q);
-    return q;
-  };
-  Eigen::MatrixXd Q = orthonormal(centred * omega);
-  for (int it = 0; it < 2; ++it) Q = orthonormal(centred * (centred.transpose() * Q));
-  const Eigen::MatrixXd B = Q.transpose() * centred;                      // probes x C
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(B * B.transpose());  // U S^2 U^T, ascending
-  const Eigen::Index d = std::min<Eigen::Index>(dims, probes);
-  const Eigen::MatrixXd U = eig.eigenvectors().rightCols(d).rowwise().reverse();
-  const Eigen::VectorXd sigma = eig.eigenvalues().tail(d).reverse().cwiseMax(0.0).cwiseSqrt();
-  return Q * U * sigma.asDiagonal();
-}
-
 // realign(): the previous plan's rows mapped to this control's patches, with the examples' block.
 Eigen::MatrixXd warm_plan_for(const StageProblem& s, const Eigen::MatrixXd& Y,
                               const WarmStart& warm, const AlignOptions& opt) {
@@ -481,7 +451,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
   // distances between frames enter the solver, and they barely change (ALGORITHM.md §8); the
   // output is blended from the full frames with the final plan.
   const bool fast = opt.schedule != Schedule::Exact;  // Library: Fast on the X given
-  const Eigen::MatrixXd Xw = fast ? principal_coordinates(X, opt.pca_dims) : X;
+  const Eigen::MatrixXd Xw = fast ? detail::principal_coordinates(X, opt.pca_dims) : X;
   const StageProblem* last_stage = nullptr;
   StageProblem final_stage;
   for (int k = first_stage; k < stages; ++k) {

@@ -59,19 +59,6 @@ double mean_second_difference(const Eigen::MatrixXd& X) {
 // Fixed row chunks of the Gram products below (the same bits for any thread count).
 constexpr Eigen::Index kGramRows = 128;
 
-// f(c) for the fixed chunks c = 0 .. chunks-1 on up to `threads` threads (the calling one
-// included; the process-wide pool).
-template <typename F>
-void run_chunks(int chunks, int threads, F&& f) {
-  threads = std::clamp(threads, 1, std::max(chunks, 1));
-  if (threads == 1) {
-    for (int c = 0; c < chunks; ++c) f(c);
-    return;
-  }
-  parallel::Lease lease(threads);
-  lease.workers().run(chunks, [&](int c, int) { f(c); });
-}
-
 // M = A B^T (#rows(A) square; A and B have the same shape) where M is symmetric in exact
 // arithmetic: only the lower triangle is formed, by fixed chunks of kGramRows rows on up to
 // `threads` threads, then mirrored, so M is exactly symmetric.
@@ -83,7 +70,7 @@ Eigen::MatrixXd symmetric_product(const Eigen::MatrixXd& A, const Eigen::MatrixX
     const Eigen::Index r0 = c * kGramRows, h = std::min<Eigen::Index>(kGramRows, n - r0);
     M.block(r0, 0, h, r0 + h).noalias() = A.middleRows(r0, h) * B.topRows(r0 + h).transpose();
   };
-  run_chunks(chunks, threads, chunk);
+  parallel::for_chunks(chunks, threads, chunk);
   for (Eigen::Index j = 1; j < n; ++j) M.col(j).head(j) = M.row(j).head(j).transpose();
   return M;
 }
@@ -97,7 +84,7 @@ Eigen::MatrixXd product_transposed(const Eigen::MatrixXd& A, const Eigen::Matrix
     const Eigen::Index r0 = c * kGramRows, h = std::min<Eigen::Index>(kGramRows, A.rows() - r0);
     M.middleRows(r0, h).noalias() = A.middleRows(r0, h) * K.transpose();
   };
-  run_chunks(chunks, threads, chunk);
+  parallel::for_chunks(chunks, threads, chunk);
   return M;
 }
 

@@ -256,6 +256,13 @@ void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<
   out.rotation(f, leg.ankle) = ankle;
 }
 
+/// The contacts column of `joint` (Feet::contact_joints() order), -1 for none (or joint < 0).
+Eigen::Index column_of(const std::vector<int>& columns, int joint) {
+  if (joint < 0) return -1;
+  const auto it = std::find(columns.begin(), columns.end(), joint);
+  return it == columns.end() ? -1 : it - columns.begin();
+}
+
 /// Throws std::invalid_argument unless contacts is #frames by #contact joints (`who` names the
 /// caller in the message).
 void check_contacts(const Eigen::MatrixXd& contacts, int frames, const std::vector<int>& columns,
@@ -373,14 +380,11 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 
   std::vector<Quaterniond> g;
   for (const Leg& leg : feet.legs) {
-    const auto col = std::find(columns.begin(), columns.end(), leg.ankle);
-    if (col == columns.end()) continue;
-    const Eigen::Index c = col - columns.begin();
+    const Eigen::Index c = column_of(columns, leg.ankle);
+    if (c < 0) continue;
     // The toe's column, when the leg has one: a foot is planted when its ankle or its toe is (a
     // lifted heel on planted toes is the commonest contact of a walk or a jump).
-    const auto tcol =
-        leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
-    const Eigen::Index ct = tcol == columns.end() ? -1 : tcol - columns.begin();
+    const Eigen::Index ct = column_of(columns, leg.toe);
     auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
     std::vector<char> planted(static_cast<size_t>(nf));
     for (int f = 0; f < nf; ++f) {
@@ -497,12 +501,9 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
   for (size_t l = 0; l < feet_.legs.size(); ++l) {
     const Leg& leg = feet_.legs[l];
     LegState& st = legs_[l];
-    const auto col = std::find(columns.begin(), columns.end(), leg.ankle);
-    if (col == columns.end()) continue;
-    const Eigen::Index c = col - columns.begin();
-    const auto tcol =
-        leg.toe >= 0 ? std::find(columns.begin(), columns.end(), leg.toe) : columns.end();
-    const Eigen::Index ct = tcol == columns.end() ? -1 : tcol - columns.begin();
+    const Eigen::Index c = column_of(columns, leg.ankle);
+    if (c < 0) continue;
+    const Eigen::Index ct = column_of(columns, leg.toe);
     auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
     // The pose this leg starts from (earlier legs already solved), as foot_lock.
     const Motion base = out;

@@ -189,6 +189,20 @@ class Lease {
   Workers* workers_ = nullptr;
 };
 
+/// f(c) for the chunks c = 0 .. chunks-1 on up to `threads` threads, the calling one included
+/// (the process-wide pool through a Lease; in order on the calling thread for one); rethrows the
+/// first exception. Callers cut fixed-size chunks, so that results do not depend on the count.
+template <typename F>
+void for_chunks(int chunks, int threads, F&& f) {
+  threads = std::clamp(threads, 1, std::max(chunks, 1));
+  if (threads == 1) {
+    for (int c = 0; c < chunks; ++c) f(c);
+    return;
+  }
+  Lease lease(threads);
+  lease.workers().run(chunks, [&](int c, int) { f(c); });
+}
+
 /// The default thread count of the library's options (threads = 0): one per core, at most 8.
 inline int default_thread_count() {
   const unsigned cores = std::thread::hardware_concurrency();

@@ -20,20 +20,6 @@ Eigen::MatrixXd unrolled(const Eigen::MatrixXd& X, const PatchSpec& spec) {
   return out;
 }
 
-// Runs f(c) for c = 0 .. chunks-1 on up to `threads` threads, the calling one included (the
-// process-wide pool, parallel/workers.hpp); rethrows the first exception. Callers cut fixed-size
-// chunks, so results do not depend on the count.
-template <typename F>
-void parallel_chunks(int chunks, int threads, F&& f) {
-  threads = std::clamp(threads, 1, std::max(chunks, 1));
-  if (threads == 1) {
-    for (int c = 0; c < chunks; ++c) f(c);
-    return;
-  }
-  parallel::Lease lease(threads);
-  lease.workers().run(chunks, [&](int c, int) { f(c); });
-}
-
 // Fixed chunk sizes of the threaded single-precision paths.
 constexpr Eigen::Index kCostColumns = 128;   // output patch columns per chunk of the W cost
 constexpr Eigen::Index kBlendColumns = 128;  // original frames per chunk of the blend weights
@@ -121,7 +107,7 @@ Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
   Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> d(la, lb);
   const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
-  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
+  parallel::for_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
     const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
     Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> part;
     if constexpr (std::is_same_v<S, double>) {
@@ -195,7 +181,7 @@ Mat<S> blend_weights_t(const Mat<S>& W, int frames_x, const PatchSpec& spec_x, i
   Mat<S> F(frames_out, frames_x);
   // Every column of F is independent: by chunks of kBlendColumns frames.
   const int chunks = static_cast<int>((frames_x + kBlendColumns - 1) / kBlendColumns);
-  parallel_chunks(chunks, lo * lx >= kThreadedEntries ? threads : 1, [&](int chunk) {
+  parallel::for_chunks(chunks, lo * lx >= kThreadedEntries ? threads : 1, [&](int chunk) {
     const Eigen::Index c0 = chunk * kBlendColumns,
                        w = std::min<Eigen::Index>(kBlendColumns, frames_x - c0);
     // The plan columns this chunk reads, c0 - p + 1 .. c0 + w - 1, normalised once each.
@@ -249,7 +235,7 @@ Mat<S> blend_product(const Mat<S>& F, const Mat<S>& X, int threads) {
   const Eigen::Index frames_out = F.rows();
   Mat<S> out(frames_out, X.cols());
   const int chunks = static_cast<int>((frames_out + kBlendRows - 1) / kBlendRows);
-  parallel_chunks(chunks, frames_out * X.rows() >= kThreadedEntries ? threads : 1, [&](int c) {
+  parallel::for_chunks(chunks, frames_out * X.rows() >= kThreadedEntries ? threads : 1, [&](int c) {
     const Eigen::Index r0 = c * kBlendRows, h = std::min<Eigen::Index>(kBlendRows, frames_out - r0);
     out.middleRows(r0, h).noalias() = F.middleRows(r0, h) * X;
   });
@@ -297,7 +283,7 @@ Eigen::MatrixXd distances_from_squared(const Eigen::MatrixXd& d2, const PatchSpe
   Eigen::MatrixXd d(la, lb);
   if (la == 0 || lb == 0) return d;
   const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
-  parallel_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
+  parallel::for_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
     const Eigen::Index k0 = c * kCostColumns, w = std::min<Eigen::Index>(kCostColumns, lb - k0);
     Eigen::MatrixXd part;
     diagonal_sums(Eigen::MatrixXd(u.middleCols(k0, w + p - 1)), p, la, w, 1.0, part);
