@@ -16,4 +16,8 @@ cmake --build --preset asan
 # studio_e2e_live checks what a user sees while drawing (frames on screen while the pen is down,
 # latency under 2 s): a sanitizer's slowdown makes the page fall behind (a median of 4.8 s), so
 # it runs in the normal suite only; the live server's logic runs here in studio_live.
+# Tests that time what a user sees (the studio's follow-the-pen lag) keep their functional checks
+# under a sanitizer and loosen their time bounds, which the sanitizer's slowdown and a busy
+# machine decide, not the commit (MAMM_SANITIZED).
+export MAMM_SANITIZED=1
 ctest --preset asan -j2 -E '^(test_pipeline\.CleanMotion\.(CmuCgspeed|SecondLife|BundledWalk)|studio_e2e_live)$'

@@ -19,7 +19,7 @@ set(studio_env
 
 add_test(NAME studio_server
          COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/server.test.mjs)
-set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 180)
+set_tests_properties(studio_server PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 480)
 
 # The page's project file checks, key fitting and undo history (web/app/project.js, history.js).
 add_test(NAME studio_project
@@ -43,7 +43,9 @@ set_tests_properties(studio_e2e_projects PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 # order, finality, bad samples, disconnects, the idle close, the bounds and access.
 add_test(NAME studio_live
          COMMAND ${MAMM_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/live.test.mjs)
-set_tests_properties(studio_live PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 120)
+# The bounds of studio_live and studio_server guard against a hang: under ASan on a busy machine
+# they ran 106-140 s against the 120-180 s they had.
+set_tests_properties(studio_live PROPERTIES ENVIRONMENT "${studio_env}" TIMEOUT 480)
 
 # The live stream in the page: a stroke drawn in real time, frames shown while the pen is down,
 # the latency on the page; screenshots land in <build>/tests/studio/e2e_live/.

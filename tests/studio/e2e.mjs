@@ -373,8 +373,14 @@ try {
   const med = (k) => { const v = during.updates.map((u) => u[k]).sort((x, y) => x - y); return v.length ? Math.round(v[v.length >> 1]) : null; };
   log(`live follow over a ${lastShown.toFixed(1)} s stroke (${(Date.now() - liveStart) / 1000} s wall, load average ${os.loadavg()[0].toFixed(1)}): ${during.updates.length} updates, lag median ${during.median} ms, worst ${during.max} ms (aim: under 250 ms on two cores); medians: ${med('wait')} ms from the sample to the request, ${med('job')} ms the server's job, ${med('show')} ms fetching and showing; lags ${lags.join(' ')}`);
   // Loose bounds: the same check runs under ASan, whose server is several times slower (10 updates,
-  // 537 ms median, the newest at 8.5 s there); the lag itself is printed and given in the docs.
-  check(during.updates.length >= 5 && during.median !== null && during.median < 1000 && lastShown > 7 && /ms behind the pen/.test(lagText),
+  // 537 ms median, the newest at 8.5 s there; 4 updates and 1471 ms with a second build beside
+  // it), so there (MAMM_SANITIZED, scripts/test-sanitize.sh) only following counts, not how fast;
+  // the lag itself is printed and given in the docs.
+  const sanitized = process.env.MAMM_SANITIZED === '1';
+  const followed = sanitized
+    ? during.updates.length >= 2 && during.median !== null && lastShown > 3
+    : during.updates.length >= 5 && during.median !== null && during.median < 1000 && lastShown > 7;
+  check(followed && /ms behind the pen/.test(lagText),
     `the character follows the pen while drawing: ${during.updates.length} updates, median lag ${during.median} ms, the newest shown at ${lastShown.toFixed(2)} s of the stroke; the page said "${lagText}"`);
   check(during.updates.every((u, i) => !i || u.seconds > during.updates[i - 1].seconds),
     'each live update shows a longer stroke than the one before (newest partial stroke, no stale queue)');
