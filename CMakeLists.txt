@@ -38,7 +38,13 @@ if(MAMM_WERROR)
   target_compile_options(mamm_flags INTERFACE -Werror)
 endif()
 if(MAMM_SANITIZE)
-  target_compile_options(mamm_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+  # UBSan without its null and alignment checks: GCC emits them together on every load through a
+  # pointer or reference, and inside Eigen's matrix kernels they made the suite 2-2.5x slower than
+  # ASan with the rest of UBSan (a float GEMM and exp loop: 4.5x). A null dereference is still an
+  # ASan SEGV report; the fuzz build (fuzz/CMakeLists.txt, clang) keeps every UBSan check on the
+  # parsers, where those checks have found a bug (docs/robustness.md).
+  target_compile_options(mamm_flags INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize=alignment,null -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(mamm_flags INTERFACE -fsanitize=address,undefined)
 endif()

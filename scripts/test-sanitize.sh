@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite built with AddressSanitizer + UndefinedBehaviorSanitizer (the `asan` preset:
-# RelWithDebInfo, MAMM_SANITIZE=ON, warnings as errors, Python and benchmarks off) and run through
+# RelWithDebInfo, MAMM_SANITIZE=ON (UBSan without its null and alignment checks: see
+# CMakeLists.txt), warnings as errors, Python and benchmarks off) and run through
 # CTest. CI runs it after the normal build (scripts/test.sh). Any ASan or UBSan report fails the
 # test that triggered it; leaks are reported at exit (LeakSanitizer).
 set -euo pipefail
