@@ -42,9 +42,12 @@ namespace {
 // Row blocks of a pass: a fixed size, so the result does not depend on the thread count.
 constexpr Index kBlock = 64;
 }  // namespace
-// Plans this large use the requested threads: one pass is one wake-up of the workers, worth it
-// from about 100 microseconds of work.
-constexpr Index kThreadedEntries = Index{1} << 15;
+// Plans this large use the requested threads. One pass is one hand-off to the workers, who poll
+// for 50 microseconds before they sleep, so back-to-back passes of a solve find them awake: from
+// 4096 entries (about 8 microseconds of work a pass) two threads beat one. At 1 << 15 the first
+// four stages of a 300 x 300 sketch (65^2 to 167^2 patches) ran on one thread, 0.146 -> 0.125 s in
+// process (docs/speed.md step 29). The blocks are fixed, so the plan does not depend on it.
+constexpr Index kThreadedEntries = Index{1} << 12;
 namespace {
 
 template <typename S>
