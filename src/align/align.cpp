@@ -9,6 +9,7 @@
 #include <random>
 #include <type_traits>
 
+#include "mamm/align/metrics.hpp"
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
@@ -583,7 +584,7 @@ AlignResult run(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const AlignO
     const Eigen::MatrixXd resampled =
         lxs.back() == X.rows() ? Eigen::MatrixXd() : resample_frames(X, lxs.back(), false);
     const Eigen::MatrixXd& full = lxs.back() == X.rows() ? X : resampled;
-    if (lxs.back() == X.rows() && X.rows() < X.cols()) {
+    if (lxs.back() == X.rows() && quality_through_weights(X)) {
       // The frame weights kept (align::quality's distances come from them): blend_stage's
       // arithmetic, the hard keyframes' frames as one-hot rows of F (exactly their frames).
       const StageProblem& s = *last_stage;

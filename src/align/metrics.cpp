@@ -114,7 +114,7 @@ QualityReference quality_reference(const Eigen::MatrixXd& X, int p, int threads)
   r.patch = p;
   const patch::PatchSpec spec{p, false};
   Eigen::MatrixXd self;
-  if (X.rows() < X.cols()) {
+  if (quality_through_weights(X)) {
     // The Gram matrix of the centred frames, and X's own patch distances from it.
     const Eigen::MatrixXd centred = X.rowwise() - X.colwise().mean();
     r.gram = symmetric_product(centred, centred, threads);

@@ -325,20 +325,27 @@ double largest_step(const motion::Motion& m, int joint, int lo, int hi) {
   return s;
 }
 
+/// The walk with a drift added to its root (0.003 skeleton heights per frame, 0.09 per second:
+/// the skate a patch blend leaves), its feet planted where the original's are.
+motion::Motion drifted(const motion::Motion& original, const motion::UpAxis& up) {
+  motion::Motion input = original;
+  const Vector3d drift = 0.003 * original.skeleton.rest_extent() * up.vector().unitOrthogonal();
+  for (int f = 0; f < input.frames(); ++f)
+    input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
+  return input;
+}
+
 }  // namespace
 
 TEST(FootLock, BlendsOutOfEachContactWithoutSnapping) {
-  // The walk with a drift added to its root (0.003 of the skeleton height per frame, 0.09 per
-  // second: the skate a patch blend leaves), its feet planted where the original's are.
+  // The walk with a drift added to its root (drifted()).
   const motion::Motion original = walk();
   const motion::Feet feet = cmu_feet(original.skeleton);
   const motion::UpAxis up = motion::guess_up_axis(original);
   const Vector3d u = up.vector();
   const double height = original.skeleton.rest_extent();
   const int nf = original.frames();
-  motion::Motion input = original;
-  const Vector3d drift = 0.003 * height * (u.unitOrthogonal());
-  for (int f = 0; f < nf; ++f) input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
+  const motion::Motion input = drifted(original, up);
 
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
@@ -613,16 +620,6 @@ motion::Motion stream_locked(const motion::Motion& m, const motion::Feet& feet,
   }
   EXPECT_EQ(lock.frames(), m.frames());
   return out;
-}
-
-/// The walk with a drift added to its root (0.003 skeleton heights per frame), as
-/// BlendsOutOfEachContactWithoutSnapping makes it.
-motion::Motion drifted(const motion::Motion& original, const motion::UpAxis& up) {
-  motion::Motion input = original;
-  const Vector3d drift = 0.003 * original.skeleton.rest_extent() * up.vector().unitOrthogonal();
-  for (int f = 0; f < input.frames(); ++f)
-    input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
-  return input;
 }
 
 }  // namespace

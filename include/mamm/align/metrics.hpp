@@ -35,6 +35,10 @@ struct QualityReference {
   /// from which quality() takes every distance of a blended output (see there). Else empty.
   Eigen::MatrixXd gram;
 };
+/// Whether the report's distances of an output blended from X go through the blend weights and
+/// X's Gram matrix (QualityReference::gram, AlignResult::output_weights): X has fewer frames than
+/// channels, so #frames_x-long products are cheaper than C-long ones.
+inline bool quality_through_weights(const Eigen::MatrixXd& X) { return X.rows() < X.cols(); }
 QualityReference quality_reference(const Eigen::MatrixXd& X, int patch, int threads = 1);
 /// quality(X, Xp, Y, ref.patch, loop) with X's figures taken from `ref`; the same numbers.
 /// weights (optional): #frames_y by #frames_x blend weights with Xp = weights · X, every row
