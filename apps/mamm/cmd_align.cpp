@@ -324,12 +324,36 @@ int run_align(const std::vector<std::string>& words) {
     }
     const motion::Motion& out = outcome.output;
     const align::Quality& q = outcome.quality;
-    if (original.library()) {  // each clip's share of the output (the report's provenance.share)
+    if (original.library()) {
+      // Each clip's share of the output (the report's provenance.share lists every clip): the
+      // largest first, at most kListed of them, so a library of hundreds of takes gives one
+      // readable line; then what the rest supplied and how many supplied nothing.
+      constexpr size_t kListed = 8;
+      const std::vector<double>& share = outcome.provenance.share;
+      std::vector<size_t> order(original.clips.size());
+      for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+      std::stable_sort(order.begin(), order.end(),
+                       [&](size_t a, size_t b) { return share[a] > share[b]; });
       std::string shares;
-      for (size_t c = 0; c < original.clips.size(); ++c) {
-        shares += (c > 0 ? ", " : "") + original.clips[c].name + " " +
-                  num(std::round(outcome.provenance.share[c] * 1000.0) / 1000.0);
+      size_t listed = 0, unused = 0;
+      double rest = 0.0;
+      for (size_t c : order) {
+        if (share[c] <= 0.0) {
+          ++unused;
+        } else if (listed < kListed) {
+          shares += (listed++ > 0 ? ", " : "") + original.clips[c].name + " " +
+                    num(std::round(share[c] * 1000.0) / 1000.0);
+        } else {
+          rest += share[c];
+        }
       }
+      const size_t others = order.size() - listed - unused;
+      if (others > 0) {
+        shares += "; " + std::to_string(others) + " more clip" + (others == 1 ? "" : "s") + " " +
+                  num(std::round(rest * 1000.0) / 1000.0) + " in all";
+      }
+      if (unused > 0)
+        shares += "; " + std::to_string(unused) + " clip" + (unused == 1 ? "" : "s") + " not used";
       std::fprintf(stderr, "mamm align: share of the output by clip: %s\n", shares.c_str());
     }
     // Past this point the outputs are written in full (BVH, plots, report), even if a signal comes.

@@ -197,6 +197,10 @@ mamm_cli_test(align_help_library RC 0 ARGS align --help STDOUT_HAS "repeat it, o
 add_test(NAME cli.align_library_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_cache_cli.sh
                                               $<TARGET_FILE:mamm> ${PROJECT_SOURCE_DIR} ${OUT}/library_cache)
 mamm_cli_test(align_help_cache RC 0 ARGS align --help STDOUT_HAS "--cache auto|off|FILE")
+# The share-by-clip line of a library of more clips than it names (tests/cli/library_share_cli.sh):
+# the largest 8 shares in order, the rest in all, each the report's provenance.share rounded.
+add_test(NAME cli.align_library_share COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_share_cli.sh
+                                              $<TARGET_FILE:mamm> ${PROJECT_SOURCE_DIR} ${OUT}/library_share)
 # The library schedule (tests/cli/library_schedule_cli.sh, docs/libraries.md): the automatic switch
 # above 12000 frames and its estimate, exact never switching, --schedule library and its report.
 add_test(NAME cli.align_library_schedule COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library_schedule_cli.sh
