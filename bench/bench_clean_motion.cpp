@@ -1,6 +1,7 @@
 // Clean-motion figures (ALGORITHM.md §7: pops, flips, height, foot skate) of every motion clip of
 // ../shared/data/motion aligned with default options to each control of clean_motion_cases.hpp,
-// with and without --loop. Prints one row per alignment and the worst case; never fails on time.
+// with and without --loop. Prints one row per alignment (and the contact shares: floor, o_flr) and
+// the worst case; never fails on time.
 //
 //   bench_clean_motion [--quick] [--foot-lock off] [--swing off] [clip-substring ...]
 //     --quick: 2 stages of 6 rounds instead of the default schedule
@@ -50,8 +51,9 @@ int main(int argc, char** argv) {
   int runs = 0, bad = 0;
   double worst_height = 0, worst_ratio = 0;
   int worst_pops = 0, worst_flips = 0;
-  std::printf("%-32s %-12s %4s %5s %5s %8s %8s %7s %7s %6s\n", "clip", "control", "loop", "pops",
-              "flips", "root_h", "low_h", "skate", "orig", "ratio");
+  int hovering = 0;  // outputs with less than 0.8x the original's contact share
+  std::printf("%-32s %-12s %4s %5s %5s %8s %8s %7s %7s %6s %6s %6s\n", "clip", "control", "loop",
+              "pops", "flips", "root_h", "low_h", "skate", "orig", "ratio", "floor", "o_flr");
   for (const auto& clip : clips) {
     pipeline::PreparedOriginal original;
     try {
@@ -81,18 +83,20 @@ int main(int argc, char** argv) {
         worst_flips = std::max(worst_flips, p.flips);
         worst_height = std::max({worst_height, p.root_height_outside, p.lowest_height_outside});
         if (original.feet.found()) worst_ratio = std::max(worst_ratio, p.foot_skate_ratio);
-        std::printf("%-32s %-12s %4s %5d %5d %8.4f %8.4f %7.4f %7.4f %6.2f%s\n",
+        if (p.contact_share < 0.8 * p.original_contact_share) ++hovering;
+        std::printf("%-32s %-12s %4s %5d %5d %8.4f %8.4f %7.4f %7.4f %6.2f %6.3f %6.3f%s\n",
                     (clip.parent_path().filename() / clip.filename()).string().c_str(),
                     c.name.c_str(), loop ? "yes" : "no", p.pops, p.flips, p.root_height_outside,
                     p.lowest_height_outside, p.foot_skate, p.original_foot_skate,
-                    p.foot_skate_ratio, clean ? "" : "  <-- not clean");
+                    p.foot_skate_ratio, p.contact_share, p.original_contact_share,
+                    clean ? "" : "  <-- not clean");
         std::fflush(stdout);
       }
     }
   }
   std::printf(
       "%d alignments, %d not clean; worst: pops %d, flips %d, height outside %.4f, foot skate "
-      "ratio %.2f\n",
-      runs, bad, worst_pops, worst_flips, worst_height, worst_ratio);
+      "ratio %.2f; %d with feet on the floor less than 0.8x as often as the original's\n",
+      runs, bad, worst_pops, worst_flips, worst_height, worst_ratio, hovering);
   return 0;
 }

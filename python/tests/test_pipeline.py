@@ -250,7 +250,9 @@ def test_align_output_plan_and_report(clip, aligned):
     assert [st["gw_evaluations"] for st in report["stages"]] == [5 * 25, 4 * 25]
     assert set(report["quality"]) == {"structure", "spread", "fidelity", "static", "jitter", "pops", "flips",
                                       "largest_turn_degrees", "height_outside", "foot_skate",
-                                      "blend_worst_degrees", "foot_lock"}
+                                      "contact_share", "blend_worst_degrees", "foot_lock"}
+    share = report["quality"]["contact_share"]
+    assert set(share) == {"output", "original"} and all(0 < share[k] < 1 for k in share)
     assert report["quality"]["foot_lock"] is True and report["inputs"]["feet"]["legs"] == 2
     assert report["inputs"]["up"] == "y"
     f = report["features"]

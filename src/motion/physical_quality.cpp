@@ -85,23 +85,32 @@ double outside(const std::vector<double>& values, double lo, double hi) {
   return out;
 }
 
+struct Skate {
+  double speed = 0.0;  // mean ground-plane speed in contact, file units per second
+  double share = 0.0;  // pairs in contact / pairs
+};
+
 // Mean ground-plane speed (file units per second) of the contact joints over consecutive frame
-// pairs where both frames are at most `max_height` high.
+// pairs where both frames are at most `max_height` high, and the share of pairs that are.
 // Pairs (f - 1, f) with joined[f] == 0 are left out (a library's clip boundaries; empty: none).
-double foot_skate(const Motion& m, const Eigen::MatrixXd& fk, const std::vector<int>& joints,
-                  const UpAxis& up, double max_height, const std::vector<char>& joined = {}) {
+Skate foot_skate(const Motion& m, const Eigen::MatrixXd& fk, const std::vector<int>& joints,
+                 const UpAxis& up, double max_height, const std::vector<char>& joined = {}) {
   double sum = 0.0;
-  long count = 0;
+  long count = 0, pairs = 0;
   for (int j : joints) {
     for (int f = 1; f < m.frames(); ++f) {
       if (!joined.empty() && joined[static_cast<size_t>(f)] == 0) continue;
+      ++pairs;
       const Eigen::Vector3d a = at(fk, f - 1, j), b = at(fk, f, j);
       if (up_value(a, up) > max_height || up_value(b, up) > max_height) continue;
       sum += ground(b - a, up).norm() * m.fps;
       ++count;
     }
   }
-  return count > 0 ? sum / static_cast<double>(count) : 0.0;
+  Skate s;
+  if (count > 0) s.speed = sum / static_cast<double>(count);
+  if (pairs > 0) s.share = static_cast<double>(count) / static_cast<double>(pairs);
+  return s;
 }
 
 }  // namespace
@@ -201,8 +210,12 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   }
   if (!contacts.empty()) {
     const double max_height = floor_height(fk0, feet, up) + 0.03 * extent;
-    q.foot_skate = foot_skate(output, fk, contacts, up, max_height) / extent;
-    q.original_foot_skate = foot_skate(original, fk0, contacts, up, max_height, joined) / extent;
+    const Skate out = foot_skate(output, fk, contacts, up, max_height);
+    const Skate orig = foot_skate(original, fk0, contacts, up, max_height, joined);
+    q.foot_skate = out.speed / extent;
+    q.original_foot_skate = orig.speed / extent;
+    q.contact_share = out.share;
+    q.original_contact_share = orig.share;
   }
   if (q.original_foot_skate > 0.0) {
     q.foot_skate_ratio = q.foot_skate / q.original_foot_skate;

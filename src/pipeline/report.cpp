@@ -21,6 +21,7 @@ json quality_json(const Outcome& o, bool foot_locked) {
   j["height_outside"] = {{"root", p.root_height_outside}, {"lowest", p.lowest_height_outside}};
   j["foot_skate"] = {
       {"output", p.foot_skate}, {"original", p.original_foot_skate}, {"ratio", p.foot_skate_ratio}};
+  j["contact_share"] = {{"output", p.contact_share}, {"original", p.original_contact_share}};
   j["blend_worst_degrees"] = o.blend.worst_blend_degrees;
   j["foot_lock"] = foot_locked;
   return j;

@@ -81,7 +81,31 @@ TEST(PhysicalQuality, AClipAgainstItselfIsClean) {
     EXPECT_GT(q.foot_skate, 0.0);
     EXPECT_EQ(q.foot_skate, q.original_foot_skate);
     EXPECT_EQ(q.foot_skate_ratio, 1.0);
+    EXPECT_GT(q.contact_share, 0.0);
+    EXPECT_LT(q.contact_share, 1.0);
+    EXPECT_EQ(q.contact_share, q.original_contact_share);
   }
+}
+
+TEST(PhysicalQuality, FeetHoveringAboveTheFloorLowerTheContactShareNotTheSkate) {
+  // The body raised by 0.1 skeleton heights from frame h on (above the 0.03 contact band): every
+  // contact pair from h - 1 on is gone, so the share is the first h frames' contact pairs over all
+  // pairs, and the foot skate is theirs alone: it cannot see the hovering.
+  const Clip c = bundled();
+  const int nf = c.motion.frames();
+  const int h = nf / 2;
+  motion::Motion out = c.motion;
+  for (int f = h; f < nf; ++f)
+    out.translations.block<1, 3>(f, 0) += (0.1 * c.extent * c.up.vector()).transpose();
+  const motion::PhysicalQuality q = motion::physical_quality(out, c.motion, c.feet, c.up);
+  const motion::PhysicalQuality first =
+      motion::physical_quality(head(c.motion, h), c.motion, c.feet, c.up);
+  const motion::PhysicalQuality self = motion::physical_quality(c.motion, c.motion, c.feet, c.up);
+  EXPECT_NEAR(q.contact_share, first.contact_share * (h - 1) / (nf - 1), 1e-12);
+  EXPECT_GT(q.contact_share, 0.0);
+  EXPECT_LT(q.contact_share, 0.75 * self.contact_share);
+  EXPECT_EQ(q.original_contact_share, self.contact_share);
+  EXPECT_NEAR(q.foot_skate, first.foot_skate, 1e-12);
 }
 
 TEST(PhysicalQuality, AFrameTurnedAroundIsAFlip) {

@@ -37,6 +37,12 @@ struct PhysicalQuality {
   double original_foot_skate = 0.0;
   /// foot_skate / original_foot_skate (1 when both are 0; 1e9 when only the original's is 0).
   double foot_skate_ratio = 1.0;
+  /// Share of the contact joints' consecutive frame pairs that are in contact (the pairs the foot
+  /// skate averages over, out of all pairs), 0 to 1; the original's over its own pairs. A foot
+  /// that hovers where the original's stood lowers the output's share (and is left out of its
+  /// foot skate, which therefore cannot see it).
+  double contact_share = 0.0;
+  double original_contact_share = 0.0;
 };
 
 /// Measures `output` against `original` (leading T-pose frames of the original already trimmed by
