@@ -40,7 +40,7 @@ endif()
 if(MAMM_SANITIZE)
   # UBSan without its null and alignment checks: GCC emits them together on every load through a
   # pointer or reference, and inside Eigen's matrix kernels they made the suite 2-2.5x slower than
-  # ASan with the rest of UBSan (a float GEMM and exp loop: 4.5x). A null dereference is still an
+  # ASan with the rest of UBSan (a float GEMM and exp loop: 4.3x). A null dereference is still an
   # ASan SEGV report; the fuzz build (fuzz/CMakeLists.txt, clang) keeps every UBSan check on the
   # parsers, where those checks have found a bug (docs/robustness.md).
   target_compile_options(mamm_flags INTERFACE -fsanitize=address,undefined

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <future>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <optional>
 #include <sstream>
 
@@ -331,9 +332,10 @@ int run_align(const std::vector<std::string>& words) {
       constexpr size_t kListed = 8;
       const std::vector<double>& share = outcome.provenance.share;
       std::vector<size_t> order(original.clips.size());
-      for (size_t c = 0; c < order.size(); ++c) order[c] = c;
+      std::iota(order.begin(), order.end(), size_t{0});
       std::stable_sort(order.begin(), order.end(),
                        [&](size_t a, size_t b) { return share[a] > share[b]; });
+      const auto rounded = [](double v) { return num(std::round(v * 1000.0) / 1000.0); };
       std::string shares;
       size_t listed = 0, unused = 0;
       double rest = 0.0;
@@ -341,8 +343,7 @@ int run_align(const std::vector<std::string>& words) {
         if (share[c] <= 0.0) {
           ++unused;
         } else if (listed < kListed) {
-          shares += (listed++ > 0 ? ", " : "") + original.clips[c].name + " " +
-                    num(std::round(share[c] * 1000.0) / 1000.0);
+          shares += (listed++ > 0 ? ", " : "") + original.clips[c].name + " " + rounded(share[c]);
         } else {
           rest += share[c];
         }
@@ -350,7 +351,7 @@ int run_align(const std::vector<std::string>& words) {
       const size_t others = order.size() - listed - unused;
       if (others > 0) {
         shares += "; " + std::to_string(others) + " more clip" + (others == 1 ? "" : "s") + " " +
-                  num(std::round(rest * 1000.0) / 1000.0) + " in all";
+                  rounded(rest) + " in all";
       }
       if (unused > 0)
         shares += "; " + std::to_string(unused) + " clip" + (unused == 1 ? "" : "s") + " not used";
