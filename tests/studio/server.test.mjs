@@ -380,7 +380,9 @@ describe('jobs', () => {
     assert.equal(bad.json.error, 'options.warm: expected true or false, got "yes"');
   });
   test('a new request cancels the running job; a result not ready is a 409', async () => {
-    const slow = await post('/api/align', { control: { type: 'wave', values: sine(300, 45) } });  // full schedule: many seconds
+    // The exact schedule (about 10 s here): still running when the next request comes. The fast
+    // one (0.25 s since its small stages use both threads) could finish first.
+    const slow = await post('/api/align', { control: { type: 'wave', values: sine(300, 45) }, options: { schedule: 'exact' } });
     assert.equal(slow.status, 202);
     await waitJob(slow.json.id, { until: ['running'] });
     const early = await get(`/api/jobs/${slow.json.id}/result.json`);
