@@ -3,8 +3,10 @@
 // with and without --loop. Prints one row per alignment (and the contact shares: floor, o_flr) and
 // the worst case; never fails on time.
 //
-//   bench_clean_motion [--quick] [--foot-lock off] [--swing off] [clip-substring ...]
+//   bench_clean_motion [--quick] [--foot-lock off] [--carry-root off] [--swing off]
+//                      [clip-substring ...]
 //     --quick: 2 stages of 6 rounds instead of the default schedule
+//     --carry-root off: the foot lock with the root as blended (what it did before RootCarrier)
 //     --swing off: the foot lock without the swing clearance (what it did before it had one)
 #include <algorithm>
 #include <cstdio>
@@ -30,6 +32,8 @@ int main(int argc, char** argv) {
       base.align.rounds = 6;
     } else if (std::strcmp(argv[i], "--foot-lock") == 0 && i + 1 < argc) {
       base.foot_lock = std::strcmp(argv[++i], "off") != 0;
+    } else if (std::strcmp(argv[i], "--carry-root") == 0 && i + 1 < argc) {
+      base.carry_root = std::strcmp(argv[++i], "off") != 0;
     } else if (std::strcmp(argv[i], "--swing") == 0 && i + 1 < argc) {
       swing = std::strcmp(argv[++i], "off") != 0;
     } else {

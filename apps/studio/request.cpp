@@ -212,11 +212,12 @@ control::Sequence parse_labels(const json& c) {
 // ranges and messages as the CLI and Python), plus the studio's own refine and warm.
 void parse_options(const json& o, AlignRequest& r) {
   static const std::initializer_list<const char*> kShared = {
-      "alpha",      "lambda",    "epsilon",  "loop",      "stages",  "rounds",   "patch",
-      "iterations", "normalize", "schedule", "precision", "seconds", "foot_lock"};
-  only_keys(o, "options",
-            {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations",
-             "normalize", "schedule", "precision", "seconds", "foot_lock", "refine", "warm"});
+      "alpha",      "lambda",    "epsilon",  "loop",      "stages",  "rounds",    "patch",
+      "iterations", "normalize", "schedule", "precision", "seconds", "foot_lock", "carry_root"};
+  only_keys(
+      o, "options",
+      {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize",
+       "schedule", "precision", "seconds", "foot_lock", "carry_root", "refine", "warm"});
   for (const char* key : kShared) {
     if (!o.contains(key)) continue;
     try {

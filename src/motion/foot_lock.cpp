@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -346,7 +347,105 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
   return lift;
 }
 
+/// Throws std::invalid_argument (prefixed by `who`) unless the root-carrying weights ramp up:
+/// 0 <= carry_from < carry_full.
+void check_carry(const FootLockOptions& o, const char* who) {
+  if (o.carry_root && !(o.carry_from >= 0.0 && o.carry_from < o.carry_full)) {
+    throw std::invalid_argument(std::string(who) + ": carry_from must be at least 0 and below " +
+                                "carry_full (got " + std::to_string(o.carry_from) + " and " +
+                                std::to_string(o.carry_full) + ")");
+  }
+}
+
+/// How fast RootCarrier's pace follows the feet: each frame it moves this times the carried share
+/// of the way to the ratio of the feet's step to the input's. 0.3, measured on bench_clean_motion
+/// --quick (the clean cases 273 with the pace held at 1, 301 at 0.3 and at 1).
+constexpr double kPaceRate = 0.3;
+
 }  // namespace
+
+RootCarrier::RootCarrier(const Feet& feet, const UpAxis& up, const FootLockOptions& options)
+    : feet_(feet), up_(up), options_(options) {
+  check_carry(options, "RootCarrier");
+}
+
+Motion RootCarrier::carry(const Motion& motion, const Eigen::MatrixXd& contacts) {
+  Motion out = motion;
+  const int nf = motion.frames();
+  if (nf == 0 || motion.joints() == 0) return out;
+  const std::vector<int> columns = feet_.contact_joints();
+  const Eigen::Index nc = static_cast<Eigen::Index>(columns.size());
+  const Vector3d upv = up_.vector();
+  const Eigen::MatrixXd fk = forward_kinematics(motion);
+  // A contact weight as a number (NaN: not planted).
+  auto weight = [](double w) { return std::isnan(w) ? 0.0 : std::clamp(w, 0.0, 1.0); };
+  Eigen::MatrixXd relative(3, nc);
+  for (int f = 0; f < nf; ++f) {
+    const Vector3d root = motion.translation(f, 0);
+    for (Eigen::Index k = 0; k < nc; ++k) {
+      const Vector3d r = ground(at(fk, f, columns[static_cast<size_t>(k)]) - root, upv);
+      for (int a = 0; a < 3; ++a) relative(a, k) = r[a];
+    }
+    Vector3d carried = ground(root, upv);  // the first frame ever: where the input starts
+    if (have_last_) {
+      // Each leg's carrying joint (the one of its contact joints planted more over the pair) and
+      // weight, then the step.
+      Vector3d feet_step = Vector3d::Zero();
+      double total = 0.0;
+      std::vector<std::pair<double, Vector3d>> legs;
+      for (const Leg& leg : feet_.legs) {
+        double best = -1.0;
+        Eigen::Index col = -1;
+        for (const int j : {leg.ankle, leg.toe}) {
+          const Eigen::Index k = column_of(columns, j);
+          if (k < 0) continue;
+          const double w = std::min(weight(last_weights_[k]), weight(contacts(f, k)));
+          if (w > best) best = w, col = k;
+        }
+        if (col < 0) continue;
+        const double w =
+            smoothstep((best - options_.carry_from) / (options_.carry_full - options_.carry_from));
+        if (w <= 0.0) continue;
+        Vector3d step;
+        for (int a = 0; a < 3; ++a) step[a] = last_relative_(a, col) - relative(a, col);
+        legs.emplace_back(w, step);
+        total += w;
+      }
+      const double scale = total > 1.0 ? 1.0 / total : 1.0;
+      double carried_share = 0.0;
+      for (const auto& [w, step] : legs) {
+        feet_step += scale * w * step;
+        carried_share += scale * w;
+      }
+      // The input's own step, for the part of the step no foot carries: at the pace the feet
+      // set while they carried (a smoothed ratio of their step's length to the input's), so a
+      // slowed walk's flight or double-float frames do not glide at the input's speed again.
+      const Vector3d own = ground(root - last_input_root_, upv);
+      const double own_length = own.norm();
+      if (carried_share > 0.0 && own_length > 0.0) {
+        const double ratio = std::min(1.0, (feet_step / carried_share).norm() / own_length);
+        const double a = kPaceRate * carried_share;
+        pace_ = (1.0 - a) * pace_ + a * ratio;
+      }
+      Vector3d step = feet_step + (1.0 - carried_share) * pace_ * own;
+      // Never faster than the input: the feet may slow the root (a time-stretch's glide), but a
+      // step longer than the blend's own is a swinging foot the vote calls planted.
+      const double length = step.norm();
+      if (length > own_length) step *= own_length / length;
+      // Kept as an offset from the input, so that frames no foot carries keep the input's
+      // position exactly while the offset is 0.
+      if (step != own) offset_ += step - own;
+      carried = ground(root, upv) + offset_;
+    }
+    const Vector3d placed = carried + root.dot(upv) * upv;
+    for (int a = 0; a < 3; ++a) out.translations(f, a) = placed[a];
+    have_last_ = true;
+    last_input_root_ = root;
+    last_relative_ = relative;
+    last_weights_ = contacts.row(f).transpose();
+  }
+  return out;
+}
 
 Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
                  const UpAxis& up, const FootLockOptions& options) {
@@ -360,9 +459,13 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     throw std::invalid_argument("foot_lock: lift must be at least 0 (got " +
                                 std::to_string(options.lift) + ")");
   check_legs(motion, feet, "foot_lock");
+  check_carry(options, "foot_lock");
 
-  Motion out = motion;
-  if (nf == 0) return out;
+  if (nf == 0) return motion;
+  // The root carried by the planted feet first (options.carry_root), then the legs locked on it.
+  const Motion carried =
+      options.carry_root ? RootCarrier(feet, up, options).carry(motion, contacts) : motion;
+  Motion out = carried;
   const Vector3d upv = up.vector();
   const int blend = options.blend_frames;
   const bool loop = options.loop && nf > 1;
@@ -371,9 +474,9 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   // travel over the loop plus the mean of the two steps beside the seam (0 for a loop in place).
   Vector3d travel = Vector3d::Zero();
   if (loop) {
-    const Vector3d r0 = motion.translation(0, 0), r1 = motion.translation(nf - 1, 0);
-    const Vector3d step = nf > 2 ? Vector3d(0.5 * ((r1 - motion.translation(nf - 2, 0)) +
-                                                   (motion.translation(1, 0) - r0)))
+    const Vector3d r0 = carried.translation(0, 0), r1 = carried.translation(nf - 1, 0);
+    const Vector3d step = nf > 2 ? Vector3d(0.5 * ((r1 - carried.translation(nf - 2, 0)) +
+                                                   (carried.translation(1, 0) - r0)))
                                  : Vector3d(r0 - r1);  // two frames: the seam step is the step back
     travel = ground(r1 + step - r0, upv);
   }
@@ -472,7 +575,11 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 }
 
 FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLockOptions& options)
-    : feet_(feet), up_(up), options_(options), legs_(feet.legs.size()) {
+    : feet_(feet),
+      up_(up),
+      options_(options),
+      legs_(feet.legs.size()),
+      carrier_(feet, up, options) {
   if (options.blend_frames < 0)
     throw std::invalid_argument("FootLockStream: blend_frames must be at least 0");
   if (options.loop) throw std::invalid_argument("FootLockStream: a stream does not loop");
@@ -491,8 +598,9 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
   }
   check_legs(motion, feet_, "FootLockStream");
   joints_ = motion.joints();
-  Motion out = motion;
-  if (nf == 0) return out;
+  if (nf == 0) return motion;
+  // The root carried by the planted feet first (options.carry_root), as foot_lock does.
+  Motion out = options_.carry_root ? carrier_.carry(motion, contacts) : motion;
   const Vector3d upv = up_.vector();
   const int blend = options_.blend_frames;
   const double slack = options_.lift * motion.skeleton.rest_extent();

@@ -184,6 +184,7 @@ Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedCont
       motion::FootLockOptions fl;
       fl.loop = options.align.loop;
       fl.swing = original.swing;
+      fl.carry_root = options.carry_root;
       // Hard keyframes win: their patches keep the original's pose exactly, so no lock (nor the
       // fade after one) reaches into them.
       Eigen::MatrixXd lock = o.contacts;

@@ -373,6 +373,13 @@ const std::vector<Entry>& entries() {
         "the floor to the original's clearance (default on)",
         [](R& o, const json& v, const std::string& k) { o.foot_lock = boolean(v, k); },
         [](const R& o) { return json(o.foot_lock); });
+    add(
+        "carry_root", "on|off",
+        "with the foot lock, move the root as far as the planted feet take it, so a walk played "
+        "slower than it was taken does not glide over its feet; off: the root as blended "
+        "(default on)",
+        [](R& o, const json& v, const std::string& k) { o.carry_root = boolean(v, k); },
+        [](const R& o) { return json(o.carry_root); });
     return table_;
   }();
   return table;

@@ -10,6 +10,8 @@
 #include "mamm/motion/feet.hpp"
 #include "mamm/motion/foot_lock.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/physical_quality.hpp"
+#include "mamm/motion/resample.hpp"
 #include "mamm/motion/up_axis.hpp"
 #include "test_data.hpp"
 
@@ -123,6 +125,14 @@ double bone(const Eigen::MatrixXd& fk, int f, int a, int b) {
   return (at(fk, f, a) - at(fk, f, b)).norm();
 }
 
+/// The lock's options without carrying the root (RootCarrier): the tests of the legs' IK, its
+/// drag, blends and swing lift move the root as the blend would and hold the feet against it.
+motion::FootLockOptions legs_only() {
+  motion::FootLockOptions o;
+  o.carry_root = false;
+  return o;
+}
+
 }  // namespace
 
 TEST(FootLock, SlidingFootStaysPlanted) {
@@ -134,7 +144,7 @@ TEST(FootLock, SlidingFootStaysPlanted) {
   const Vector3d up = s.up.vector();
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
   contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
-  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
 
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
   const Eigen::MatrixXd fk = motion::forward_kinematics(out);
@@ -230,7 +240,7 @@ TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
   const motion::Leg& leg = s.feet.legs[0];
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
   contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
-  motion::FootLockOptions held;
+  motion::FootLockOptions held = legs_only();
   held.lift = std::numeric_limits<double>::infinity();
   const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, held);
   for (const Quaterniond& q : out.rotations) ASSERT_TRUE(q.coeffs().allFinite());
@@ -279,8 +289,8 @@ TEST(FootLock, ARootDriftingAwayDragsThePlantedFootInsteadOfLiftingIt) {
   const motion::Leg& leg = s.feet.legs[0];
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
   contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
-  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up);
-  motion::FootLockOptions held;
+  const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
+  motion::FootLockOptions held = legs_only();
   held.lift = std::numeric_limits<double>::infinity();
   const motion::Motion stretched = motion::foot_lock(s.input, s.feet, contacts, s.up, held);
 
@@ -359,7 +369,7 @@ TEST(FootLock, BlendsOutOfEachContactWithoutSnapping) {
       contacts(f, column_of(feet, leg.ankle)) = low && speed < 0.15 * height ? 1.0 : 0.0;
     }
   }
-  const motion::Motion out = motion::foot_lock(input, feet, contacts, up);
+  const motion::Motion out = motion::foot_lock(input, feet, contacts, up, legs_only());
   const Eigen::MatrixXd fk_in = motion::forward_kinematics(input);
   const Eigen::MatrixXd fk = motion::forward_kinematics(out);
 
@@ -406,10 +416,10 @@ TEST(FootLock, BlendsOutOfEachContactWithoutSnapping) {
   const motion::Leg& leg = s.feet.legs[0];
   Eigen::MatrixXd c2 = Eigen::MatrixXd::Zero(34, 4);
   c2.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
-  motion::FootLockOptions hard;
+  motion::FootLockOptions hard = legs_only();
   hard.blend_frames = 0;
   const motion::Motion snapped = motion::foot_lock(s.input, s.feet, c2, s.up, hard);
-  const motion::Motion smooth = motion::foot_lock(s.input, s.feet, c2, s.up);
+  const motion::Motion smooth = motion::foot_lock(s.input, s.feet, c2, s.up, legs_only());
   const double snap = largest_step(snapped, leg.hip, 0, 33);
   const double blended = largest_step(smooth, leg.hip, 0, 33);
   std::cout << "[ figures  ] slide: largest hip step " << snap << " rad without a blend, "
@@ -430,7 +440,7 @@ TEST(FootLock, LoopLocksARunAcrossTheSeam) {
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
   for (const int f : {25, 26, 27, 28, 29, 0, 1, 2, 3, 4})
     contacts(f, column_of(s.feet, leg.ankle)) = 1.0;
-  motion::FootLockOptions o;
+  motion::FootLockOptions o = legs_only();
   o.loop = true;
   const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, o);
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
@@ -450,7 +460,7 @@ TEST(FootLock, LoopLocksARunAcrossTheSeam) {
   for (const Quaterniond& q : out.rotations) ASSERT_TRUE(q.coeffs().allFinite());
 
   // Without the loop the same contacts are two runs, each held where it starts (frames 0 and 25).
-  const motion::Motion open = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  const motion::Motion open = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
   const Eigen::MatrixXd fko = motion::forward_kinematics(open);
   EXPECT_LT((ground(at(fko, 4, leg.ankle), up) - ground(at(fk0, 0, leg.ankle), up)).norm(),
             1e-6 * height);
@@ -544,14 +554,14 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
   const double top = std::max(at(fk0, 0, leg.ankle).dot(up), at(fk0, 0, leg.toe).dot(up));
   const double low = std::min(at(fk0, 0, leg.ankle).dot(up), at(fk0, 0, leg.toe).dot(up));
-  motion::FootLockOptions o;
+  motion::FootLockOptions o = legs_only();
   o.swing.floor = top - 0.05 * height;
   o.swing.min_speed = {0.15 * height};
   o.swing.height = {0.07 * height};  // 0.02 above the higher joint
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
   contacts.block(14, column_of(s.feet, leg.ankle), 12, 1).setOnes();
   const motion::Motion lifted = motion::foot_lock(s.input, s.feet, contacts, s.up, o);
-  const motion::Motion locked = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  const motion::Motion locked = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
   const Eigen::MatrixXd fk = motion::forward_kinematics(lifted);
   const Eigen::MatrixXd fkl = motion::forward_kinematics(locked);
   const double clear = o.swing.floor + o.swing.height[0];
@@ -588,8 +598,8 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
   // Empty clearance: the lock alone.
   for (int f = 0; f < nf; ++f)
     EXPECT_LT(locked.rotation(f, leg.knee)
-                  .angularDistance(
-                      motion::foot_lock(s.input, s.feet, contacts, s.up, {}).rotation(f, leg.knee)),
+                  .angularDistance(motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only())
+                                       .rotation(f, leg.knee)),
               1e-15);
 }
 
@@ -637,16 +647,24 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
   Eigen::MatrixXd contacts = motion::detect_contacts(original, fk0, feet, up, floor);
   for (const motion::Leg& leg : feet.legs) contacts.col(column_of(feet, leg.toe)).setZero();
   ASSERT_GT(contacts.sum(), 40.0);
-  const motion::Motion whole = motion::foot_lock(input, feet, contacts, up);
-  for (const int chunk : {1, 7, nf}) {
-    const motion::Motion s = stream_locked(input, feet, contacts, up, chunk);
-    double worst = 0.0;
-    for (int f = 0; f < nf; ++f) {
-      for (int j = 0; j < input.joints(); ++j)
-        worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
+  // With the root carried (the default) too: the carrier is causal, so both locks see the same
+  // carried frames, and their roots are the same bit for bit.
+  for (const bool carry : {false, true}) {
+    const motion::FootLockOptions o = carry ? motion::FootLockOptions{} : legs_only();
+    const motion::Motion whole = motion::foot_lock(input, feet, contacts, up, o);
+    for (const int chunk : {1, 7, nf}) {
+      const motion::Motion s = stream_locked(input, feet, contacts, up, chunk, o);
+      double worst = 0.0;
+      for (int f = 0; f < nf; ++f) {
+        for (int j = 0; j < input.joints(); ++j)
+          worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
+      }
+      EXPECT_LT(worst, 1e-12) << "chunks of " << chunk << (carry ? ", root carried" : "");
+      EXPECT_EQ(s.translations, whole.translations);
+      if (!carry) {
+        EXPECT_EQ(s.translations, input.translations);  // the root is not moved
+      }
     }
-    EXPECT_LT(worst, 1e-12) << "chunks of " << chunk;
-    EXPECT_EQ(s.translations, input.translations);  // the root is never moved
   }
 }
 
@@ -759,4 +777,213 @@ TEST(FootLockStream, RejectsLoopsAndContactsOfTheWrongShape) {
   EXPECT_EQ(none.rotations.size(), slice(original, 0, 5).rotations.size());
   for (size_t i = 0; i < none.rotations.size(); ++i)
     EXPECT_EQ(none.rotations[i].coeffs(), original.rotations[i].coeffs());
+}
+
+TEST(RootCarrier, APlantedFootCarriesTheRootAndStaysStill) {
+  // One pose, its root carried 2x the foot's lead over frames 5..24 while the left ankle's weight
+  // is 1: the foot does not move relative to the root, so the root stops where the contact
+  // starts (every pair of planted frames carries it fully, by no step) and after it goes on by
+  // the input's own steps at the pace the feet set: each of the 19 carried pairs took the pace
+  // 0.3 of the way to 0 (their step's ratio to the input's), so 0.7^19 of them. Height and
+  // rotations are the input's.
+  const Slide s = make_slide(30, 5, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const double height = s.input.skeleton.rest_extent();
+  const Vector3d up = s.up.vector();
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
+  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  motion::RootCarrier carrier(s.feet, s.up);
+  const motion::Motion out = carrier.carry(s.input, contacts);
+  const Vector3d held = s.input.translation(5, 0);
+  ASSERT_GT(ground(s.input.translation(24, 0) - held, up).norm(), 0.1 * height);
+  const double pace = std::pow(0.7, 19);
+  for (int f = 0; f < 30; ++f) {
+    const Vector3d want =
+        f <= 5 ? s.input.translation(f, 0)
+        : f <= 24
+            ? held
+            : Vector3d(held + pace * (s.input.translation(f, 0) - s.input.translation(24, 0)));
+    EXPECT_LT((out.translation(f, 0) - want).norm(), 1e-9 * height) << "frame " << f;
+    EXPECT_EQ(out.translation(f, 0).dot(up), s.input.translation(f, 0).dot(up)) << "frame " << f;
+    for (int j = 1; j < out.joints(); ++j)
+      EXPECT_EQ(out.translation(f, j), s.input.translation(f, j)) << "frame " << f;
+  }
+  ASSERT_EQ(out.rotations.size(), s.input.rotations.size());
+  for (size_t i = 0; i < out.rotations.size(); ++i)
+    ASSERT_EQ(out.rotations[i].coeffs(), s.input.rotations[i].coeffs()) << "rotation " << i;
+  // The planted ankle stands still through the contact: the IK has nothing left to do.
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  for (int f = 6; f < 25; ++f) {
+    EXPECT_LT(ground(at(fk, f, leg.ankle) - at(fk, 5, leg.ankle), up).norm(), 1e-9 * height)
+        << "frame " << f;
+  }
+  // foot_lock carries the root first by default, and not when told not to.
+  const motion::Motion locked = motion::foot_lock(s.input, s.feet, contacts, s.up);
+  EXPECT_LT((locked.translations - out.translations).cwiseAbs().maxCoeff(), 1e-12 * height);
+  motion::FootLockOptions fixed;
+  fixed.carry_root = false;
+  EXPECT_EQ(motion::foot_lock(s.input, s.feet, contacts, s.up, fixed).translations,
+            s.input.translations);
+}
+
+TEST(RootCarrier, WeightsRampInAndTwoFeetCarryByTheirMean) {
+  // Between carry_from (0.3) and carry_full (0.6) a leg carries by a smoothstep: at 0.45 it
+  // carries half, by no step (the pose is frozen), and the other half is the input's own step at
+  // the pace, which the half-carrying foot takes 0.3 x 0.5 of the way to 0 each frame.
+  const Slide s = make_slide(12, 0, 10.0);
+  const Vector3d step = s.input.translation(1, 0) - s.input.translation(0, 0);
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(12, 4);
+  contacts.col(column_of(s.feet, s.feet.legs[0].toe)).setConstant(0.45);
+  const motion::Motion half = motion::RootCarrier(s.feet, s.up).carry(s.input, contacts);
+  const double height = s.input.skeleton.rest_extent();
+  for (int f = 1; f < 12; ++f) {
+    const double pace = std::pow(0.85, f);
+    EXPECT_LT((half.translation(f, 0) - half.translation(f - 1, 0) - 0.5 * pace * step).norm(),
+              1e-9 * height)
+        << "frame " << f;
+  }
+  // The walk with both feet's ankles planted throughout (each leg's toe lower, so the ankle
+  // carries): each step is minus the mean of the two ankles' steps relative to the root, as
+  // computed here from the input's own joint positions.
+  const motion::Motion m = walk();
+  const motion::Feet feet = cmu_feet(m.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  const Vector3d u = up.vector();
+  Eigen::MatrixXd both = Eigen::MatrixXd::Zero(m.frames(), 4);
+  for (const motion::Leg& leg : feet.legs) {
+    both.col(column_of(feet, leg.ankle)).setOnes();
+    both.col(column_of(feet, leg.toe)).setConstant(0.9);
+  }
+  // Where that is longer than the input's own step, it is shortened to its length (the root
+  // is never carried faster than the blend moves it); the walk's feet do not both stand, so
+  // some frames are.
+  const motion::Motion out = motion::RootCarrier(feet, up).carry(m, both);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+  double worst = 0.0;
+  int shortened = 0;
+  for (int f = 1; f < m.frames(); ++f) {
+    Vector3d want = Vector3d::Zero();
+    for (const motion::Leg& leg : feet.legs) {
+      const Vector3d now = at(fk, f, leg.ankle) - at(fk, f, 0);
+      const Vector3d before = at(fk, f - 1, leg.ankle) - at(fk, f - 1, 0);
+      want -= 0.5 * ground(now - before, u);
+    }
+    const double own = ground(m.translation(f, 0) - m.translation(f - 1, 0), u).norm();
+    if (want.norm() > own) want *= own / want.norm(), ++shortened;
+    const Vector3d got = ground(out.translation(f, 0) - out.translation(f - 1, 0), u);
+    worst = std::max(worst, (got - want).norm());
+  }
+  EXPECT_LT(worst, 1e-9 * m.skeleton.rest_extent());
+  EXPECT_GT(shortened, 0);
+  EXPECT_LT(shortened, m.frames() - 1);
+  // Refused: a ramp that does not rise.
+  motion::FootLockOptions flat;
+  flat.carry_from = 0.6;
+  flat.carry_full = 0.6;
+  EXPECT_THROW(motion::RootCarrier(feet, up, flat), std::invalid_argument);
+  EXPECT_THROW(motion::foot_lock(m, feet, both, up, flat), std::invalid_argument);
+  EXPECT_THROW(motion::FootLockStream(feet, up, flat), std::invalid_argument);
+}
+
+TEST(FootLock, ASlowedWalkThatGlidesIsCarriedByItsSteps) {
+  // What a blend that plays a walk's steps at half speed does: the poses advance half a frame per
+  // frame, the root a whole frame's step (each patch moves it as the original did). Made here
+  // from the real walk: its poses at half speed, its root at full speed. Locked without carrying
+  // the root, the planted feet slide or are dragged after the gliding hips; carried, the root
+  // travels as far as the slowed steps take it and the feet stay as still as the slowed walk's.
+  const motion::Motion original = walk();
+  motion::Motion slow = motion::resample(original, 2.0 * original.fps);
+  slow.fps = original.fps;  // the same poses, each lasting twice as long
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  const Vector3d u = up.vector();
+  motion::Motion glide = slow;
+  const Vector3d start = slow.translation(0, 0);
+  for (int f = 0; f < glide.frames(); ++f) {
+    const Vector3d r = slow.translation(f, 0);
+    const Vector3d g = start + 2.0 * ground(r - start, u) + (r - start).dot(u) * u;
+    glide.translations.block<1, 3>(f, 0) = g.transpose();
+  }
+  const Eigen::MatrixXd fk = motion::forward_kinematics(slow);
+  const Eigen::MatrixXd contacts =
+      motion::detect_contacts(slow, fk, feet, up, motion::floor_height(fk, feet, up));
+  motion::FootLockOptions fixed;
+  fixed.carry_root = false;
+  const motion::Motion dragged = motion::foot_lock(glide, feet, contacts, up, fixed);
+  const motion::Motion carried = motion::foot_lock(glide, feet, contacts, up);
+  auto skate = [&](const motion::Motion& m) {
+    return motion::physical_quality(m, slow, feet, up, false).foot_skate_ratio;
+  };
+  auto travel = [&](const motion::Motion& m) {
+    return ground(m.translation(m.frames() - 1, 0) - m.translation(0, 0), u).norm();
+  };
+  const double slow_travel = travel(slow);
+  std::cout << "[ figures  ] gliding slowed walk, foot skate / the slowed walk's: unlocked "
+            << skate(glide) << ", locked without carrying " << skate(dragged) << ", carried "
+            << skate(carried) << "; travel / the slowed walk's: glide "
+            << travel(glide) / slow_travel << ", carried " << travel(carried) / slow_travel << "\n";
+  EXPECT_GT(skate(glide), 3.0);
+  EXPECT_GT(skate(dragged), 1.2);  // past what issue 14 accepts
+  EXPECT_LT(skate(carried), 1.0);
+  EXPECT_NEAR(travel(glide) / slow_travel, 2.0, 1e-9);
+  EXPECT_NEAR(travel(carried) / slow_travel, 1.0, 0.15);
+  const motion::PhysicalQuality q = motion::physical_quality(carried, slow, feet, up, false);
+  EXPECT_EQ(q.pops, 0);
+  EXPECT_EQ(q.flips, 0);
+}
+
+TEST(RootCarrier, ChunkingGivesTheSameFrames) {
+  // The walk's contacts blurred over 11 frames, carried in chunks of any size: the same frames
+  // bit for bit as one call over the whole take.
+  const motion::Motion original = walk();
+  const motion::Feet feet = cmu_feet(original.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(original);
+  const motion::Motion input = drifted(original, up);
+  const int nf = input.frames();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
+  const Eigen::MatrixXd sharp =
+      motion::detect_contacts(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, sharp.cols());
+  for (int f = 0; f < nf; ++f) {
+    const int lo = std::max(0, f - 5), hi = std::min(nf - 1, f + 5);
+    contacts.row(f) = sharp.middleRows(lo, hi - lo + 1).colwise().mean();
+  }
+  const motion::Motion whole = motion::RootCarrier(feet, up).carry(input, contacts);
+  EXPECT_GT((whole.translations - input.translations).cwiseAbs().maxCoeff(),
+            0.01 * original.skeleton.rest_extent());
+  for (const int chunk : {1, 7, 50}) {
+    motion::RootCarrier carrier(feet, up);
+    for (int at0 = 0; at0 < nf; at0 += chunk) {
+      const int n = std::min(chunk, nf - at0);
+      const motion::Motion part = carrier.carry(slice(input, at0, n), contacts.middleRows(at0, n));
+      ASSERT_EQ(part.translations, whole.translations.middleRows(at0, n))
+          << "chunks of " << chunk << " at " << at0;
+    }
+  }
+}
+
+TEST(RootCarrier, ARealWalkCarriedByItsOwnContactsTravelsAsItDid) {
+  // Mocap feet slide a little even when planted; carried by its own detected contacts, the
+  // bundled walk's root path is no longer than it was (no step is), within 10 % of it, and its
+  // feet slide less.
+  const motion::Motion m = walk();
+  const motion::Feet feet = cmu_feet(m.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  const Vector3d u = up.vector();
+  const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+  const Eigen::MatrixXd contacts =
+      motion::detect_contacts(m, fk, feet, up, motion::floor_height(fk, feet, up));
+  const motion::Motion out = motion::RootCarrier(feet, up).carry(m, contacts);
+  double path = 0.0, carried = 0.0;
+  for (int f = 1; f < m.frames(); ++f) {
+    path += ground(m.translation(f, 0) - m.translation(f - 1, 0), u).norm();
+    carried += ground(out.translation(f, 0) - out.translation(f - 1, 0), u).norm();
+  }
+  const motion::PhysicalQuality q = motion::physical_quality(out, m, feet, up, false);
+  std::cout << "[ figures  ] the walk carried by its own contacts: root path " << carried / path
+            << " of the original's, foot skate " << q.foot_skate_ratio << "x\n";
+  EXPECT_LE(carried, path * (1.0 + 1e-12));
+  EXPECT_GT(carried, 0.9 * path);
+  EXPECT_LT(q.foot_skate_ratio, 1.0);
+  EXPECT_EQ(q.pops, 0);
 }

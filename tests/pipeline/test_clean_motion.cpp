@@ -188,9 +188,10 @@ TEST(CleanMotion, FeetStayOnTheFloorUnderADriftingRoot) {
 }
 
 // The swing clearance: blended swings skim the floor (the Character Creator walk's moving feet
-// 2.0 % of its height above the floor, the original's 3.0 %), and lifting them back more than
-// halves this walk's foot skate (4.0x the original's with the lock alone, 1.8x with it; it was
-// 0.5x while the lock still held spots out of the leg's reach, lifting the feet instead).
+// 2.0 % of its height above the floor, the original's 3.0 %), and lifting them back cuts this
+// walk's foot skate. With the root as blended (carry_root off) the lock alone leaves 4.0x the
+// original's; carrying the root by the planted feet takes that to about 1.1x (this walk is played
+// at about half its pace, and glided over its feet); the swing clearance then to about 0.2x.
 TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
   const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
@@ -202,11 +203,16 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
   const pipeline::Outcome lifted = pipeline::run_alignment(original, sine.control, o);
   original.swing = {};
   const pipeline::Outcome locked = pipeline::run_alignment(original, sine.control, o);
-  ASSERT_TRUE(lifted.ok() && locked.ok());
-  std::cout << "[ figures  ] 002_01 x sine: foot skate " << locked.physical.foot_skate_ratio
-            << "x the original's with the lock alone, " << lifted.physical.foot_skate_ratio
-            << "x with the swing clearance\n";
-  EXPECT_GT(locked.physical.foot_skate_ratio, 1.2);
+  pipeline::RunOptions blended = o;
+  blended.carry_root = false;
+  const pipeline::Outcome glided = pipeline::run_alignment(original, sine.control, blended);
+  ASSERT_TRUE(lifted.ok() && locked.ok() && glided.ok());
+  std::cout << "[ figures  ] 002_01 x sine: foot skate " << glided.physical.foot_skate_ratio
+            << "x the original's with the lock alone and the root as blended, "
+            << locked.physical.foot_skate_ratio << "x with the root carried, "
+            << lifted.physical.foot_skate_ratio << "x with the swing clearance too\n";
+  EXPECT_GT(glided.physical.foot_skate_ratio, 2.0);
+  EXPECT_LT(locked.physical.foot_skate_ratio, 0.5 * glided.physical.foot_skate_ratio);
   EXPECT_LT(lifted.physical.foot_skate_ratio, 0.5 * locked.physical.foot_skate_ratio);
   EXPECT_EQ(lifted.physical.pops, 0);
   EXPECT_EQ(lifted.physical.flips, 0);

@@ -38,6 +38,54 @@ struct FootLockOptions {
   /// passes lower than the original's feet keep at its speed is lifted to that height; empty (the
   /// default): no lift.
   SwingClearance swing;
+  /// The root travels with the planted feet (carry_root) before the legs are locked. A blend that
+  /// plays the original's steps slower than they were taken (patches starting half a frame apart
+  /// per output frame: a time-stretch) still moves the root a whole original frame's step per
+  /// frame, so the character glides over feet that cannot stay planted; carrying the root by the
+  /// feet makes it travel as far as its steps take it. Default: true.
+  bool carry_root = true;
+  /// A leg's contact weight at which it starts to carry the root (weight 0 below) and at which it
+  /// carries it fully (a smoothstep between). Defaults: 0.3 (threshold's default) and 0.6.
+  double carry_from = 0.3;
+  double carry_full = 0.6;
+};
+
+/// The root's ground-plane travel taken from the planted feet, frame by frame (causal: frame f
+/// needs frames f - 1 and f only). For each frame pair (f - 1, f) and leg, the leg's contact joint
+/// (ankle or toe, contacts columns in Feet::contact_joints() order) whose weight, the smaller of
+/// the two frames', is the larger carries the root with w = smoothstep((weight - carry_from) /
+/// (carry_full - carry_from)): its step is what keeps that joint still on the ground plane, minus
+/// the joint's step relative to the root. The legs' weights are scaled down to sum to at most 1
+/// (both feet planted: their mean); the rest of the step is the input's own, at the pace the feet
+/// set (a running ratio of their step's length to the input's, at most 1, that moves 0.3 of the
+/// carried share of the way to each frame's ratio; 1 before any foot carried):
+///   step_f = Σ_l ŵ_l · (−(g(p_l(f) − r(f)) − g(p_l(f−1) − r(f−1)))) + (1 − Σ_l ŵ_l) · pace ·
+///   g(r(f) − r(f−1))
+/// with p_l a contact joint's and r the root's global position in the input, g the ground-plane
+/// part; a step longer than the input's own, g(r(f) − r(f−1)), is shortened to its length (the
+/// feet slow a glide down; a step faster than the blend's is a swinging foot that the vote calls
+/// planted: on bench_clean_motion --quick, unbounded steps left 104 of 600 outputs with pops, 43
+/// bounded). The root's translation (joint 0) keeps its height; its ground position starts at the
+/// input's first frame's and adds up the steps. Rotations and every other joint are unchanged, so
+/// the whole body moves with the root. Used by foot_lock and FootLockStream (carry_root).
+class RootCarrier {
+ public:
+  RootCarrier(const Feet& feet, const UpAxis& up, const FootLockOptions& options = {});
+  /// `motion` with its root carried; `motion` continues the frames of earlier calls (so its first
+  /// frame's step is from the last frame of the call before). contacts: #frames by
+  /// Feet::contact_joints().size() weights (NaN: not planted). The caller checks the shapes.
+  Motion carry(const Motion& motion, const Eigen::MatrixXd& contacts);
+
+ private:
+  Feet feet_;
+  UpAxis up_;
+  FootLockOptions options_;
+  bool have_last_ = false;
+  double pace_ = 1.0;  ///< the feet's step over the input's, smoothed (the comment above)
+  Eigen::Vector3d last_input_root_ = Eigen::Vector3d::Zero();  ///< the input's root, last frame
+  Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  ///< the carried root minus the input's
+  Eigen::VectorXd last_weights_;                      ///< last frame's contacts row
+  Eigen::MatrixXd last_relative_;  ///< 3 by #contact joints: each one's position minus the root's
 };
 
 /// `motion` with every planted foot held still: for each leg and each run of frames whose ankle or
@@ -51,7 +99,9 @@ struct FootLockOptions {
 /// root never stretches the leg up off the ground. Hip and knee rotations are solved by a
 /// two-bone IK (knee bends in the plane it already bends in, bone lengths kept exactly), and the
 /// ankle's global orientation is kept, so the foot does not tilt (also in the blends) and the toe
-/// moves with the ankle. Root motion and every other joint are unchanged. Out-of-reach targets are
+/// moves with the ankle. First, with options.carry_root (the default), the root is carried by the
+/// planted feet (RootCarrier); then the legs are locked on that motion, and its root motion and
+/// every joint off the legs' chains are unchanged. Out-of-reach targets are
 /// approached as far as the leg reaches (the leg straightens, never flips). Pure.
 ///
 /// Blending: a run's lock starts where the input's ankle is, so frames before a run are left as
@@ -142,6 +192,7 @@ class FootLockStream {
   UpAxis up_;
   FootLockOptions options_;
   std::vector<LegState> legs_;
+  RootCarrier carrier_;
   int frames_ = 0;
   int joints_ = -1;
 };

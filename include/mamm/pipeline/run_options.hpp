@@ -57,6 +57,9 @@ struct RunOptions {
   /// Feet planted in the original frames the plan blends into an output frame stay planted there
   /// (motion::foot_lock, a two-bone IK per leg). Default: true.
   bool foot_lock = true;
+  /// With the foot lock, the root travels as far as the planted feet take it before the legs are
+  /// locked (motion::FootLockOptions::carry_root, motion::RootCarrier). Default: true.
+  bool carry_root = true;
 
   /// How control::load reads the control under these options.
   control::LoadOptions load_options() const;
