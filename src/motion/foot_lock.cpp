@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -357,9 +356,11 @@ void check_carry(const FootLockOptions& o, const char* who) {
   }
 }
 
-/// How fast RootCarrier's pace follows the feet: each frame it moves this times the carried share
-/// of the way to the ratio of the feet's step to the input's. 0.3, measured on bench_clean_motion
-/// --quick (the clean cases 273 with the pace held at 1, 301 at 0.3 and at 1).
+/// How fast RootCarrier's pace follows the feet: the weight of each carried frame in the running
+/// sums of the feet's and the input's step lengths. 0.3, measured on bench_clean_motion --quick
+/// (the bench's clean cases: 273 of 600 with the pace held at 1, 296 with this; a smoothed ratio
+/// of the two instead of a ratio of smoothed sums, 297, but it let the noise of tiny steps in a
+/// stand set the pace).
 constexpr double kPaceRate = 0.3;
 
 }  // namespace
@@ -418,16 +419,18 @@ Motion RootCarrier::carry(const Motion& motion, const Eigen::MatrixXd& contacts)
         carried_share += scale * w;
       }
       // The input's own step, for the part of the step no foot carries: at the pace the feet
-      // set while they carried (a smoothed ratio of their step's length to the input's), so a
-      // slowed walk's flight or double-float frames do not glide at the input's speed again.
+      // set while they carried (how far they took the root over how far the input went, both
+      // smoothed over the last few carried frames), so the flight of a slowed jump or run does
+      // not glide at the input's speed again. A ratio of smoothed lengths, not a smoothed ratio:
+      // the tiny steps of a stand weigh as little as they travel.
       const Vector3d own = ground(root - last_input_root_, upv);
       const double own_length = own.norm();
-      if (carried_share > 0.0 && own_length > 0.0) {
-        const double ratio = std::min(1.0, (feet_step / carried_share).norm() / own_length);
-        const double a = kPaceRate * carried_share;
-        pace_ = (1.0 - a) * pace_ + a * ratio;
+      if (carried_share > 0.0) {
+        pace_feet_ = (1.0 - kPaceRate) * pace_feet_ + kPaceRate * feet_step.norm();
+        pace_own_ = (1.0 - kPaceRate) * pace_own_ + kPaceRate * carried_share * own_length;
       }
-      Vector3d step = feet_step + (1.0 - carried_share) * pace_ * own;
+      const double pace = pace_own_ > 0.0 ? std::min(1.0, pace_feet_ / pace_own_) : 1.0;
+      Vector3d step = feet_step + (1.0 - carried_share) * pace * own;
       // Never faster than the input: the feet may slow the root (a time-stretch's glide), but a
       // step longer than the blend's own is a swinging foot the vote calls planted.
       const double length = step.norm();

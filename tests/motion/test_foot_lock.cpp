@@ -782,10 +782,9 @@ TEST(FootLockStream, RejectsLoopsAndContactsOfTheWrongShape) {
 TEST(RootCarrier, APlantedFootCarriesTheRootAndStaysStill) {
   // One pose, its root carried 2x the foot's lead over frames 5..24 while the left ankle's weight
   // is 1: the foot does not move relative to the root, so the root stops where the contact
-  // starts (every pair of planted frames carries it fully, by no step) and after it goes on by
-  // the input's own steps at the pace the feet set: each of the 19 carried pairs took the pace
-  // 0.3 of the way to 0 (their step's ratio to the input's), so 0.7^19 of them. Height and
-  // rotations are the input's.
+  // starts (every pair of planted frames carries it fully, by no step), and stays after it: the
+  // input's own steps are taken at the pace the feet set, and they took the root nowhere over the
+  // contact (pace 0). Height and rotations are the input's.
   const Slide s = make_slide(30, 5, 19.0 / 2.0);
   const motion::Leg& leg = s.feet.legs[0];
   const double height = s.input.skeleton.rest_extent();
@@ -796,13 +795,8 @@ TEST(RootCarrier, APlantedFootCarriesTheRootAndStaysStill) {
   const motion::Motion out = carrier.carry(s.input, contacts);
   const Vector3d held = s.input.translation(5, 0);
   ASSERT_GT(ground(s.input.translation(24, 0) - held, up).norm(), 0.1 * height);
-  const double pace = std::pow(0.7, 19);
   for (int f = 0; f < 30; ++f) {
-    const Vector3d want =
-        f <= 5 ? s.input.translation(f, 0)
-        : f <= 24
-            ? held
-            : Vector3d(held + pace * (s.input.translation(f, 0) - s.input.translation(24, 0)));
+    const Vector3d want = f <= 5 ? s.input.translation(f, 0) : held;
     EXPECT_LT((out.translation(f, 0) - want).norm(), 1e-9 * height) << "frame " << f;
     EXPECT_EQ(out.translation(f, 0).dot(up), s.input.translation(f, 0).dot(up)) << "frame " << f;
     for (int j = 1; j < out.joints(); ++j)
@@ -827,20 +821,34 @@ TEST(RootCarrier, APlantedFootCarriesTheRootAndStaysStill) {
 }
 
 TEST(RootCarrier, WeightsRampInAndTwoFeetCarryByTheirMean) {
-  // Between carry_from (0.3) and carry_full (0.6) a leg carries by a smoothstep: at 0.45 it
-  // carries half, by no step (the pose is frozen), and the other half is the input's own step at
-  // the pace, which the half-carrying foot takes 0.3 x 0.5 of the way to 0 each frame.
-  const Slide s = make_slide(12, 0, 10.0);
-  const Vector3d step = s.input.translation(1, 0) - s.input.translation(0, 0);
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(12, 4);
-  contacts.col(column_of(s.feet, s.feet.legs[0].toe)).setConstant(0.45);
-  const motion::Motion half = motion::RootCarrier(s.feet, s.up).carry(s.input, contacts);
-  const double height = s.input.skeleton.rest_extent();
-  for (int f = 1; f < 12; ++f) {
-    const double pace = std::pow(0.85, f);
-    EXPECT_LT((half.translation(f, 0) - half.translation(f - 1, 0) - 0.5 * pace * step).norm(),
-              1e-9 * height)
-        << "frame " << f;
+  // Between carry_from (0.3) and carry_full (0.6) a leg carries by a smoothstep: the walk with
+  // its left toe's weight 0.45 throughout is carried half by that toe, and half by its own step
+  // at the pace (the running sums of the toe's steps and of the input's times 0.5, each frame
+  // weighing 0.3): computed here from the input's joint positions.
+  {
+    const motion::Motion m = walk();
+    const motion::Feet feet = cmu_feet(m.skeleton);
+    const motion::UpAxis up = motion::guess_up_axis(m);
+    const Vector3d u = up.vector();
+    const int toe = feet.legs[0].toe;
+    Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(m.frames(), 4);
+    contacts.col(column_of(feet, toe)).setConstant(0.45);
+    const motion::Motion half = motion::RootCarrier(feet, up).carry(m, contacts);
+    const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+    double feet_sum = 0.0, own_sum = 0.0, worst = 0.0;
+    for (int f = 1; f < m.frames(); ++f) {
+      const Vector3d feet_step =
+          -0.5 *
+          ground((at(fk, f, toe) - at(fk, f, 0)) - (at(fk, f - 1, toe) - at(fk, f - 1, 0)), u);
+      const Vector3d own = ground(m.translation(f, 0) - m.translation(f - 1, 0), u);
+      feet_sum = 0.7 * feet_sum + 0.3 * feet_step.norm();
+      own_sum = 0.7 * own_sum + 0.3 * 0.5 * own.norm();
+      Vector3d want = feet_step + 0.5 * std::min(1.0, feet_sum / own_sum) * own;
+      if (want.norm() > own.norm()) want *= own.norm() / want.norm();
+      const Vector3d got = ground(half.translation(f, 0) - half.translation(f - 1, 0), u);
+      worst = std::max(worst, (got - want).norm());
+    }
+    EXPECT_LT(worst, 1e-9 * m.skeleton.rest_extent());
   }
   // The walk with both feet's ankles planted throughout (each leg's toe lower, so the ankle
   // carries): each step is minus the mean of the two ankles' steps relative to the root, as

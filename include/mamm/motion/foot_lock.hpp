@@ -57,8 +57,9 @@ struct FootLockOptions {
 /// (carry_full - carry_from)): its step is what keeps that joint still on the ground plane, minus
 /// the joint's step relative to the root. The legs' weights are scaled down to sum to at most 1
 /// (both feet planted: their mean); the rest of the step is the input's own, at the pace the feet
-/// set (a running ratio of their step's length to the input's, at most 1, that moves 0.3 of the
-/// carried share of the way to each frame's ratio; 1 before any foot carried):
+/// set (at most 1; 1 before any foot carried): the ratio of two running sums over the carried
+/// frames, of the feet's step lengths and of the input's step lengths times the carried share,
+/// each frame weighing 0.3 and the earlier ones 0.7 of what they did:
 ///   step_f = Σ_l ŵ_l · (−(g(p_l(f) − r(f)) − g(p_l(f−1) − r(f−1)))) + (1 − Σ_l ŵ_l) · pace ·
 ///   g(r(f) − r(f−1))
 /// with p_l a contact joint's and r the root's global position in the input, g the ground-plane
@@ -81,7 +82,8 @@ class RootCarrier {
   UpAxis up_;
   FootLockOptions options_;
   bool have_last_ = false;
-  double pace_ = 1.0;  ///< the feet's step over the input's, smoothed (the comment above)
+  double pace_feet_ = 0.0;  ///< the carried steps' length, smoothed (the pace's numerator)
+  double pace_own_ = 0.0;   ///< the input's steps' length where carried, smoothed likewise
   Eigen::Vector3d last_input_root_ = Eigen::Vector3d::Zero();  ///< the input's root, last frame
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  ///< the carried root minus the input's
   Eigen::VectorXd last_weights_;                      ///< last frame's contacts row
