@@ -303,10 +303,10 @@ Feet find_feet(const Skeleton& skeleton, const UpAxis& up) {
 
 namespace {
 
-/// The 2nd percentile of `h` (not empty; sorted here), linearly interpolated.
-double second_percentile(std::vector<double>& h) {
+/// The q-quantile of `h` (not empty; sorted here), linearly interpolated.
+double percentile(std::vector<double>& h, double q) {
   std::sort(h.begin(), h.end());
-  const double at = 0.02 * static_cast<double>(h.size() - 1);
+  const double at = q * static_cast<double>(h.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(at));
   const size_t hi = std::min(lo + 1, h.size() - 1);
   return h[lo] + (at - static_cast<double>(lo)) * (h[hi] - h[lo]);
@@ -330,7 +330,7 @@ double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& u
     for (int j : joints) h.push_back(height(fk, f, j, up));
   }
   if (h.empty()) return 0.0;
-  return second_percentile(h);
+  return percentile(h, 0.02);
 }
 
 Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
@@ -380,6 +380,17 @@ std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis
   return v;
 }
 
+/// The quantile of a speed bin's heights that SwingClearance keeps. 0.1: below it a moving foot
+/// passes lower than nine in ten of the original's frames at that speed. Measured on
+/// bench_clean_motion --quick with the root carried (RootCarrier), 600 alignments (the sweep took
+/// the sample below the quantile, not interpolated): at 0.02 (the clip's lowest, the first
+/// choice) 296 clean, the median output/original contact share 1.09 (the blended feet dragged
+/// along the floor), 83 below 0.8; at 0.05: 335, 1.08, 92; at 0.1: 368, 1.05, 108; at 0.15: 402,
+/// 1.04, 118, and 4 more outputs whose lowest joint left the original's height range; at 0.2:
+/// 406, 1.02, 121, 9 more. 0.1 keeps the height range and halves the distance to the original's
+/// contact share (interpolated, as here: 378 clean, 1.05, 110).
+constexpr double kSwingQuantile = 0.1;
+
 SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
                                const UpAxis& up, double floor) {
   SwingClearance out;
@@ -403,7 +414,7 @@ SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, 
     std::vector<double>& h = bins[i];
     if (h.size() < 10) continue;
     out.min_speed.push_back(edges[i] * extent);
-    out.height.push_back(second_percentile(h));
+    out.height.push_back(percentile(h, kSwingQuantile));
   }
   return out;
 }

@@ -63,14 +63,14 @@ struct SwingClearance {
   /// Bin lower edges, file units per second, increasing; bin i holds speeds from min_speed[i] to
   /// min_speed[i + 1] (the last bin has no upper edge).
   std::vector<double> min_speed;
-  /// Per bin: the 2nd percentile of the heights above `floor` of the contact joints' frames whose
+  /// Per bin: the 10th percentile of the heights above `floor` of the contact joints' frames whose
   /// ground-plane speed lies in the bin, file units (never negative).
   std::vector<double> height;
 
   bool empty() const { return min_speed.empty(); }
-  /// The least height above the floor that a contact joint moving at `speed` (file units per
-  /// second) keeps in the clip: the value of the bin holding `speed`, or of the fastest bin past
-  /// it; 0 below the first bin (a slow foot may rest on the floor) and when empty.
+  /// The height above the floor that nine in ten of the clip's contact-joint frames moving at
+  /// `speed` (file units per second) keep: the value of the bin holding `speed`, or of the fastest
+  /// bin past it; 0 below the first bin (a slow foot may rest on the floor) and when empty.
   double at(double speed) const;
 };
 
