@@ -125,6 +125,14 @@ double bone(const Eigen::MatrixXd& fk, int f, int a, int b) {
   return (at(fk, f, a) - at(fk, f, b)).norm();
 }
 
+/// Contacts of `frames` frames (all four columns) with the slide's left ankle planted on frames
+/// first .. first + count - 1.
+Eigen::MatrixXd left_ankle_planted(const Slide& s, int frames, int first, int count) {
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(frames, 4);
+  contacts.block(first, column_of(s.feet, s.feet.legs[0].ankle), count, 1).setOnes();
+  return contacts;
+}
+
 /// The lock's options without carrying the root (RootCarrier): the tests of the legs' IK, its
 /// drag, blends and swing lift move the root as the blend would and hold the feet against it.
 motion::FootLockOptions legs_only() {
@@ -142,8 +150,7 @@ TEST(FootLock, SlidingFootStaysPlanted) {
   const motion::Leg& leg = s.feet.legs[0];
   const double height = s.input.skeleton.rest_extent();
   const Vector3d up = s.up.vector();
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
-  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const Eigen::MatrixXd contacts = left_ankle_planted(s, 30, 5, 20);
   const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
 
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(s.input);
@@ -238,8 +245,7 @@ TEST(FootLock, OutOfReachStraightensTheLegWithoutFlippingTheKnee) {
   const Vector3d up = s.up.vector();
   s.input = frozen(s.original, s.pose, 30, 5, -0.03 * height * s.offset.normalized());
   const motion::Leg& leg = s.feet.legs[0];
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
-  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const Eigen::MatrixXd contacts = left_ankle_planted(s, 30, 5, 20);
   motion::FootLockOptions held = legs_only();
   held.lift = std::numeric_limits<double>::infinity();
   const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, held);
@@ -287,8 +293,7 @@ TEST(FootLock, ARootDriftingAwayDragsThePlantedFootInsteadOfLiftingIt) {
   const Vector3d step = -0.03 * height * s.offset.normalized();
   s.input = frozen(s.original, s.pose, 30, 5, step);
   const motion::Leg& leg = s.feet.legs[0];
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
-  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const Eigen::MatrixXd contacts = left_ankle_planted(s, 30, 5, 20);
   const motion::Motion out = motion::foot_lock(s.input, s.feet, contacts, s.up, legs_only());
   motion::FootLockOptions held = legs_only();
   held.lift = std::numeric_limits<double>::infinity();
@@ -343,6 +348,22 @@ motion::Motion drifted(const motion::Motion& original, const motion::UpAxis& up)
   for (int f = 0; f < input.frames(); ++f)
     input.translations.block<1, 3>(f, 0) += (f * drift).transpose();
   return input;
+}
+
+/// The contacts detected in `original`, averaged over 11 frames as a blend of 11-frame patches
+/// spreads them (a blend's votes rise and fall over a few frames).
+Eigen::MatrixXd blurred_contacts(const motion::Motion& original, const motion::Feet& feet,
+                                 const motion::UpAxis& up) {
+  const int nf = original.frames();
+  const Eigen::MatrixXd fk = motion::forward_kinematics(original);
+  const Eigen::MatrixXd sharp =
+      motion::detect_contacts(original, fk, feet, up, motion::floor_height(fk, feet, up));
+  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, sharp.cols());
+  for (int f = 0; f < nf; ++f) {
+    const int lo = std::max(0, f - 5), hi = std::min(nf - 1, f + 5);
+    contacts.row(f) = sharp.middleRows(lo, hi - lo + 1).colwise().mean();
+  }
+  return contacts;
 }
 
 }  // namespace
@@ -678,13 +699,7 @@ TEST(FootLockStream, ChunkingGivesTheSameFramesAndPlantedFeetStayStill) {
   const motion::Motion input = drifted(original, up);
   const int nf = input.frames();
   const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
-  const Eigen::MatrixXd sharp =
-      motion::detect_contacts(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, sharp.cols());
-  for (int f = 0; f < nf; ++f) {
-    const int lo = std::max(0, f - 5), hi = std::min(nf - 1, f + 5);
-    contacts.row(f) = sharp.middleRows(lo, hi - lo + 1).colwise().mean();
-  }
+  const Eigen::MatrixXd contacts = blurred_contacts(original, feet, up);
   motion::FootLockOptions lifted;
   lifted.swing =
       motion::swing_clearance(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
@@ -789,8 +804,7 @@ TEST(RootCarrier, APlantedFootCarriesTheRootAndStaysStill) {
   const motion::Leg& leg = s.feet.legs[0];
   const double height = s.input.skeleton.rest_extent();
   const Vector3d up = s.up.vector();
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(30, 4);
-  contacts.block(5, column_of(s.feet, leg.ankle), 20, 1).setOnes();
+  const Eigen::MatrixXd contacts = left_ankle_planted(s, 30, 5, 20);
   motion::RootCarrier carrier(s.feet, s.up);
   const motion::Motion out = carrier.carry(s.input, contacts);
   const Vector3d held = s.input.translation(5, 0);
@@ -948,14 +962,7 @@ TEST(RootCarrier, ChunkingGivesTheSameFrames) {
   const motion::UpAxis up = motion::guess_up_axis(original);
   const motion::Motion input = drifted(original, up);
   const int nf = input.frames();
-  const Eigen::MatrixXd fk0 = motion::forward_kinematics(original);
-  const Eigen::MatrixXd sharp =
-      motion::detect_contacts(original, fk0, feet, up, motion::floor_height(fk0, feet, up));
-  Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, sharp.cols());
-  for (int f = 0; f < nf; ++f) {
-    const int lo = std::max(0, f - 5), hi = std::min(nf - 1, f + 5);
-    contacts.row(f) = sharp.middleRows(lo, hi - lo + 1).colwise().mean();
-  }
+  const Eigen::MatrixXd contacts = blurred_contacts(original, feet, up);
   const motion::Motion whole = motion::RootCarrier(feet, up).carry(input, contacts);
   EXPECT_GT((whole.translations - input.translations).cwiseAbs().maxCoeff(),
             0.01 * original.skeleton.rest_extent());
