@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "mamm/control/keyframes.hpp"
 #include "mamm/control/sketch.hpp"
@@ -69,7 +70,7 @@ const json& get_array(const json& v, const std::string& field) {
 }
 
 // Rejects members that the format does not have (a typo must not be silently ignored).
-void only_keys(const json& obj, const std::string& field, std::initializer_list<const char*> keys) {
+void only_keys(const json& obj, const std::string& field, const std::vector<const char*>& keys) {
   if (!obj.is_object())
     throw BadRequest((field.empty() ? std::string("body") : field) + ": expected an object, got " +
                      show(obj));
@@ -211,13 +212,15 @@ control::Sequence parse_labels(const json& c) {
 // The alignment options a page may set, parsed by the library (pipeline::set_option: the same
 // ranges and messages as the CLI and Python), plus the studio's own refine and warm.
 void parse_options(const json& o, AlignRequest& r) {
-  static const std::initializer_list<const char*> kShared = {
+  static const std::vector<const char*> kShared = {
       "alpha",      "lambda",    "epsilon",  "loop",      "stages",  "rounds",    "patch",
       "iterations", "normalize", "schedule", "precision", "seconds", "foot_lock", "carry_root"};
-  only_keys(
-      o, "options",
-      {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations", "normalize",
-       "schedule", "precision", "seconds", "foot_lock", "carry_root", "refine", "warm"});
+  static const std::vector<const char*> kAllowed = [] {
+    std::vector<const char*> k = kShared;
+    k.insert(k.end(), {"refine", "warm"});
+    return k;
+  }();
+  only_keys(o, "options", kAllowed);
   for (const char* key : kShared) {
     if (!o.contains(key)) continue;
     try {
