@@ -366,7 +366,7 @@ constexpr double kPaceRate = 0.3;
 }  // namespace
 
 RootCarrier::RootCarrier(const Feet& feet, const UpAxis& up, const FootLockOptions& options)
-    : feet_(feet), up_(up), options_(options) {
+    : feet_(feet), up_(up), carry_from_(options.carry_from), carry_full_(options.carry_full) {
   check_carry(options, "RootCarrier");
 }
 
@@ -404,8 +404,7 @@ Motion RootCarrier::carry(const Motion& motion, const Eigen::MatrixXd& contacts)
           if (w > best) best = w, col = k;
         }
         if (col < 0) continue;
-        const double w =
-            smoothstep((best - options_.carry_from) / (options_.carry_full - options_.carry_from));
+        const double w = smoothstep((best - carry_from_) / (carry_full_ - carry_from_));
         if (w <= 0.0) continue;
         Vector3d step;
         for (int a = 0; a < 3; ++a) step[a] = last_relative_(a, col) - relative(a, col);
@@ -465,10 +464,9 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   check_carry(options, "foot_lock");
 
   if (nf == 0) return motion;
-  // The root carried by the planted feet first (options.carry_root), then the legs locked on it.
-  const Motion carried =
-      options.carry_root ? RootCarrier(feet, up, options).carry(motion, contacts) : motion;
-  Motion out = carried;
+  // The root carried by the planted feet first (options.carry_root), then the legs locked on it
+  // (the legs' IK changes rotations only, so out's root stays the carried one throughout).
+  Motion out = options.carry_root ? RootCarrier(feet, up, options).carry(motion, contacts) : motion;
   const Vector3d upv = up.vector();
   const int blend = options.blend_frames;
   const bool loop = options.loop && nf > 1;
@@ -477,10 +475,10 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   // travel over the loop plus the mean of the two steps beside the seam (0 for a loop in place).
   Vector3d travel = Vector3d::Zero();
   if (loop) {
-    const Vector3d r0 = carried.translation(0, 0), r1 = carried.translation(nf - 1, 0);
-    const Vector3d step = nf > 2 ? Vector3d(0.5 * ((r1 - carried.translation(nf - 2, 0)) +
-                                                   (carried.translation(1, 0) - r0)))
-                                 : Vector3d(r0 - r1);  // two frames: the seam step is the step back
+    const Vector3d r0 = out.translation(0, 0), r1 = out.translation(nf - 1, 0);
+    const Vector3d step =
+        nf > 2 ? Vector3d(0.5 * ((r1 - out.translation(nf - 2, 0)) + (out.translation(1, 0) - r0)))
+               : Vector3d(r0 - r1);  // two frames: the seam step is the step back
     travel = ground(r1 + step - r0, upv);
   }
 

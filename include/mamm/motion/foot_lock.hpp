@@ -80,7 +80,7 @@ class RootCarrier {
  private:
   Feet feet_;
   UpAxis up_;
-  FootLockOptions options_;
+  double carry_from_, carry_full_;  ///< FootLockOptions::carry_from and carry_full
   bool have_last_ = false;
   double pace_feet_ = 0.0;  ///< the carried steps' length, smoothed (the pace's numerator)
   double pace_own_ = 0.0;   ///< the input's steps' length where carried, smoothed likewise
