@@ -7,8 +7,6 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <vector>
 
 #include "mamm/io/error.hpp"
@@ -67,16 +65,33 @@ void write_file_atomically(const std::string& path, std::string_view content) {
 }
 
 std::string read_file(const std::string& path) {
+  // One read() into a string of the file's size (and on to the end, should the file have grown
+  // since), not a stream: an ostringstream fed from an ifstream's buffer grew by doubling and
+  // copied, and reading a 1.5 MB BVH that way took longer than parsing it.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0)
+  if (::fstat(fd, &st) != 0)
     throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) throw IoError(path, 0, "cannot open: not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path, 0, std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw IoError(path, 0, "cannot read");
-  return std::move(ss).str();
+  std::string text(static_cast<size_t>(st.st_size) + 1, '\0');  // + 1: the end is seen at once
+  size_t got = 0;
+  for (;;) {
+    if (got == text.size()) text.resize(2 * text.size());
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(path, 0, std::string("cannot read: ") + std::strerror(errno));
+    }
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  text.resize(got);
+  return text;
 }
 
 }  // namespace mamm::io

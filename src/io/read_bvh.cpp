@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
+#include "decimal.hpp"
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/motion/rotation.hpp"
@@ -19,6 +21,19 @@ using motion::Joint;
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
 
 // Splits text into lines on LF, CRLF or CR, counting lines from 1.
+/// The index of the first '\r' or '\n' at or after `pos` in `text` (text.size() if none). Two
+/// memchr scans: std::string_view::find_first_of("\r\n") calls memchr on its two-character set
+/// once per character of the text, which was half of parsing a 1.5 MB BVH file.
+size_t line_end(std::string_view text, size_t pos) {
+  const char* begin = text.data() + pos;
+  const size_t n = text.size() - pos;
+  const void* nl = std::memchr(begin, '\n', n);
+  const size_t to_nl =
+      nl == nullptr ? n : static_cast<size_t>(static_cast<const char*>(nl) - begin);
+  const void* cr = std::memchr(begin, '\r', to_nl);
+  return pos + (cr == nullptr ? to_nl : static_cast<size_t>(static_cast<const char*>(cr) - begin));
+}
+
 class LineReader {
  public:
   explicit LineReader(std::string_view text) : text_(text) {
@@ -27,8 +42,7 @@ class LineReader {
   // Next line (without its ending); false at the end of the text.
   bool next(std::string_view& line) {
     if (pos_ >= text_.size()) return false;
-    const size_t end = text_.find_first_of("\r\n", pos_);
-    const size_t stop = end == std::string_view::npos ? text_.size() : end;
+    const size_t stop = line_end(text_, pos_);
     line = text_.substr(pos_, stop - pos_);
     pos_ = stop;
     if (pos_ < text_.size()) {
@@ -76,8 +90,7 @@ std::string_view trim(std::string_view s) {
 bool to_double(std::string_view tok, double& v) {
   if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
   if (tok.empty()) return false;
-  const auto [ptr, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  return ec == std::errc() && ptr == tok.data() + tok.size();
+  return parse_decimal(tok, v);
 }
 
 bool parse_channel(std::string_view tok, Channel& c) {

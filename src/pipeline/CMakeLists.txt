@@ -10,7 +10,8 @@ target_compile_definitions(mamm_pipeline PRIVATE MAMM_VERSION="${PROJECT_VERSION
 # written by other preparation code, another compiler or other flags is rebuilt, never used.
 file(GLOB mamm_preparation_sources CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/src/motion/*.cpp ${PROJECT_SOURCE_DIR}/include/mamm/motion/*.hpp
-     ${PROJECT_SOURCE_DIR}/src/io/read_bvh.cpp ${PROJECT_SOURCE_DIR}/include/mamm/io/read_bvh.hpp
+     ${PROJECT_SOURCE_DIR}/src/io/read_bvh.cpp ${PROJECT_SOURCE_DIR}/src/io/decimal.hpp
+     ${PROJECT_SOURCE_DIR}/include/mamm/io/read_bvh.hpp
      ${CMAKE_CURRENT_SOURCE_DIR}/prepared_original.cpp ${CMAKE_CURRENT_SOURCE_DIR}/library_cache.cpp
      ${PROJECT_SOURCE_DIR}/include/mamm/pipeline/prepared_original.hpp
      ${PROJECT_SOURCE_DIR}/include/mamm/pipeline/library_cache.hpp)

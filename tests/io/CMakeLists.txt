@@ -1,6 +1,6 @@
 find_package(nlohmann_json 3 REQUIRED)
 mamm_add_test(test_io SOURCES test_bvh_read.cpp test_bvh_roundtrip.cpp test_bvh_errors.cpp test_atomic_file.cpp
-              test_gltf_write.cpp test_bvh_frame_writer.cpp
+              test_gltf_write.cpp test_bvh_frame_writer.cpp test_decimal.cpp
               DEPS mamm::io mamm::motion nlohmann_json::nlohmann_json)
 
 # glTF export through the real clients (tests/io/gltf_clients.test.mjs): the Khronos validator and
