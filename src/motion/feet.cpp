@@ -1,5 +1,6 @@
 #include "mamm/motion/feet.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -391,12 +392,50 @@ std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis
 /// contact share (interpolated, as here: 378 clean, 1.05, 110).
 constexpr double kSwingQuantile = 0.1;
 
+std::vector<int> foot_joints(const Skeleton& skeleton, const Leg& leg) {
+  std::vector<int> out;
+  const int nj = static_cast<int>(skeleton.joints.size());
+  if (leg.ankle < 0 || leg.ankle >= nj) return out;
+  std::vector<char> below(static_cast<size_t>(nj), 0);
+  for (int j = 0; j < nj; ++j) {
+    const int p = skeleton.joints[static_cast<size_t>(j)].parent;
+    below[static_cast<size_t>(j)] = j == leg.ankle || (p >= 0 && below[static_cast<size_t>(p)]);
+    if (below[static_cast<size_t>(j)]) out.push_back(j);
+  }
+  return out;
+}
+
+double lowest_point(const Motion& motion, const Eigen::MatrixXd& fk, int f,
+                    const std::vector<int>& joints, const UpAxis& up) {
+  const Eigen::Vector3d upv = up.vector();
+  double lo = std::numeric_limits<double>::infinity();
+  for (const int j : joints) {
+    const Eigen::Vector3d p = fk.block<1, 3>(f, 3 * j).transpose();
+    lo = std::min(lo, p.dot(upv));
+    const Joint& joint = motion.skeleton.joints[static_cast<size_t>(j)];
+    if (!joint.end_site) continue;
+    Eigen::Quaterniond g = motion.rotation(f, j);  // the joint's global rotation
+    for (int a = joint.parent; a >= 0; a = motion.skeleton.joints[static_cast<size_t>(a)].parent)
+      g = motion.rotation(f, a) * g;
+    lo = std::min(lo, (p + g * *joint.end_site).dot(upv));
+  }
+  return lo;
+}
+
 SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
                                const UpAxis& up, double floor) {
   SwingClearance out;
   out.floor = floor;
   const std::vector<int> joints = feet.contact_joints();
-  if (joints.empty() || fk.rows() < 2) return out;
+  if (joints.empty() || fk.rows() < 1) return out;
+  double ground = std::numeric_limits<double>::infinity();
+  for (const Leg& leg : feet.legs) {
+    const std::vector<int> foot = foot_joints(motion.skeleton, leg);
+    for (int f = 0; f < fk.rows(); ++f)
+      ground = std::min(ground, lowest_point(motion, fk, f, foot, up));
+  }
+  if (std::isfinite(ground)) out.ground = ground;
+  if (fk.rows() < 2) return out;
   const double extent = motion.skeleton.rest_extent();
   const std::vector<double> edges = {0.15, 0.3, 0.6, 1.2, 2.4};  // skeleton heights per second
   std::vector<std::vector<double>> bins(edges.size());

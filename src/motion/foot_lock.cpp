@@ -346,6 +346,28 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
   return lift;
 }
 
+/// The ground pass of one leg: at every frame of `base` where the lowest point of the leg's foot
+/// (foot_joints and their end sites) is below `ground`, the ankle is lifted straight up by the
+/// difference through the two-bone IK (the foot's orientation kept, so every point of it rises as
+/// much), written into `out`. `bends` carries the bend plane on from frame to frame (and from
+/// chunk to chunk in a stream).
+void ground_leg(const Motion& base, const Leg& leg, double ground, const UpAxis& up,
+                BendTracker& bends, Motion& out) {
+  const Eigen::MatrixXd fk = forward_kinematics(base);
+  const std::vector<int> foot = foot_joints(base.skeleton, leg);
+  const Vector3d upv = up.vector();
+  const double tiny = 1e-9 * base.skeleton.rest_extent();
+  std::vector<Quaterniond> g;
+  for (int f = 0; f < base.frames(); ++f) {
+    global_rotations(base, f, g);
+    Vector3d n;
+    if (!bends.next(base, fk, g, f, leg, n)) continue;
+    const double need = ground - lowest_point(base, fk, f, foot, up);
+    if (!(need > tiny)) continue;
+    solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + need * upv, 1.0, out);
+  }
+}
+
 /// Throws std::invalid_argument (prefixed by `who`) unless the root-carrying weights ramp up:
 /// 0 <= carry_from < carry_full.
 void check_carry(const FootLockOptions& o, const char* who) {
@@ -571,6 +593,13 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
                   at(lfk, f, leg.ankle) + lift[static_cast<size_t>(f)] * upv, 1.0, out);
       }
     }
+
+    if (std::isfinite(options.swing.ground)) {
+      // Ground: no point of the foot lower than the original's feet ever reach.
+      const Motion lifted = out;
+      BendTracker bends;
+      ground_leg(lifted, leg, options.swing.ground, up, bends, out);
+    }
   }
   return out;
 }
@@ -660,7 +689,28 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
     }
     bends.state(st.have_normal, st.normal);
 
-    if (options_.swing.empty()) continue;
+    if (!options_.swing.empty()) lift_stream_leg(leg, st, contacts, c, ct, since_run, out);
+    if (std::isfinite(options_.swing.ground)) {
+      // Ground: no point of the foot lower than the original's feet ever reach (frame by frame).
+      const Motion lifted = out;
+      BendTracker grounds(st.have_ground_normal, st.ground_normal);
+      ground_leg(lifted, leg, options_.swing.ground, up_, grounds, out);
+      grounds.state(st.have_ground_normal, st.ground_normal);
+    }
+  }
+  frames_ += nf;
+  return out;
+}
+
+void FootLockStream::lift_stream_leg(const Leg& leg, LegState& st, const Eigen::MatrixXd& contacts,
+                                     Eigen::Index c, Eigen::Index ct,
+                                     const std::vector<int>& since_run, Motion& out) {
+  const int nf = out.frames();
+  const Vector3d upv = up_.vector();
+  const int blend = options_.blend_frames;
+  auto weight = [&](int f, Eigen::Index k) { return k < 0 ? 0.0 : contacts(f, k); };
+  std::vector<Quaterniond> g;
+  {
     // The locked leg lifted where it skims the floor, looking back only (the header says how).
     const Motion locked = out;
     const Eigen::MatrixXd lfk = forward_kinematics(locked);
@@ -705,8 +755,6 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
     }
     lifts.state(st.have_lift_normal, st.lift_normal);
   }
-  frames_ += nf;
-  return out;
 }
 
 }  // namespace mamm::motion

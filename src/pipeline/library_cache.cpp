@@ -175,6 +175,7 @@ void write_original(Writer& w, const PreparedOriginal& o) {
   w.f64(o.swing.floor);
   w.vector(o.swing.min_speed);
   w.vector(o.swing.height);
+  w.f64(o.swing.ground);
   // The clip table.
   w.u64(o.clips.size());
   for (const OriginalClip& c : o.clips) {
@@ -366,6 +367,7 @@ PreparedOriginal read_original(Reader& r) {
   o.swing.floor = r.f64("the swing clearance");
   o.swing.min_speed = r.vector("the swing clearance");
   o.swing.height = r.vector("the swing clearance");
+  o.swing.ground = r.f64("the swing clearance");
   o.clips.resize(r.count("the clips", 32));
   for (OriginalClip& c : o.clips) {
     c.name = r.str("a clip");

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "mamm/io/error.hpp"
 #include "mamm/motion/features.hpp"
@@ -293,6 +294,10 @@ PreparedOriginal LibraryBuilder::finish() {
     }
     lib.swing = {};
     lib.swing.floor = lib.floor;
+    // The ground: the lowest any clip's feet reach.
+    double ground = std::numeric_limits<double>::infinity();
+    for (const PreparedOriginal& c : clips) ground = std::min(ground, c.swing.ground);
+    if (std::isfinite(ground)) lib.swing.ground = ground;
     for (const auto& [speed, height] : lowest) {
       lib.swing.min_speed.push_back(speed);
       lib.swing.height.push_back(height);

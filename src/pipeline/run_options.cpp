@@ -369,8 +369,9 @@ const std::vector<Entry>& entries() {
         });
     add(
         "foot_lock", "on|off",
-        "hold planted feet still with a two-bone IK on each leg, and lift swinging feet that skim "
-        "the floor to the original's clearance (default on)",
+        "hold planted feet still with a two-bone IK on each leg, lift swinging feet that skim "
+        "the floor to the original's clearance, and keep every foot above the lowest the "
+        "original's feet reach (default on)",
         [](R& o, const json& v, const std::string& k) { o.foot_lock = boolean(v, k); },
         [](const R& o) { return json(o.foot_lock); });
     add(

@@ -562,6 +562,110 @@ TEST(SwingClearance, KnownSpeedAndHeight) {
   EXPECT_TRUE(motion::swing_clearance(w, wfk, motion::Feet{}, wu, 0.0).empty());
 }
 
+namespace {
+
+/// Per frame, the lowest height along `up` of the joints at or below `ankle` and of their end
+/// sites, from forward kinematics and end_site_positions (independently of motion::lowest_point).
+std::vector<double> foot_bottom(const motion::Motion& m, int ankle, const motion::UpAxis& up) {
+  const Eigen::MatrixXd fk = motion::forward_kinematics(m), ends = motion::end_site_positions(m);
+  const Vector3d u = up.vector();
+  std::vector<bool> below(m.joints());
+  std::vector<int> end_of(m.joints(), -1);
+  for (int j = 0, e = 0; j < m.joints(); ++j) {
+    int a = j;
+    while (a >= 0 && a != ankle) a = m.skeleton.joints[a].parent;
+    below[j] = a == ankle;
+    if (m.skeleton.joints[j].end_site) end_of[j] = e++;
+  }
+  std::vector<double> out(m.frames(), std::numeric_limits<double>::infinity());
+  for (int f = 0; f < m.frames(); ++f) {
+    for (int j = 0; j < m.joints(); ++j) {
+      if (!below[j]) continue;
+      out[f] = std::min(out[f], at(fk, f, j).dot(u));
+      if (end_of[j] >= 0) out[f] = std::min(out[f], at(ends, f, end_of[j]).dot(u));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(SwingClearance, GroundIsTheLowestPointTheFeetReach) {
+  // The walk's ground: the lowest any joint at or below an ankle, or its end site, ever is.
+  const motion::Motion w = walk();
+  const motion::UpAxis up = motion::guess_up_axis(w);
+  const motion::Feet feet = cmu_feet(w.skeleton);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(w);
+  double want = std::numeric_limits<double>::infinity();
+  for (const motion::Leg& leg : feet.legs) {
+    for (const double h : foot_bottom(w, leg.ankle, up)) want = std::min(want, h);
+  }
+  const motion::SwingClearance c =
+      motion::swing_clearance(w, fk, feet, up, motion::floor_height(fk, feet, up));
+  EXPECT_NEAR(c.ground, want, 1e-9 * w.skeleton.rest_extent());
+  EXPECT_LT(c.ground, c.floor);  // the toe tips reach below the contact joints' 2nd percentile
+  const std::vector<int> foot = motion::foot_joints(w.skeleton, feet.legs[0]);
+  ASSERT_GE(foot.size(), 2u);
+  EXPECT_EQ(foot[0], feet.legs[0].ankle);
+  EXPECT_NE(std::find(foot.begin(), foot.end(), feet.legs[0].toe), foot.end());
+  EXPECT_EQ(std::find(foot.begin(), foot.end(), feet.legs[1].ankle), foot.end());
+  // No feet: no ground.
+  EXPECT_EQ(motion::swing_clearance(w, fk, motion::Feet{}, up, 0.0).ground,
+            -std::numeric_limits<double>::infinity());
+}
+
+TEST(FootLock, AFootBelowTheGroundIsLiftedToIt) {
+  // A ground at the median of the left foot's lowest points: every frame whose foot reaches
+  // below it has that leg's ankle lifted straight up until the foot's lowest point is on it (the
+  // foot's orientation and the bones' lengths kept, the ankle's ground-plane path kept); every
+  // other frame is left as it was, bit for bit. Nothing planted, no swing clearance: the ground
+  // alone. The same frames from the stream, however chunked.
+  const motion::Motion w = walk();
+  const motion::UpAxis up = motion::guess_up_axis(w);
+  const motion::Feet feet = cmu_feet(w.skeleton);
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(w);
+  const double height = w.skeleton.rest_extent();
+  const Vector3d u = up.vector();
+  motion::FootLockOptions o = legs_only();
+  std::vector<double> bottoms = foot_bottom(w, feet.legs[0].ankle, up);
+  std::nth_element(bottoms.begin(), bottoms.begin() + bottoms.size() / 2, bottoms.end());
+  o.swing.ground = bottoms[bottoms.size() / 2];  // the median of the left foot's lowest points
+  const Eigen::MatrixXd none = Eigen::MatrixXd::Zero(w.frames(), 4);
+  const motion::Motion out = motion::foot_lock(w, feet, none, up, o);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  int lifted = 0;
+  for (const motion::Leg& leg : feet.legs) {
+    const std::vector<double> before = foot_bottom(w, leg.ankle, up);
+    const std::vector<double> after = foot_bottom(out, leg.ankle, up);
+    for (int f = 0; f < w.frames(); ++f) {
+      SCOPED_TRACE(leg.side + " frame " + std::to_string(f));
+      if (before[f] >= o.swing.ground) {
+        for (const int j : {leg.hip, leg.knee, leg.ankle})
+          EXPECT_EQ(out.rotation(f, j).coeffs(), w.rotation(f, j).coeffs());
+        continue;
+      }
+      ++lifted;
+      EXPECT_NEAR(after[f], o.swing.ground, 1e-6 * height);
+      EXPECT_NEAR((at(fk, f, leg.ankle) - at(fk0, f, leg.ankle)).dot(u), o.swing.ground - before[f],
+                  1e-6 * height);
+      EXPECT_LT(ground(at(fk, f, leg.ankle) - at(fk0, f, leg.ankle), u).norm(), 1e-6 * height);
+      EXPECT_LT(
+          global_rotation(out, f, leg.ankle).angularDistance(global_rotation(w, f, leg.ankle)),
+          1e-9);
+      EXPECT_NEAR(bone(fk, f, leg.hip, leg.knee), bone(fk0, f, leg.hip, leg.knee), 1e-9 * height);
+      EXPECT_NEAR(bone(fk, f, leg.knee, leg.ankle), bone(fk0, f, leg.knee, leg.ankle),
+                  1e-9 * height);
+    }
+  }
+  EXPECT_GT(lifted, w.frames() / 2) << "the test's ground must be above many of the walk's frames";
+  EXPECT_EQ(out.translations, w.translations);
+  // Without a ground (the default), the same call leaves the walk as it is.
+  const motion::Motion plain = motion::foot_lock(w, feet, none, up, legs_only());
+  for (int f = 0; f < w.frames(); ++f)
+    EXPECT_EQ(plain.rotation(f, feet.legs[0].knee).coeffs(),
+              w.rotation(f, feet.legs[0].knee).coeffs());
+}
+
 TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
   // The foot of the slide moves at the root's speed, its ankle and toe at their pose's heights. A
   // clearance 0.02 heights above the higher of the two lifts both to it or above wherever the foot
@@ -686,6 +790,22 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
         EXPECT_EQ(s.translations, input.translations);  // the root is not moved
       }
     }
+  }
+  // The ground pass is frame by frame too: with a ground the lock reaches (0.03 heights above
+  // the lowest the walk's feet reach), the stream is still the whole take's lock.
+  motion::FootLockOptions o;
+  o.swing.ground = motion::swing_clearance(original, fk0, feet, up, floor).ground +
+                   0.03 * original.skeleton.rest_extent();
+  const motion::Motion whole = motion::foot_lock(input, feet, contacts, up, o);
+  EXPECT_NE(whole.rotations, motion::foot_lock(input, feet, contacts, up).rotations);
+  for (const int chunk : {1, 7, nf}) {
+    const motion::Motion s = stream_locked(input, feet, contacts, up, chunk, o);
+    double worst = 0.0;
+    for (int f = 0; f < nf; ++f) {
+      for (int j = 0; j < input.joints(); ++j)
+        worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
+    }
+    EXPECT_LT(worst, 1e-12) << "chunks of " << chunk << ", with a ground";
   }
 }
 

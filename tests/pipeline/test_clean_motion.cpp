@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "clean_motion_cases.hpp"
 #include "mamm/io/read_bvh.hpp"
@@ -44,6 +46,22 @@ double largest_raise(const pipeline::PreparedOriginal& original, const motion::M
     for (Eigen::Index f = 0; f < a.rows(); ++f) {
       const double raise = (b.block<1, 3>(f, 3 * j) - a.block<1, 3>(f, 3 * j)).dot(up.transpose());
       worst = std::max(worst, raise);
+    }
+  }
+  return worst / original.motion.skeleton.rest_extent();
+}
+
+// How far the blend puts a foot's lowest point below the original's ground (the lowest its feet
+// reach), in skeleton heights: what the lock's ground pass lifts a foot by.
+double deepest_sink(const pipeline::PreparedOriginal& original, const motion::Motion& free) {
+  if (!std::isfinite(original.swing.ground)) return 0.0;
+  const Eigen::MatrixXd fk = motion::forward_kinematics(free);
+  double worst = 0.0;
+  for (const motion::Leg& leg : original.feet.legs) {
+    const std::vector<int> foot = motion::foot_joints(free.skeleton, leg);
+    for (int f = 0; f < free.frames(); ++f) {
+      worst = std::max(worst, original.swing.ground -
+                                  motion::lowest_point(free, fk, f, foot, original.layout.up));
     }
   }
   return worst / original.motion.skeleton.rest_extent();
@@ -91,12 +109,14 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
       EXPECT_LE(q.root_height_outside, 0.02);
       EXPECT_LE(q.lowest_height_outside, 0.02) << "the lock must not lift the feet off the floor";
       // Nor one foot while the other stands: no foot joint is raised above the blend's by more
-      // than the lock's lift bound plus the swing clearance (holding a spot the leg could not
+      // than the lock's lift bound plus the swing clearance, plus what the ground pass lifts a
+      // foot the blend put below the original's ground by (holding a spot the leg could not
       // reach raised 002_01's feet by up to 0.18 heights on 192 of 360 frames of a sine; the
       // lowest joint, the other foot, stayed on the floor, and the raised foot counted as not in
       // contact, so its skate looked low).
       EXPECT_LE(largest_raise(original, free.output, locked.output),
-                motion::FootLockOptions{}.lift + clearance(original) + 1e-9);
+                motion::FootLockOptions{}.lift + clearance(original) +
+                    deepest_sink(original, free.output) + 1e-9);
       if (e.lock_helps) {
         EXPECT_LT(q.foot_skate, p.foot_skate) << "the lock must lower the skate";
       }
@@ -217,4 +237,31 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
   EXPECT_EQ(lifted.physical.pops, 0);
   EXPECT_EQ(lifted.physical.flips, 0);
   EXPECT_LE(lifted.physical.lowest_height_outside, 0.02);
+}
+
+// The ground: a blend of poses can put a foot through the floor further than any frame of the
+// original did. A kick of the Character Creator library (005_09: one leg swung up to 1.2 skeleton
+// heights) on the 20 s circle sinks the toes of the standing leg 0.09 heights below the lowest the
+// original's feet reach; the lock lifts every foot that passes below that ground back onto it.
+TEST(CleanMotion, FeetDoNotSinkBelowTheOriginalsGround) {
+  const auto clip = test::shared_data() / "motion" / "cmu_cc_library" / "005_09.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
+  pipeline::RunOptions o;
+  o.align.stages = 2;  // bench_clean_motion --quick's schedule
+  o.align.rounds = 6;
+  pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "005_09");
+  ASSERT_TRUE(std::isfinite(original.swing.ground));
+  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
+  const pipeline::Outcome grounded = pipeline::run_alignment(original, circle.control, o);
+  original.swing.ground = -std::numeric_limits<double>::infinity();
+  const pipeline::Outcome sunk = pipeline::run_alignment(original, circle.control, o);
+  ASSERT_TRUE(grounded.ok() && sunk.ok());
+  std::cout << "[ figures  ] 005_09 x circle: lowest joint " << sunk.physical.lowest_height_outside
+            << " heights outside the original's range without the ground, "
+            << grounded.physical.lowest_height_outside << " with it\n";
+  EXPECT_GT(sunk.physical.lowest_height_outside, 0.05);
+  EXPECT_LE(grounded.physical.lowest_height_outside, 0.02);
+  EXPECT_LE(grounded.physical.pops, sunk.physical.pops);  // (this blend has 2, the lift none)
+  EXPECT_EQ(grounded.physical.flips, 0);
 }

@@ -84,6 +84,7 @@ void expect_identical(const pipeline::PreparedOriginal& a, const pipeline::Prepa
   EXPECT_EQ(std::memcmp(&a.swing.floor, &b.swing.floor, sizeof(double)), 0);
   EXPECT_TRUE(same_bits(a.swing.min_speed, b.swing.min_speed)) << "swing speeds";
   EXPECT_TRUE(same_bits(a.swing.height, b.swing.height)) << "swing heights";
+  EXPECT_EQ(std::memcmp(&a.swing.ground, &b.swing.ground, sizeof(double)), 0) << "ground";
   ASSERT_EQ(a.clips.size(), b.clips.size());
   for (size_t i = 0; i < a.clips.size(); ++i) {
     EXPECT_EQ(a.clips[i].name, b.clips[i].name);

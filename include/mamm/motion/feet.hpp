@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,10 @@ struct SwingClearance {
   /// Per bin: the 10th percentile of the heights above `floor` of the contact joints' frames whose
   /// ground-plane speed lies in the bin, file units (never negative).
   std::vector<double> height;
+  /// The lowest the clip's feet reach: the lowest height along up, over the clip's frames, of any
+  /// leg's foot point (foot_joints and their end sites), file units; -infinity without feet. The
+  /// foot lock lifts an output foot whose lowest point would pass below it (foot_lock: "Ground").
+  double ground = -std::numeric_limits<double>::infinity();
 
   bool empty() const { return min_speed.empty(); }
   /// The height above the floor that nine in ten of the clip's contact-joint frames moving at
@@ -73,6 +78,14 @@ struct SwingClearance {
   /// bin past it; 0 below the first bin (a slow foot may rest on the floor) and when empty.
   double at(double speed) const;
 };
+
+/// A leg's foot: its ankle and every joint below it (toes, toe tips), in joint order.
+std::vector<int> foot_joints(const Skeleton& skeleton, const Leg& leg);
+
+/// The height along `up` (file units) of the lowest of `joints` and their end sites at frame f of
+/// `motion` (`fk` = forward_kinematics(motion)); +infinity for no joints.
+double lowest_point(const Motion& motion, const Eigen::MatrixXd& fk, int f,
+                    const std::vector<int>& joints, const UpAxis& up);
 
 /// The ground-plane speed of joint j at every frame of `fk` (file units per second, central
 /// differences, the ends one-sided; circularly with `loop`), as detect_contacts measures it.
@@ -83,6 +96,7 @@ std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis
 /// Bins start at 0.15, 0.3, 0.6, 1.2 and 2.4 skeleton heights per second (0.15 is detect_contacts'
 /// speed tolerance: slower feet count as planted); a bin with fewer than 10 frames is left out, so
 /// its speeds take the next slower bin's value (or none, below the first). Empty without feet.
+/// Its ground is the lowest lowest_point of the legs' foot_joints over the clip's frames.
 SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
                                const UpAxis& up, double floor);
 

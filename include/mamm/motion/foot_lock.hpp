@@ -122,6 +122,14 @@ class RootCarrier {
 /// nearest planted frame over blend_frames + 1 frames, so it never reaches into a run and never
 /// jumps; the same IK then raises the ankle (and the toe with it) by the lift, straight up.
 ///
+/// Ground (options.swing.ground finite): last, at every frame where the lowest point of a leg's
+/// foot (foot_joints and their end sites) is below options.swing.ground, the lowest the original's
+/// feet reach, the same IK lifts the ankle straight up by the difference, so that the foot rests
+/// on it; frames above it are left as they are. A blend of poses can put a foot through the floor
+/// further than any original frame did (the standing leg of a Character Creator kick: toes 0.09
+/// skeleton heights below); over bench_clean_motion's 600 alignments this took the cases with the
+/// lowest joint within 2 % of the original's range from 508 to 593 (default schedule).
+///
 /// Loops: a run across the seam is one run; frames after the seam are one loop round further on, so
 /// the spot moves back by the root's ground-plane travel over the loop (the last frame's root minus
 /// the first's plus one step, the mean of the two steps beside the seam; 0 for a loop in place).
@@ -157,6 +165,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 ///    over blend_frames + 1 frames; it is not faded out before the next run (not known yet), so
 ///    a lifted foot comes down in the frame its run starts (clearances are small at the low speeds
 ///    of a foot about to land).
+/// The ground (options.swing.ground) is applied frame by frame, as foot_lock does.
 /// options.loop must be false.
 class FootLockStream {
  public:
@@ -189,7 +198,14 @@ class FootLockStream {
     bool have_last = false;
     Eigen::Vector3d last_ankle = Eigen::Vector3d::Zero(), last_toe = Eigen::Vector3d::Zero();
     std::vector<double> needs;
+    // The ground pass's bend tracker.
+    bool have_ground_normal = false;
+    Eigen::Vector3d ground_normal = Eigen::Vector3d::Zero();
   };
+  /// The swing clearance's lift of one leg over the frames of `out` (the lock's result), in place.
+  void lift_stream_leg(const Leg& leg, LegState& st, const Eigen::MatrixXd& contacts,
+                       Eigen::Index ankle_column, Eigen::Index toe_column,
+                       const std::vector<int>& since_run, Motion& out);
   Feet feet_;
   UpAxis up_;
   FootLockOptions options_;
