@@ -17,6 +17,16 @@ using Eigen::Matrix3d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
+/// Over how many frames next to a contact the swing clearance's lift is faded (smoothstep: half
+/// the lift in the first frame off the floor, all of it in the second; the same before a landing).
+/// A foot leaves the floor at once and comes down onto it; fading the lift over the blend-out's 5
+/// frames had left a blend's toes sliding along the floor at up to 2 skeleton heights per second
+/// in the frames beside each contact, the larger part of the foot skate that was left
+/// (bench_clean_motion: outputs within 1.2x the original's skate 508 -> 563 of 600 on the default
+/// schedule, 430 -> 542 at --quick; at --quick 3 frames gave 510, 1 frame, a step, 556; fading in
+/// after lift-off over 2 and out before landing over 5 frames, 503; no case gained pops).
+constexpr double kSwingFadeFrames = 2.0;
+
 Vector3d at(const Eigen::MatrixXd& fk, int f, int j) {
   return fk.block<1, 3>(f, 3 * j).transpose();
 }
@@ -311,18 +321,20 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
           std::max(need[static_cast<size_t>(f)], swing.at(v[static_cast<size_t>(f)]) - h);
     }
   }
-  // The frame's distance to the nearest planted frame (nf + blend when there is none).
-  // Two sweeps each way (twice round for a loop, so a run near the seam reaches across it).
-  std::vector<int> to_planted(static_cast<size_t>(nf), nf + blend);
+  // Each frame's distance from the last planted frame before it (pass 0: since a contact) and to
+  // the first after it (pass 1: until the next), nf + blend where there is none. Two laps for a
+  // loop, so a run near the seam reaches across it.
+  std::vector<int> since(static_cast<size_t>(nf), nf + blend), until = since;
   const int laps = loop ? 2 : 1;
   for (int pass = 0; pass < 2; ++pass) {
+    std::vector<int>& distance = pass == 0 ? since : until;
     int last = -1;  // unwrapped index of the last planted frame seen, -1: none yet
     for (int i = 0; i < laps * nf; ++i) {
       const int u = pass == 0 ? i : laps * nf - 1 - i;
       const int f = u % nf;
       if (planted[static_cast<size_t>(f)]) last = u;
       if (last >= 0) {
-        int& d = to_planted[static_cast<size_t>(f)];
+        int& d = distance[static_cast<size_t>(f)];
         d = std::min(d, std::abs(u - last));
       }
     }
@@ -341,7 +353,9 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
       best = std::max(best, need[static_cast<size_t>(g)] * fade);
     }
     lift[static_cast<size_t>(f)] =
-        best * smoothstep(static_cast<double>(to_planted[static_cast<size_t>(f)]) / span);
+        best *
+        std::min(smoothstep(static_cast<double>(since[static_cast<size_t>(f)]) / kSwingFadeFrames),
+                 smoothstep(static_cast<double>(until[static_cast<size_t>(f)]) / kSwingFadeFrames));
   }
   return lift;
 }
@@ -743,7 +757,7 @@ void FootLockStream::lift_stream_leg(const Leg& leg, LegState& st, const Eigen::
       // Faded in after a run.
       const int since = since_run[static_cast<size_t>(f)];
       if (planted) lift = 0.0;
-      if (since >= 0) lift *= smoothstep(static_cast<double>(since) / span);
+      if (since >= 0) lift *= smoothstep(static_cast<double>(since) / kSwingFadeFrames);
       // Faded out as the contact vote rises towards the threshold (the next run is not known
       // yet; the vote of a foot about to land rises over a few frames).
       lift *= smoothstep(1.0 - std::max(weight(f, c), weight(f, ct)) / options_.threshold);

@@ -670,7 +670,8 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
   // The foot of the slide moves at the root's speed, its ankle and toe at their pose's heights. A
   // clearance 0.02 heights above the higher of the two lifts both to it or above wherever the foot
   // is not planted, straight up (its ground-plane path kept), the leg's bones unchanged; planted
-  // frames 14..25 stay as the lock alone leaves them, and the lift fades in and out without a jump.
+  // frames 14..25 stay as the lock alone leaves them, and the lift fades in and out over two
+  // frames without a step.
   const int nf = 40;
   const Slide s = make_slide(nf, 0, 19.0 / 2.0);
   const motion::Leg& leg = s.feet.legs[0];
@@ -713,8 +714,10 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
       EXPECT_GE(at(fk, f, leg.toe).dot(up), clear - 1e-6 * height);
       EXPECT_NEAR(rise, clear - low, 1e-6 * height);  // the lower joint just clears it
     }
-    if (f > 0) {  // no jump: at most 40 % of the largest lift from one frame to the next
-      EXPECT_LE(std::abs(rise - rises[f - 1]), 0.4 * largest_rise);
+    if (f > 0) {
+      // No step: the lift is faded in and out over two frames beside the contact, so it changes
+      // by at most about half of itself from one frame to the next (a step would be all of it).
+      EXPECT_LE(std::abs(rise - rises[f - 1]), 0.6 * largest_rise);
     }
   }
   // After the run the lock's fade leaves the ankle lower still, so the lift there may be larger.

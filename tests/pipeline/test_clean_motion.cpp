@@ -133,27 +133,27 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
 TEST(CleanMotion, CmuCgspeed) {
   const auto clip = test::shared_data() / "motion" / "cmu_mb" / "01_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  // Within 1.2x of the original's skate on the sine, the music and the motion; 1.2-1.6x on the
-  // circle and the labels, whose outputs stand on feet the drifting blend would carry away (the
-  // lock drags them where the leg cannot reach; holding them had lifted them instead).
-  expect_clean(clip, {.no_pops = true, .lock_helps = true, .skate_within = false});
+  // Within 1.2x of the original's skate on every control (before the swing lift was faded over 2
+  // frames beside each contact instead of 5, the circle and the labels were at 1.2-1.6x: toes
+  // sliding along the floor as a foot lifted off or came down).
+  expect_clean(clip, {.no_pops = true, .lock_helps = true, .skate_within = true});
 }
 
 TEST(CleanMotion, CharacterCreator) {
   const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_01.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  expect_clean(clip, {.no_pops = true, .lock_helps = false, .skate_within = false});
+  expect_clean(clip, {.no_pops = true, .lock_helps = false, .skate_within = true});
 }
 
 TEST(CleanMotion, SecondLife) {
   const auto clip = test::shared_data() / "motion" / "cmu_sl" / "60_10_scaled.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  expect_clean(clip, {.no_pops = true, .lock_helps = true, .skate_within = false});
+  expect_clean(clip, {.no_pops = true, .lock_helps = true, .skate_within = true});
 }
 
 TEST(CleanMotion, BundledWalk) {
   expect_clean(test::repo_data() / "cmu_01_03_30fps_12s.bvh",
-               {.no_pops = false, .lock_helps = false, .skate_within = false});
+               {.no_pops = false, .lock_helps = false, .skate_within = true});
 }
 
 // The foot lock is what removes the skate (the blend causes it): off, the same alignment slides.

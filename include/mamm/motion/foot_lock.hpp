@@ -119,8 +119,12 @@ class RootCarrier {
 /// whose ankle or toe is lower above options.swing.floor than options.swing.at(its ground speed)
 /// needs that difference as a lift. The lift each frame gets is the largest need within
 /// blend_frames of it, faded by a smoothstep over that distance, and faded again to 0 towards the
-/// nearest planted frame over blend_frames + 1 frames, so it never reaches into a run and never
-/// jumps; the same IK then raises the ankle (and the toe with it) by the lift, straight up.
+/// nearest planted frame over 2 frames (half the lift in the frame next to a contact, all of it in
+/// the one after: a foot leaves the floor at once, and lands from above it), so it never reaches
+/// into a run; the same IK then raises the ankle (and the toe with it) by the lift, straight up.
+/// (Faded over blend_frames + 1 frames, the toes of a blend slid along the floor beside every
+/// contact: bench_clean_motion's outputs within 1.2x the original's skate were 508 of 600 on the
+/// default schedule, 563 now.)
 ///
 /// Ground (options.swing.ground finite): last, at every frame where the lowest point of a leg's
 /// foot (foot_joints and their end sites) is below options.swing.ground, the lowest the original's
@@ -162,7 +166,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 ///  - the swing clearance (options.swing given) looks back only: a frame's need (the clearance at
 ///    the ankle's or toe's ground speed, from the frame before, minus its height) is spread
 ///    forward over blend_frames frames by the same smoothstep fade, and faded in after each run
-///    over blend_frames + 1 frames; it is not faded out before the next run (not known yet), so
+///    over 2 frames as in foot_lock; it is not faded out before the next run (not known yet), so
 ///    a lifted foot comes down in the frame its run starts (clearances are small at the low speeds
 ///    of a foot about to land).
 /// The ground (options.swing.ground) is applied frame by frame, as foot_lock does.
