@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include "mamm/io/read_bvh.hpp"
@@ -54,6 +55,8 @@ TEST(BvhRoundTrip, FormattingOnThreadsGivesTheSameText) {
   // (one frame, a chunk and one, a long clip with position channels on non-root joints).
   for (const char* clip : {"motion/cmu_cc/002_01.bvh", "motion/cmu_mb/01_01.bvh"}) {
     SCOPED_TRACE(clip);
+    if (!std::filesystem::exists(test::shared_data() / clip))
+      GTEST_SKIP() << "../shared/data not present";
     const motion::Motion m = io::read_bvh((test::shared_data() / clip).string());
     for (const int frames : {1, 33, m.frames()}) {
       motion::Motion part = m;

@@ -743,6 +743,17 @@ motion::Motion slice(const motion::Motion& m, int first, int count) {
   return out;
 }
 
+/// The largest angle (radians) between the same joint's local rotations in `a` and `b` (the same
+/// frames and joints).
+double largest_rotation_gap(const motion::Motion& a, const motion::Motion& b) {
+  double worst = 0.0;
+  for (int f = 0; f < a.frames(); ++f) {
+    for (int j = 0; j < a.joints(); ++j)
+      worst = std::max(worst, a.rotation(f, j).angularDistance(b.rotation(f, j)));
+  }
+  return worst;
+}
+
 /// `m` locked by a FootLockStream fed `chunk` frames at a time, the chunks joined.
 motion::Motion stream_locked(const motion::Motion& m, const motion::Feet& feet,
                              const Eigen::MatrixXd& contacts, const motion::UpAxis& up, int chunk,
@@ -782,12 +793,8 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
     const motion::Motion whole = motion::foot_lock(input, feet, contacts, up, o);
     for (const int chunk : {1, 7, nf}) {
       const motion::Motion s = stream_locked(input, feet, contacts, up, chunk, o);
-      double worst = 0.0;
-      for (int f = 0; f < nf; ++f) {
-        for (int j = 0; j < input.joints(); ++j)
-          worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
-      }
-      EXPECT_LT(worst, 1e-12) << "chunks of " << chunk << (carry ? ", root carried" : "");
+      EXPECT_LT(largest_rotation_gap(s, whole), 1e-12)
+          << "chunks of " << chunk << (carry ? ", root carried" : "");
       EXPECT_EQ(s.translations, whole.translations);
       if (!carry) {
         EXPECT_EQ(s.translations, input.translations);  // the root is not moved
@@ -803,12 +810,7 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
   EXPECT_NE(whole.rotations, motion::foot_lock(input, feet, contacts, up).rotations);
   for (const int chunk : {1, 7, nf}) {
     const motion::Motion s = stream_locked(input, feet, contacts, up, chunk, o);
-    double worst = 0.0;
-    for (int f = 0; f < nf; ++f) {
-      for (int j = 0; j < input.joints(); ++j)
-        worst = std::max(worst, s.rotation(f, j).angularDistance(whole.rotation(f, j)));
-    }
-    EXPECT_LT(worst, 1e-12) << "chunks of " << chunk << ", with a ground";
+    EXPECT_LT(largest_rotation_gap(s, whole), 1e-12) << "chunks of " << chunk << ", with a ground";
   }
 }
 
