@@ -20,7 +20,6 @@ using motion::Joint;
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
 
-// Splits text into lines on LF, CRLF or CR, counting lines from 1.
 /// The index of the first '\r' or '\n' at or after `pos` in `text` (text.size() if none). Two
 /// memchr scans: std::string_view::find_first_of("\r\n") calls memchr on its two-character set
 /// once per character of the text, which was half of parsing a 1.5 MB BVH file.
@@ -34,6 +33,7 @@ size_t line_end(std::string_view text, size_t pos) {
   return pos + (cr == nullptr ? to_nl : static_cast<size_t>(static_cast<const char*>(cr) - begin));
 }
 
+// Splits text into lines on LF, CRLF or CR, counting lines from 1.
 class LineReader {
  public:
   explicit LineReader(std::string_view text) : text_(text) {

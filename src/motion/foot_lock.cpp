@@ -321,20 +321,18 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
           std::max(need[static_cast<size_t>(f)], swing.at(v[static_cast<size_t>(f)]) - h);
     }
   }
-  // Each frame's distance from the last planted frame before it (pass 0: since a contact) and to
-  // the first after it (pass 1: until the next), nf + blend where there is none. Two laps for a
-  // loop, so a run near the seam reaches across it.
-  std::vector<int> since(static_cast<size_t>(nf), nf + blend), until = since;
+  // The frame's distance to the nearest planted frame (nf + blend when there is none).
+  // Two sweeps each way (twice round for a loop, so a run near the seam reaches across it).
+  std::vector<int> to_planted(static_cast<size_t>(nf), nf + blend);
   const int laps = loop ? 2 : 1;
   for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int>& distance = pass == 0 ? since : until;
     int last = -1;  // unwrapped index of the last planted frame seen, -1: none yet
     for (int i = 0; i < laps * nf; ++i) {
       const int u = pass == 0 ? i : laps * nf - 1 - i;
       const int f = u % nf;
       if (planted[static_cast<size_t>(f)]) last = u;
       if (last >= 0) {
-        int& d = distance[static_cast<size_t>(f)];
+        int& d = to_planted[static_cast<size_t>(f)];
         d = std::min(d, std::abs(u - last));
       }
     }
@@ -354,8 +352,7 @@ std::vector<double> swing_lift(const Eigen::MatrixXd& fk, const std::vector<int>
     }
     lift[static_cast<size_t>(f)] =
         best *
-        std::min(smoothstep(static_cast<double>(since[static_cast<size_t>(f)]) / kSwingFadeFrames),
-                 smoothstep(static_cast<double>(until[static_cast<size_t>(f)]) / kSwingFadeFrames));
+        smoothstep(static_cast<double>(to_planted[static_cast<size_t>(f)]) / kSwingFadeFrames);
   }
   return lift;
 }
