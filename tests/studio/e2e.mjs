@@ -301,26 +301,45 @@ try {
   });
   check(feetView.rows === feetView.frames && feetView.shown > 0 && feetView.under === feetView.shown && feetView.wrong === 0 && feetView.arrow,
     `planted feet on the ground: ${feetView.shown} foot-frames marked over ${feetView.frames} output frames, each under its joint (${feetView.under}), a median ${feetView.median.toFixed(3)} extents above the floor, none shown where not planted (${feetView.wrong} wrong)`);
-  // colours on screen: the left limbs' blue and the right limbs' orange are both drawn
-  await page.click('#trail');
-  await page.evaluate(() => window.__mamm.setFrame(Math.floor(window.__mamm.result.frames.length / 2)));
-  await page.waitForTimeout(150);
-  const colours = await page.evaluate(() => {
+  // colours on screen: the left limbs' blue and the right limbs' orange are both drawn; the root
+  // trail is found as the pixels that turn purple when it is switched on (playback paused, so the
+  // figure stands still between the two pictures)
+  const countColours = () => page.evaluate(() => {
     const px = window.__e2eViewPixels();
-    let blue = 0, orange = 0, purple = 0;
+    let blue = 0, orange = 0;
+    const purple = [];
     for (let i = 0; i < px.length; i += 4) {
       const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
       if (b > 150 && r < 90 && gr > 80 && gr < 160) ++blue;        // #1f77d0
       if (r > 190 && gr > 60 && gr < 130 && b < 60) ++orange;      // #e8590c
-      if (r > 110 && r < 170 && b > 150 && gr < 100) ++purple;     // the trail, #8e44ad
+      if (b > 120 && r > gr + 30 && b > gr + 50) purple.push(i);   // the trail, #8e44ad
     }
-    return { blue, orange, purple, trail: window.__mamm.viewer.groundState().trail };
+    return { blue, orange, purple };
   });
-  check(colours.blue > 20 && colours.orange > 20 && colours.trail && colours.purple > 3,  // a thin line: 7 pixels for this short result, whose root the feet carry little way
-    `left and right limbs drawn in two colours (${colours.blue} blue, ${colours.orange} orange pixels), the root trail on (${colours.purple} pixels)`);
+  const wasPlaying = await page.evaluate(() => window.__mamm.viewer.playing);
+  await page.evaluate(() => { window.__mamm.viewer.pause(); window.__mamm.setFrame(Math.floor(window.__mamm.result.frames.length / 2)); });
+  await page.waitForTimeout(150);
+  const trailOff = await countColours();
+  await page.click('#trail');
+  await page.waitForTimeout(150);
+  const trailOn = await countColours();
+  const newPurple = trailOn.purple.filter((i) => !trailOff.purple.includes(i)).length;
+  const colours = await page.evaluate(() => {
+    // the ribbon follows the root: the middle of its two vertices on frame f is the root's (x, z)
+    const v = window.__mamm.viewer, r = window.__mamm.result, pos = v.trail.geometry.attributes.position.array;
+    let off = 0, travel = 0;
+    for (let f = 0; f < r.frames.length; ++f) {
+      off = Math.max(off, Math.hypot((pos[6 * f] + pos[6 * f + 3]) / 2 - r.frames[f][0], (pos[6 * f + 2] + pos[6 * f + 5]) / 2 - r.frames[f][2]));
+      if (f > 0) travel += Math.hypot(r.frames[f][0] - r.frames[f - 1][0], r.frames[f][2] - r.frames[f - 1][2]);
+    }
+    return { trail: v.groundState().trail, off: off / (r.extent || 1), travel: travel / (r.extent || 1), vertices: pos.length / 3, frames: r.frames.length };
+  });
+  check(trailOn.blue > 20 && trailOn.orange > 20 && colours.trail && newPurple > 10 && colours.vertices === 2 * colours.frames && colours.off < 1e-5,
+    `left and right limbs drawn in two colours (${trailOn.blue} blue, ${trailOn.orange} orange pixels); the root trail on: ${newPurple} pixels turned purple for a root that travels ${colours.travel.toFixed(2)} extents, ${colours.vertices} vertices on ${colours.frames} frames, centred on the root within ${colours.off.toExponential(1)} extents`);
   await page.screenshot({ path: path.join(outDir, 'studio_e2e_character.png') });
   await page.locator('#view').screenshot({ path: path.join(outDir, 'studio_e2e_character_view.png') });
   await page.click('#trail');
+  if (wasPlaying) await page.evaluate(() => window.__mamm.viewer.play());
   // keys by time and pose: a soft key placed through the UI on the curve
   const beforeSoft = await page.evaluate(() => window.__mamm.jobId);
   await page.click('input[name=tool][value=soft]');

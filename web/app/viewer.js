@@ -14,6 +14,28 @@ export function boneSegments(clip) {
   return segs;
 }
 
+// The root's path on the ground as a flat ribbon `width` wide (file units), not a line: WebGL
+// draws lines one pixel wide whatever is asked, too thin to see behind the figure. Two vertices
+// per frame at (x, 0, z) of the root, either side of the path; the side is the normal of the
+// path through the neighbouring frames, kept from the last frame that moved while the root
+// stands still. Triangles join frame f to f + 1.
+export function trailRibbon(frames, width) {
+  const n = frames.length, pos = new Float32Array(6 * n), index = [];
+  let nx = 1, nz = 0;
+  for (let f = 0; f < n; ++f) {
+    const a = frames[Math.max(f - 1, 0)], b = frames[Math.min(f + 1, n - 1)];
+    const dx = b[0] - a[0], dz = b[2] - a[2], len = Math.hypot(dx, dz);
+    if (len > 1e-9 * width) { nx = -dz / len; nz = dx / len; }
+    const x = frames[f][0], z = frames[f][2], h = width / 2;
+    pos.set([x + h * nx, 0, z + h * nz, x - h * nx, 0, z - h * nz], 6 * f);
+    if (f + 1 < n) index.push(2 * f, 2 * f + 1, 2 * f + 2, 2 * f + 1, 2 * f + 3, 2 * f + 2);
+  }
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.BufferAttribute(pos, 3));
+  g.setIndex(index);
+  return g;
+}
+
 // The character's side a joint name says: 'left', 'right' or null (the middle). Words as in
 // motion::find_feet (src/motion/feet.cpp): split at _ . : - and spaces and at case changes
 // ("LeftUpLeg" -> left up leg, "LThumb" -> l thumb, "CC_Base_L_Thigh" -> cc base l thigh,
@@ -213,11 +235,9 @@ export class Viewer {
       this.ground.add(d);
       return d;
     });
-    const tp = new Float32Array(clip.frames.length * 3);
-    clip.frames.forEach((r, f) => tp.set([r[0], 0, r[2]], 3 * f));
-    const tg = new THREE.BufferGeometry();
-    tg.setAttribute('position', new THREE.BufferAttribute(tp, 3));
-    this.trail = new THREE.Line(tg, new THREE.LineBasicMaterial({ color: 0x8e44ad, toneMapped: false }));
+    this.trail = new THREE.Mesh(trailRibbon(clip.frames, 0.015 * ext),
+      new THREE.MeshBasicMaterial({ color: 0x8e44ad, side: THREE.DoubleSide, transparent: true, opacity: 0.95, depthWrite: false, toneMapped: false }));
+    this.trail.renderOrder = 1;  // over the arrow and the discs, which lie along the same path
     this.trail.frustumCulled = false;
     this.trail.visible = this.showTrail;
     this.ground.add(this.trail);
