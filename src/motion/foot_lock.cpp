@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/physical_quality.hpp"
 
 namespace mamm::motion {
 
@@ -504,16 +505,22 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   const int blend = options.blend_frames;
   const bool loop = options.loop && nf > 1;
 
-  // A loop's next round starts where this one ends, carried on by one step: the root's ground-plane
-  // travel over the loop plus the mean of the two steps beside the seam (0 for a loop in place).
-  Vector3d travel = Vector3d::Zero();
-  if (loop) {
-    const Vector3d r0 = out.translation(0, 0), r1 = out.translation(nf - 1, 0);
-    const Vector3d step =
-        nf > 2 ? Vector3d(0.5 * ((r1 - out.translation(nf - 2, 0)) + (out.translation(1, 0) - r0)))
-               : Vector3d(r0 - r1);  // two frames: the seam step is the step back
-    travel = ground(r1 + step - r0, upv);
-  }
+  // A loop's next round starts where this one ends, carried on as playback carries it
+  // (seam_carry: a turn about up by the loop's heading change and a shift by its ground-plane
+  // travel, one step past the last frame; the identity for a loop in place and for two frames,
+  // whose seam step is the step back).
+  const SeamCarry carry =
+      loop && nf > 2 ? seam_carry(out, forward_kinematics(out), up) : SeamCarry{};
+  // A point on the ground plane of a frame in round k (unwrapped index / #frames) of a loop, in
+  // the first round's frame; and a ground-plane vector of round k back in its frame's own.
+  auto carried = [&](Vector3d p, int rounds) {
+    for (int k = 0; k < rounds; ++k) p = ground(carry(p), upv);
+    return p;
+  };
+  auto turned_back = [&](Vector3d v, int rounds) {
+    for (int k = 0; k < rounds; ++k) v = carry.turn.transpose() * v;
+    return v;
+  };
 
   std::vector<Quaterniond> g;
   for (const Leg& leg : feet.legs) {
@@ -539,17 +546,19 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     // or the ankle (heel strike, toes up). The ankle keeps its global orientation, so moving the
     // ankle by the pin's correction moves the pin by the same amount.
     // spot: per planted frame, where its run holds the pin on the ground plane, in the unwrapped
-    // frame of a loop (its round's travel added), so that the spot stays put across the seam.
+    // frame of a loop (carried on by its rounds), so that the spot stays put across the seam.
     std::vector<Vector3d> spot(static_cast<size_t>(nf), Vector3d::Zero());
     std::vector<int> pin;
     // The input's pin on the ground plane at planted frame f, unwrapped likewise.
     auto input_pin = [&](int f, int joint) {
-      const int rounds = unwrapped[static_cast<size_t>(f)] / nf;
-      return Vector3d(ground(at(fk, f, joint), upv) + rounds * travel);
+      return carried(ground(at(fk, f, joint), upv), unwrapped[static_cast<size_t>(f)] / nf);
     };
-    auto offset = [&](const Hold& h) {
-      return Vector3d(spot[static_cast<size_t>(h.anchor)] -
-                      input_pin(h.anchor, pin[static_cast<size_t>(h.run)]));
+    // The hold's offset in frame f's own frame: measured in the anchor's round, turned back to
+    // the anchor's own frame, and one round further when the hold reaches across the seam.
+    auto offset = [&](const Hold& h, int f) {
+      const Vector3d d = spot[static_cast<size_t>(h.anchor)] -
+                         input_pin(h.anchor, pin[static_cast<size_t>(h.run)]);
+      return turned_back(d, unwrapped[static_cast<size_t>(h.anchor)] / nf + (h.anchor > f ? 1 : 0));
     };
     runs = find_runs(planted, loop, run_of, unwrapped);
     pin.assign(runs.size(), leg.ankle);
@@ -569,6 +578,14 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
         held = within_reach(fk, f, leg, held, input_pin(f, pin[r]), slack);
         spot[static_cast<size_t>(f)] = held;
       }
+      if (loop && runs[r].length == nf) {
+        // Planted on every frame of a loop that travels or turns: no one spot can be where the
+        // carried next round expects it (a pop at the seam). The spot slides instead, evenly over
+        // the loop, from where it was held to that spot carried on.
+        const Vector3d seam_gap = ground(carry(spot[0]), upv) - spot[static_cast<size_t>(nf - 1)];
+        for (int f = 1; f < nf; ++f)
+          spot[static_cast<size_t>(f)] += (static_cast<double>(f) / nf) * seam_gap;
+      }
     }
 
     if (!runs.empty()) {
@@ -581,7 +598,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
         if (hold.run < 0) continue;
         // The target: inside a run the run's spot; after it the input's ankle carried by the
         // offset the run ended with. Either way at the input's height, so heel lifts remain.
-        solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + offset(hold), hold.weight, out);
+        solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + offset(hold, f), hold.weight, out);
       }
     }
 

@@ -115,6 +115,24 @@ Skate foot_skate(const Motion& m, const Eigen::MatrixXd& fk, const std::vector<i
 
 }  // namespace
 
+SeamCarry seam_carry(const Motion& m, const Eigen::MatrixXd& fk, const UpAxis& up) {
+  SeamCarry c;
+  const int nf = m.frames();
+  if (nf < 3 || m.joints() == 0) return c;
+  const FeatureLayout layout = feature_layout(m, up);
+  const bool turns = m.skeleton.joints[0].has_rotation();
+  auto psi = [&](int f) {
+    return turns ? heading_of(m.rotation(f, 0), up, layout.forward_axis) : 0.0;
+  };
+  auto yaw = [&](double a) { return Eigen::AngleAxisd(a, up.vector()).toRotationMatrix(); };
+  const double last_turn = std::remainder(psi(nf - 1) - psi(nf - 2), 2.0 * std::numbers::pi);
+  const Eigen::Vector3d last_step = ground(at(fk, nf - 1, 0) - at(fk, nf - 2, 0), up);
+  c.next_root = ground(at(fk, nf - 1, 0), up) + yaw(last_turn) * last_step;
+  c.turn = yaw(std::remainder(psi(nf - 1) + last_turn - psi(0), 2.0 * std::numbers::pi));
+  c.first_root = ground(at(fk, 0, 0), up);
+  return c;
+}
+
 PhysicalQuality physical_quality(const Motion& output, const Motion& original, const Feet& feet,
                                  const UpAxis& up, bool loop, const std::vector<int>& clip_first) {
   if (output.joints() != original.joints()) {
@@ -149,28 +167,12 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   for (int f = 1; f < nf; ++f) {
     if (mean_step(fk, f - 1, fk, f) > pop_limit) ++q.pops;
   }
-  // The seam of a loop: playback carries the first frame on from the last on the ground plane.
-  // The root's heading and ground step are extrapolated one frame past the last (its last turn and
-  // step), and frame 0 is moved rigidly (a turn about up and a ground-plane shift) so that its root
-  // lands there: what a game does when it plays the loop again from where it ended.
-  Eigen::Matrix3d seam_turn = Eigen::Matrix3d::Identity();
+  // The seam of a loop: frame 0 carried on from the last (seam_carry).
+  const SeamCarry carry = seam && nf >= 3 ? seam_carry(output, fk, up) : SeamCarry{};
   if (seam && nf >= 3) {
-    const FeatureLayout layout = feature_layout(output, up);
-    const bool turns = output.skeleton.joints[0].has_rotation();
-    auto psi = [&](int f) {
-      return turns ? heading_of(output.rotation(f, 0), up, layout.forward_axis) : 0.0;
-    };
-    auto yaw = [&](double a) { return Eigen::AngleAxisd(a, up.vector()).toRotationMatrix(); };
-    const double last_turn = std::remainder(psi(nf - 1) - psi(nf - 2), 2.0 * std::numbers::pi);
-    const Eigen::Vector3d last_step = ground(at(fk, nf - 1, 0) - at(fk, nf - 2, 0), up);
-    const Eigen::Vector3d next_root = ground(at(fk, nf - 1, 0), up) + yaw(last_turn) * last_step;
-    seam_turn = yaw(std::remainder(psi(nf - 1) + last_turn - psi(0), 2.0 * std::numbers::pi));
-    const Eigen::Vector3d first_root = ground(at(fk, 0, 0), up);
     Eigen::MatrixXd carried(1, fk.cols());
-    for (int j = 0; j < output.joints(); ++j) {
-      carried.block<1, 3>(0, 3 * j) =
-          (seam_turn * (at(fk, 0, j) - first_root) + next_root).transpose();
-    }
+    for (int j = 0; j < output.joints(); ++j)
+      carried.block<1, 3>(0, 3 * j) = carry(at(fk, 0, j)).transpose();
     if (mean_step(fk, nf - 1, carried, 0) > pop_limit) ++q.pops;
   }
 
@@ -189,7 +191,7 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
     if (t > flip_limit) ++q.flips;
   };
   for (size_t f = 1; f < h.size(); ++f) count_turn(h[f - 1], h[f]);
-  if (seam && nf >= 3) count_turn(h.back(), seam_turn * h.front());
+  if (seam && nf >= 3) count_turn(h.back(), carry.turn * h.front());
 
   // Heights.
   std::vector<double> root, lowest, root0, lowest0;

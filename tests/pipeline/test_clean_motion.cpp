@@ -106,6 +106,9 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
       // The lock moves legs only: the root keeps its height and nothing turns over.
       const motion::PhysicalQuality& q = locked.physical;
       EXPECT_EQ(q.flips, 0);
+      if (e.no_pops) {
+        EXPECT_EQ(q.pops, 0) << "the lock must not add pops";
+      }
       EXPECT_LE(q.root_height_outside, 0.02);
       EXPECT_LE(q.lowest_height_outside, 0.02) << "the lock must not lift the feet off the floor";
       // Nor one foot while the other stands: no foot joint is raised above the blend's by more
@@ -264,4 +267,41 @@ TEST(CleanMotion, FeetDoNotSinkBelowTheOriginalsGround) {
   EXPECT_LE(grounded.physical.lowest_height_outside, 0.02);
   EXPECT_LE(grounded.physical.pops, sunk.physical.pops);  // (this blend has 2, the lift none)
   EXPECT_EQ(grounded.physical.flips, 0);
+}
+
+// A loop whose foot stays planted on every frame while the character travels and turns (the
+// Character Creator punches 002_05 on the circle: the root goes 9 units and turns 71 degrees over
+// the loop, the left foot planted throughout). One spot held all round put the foot 0.23 heights
+// from where the next round's carried first frame has it: a pop at the seam. The spot now slides
+// evenly over the loop instead.
+TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
+  const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_05.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
+  pipeline::RunOptions o;
+  o.align.stages = 2;  // bench_clean_motion --quick's schedule
+  o.align.rounds = 6;
+  o.align.loop = true;
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_05");
+  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
+  const pipeline::Outcome locked = pipeline::run_alignment(original, circle.control, o);
+  ASSERT_TRUE(locked.ok()) << locked.result.message;
+  // the case is what it says: some foot planted on every frame of the loop
+  const std::vector<int> joints = original.feet.contact_joints();
+  bool throughout = false;
+  for (const motion::Leg& leg : original.feet.legs) {
+    bool all = true;
+    for (int f = 0; all && f < locked.contacts.rows(); ++f) {
+      double w = 0.0;
+      for (size_t c = 0; c < joints.size(); ++c) {
+        if (joints[c] == leg.ankle || joints[c] == leg.toe)
+          w = std::max(w, locked.contacts(f, static_cast<Eigen::Index>(c)));
+      }
+      all = w >= motion::FootLockOptions{}.threshold;
+    }
+    throughout = throughout || all;
+  }
+  EXPECT_TRUE(throughout);
+  EXPECT_EQ(locked.physical.pops, 0);
+  EXPECT_LE(locked.physical.foot_skate_ratio, 1.2);
 }

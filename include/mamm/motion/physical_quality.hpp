@@ -2,6 +2,8 @@
 // (ALGORITHM.md §7, the definitions used in our evaluations).
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 #include "mamm/motion/feet.hpp"
@@ -44,6 +46,24 @@ struct PhysicalQuality {
   double contact_share = 0.0;
   double original_contact_share = 0.0;
 };
+
+/// How playback carries a loop's first frame on from its last (the seam of ALGORITHM.md §7's pops):
+/// the root's heading and ground step are extrapolated one frame past the last (its last turn
+/// and step), and frame 0 is moved rigidly, a turn about up and a ground-plane shift, so that its
+/// root lands there: what a game does when it plays the loop again from where it ended. A point
+/// p of frame 0 (global, file units) is carried to turn · (p - first_root) + next_root.
+struct SeamCarry {
+  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();    ///< about the up axis
+  Eigen::Vector3d first_root = Eigen::Vector3d::Zero();  ///< frame 0's root on the ground plane
+  Eigen::Vector3d next_root = Eigen::Vector3d::Zero();   ///< where it lands on the ground plane
+  Eigen::Vector3d operator()(const Eigen::Vector3d& p) const {
+    return turn * (p - first_root) + next_root;
+  }
+};
+
+/// The carry of a loop `m` whose global joint positions are `fk` (forward_kinematics(m)); the
+/// identity with fewer than 3 frames.
+SeamCarry seam_carry(const Motion& m, const Eigen::MatrixXd& fk, const UpAxis& up);
 
 /// Measures `output` against `original` (leading T-pose frames of the original already trimmed by
 /// the caller). `loop`: the output is a loop (its seam counts for pops and flips). `clip_first`:
