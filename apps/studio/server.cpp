@@ -92,7 +92,7 @@ json defaults_json(const WorkspaceLimits& limits) {
   json options = json::object();
   for (const char* key :
        {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations",
-        "normalize", "schedule", "precision", "foot_lock", "carry_root"}) {
+        "normalize", "schedule", "precision", "foot_lock", "carry_root", "speed_limit"}) {
     options[key] = all[key];
   }
   return {{"fps", kFps},

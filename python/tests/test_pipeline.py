@@ -201,7 +201,8 @@ def test_align_defaults_come_from_the_cpp_struct():
                  "pca_dims": 32,
                  "fps": 30.0, "trim": "auto", "range": None, "control_type": None, "control_fps": None,
                  "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None,
-                 "up": "auto", "foot_lock": True, "carry_root": True}
+                 "up": "auto", "foot_lock": True, "carry_root": True,
+                 "speed_limit": 1.2}
     doc = mamm.align.__doc__
     for key in d:
         assert re.search(rf"^  {'lam .lambda.' if key == 'lambda' else key}: ", doc, re.M), key
@@ -250,7 +251,8 @@ def test_align_output_plan_and_report(clip, aligned):
     assert [st["gw_evaluations"] for st in report["stages"]] == [5 * 25, 4 * 25]
     assert set(report["quality"]) == {"structure", "spread", "fidelity", "static", "jitter", "pops", "flips",
                                       "largest_turn_degrees", "height_outside", "foot_skate",
-                                      "contact_share", "blend_worst_degrees", "foot_lock"}
+                                      "contact_share", "blend_worst_degrees", "foot_lock",
+                                      "speed_limited_frames"}
     share = report["quality"]["contact_share"]
     assert set(share) == {"output", "original"} and all(0 < share[k] < 1 for k in share)
     assert report["quality"]["foot_lock"] is True and report["inputs"]["feet"]["legs"] == 2

@@ -176,6 +176,7 @@ void write_original(Writer& w, const PreparedOriginal& o) {
   w.vector(o.swing.min_speed);
   w.vector(o.swing.height);
   w.f64(o.swing.ground);
+  w.f64(o.largest_step);
   // The clip table.
   w.u64(o.clips.size());
   for (const OriginalClip& c : o.clips) {
@@ -368,6 +369,7 @@ PreparedOriginal read_original(Reader& r) {
   o.swing.min_speed = r.vector("the swing clearance");
   o.swing.height = r.vector("the swing clearance");
   o.swing.ground = r.f64("the swing clearance");
+  o.largest_step = r.f64("the largest step");
   o.clips.resize(r.count("the clips", 32));
   for (OriginalClip& c : o.clips) {
     c.name = r.str("a clip");
@@ -414,6 +416,7 @@ std::string inconsistency(const PreparedOriginal& o) {
     return "contacts of another shape than the frames and contact joints";
   if (o.swing.min_speed.size() != o.swing.height.size())
     return "a swing clearance with unequal bins";
+  if (!(o.largest_step >= 0.0 && std::isfinite(o.largest_step))) return "a bad largest step";
   if (o.clips.empty()) return "no clips";
   int at = 0;
   for (size_t i = 0; i < o.clips.size(); ++i) {

@@ -9,6 +9,7 @@
 #include "mamm/io/error.hpp"
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/pose_speed.hpp"
 #include "mamm/motion/resample.hpp"
 #include "mamm/motion/trim.hpp"
 #include "mamm/pipeline/format_number.hpp"
@@ -86,8 +87,9 @@ PreparedOriginal prepare_original(const motion::Motion& source, const RunOptions
   if (!o.X.allFinite())
     throw io::IoError(name, 0, "the motion's values give NaN or infinite features");
   o.feet = motion::find_feet(o.motion.skeleton, o.layout.up);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(o.motion);
+  o.largest_step = motion::largest_mean_step(fk);
   if (o.feet.found()) {
-    const Eigen::MatrixXd fk = motion::forward_kinematics(o.motion);
     o.floor = motion::floor_height(fk, o.feet, o.layout.up);
     o.contacts = motion::detect_contacts(o.motion, fk, o.feet, o.layout.up, o.floor);
     o.swing = motion::swing_clearance(o.motion, fk, o.feet, o.layout.up, o.floor);
@@ -264,6 +266,7 @@ PreparedOriginal LibraryBuilder::finish() {
     rotations.insert(rotations.end(), c.motion.rotations.begin(), c.motion.rotations.end());
     if (contacts.rows() > 0) contacts.middleRows(at, n) = c.contacts;
     floor_sum += c.floor * n;
+    lib.largest_step = std::max(lib.largest_step, c.largest_step);  // no step between clips
     if (i > 0) {
       lib.clips.push_back(
           {c.name, at, n, c.source_frames, c.source_fps, c.trimmed, c.trimmed_outliers});

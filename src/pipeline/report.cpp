@@ -24,6 +24,7 @@ json quality_json(const Outcome& o, bool foot_locked) {
   j["contact_share"] = {{"output", p.contact_share}, {"original", p.original_contact_share}};
   j["blend_worst_degrees"] = o.blend.worst_blend_degrees;
   j["foot_lock"] = foot_locked;
+  j["speed_limited_frames"] = o.limited_frames;
   return j;
 }
 

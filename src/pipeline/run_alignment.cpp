@@ -6,6 +6,7 @@
 
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/foot_lock.hpp"
+#include "mamm/motion/pose_speed.hpp"
 #include "mamm/patch/patches.hpp"
 #include "mamm/pipeline/library_schedule.hpp"
 #include "run_dense.hpp"
@@ -177,6 +178,13 @@ Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedCont
   o.output = motion::decode(o.result.output, original.layout, original.motion, &o.blend,
                             options.align.thread_count());
   const motion::UpAxis& up = original.layout.up;
+  // The pose speed limit before the foot lock, which then plants the feet of the limited poses.
+  if (options.speed_limit > 0.0) {
+    motion::PoseSpeedResult limited = motion::limit_pose_speed(
+        o.output, options.speed_limit * original.largest_step, up, options.align.loop);
+    o.output = std::move(limited.motion);
+    o.limited_frames = limited.limited_frames;
+  }
   if (original.feet.found() && original.contacts.rows() == original.frames()) {
     o.contacts = vote_contacts(o.result.plan, original.contacts, control.frames(),
                                options.align.patch, options.align.loop);

@@ -381,6 +381,16 @@ const std::vector<Entry>& entries() {
         "(default on)",
         [](R& o, const json& v, const std::string& k) { o.carry_root = boolean(v, k); },
         [](const R& o) { return json(o.carry_root); });
+    add(
+        "speed_limit", "X",
+        "no output frame moves its joints faster than X times the original's fastest frame "
+        "does: where the blend sweeps through poses faster, the pose falls behind it and catches "
+        "up; 0 to 10, 0 = off (default " +
+            num(defaults.speed_limit) + ")",
+        [](R& o, const json& v, const std::string& k) {
+          o.speed_limit = number_in(v, k, 0.0, 10.0);
+        },
+        [](const R& o) { return json(o.speed_limit); });
     return table_;
   }();
   return table;
@@ -446,6 +456,8 @@ std::string RunOptions::validate() const {
   if (control_fps && !(*control_fps >= 0.001 && *control_fps <= 10000.0)) {
     bad("control_fps must be from 0.001 to 10000 (got " + num(*control_fps) + ")");
   }
+  if (!(speed_limit >= 0.0 && speed_limit <= 10.0))
+    bad("speed_limit must be from 0 to 10 (got " + num(speed_limit) + ")");
   if (!(sigma >= 0.0 && sigma <= 1000.0))
     bad("sigma must be from 0 to 1000 (got " + num(sigma) + ")");
   if (seconds && !(*seconds >= 0.1 && *seconds <= 36000.0))

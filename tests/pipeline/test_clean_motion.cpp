@@ -305,3 +305,32 @@ TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
   EXPECT_EQ(locked.physical.pops, 0);
   EXPECT_LE(locked.physical.foot_skate_ratio, 1.2);
 }
+
+// A blend that sweeps through the original's poses faster than they were taken (CC 002_10 x the
+// circle with a loop: 15 frames past 1.5x the original's fastest step, up to 1.7x) plays as a
+// jerk. Under the pose speed limit (RunOptions::speed_limit, 1.2x) the pose falls behind and
+// catches up: no pops.
+TEST(CleanMotion, TheSpeedLimitRemovesPopsFromAFastBlend) {
+  const auto clip = test::shared_data() / "motion" / "cmu_cc_library" / "002_10.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
+  pipeline::RunOptions o;
+  o.align.stages = 2;  // bench_clean_motion --quick's schedule
+  o.align.rounds = 6;
+  o.align.loop = true;
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_10");
+  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
+  const pipeline::Outcome limited = pipeline::run_alignment(original, circle.control, o);
+  o.speed_limit = 0.0;
+  const pipeline::Outcome free = pipeline::run_alignment(original, circle.control, o);
+  ASSERT_TRUE(limited.ok() && free.ok());
+  std::cout << "[ figures  ] 002_10 x circle loop: " << free.physical.pops
+            << " pops without the speed limit, " << limited.physical.pops << " with it ("
+            << limited.limited_frames << " frames behind the blend)\n";
+  EXPECT_GE(free.physical.pops, 5);
+  EXPECT_EQ(free.limited_frames, 0);
+  EXPECT_EQ(limited.physical.pops, 0);
+  EXPECT_GT(limited.limited_frames, 0);
+  EXPECT_LT(limited.limited_frames, limited.output.frames() / 4);  // a few frames per sweep
+  EXPECT_EQ(limited.physical.flips, 0);
+}

@@ -52,6 +52,10 @@ struct PreparedOriginal {
   /// How high the clip keeps its moving feet (motion::swing_clearance): the foot lock lifts an
   /// output's swinging foot back to it. Empty without feet.
   motion::SwingClearance swing;
+  /// The largest mean joint step between consecutive frames (motion::largest_mean_step, file
+  /// units; a library's: the largest of its clips'): the output's pose speed limit is
+  /// RunOptions::speed_limit times it.
+  double largest_step = 0.0;
   /// The clips in X's order, one for a single original; their frames sum to frames().
   std::vector<OriginalClip> clips;
 

@@ -62,12 +62,15 @@ struct LibraryScheduleReport {
 /// What a run produced.
 struct Outcome {
   align::AlignResult result;  ///< status, output features (#frames_y by C), plan, stages
-  /// result.output decoded on the original's skeleton at the working rate, its planted feet
-  /// locked (RunOptions::foot_lock); empty unless ok.
+  /// result.output decoded on the original's skeleton at the working rate, no faster than
+  /// RunOptions::speed_limit lets it move, its planted feet locked (RunOptions::foot_lock);
+  /// empty unless ok.
   motion::Motion output;
   align::Quality quality;  ///< ALGORITHM.md §7 figures of the output features (unless ok: zeros)
   motion::PhysicalQuality physical;  ///< pops, flips, height and foot skate of `output` (§7)
   motion::DecodeReport blend;        ///< how far apart the blended rotations were (the flip check)
+  /// Output frames whose pose fell behind the blend under RunOptions::speed_limit.
+  int limited_frames = 0;
   /// #frames_y by original.feet.contact_joints().size(): each output frame's contacts, the plan's
   /// weighted vote of the original frames it blends (empty without feet).
   Eigen::MatrixXd contacts;

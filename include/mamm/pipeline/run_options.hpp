@@ -60,6 +60,11 @@ struct RunOptions {
   /// With the foot lock, the root travels as far as the planted feet take it before the legs are
   /// locked (motion::FootLockOptions::carry_root, motion::RootCarrier). Default: true.
   bool carry_root = true;
+  /// No output frame's joints move faster than this many times the original's fastest step
+  /// (motion::limit_pose_speed on PreparedOriginal::largest_step; pops count frames past 1.5x):
+  /// where the blend sweeps through poses faster, the pose falls behind it and catches up. 0 to
+  /// 10; 0 turns the limit off. Default: 1.2.
+  double speed_limit = 1.2;
 
   /// How control::load reads the control under these options.
   control::LoadOptions load_options() const;
