@@ -44,27 +44,32 @@ double mean_step(const Eigen::Ref<const Eigen::RowVectorXd>& a,
 }
 
 // One step of the limit. In: the previous output pose (`prev_rot`, its positions `prev_pos`) and
-// the blend's pose for this frame (`rot`, `trans`). Out: `rot` becomes the output's rotations and
-// `pos` its positions. A step within `limit` keeps the blend's pose; a longer one slerps every
-// joint's rotation from the previous pose by the largest fraction a in [0, 1] whose step is
-// within the limit (bisection, 12 halvings: a to 1/4096). When even a = 0 (the previous rotations
-// on this frame's translations) steps too far, the translations alone move too fast and the
-// blend's pose is kept: holding the pose would not slow them.
+// the blend's pose for this frame (`rot`, `trans`). Out: `rot` and the root's height in `trans`
+// (component `up_axis` of its first three) become the output's, and `pos` its positions. A step
+// within `limit` keeps the blend's pose; a longer one slerps every joint's rotation from the
+// previous pose, and moves the root's height from the previous one, by the largest fraction a in
+// [0, 1] whose step is within the limit (bisection, 12 halvings: a to 1/4096). The root's
+// ground-plane position and the other joints' translations stay the blend's. When even a = 0
+// steps too far, the ground-plane travel alone is too fast and the blend's pose is kept: holding
+// the pose would not slow it.
 bool limit_step(const Skeleton& s, const Eigen::Quaterniond* prev_rot,
                 const Eigen::RowVectorXd& prev_pos, Eigen::Quaterniond* rot,
-                const Eigen::Ref<const Eigen::RowVectorXd>& trans, double limit,
+                Eigen::RowVectorXd& trans, int up_axis, double limit,
                 std::vector<Eigen::Matrix3d>& global, Eigen::RowVectorXd& pos,
                 std::vector<Eigen::Quaterniond>& scratch) {
   const int nj = s.size();
   pose_positions(s, rot, trans, global, pos);
   if (limit <= 0.0 || mean_step(prev_pos, pos) <= limit) return false;
   scratch.resize(static_cast<size_t>(nj));
+  const double height = trans[up_axis], prev_height = prev_pos[up_axis];
   auto at = [&](double a) {
     for (int j = 0; j < nj; ++j) scratch[static_cast<size_t>(j)] = prev_rot[j].slerp(a, rot[j]);
+    trans[up_axis] = prev_height + a * (height - prev_height);
     pose_positions(s, scratch.data(), trans, global, pos);
     return mean_step(prev_pos, pos);
   };
   if (at(0.0) > limit) {
+    trans[up_axis] = height;
     pose_positions(s, rot, trans, global, pos);
     return false;
   }
@@ -105,7 +110,7 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
   const Eigen::MatrixXd fk = forward_kinematics(m);
   std::vector<Eigen::Matrix3d> global(static_cast<size_t>(nj));
   std::vector<Eigen::Quaterniond> scratch;
-  Eigen::RowVectorXd prev_pos = fk.row(0), pos(3 * nj);
+  Eigen::RowVectorXd prev_pos = fk.row(0), pos(3 * nj), trans(3 * nj);
   std::vector<Eigen::Quaterniond> prev_rot(static_cast<size_t>(nj));
   std::vector<char> limited(static_cast<size_t>(nf), 0);
   auto keep = [&](int f) {
@@ -115,9 +120,11 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
   if (!loop || nf < 3) {
     keep(0);
     for (int f = 1; f < nf; ++f) {
+      trans = m.translations.row(f);
       limited[static_cast<size_t>(f)] =
-          limit_step(m.skeleton, prev_rot.data(), prev_pos, &out.rotation(f, 0),
-                     m.translations.row(f), limit, global, pos, scratch);
+          limit_step(m.skeleton, prev_rot.data(), prev_pos, &out.rotation(f, 0), trans, up.axis,
+                     limit, global, pos, scratch);
+      out.translations.row(f) = trans;
       prev_pos = pos;
       keep(f);
     }
@@ -141,26 +148,28 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
     keep(s);
     prev_pos = fk.row(s);
     std::vector<Eigen::Quaterniond> before(static_cast<size_t>(nj));
-    Eigen::RowVectorXd trans0 = m.translations.row(0);
-    trans0.segment<3>(0) = carry(m.translation(0, 0)).transpose();
     for (int k = 1; k <= 2 * nf; ++k) {
       const int f = (s + k) % nf;
       Eigen::Quaterniond* rot = &out.rotation(f, 0);
       std::copy(rot, rot + nj, before.begin());
+      const double height_before = out.translations(f, up.axis);
       // the blend's pose for this frame (frame 0 carried on past the last frame)
       for (int j = 0; j < nj; ++j) rot[j] = m.rotation(f, j);
-      if (f == 0) rot[0] = turn * rot[0];
-      const bool lim = limit_step(
-          m.skeleton, prev_rot.data(), prev_pos, rot,
-          f == 0 ? Eigen::RowVectorXd(trans0) : Eigen::RowVectorXd(m.translations.row(f)), limit,
-          global, pos, scratch);
+      trans = m.translations.row(f);
+      if (f == 0) {
+        rot[0] = turn * rot[0];
+        trans.segment<3>(0) = carry(m.translation(0, 0)).transpose();  // the same height
+      }
+      const bool lim = limit_step(m.skeleton, prev_rot.data(), prev_pos, rot, trans, up.axis, limit,
+                                  global, pos, scratch);
+      out.translations(f, up.axis) = trans[up.axis];
       prev_pos = pos;
       if (f == 0) {  // back into frame 0's own place, for the step into frame 1
         rot[0] = turn.conjugate() * rot[0];
-        pose_positions(m.skeleton, rot, m.translations.row(0), global, prev_pos);
+        pose_positions(m.skeleton, rot, out.translations.row(0), global, prev_pos);
       }
       keep(f);
-      bool same = k >= nf;
+      bool same = k >= nf && height_before == out.translations(f, up.axis);
       for (int j = 0; same && j < nj; ++j)
         same = before[static_cast<size_t>(j)].coeffs() == rot[j].coeffs();
       limited[static_cast<size_t>(f)] = lim;
@@ -174,14 +183,15 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
 bool PoseSpeedLimiter::next(Motion& m, int f) {
   const int nj = m.joints();
   std::vector<Eigen::Matrix3d> global(static_cast<size_t>(nj));
-  Eigen::RowVectorXd pos(3 * nj);
+  Eigen::RowVectorXd pos(3 * nj), trans = m.translations.row(f);
   bool limited = false;
   if (!have_) {
-    pose_positions(m.skeleton, &m.rotation(f, 0), m.translations.row(f), global, pos);
+    pose_positions(m.skeleton, &m.rotation(f, 0), trans, global, pos);
   } else {
     std::vector<Eigen::Quaterniond> scratch;
-    limited = limit_step(m.skeleton, rotations_.data(), positions_, &m.rotation(f, 0),
-                         m.translations.row(f), limit_, global, pos, scratch);
+    limited = limit_step(m.skeleton, rotations_.data(), positions_, &m.rotation(f, 0), trans,
+                         up_.axis, limit_, global, pos, scratch);
+    m.translations.row(f) = trans;
   }
   rotations_.assign(&m.rotation(f, 0), &m.rotation(f, 0) + nj);
   positions_ = pos;

@@ -52,6 +52,14 @@ bool same_pose(const motion::Motion& a, int fa, const motion::Motion& b, int fb)
   return a.translations.row(fa) == b.translations.row(fb);
 }
 
+// a and b have the same translations but for the root's height (component `up` of joint 0's).
+bool same_but_root_height(const motion::Motion& a, const motion::Motion& b, int up) {
+  Eigen::MatrixXd x = a.translations, y = b.translations;
+  x.col(up).setZero();
+  y.col(up).setZero();
+  return x == y;
+}
+
 double largest_step_of(const motion::Motion& m) {
   return motion::largest_mean_step(motion::forward_kinematics(m));
 }
@@ -100,8 +108,8 @@ TEST(PoseSpeed, ACutIsSpreadOverFramesWithinTheLimitAndThePoseCatchesUp) {
   EXPECT_LE(r.limited_frames, 30);  // and caught up within the second part
   for (int f = 0; f < 60; ++f) EXPECT_TRUE(same_pose(r.motion, f, jumpy, f)) << f;
   EXPECT_TRUE(same_pose(r.motion, 119, jumpy, 119));  // back on the input
-  // the translations are the input's on every frame; only rotations lag
-  EXPECT_EQ(r.motion.translations, jumpy.translations);
+  // the translations are the input's on every frame; only the rotations and the root's height lag
+  EXPECT_TRUE(same_but_root_height(r.motion, jumpy, up.axis));
   EXPECT_EQ(motion::physical_quality(r.motion, parts, feet, up, false, {0, 60}).pops, 0);
 }
 
@@ -112,7 +120,7 @@ TEST(PoseSpeed, TheStreamFormEqualsTheOfflineOne) {
   const double limit = 1.2 * motion::largest_mean_step(motion::forward_kinematics(jumpy), {0, 60});
   const motion::PoseSpeedResult offline = motion::limit_pose_speed(jumpy, limit, up, false);
   motion::Motion streamed = jumpy;
-  motion::PoseSpeedLimiter limiter(limit);
+  motion::PoseSpeedLimiter limiter(limit, up);
   int limited = 0;
   for (int f = 0; f < streamed.frames(); ++f) limited += limiter.next(streamed, f) ? 1 : 0;
   EXPECT_EQ(limited, offline.limited_frames);
@@ -152,5 +160,33 @@ TEST(PoseSpeed, ALoopsSeamIsLimitedAsPlaybackCarriesIt) {
   for (int f = 1; f < r.motion.frames(); ++f)
     EXPECT_LE(motion::mean_joint_step(fk, f - 1, f), limit * (1.0 + 1e-9)) << f;
   EXPECT_EQ(motion::physical_quality(r.motion, loop, feet, up, true).pops, 0);
-  EXPECT_EQ(r.motion.translations, loop.translations);
+  EXPECT_TRUE(same_but_root_height(r.motion, loop, up.axis));
+}
+
+// A blend that crosses between parts of a climb taken at different heights lifts the root faster
+// than the climber ever rose (the bundled 01_03 climb x a music clip: the root 1.7x the original's
+// fastest step for ten frames): the height lags with the pose and catches up.
+TEST(PoseSpeed, ARootThatRisesTooFastLagsAndCatchesUp) {
+  const motion::Motion m = bundled();
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  motion::Motion climb = cut(m, 100, 160, 60);  // frames 100..219, no cut in the pose
+  const double rise = 0.3 * m.skeleton.rest_extent();
+  for (int f = 60; f < climb.frames(); ++f) climb.translations(f, up.axis) += rise;
+  const Eigen::MatrixXd fk_in = motion::forward_kinematics(climb);
+  const double limit = 1.2 * motion::largest_mean_step(fk_in, {0, 60});
+  ASSERT_GT(motion::mean_joint_step(fk_in, 59, 60), 2.0 * limit);
+  const motion::PoseSpeedResult r = motion::limit_pose_speed(climb, limit, up, false);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(r.motion);
+  for (int f = 1; f < r.motion.frames(); ++f)
+    EXPECT_LE(motion::mean_joint_step(fk, f - 1, f), limit * (1.0 + 1e-9)) << f;
+  EXPECT_GE(r.limited_frames, 2);
+  // the height rises over those frames, never past the blend's, and is the blend's again after
+  for (int f = 60; f < 60 + r.limited_frames; ++f) {
+    EXPECT_LT(r.motion.translations(f, up.axis), climb.translations(f, up.axis)) << f;
+    EXPECT_GT(r.motion.translations(f, up.axis),
+              r.motion.translations(f - 1, up.axis) - 1e-9 * rise)
+        << f;
+  }
+  EXPECT_TRUE(same_pose(r.motion, 119, climb, 119));
+  EXPECT_TRUE(same_but_root_height(r.motion, climb, up.axis));
 }

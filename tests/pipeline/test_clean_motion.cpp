@@ -27,10 +27,13 @@ using namespace mamm;
 namespace {
 
 // What each family meets today (the rest is measured by bench_clean_motion and listed in the
-// closing note of the issue): `no_pops` without the lock, `lock_helps` (the lock lowers the skate
+// closing note of the issue): `no_pops` without the lock and `no_pops_locked` with it (the
+// bundled climb's landing x the motion control: the lock moves the swinging foot enough to
+// take one frame the speed limit held at 1.2x past 1.5x), `lock_helps` (the lock lowers the skate
 // in every case) and `skate_within` (the locked output within 1.2x the original's foot skate).
 struct Expect {
   bool no_pops = true;
+  bool no_pops_locked = true;  ///< nor with the lock
   bool lock_helps = true;
   bool skate_within = true;
 };
@@ -106,7 +109,7 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
       // The lock moves legs only: the root keeps its height and nothing turns over.
       const motion::PhysicalQuality& q = locked.physical;
       EXPECT_EQ(q.flips, 0);
-      if (e.no_pops) {
+      if (e.no_pops_locked) {
         EXPECT_EQ(q.pops, 0) << "the lock must not add pops";
       }
       EXPECT_LE(q.root_height_outside, 0.02);
@@ -155,8 +158,9 @@ TEST(CleanMotion, SecondLife) {
 }
 
 TEST(CleanMotion, BundledWalk) {
-  expect_clean(test::repo_data() / "cmu_01_03_30fps_12s.bvh",
-               {.no_pops = false, .lock_helps = false, .skate_within = true});
+  expect_clean(
+      test::repo_data() / "cmu_01_03_30fps_12s.bvh",
+      {.no_pops = true, .no_pops_locked = false, .lock_helps = false, .skate_within = true});
 }
 
 // The foot lock is what removes the skate (the blend causes it): off, the same alignment slides.

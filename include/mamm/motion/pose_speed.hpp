@@ -5,10 +5,13 @@
 // few frames): played, the character jerks, and ALGORITHM.md §7 counts a pop where the mean joint
 // displacement of a frame exceeds 1.5x the original's largest. The limit runs forward over the
 // frames and lets the pose fall behind the blend where it would move too fast: each frame's joint
-// rotations are a slerp from the previous output frame's towards the blend's, by the largest
-// fraction whose mean joint step stays within the limit; the root's translation and every joint's
-// local translation are kept as blended, and once the blend slows down the pose catches up with
-// it. It is causal (a frame depends only on the frames before it), so a stream can run it too.
+// rotations are a slerp from the previous output frame's towards the blend's, and its root height
+// a step from the previous one towards the blend's, by the largest fraction whose mean joint step
+// stays within the limit (a blend crossing between parts of a climb taken at different heights
+// raised the root faster than the climber ever rose); the root's ground-plane position and every
+// other joint's local translation are kept as blended, and once the blend slows down the pose
+// catches up with it. It is causal (a frame depends only on the frames before it), so a stream
+// can run it too.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,14 +48,15 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
 /// next one is limited against the last one returned.
 class PoseSpeedLimiter {
  public:
-  /// `limit` as for limit_pose_speed (<= 0: none).
-  explicit PoseSpeedLimiter(double limit) : limit_(limit) {}
+  /// `limit` as for limit_pose_speed (<= 0: none); `up` says which translation is the height.
+  PoseSpeedLimiter(double limit, const UpAxis& up) : limit_(limit), up_(up) {}
   /// Limits frame `f` of `m` in place against the previous frame given (the same skeleton).
   /// Returns whether it was limited.
   bool next(Motion& m, int f);
 
  private:
   double limit_;
+  UpAxis up_;
   bool have_ = false;
   std::vector<Eigen::Quaterniond> rotations_;  ///< the last frame returned
   Eigen::RowVectorXd positions_;               ///< its global joint positions, 1 by 3·#joints
