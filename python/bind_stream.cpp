@@ -11,6 +11,7 @@
 #include <mamm/io/error.hpp>
 #include <mamm/io/read_bvh.hpp>
 #include <mamm/motion/foot_lock.hpp>
+#include <mamm/motion/pose_speed.hpp>
 #include <mamm/motion/stream_decode.hpp>
 #include <mamm/pipeline/prepared_original.hpp>
 #include <mamm/pipeline/run_options.hpp>
@@ -34,8 +35,11 @@ using namespace mamm::python;
 class PyStream {
  public:
   PyStream(const py::object& motion, double latency, int hop, double window, double fps,
-           bool foot_lock) {
+           bool foot_lock, double speed_limit) {
     check_fps(fps, "fps");
+    if (!(speed_limit >= 0.0 && speed_limit <= 10.0))
+      throw py::value_error("speed_limit must be from 0 to 10 (got " + std::to_string(speed_limit) +
+                            ")");
     pl::RunOptions opt;
     opt.fps = fps;
     std::optional<std::string> path;
@@ -65,6 +69,10 @@ class PyStream {
     stream_ = std::make_unique<al::Stream>(original_.X, opt.align, so);
     if (!stream_->ok()) throw py::value_error(stream_->message());
     decoder_ = std::make_unique<mo::StreamDecoder>(original_.layout, original_.motion);
+    if (speed_limit > 0.0) {
+      speed_ = std::make_unique<mo::PoseSpeedLimiter>(speed_limit * original_.largest_step,
+                                                      original_.layout.up);
+    }
     // The foot lock of `mamm stream`'s streamed lines: the original's contacts carried with the
     // plan, each decoded chunk locked causally (motion::FootLockStream, the swing lift included).
     if (foot_lock && original_.feet.found() && original_.contacts.rows() == original_.frames()) {
@@ -144,7 +152,7 @@ class PyStream {
       throw py::value_error("frames need " + std::to_string(stream_->channels()) +
                             " feature columns (got " + std::to_string(f.cols()) + ")");
     }
-    if (!lock_) return decoder_->decode(f);
+    if (!lock_) return limited(decoder_->decode(f));
     // The lock needs each frame's contact vote: the frames must be the pulled ones, in order.
     if (static_cast<size_t>(f.rows()) > votes_.size()) {
       throw py::value_error(
@@ -157,7 +165,15 @@ class PyStream {
       v.row(i) = votes_.front();
       votes_.pop_front();
     }
-    return lock_->lock(decoder_->decode(f), v);
+    return lock_->lock(limited(decoder_->decode(f)), v);
+  }
+
+  // A decoded chunk under the pose speed limit (frame by frame, continuing from the last chunk).
+  mo::Motion limited(mo::Motion m) {
+    if (speed_) {
+      for (int k = 0; k < m.frames(); ++k) speed_->next(m, k);
+    }
+    return m;
   }
 
   int received() const { return stream_->received(); }
@@ -181,6 +197,7 @@ class PyStream {
   std::unique_ptr<al::Stream> stream_;
   std::unique_ptr<mo::StreamDecoder> decoder_;
   std::unique_ptr<mo::FootLockStream> lock_;
+  std::unique_ptr<mo::PoseSpeedLimiter> speed_;
   Eigen::Index contact_columns_ = 0, user_columns_ = 0;
   std::deque<Eigen::RowVectorXd> votes_;  // contact votes of pulled frames not yet decoded
   Eigen::MatrixXd pulled_;                // the user's carried values of the last pull()
@@ -195,7 +212,7 @@ void bind_stream(py::module_& m) {
       m, "Stream",
       R"doc(Streaming alignment: control frames pushed as they arrive, final output frames pulled.
 
-Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0, foot_lock=False)
+Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0, foot_lock=False, speed_limit=0.0)
 motion: a mamm.Motion or the path of a BVH file, prepared as mamm.align prepares it (resampled to
   fps, leading outlier frames trimmed).
 latency: the lookahead in seconds: a frame is final, and returned by pull(), at the latest once
@@ -205,11 +222,15 @@ hop: solve every hop control frames (0: 5, or the lookahead when shorter); windo
 foot_lock: decode() holds planted feet still as `mamm stream` does on the lines it writes (a
   causal lock, frame by frame: motion::FootLockStream); decode() then takes the frames pull()
   returned, in order. False when the original has no legs found.
+speed_limit: decode() lets no frame's joints move faster than speed_limit times the original's
+  fastest frame, frame by frame as `mamm stream --speed-limit` (1.2 there) and mamm.align do;
+  0 to 10, 0 (the default, as blended, like foot_lock=False) turns it off.
 Steps happen at fixed frame counts, so any chunking of the same frames gives the same output.
 See docs/streaming.md.)doc")
-      .def(py::init<const py::object&, double, int, double, double, bool>(), py::arg("motion"),
-           py::kw_only(), py::arg("latency") = 0.5, py::arg("hop") = 0, py::arg("window") = 0.0,
-           py::arg("fps") = 30.0, py::arg("foot_lock") = false)
+      .def(py::init<const py::object&, double, int, double, double, bool, double>(),
+           py::arg("motion"), py::kw_only(), py::arg("latency") = 0.5, py::arg("hop") = 0,
+           py::arg("window") = 0.0, py::arg("fps") = 30.0, py::arg("foot_lock") = false,
+           py::arg("speed_limit") = 0.0)
       .def("push", &PyStream::push, py::arg("frames"),
            "Appends control frames: (F,) or (F, dims) at fps (the first push sets dims). Raises "
            "ValueError (the library's message) on a bad frame or after finish(); the stream "

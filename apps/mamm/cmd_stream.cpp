@@ -26,6 +26,7 @@
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/foot_lock.hpp"
 #include "mamm/motion/physical_quality.hpp"
+#include "mamm/motion/pose_speed.hpp"
 #include "mamm/motion/stream_decode.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
 #include "option_flags.hpp"
@@ -35,8 +36,8 @@ namespace {
 
 const std::string kUsage =
     "usage: mamm stream --motion M.bvh --control-type wave|matrix|sketch|audio [--latency S]\n"
-    "                   [--fps F] [--rate HZ] [--out F.bvh] [--foot-lock on|off] [--realtime "
-    "FILE]\n";
+    "                   [--fps F] [--rate HZ] [--out F.bvh] [--foot-lock on|off]\n"
+    "                   [--speed-limit X] [--realtime FILE]\n";
 
 std::string shortest(double v) {
   char buf[32];
@@ -73,6 +74,10 @@ std::vector<FlagSpec> stream_flags() {
        "out over 4 frames after lift-off, a skimming foot lifted looking back only); --out is "
        "locked over the whole take, "
        "as mamm align does. off: neither; --out holds exactly the streamed lines"},
+      {"--speed-limit", "X",
+       "no frame's joints faster than X times the original's fastest frame (the pose falls "
+       "behind the blend and catches up, frame by frame, as mamm align --speed-limit does); 0 "
+       "to 10, 0 = off (default 1.2)"},
       {"--realtime", "FILE",
        "read the control from FILE instead of standard input, played at its own rate (rows at "
        "--fps, sketch points at their times, audio at --rate)"},
@@ -414,6 +419,7 @@ int run_stream(const std::vector<std::string>& words) {
         throw UsageError("option '--foot-lock' expects on or off, got '" + *v + "'");
       foot_lock = *v == "on";
     }
+    if (auto v = args.number("--speed-limit", 0.0, 10.0)) opt.speed_limit = *v;
 
     const pipeline::PreparedOriginal original =
         pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
@@ -444,6 +450,10 @@ int run_stream(const std::vector<std::string>& words) {
     }
 
     motion::StreamDecoder decoder(original.layout, original.motion);
+    // The pose speed limit, causal: the streamed lines and --out get the same limited frames.
+    std::optional<motion::PoseSpeedLimiter> speed;
+    if (opt.speed_limit > 0.0)
+      speed.emplace(opt.speed_limit * original.largest_step, original.layout.up);
     motion::Motion whole;     // the frames as blended (--out)
     motion::Motion streamed;  // as written to standard output (--out with the lock: its figures)
     Eigen::MatrixXd votes;    // whole's contact votes (lock_out)
@@ -466,7 +476,10 @@ int run_stream(const std::vector<std::string>& words) {
         votes.bottomRows(v.rows()) = v;
       }
       if (features.rows() == 0) return;
-      const motion::Motion part = decoder.decode(features);
+      motion::Motion part = decoder.decode(features);
+      if (speed) {
+        for (int f = 0; f < part.frames(); ++f) speed->next(part, f);
+      }
       const motion::Motion shown = live_lock ? live_lock->lock(part, v) : part;
       if (!writer) {
         writer.emplace(shown);

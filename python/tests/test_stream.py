@@ -96,9 +96,10 @@ def cli_stream_lines(tmp_path, rows, *flags):
     return r.stdout, r.stderr
 
 
-def streamed_motion(chunk, foot_lock):
-    """Y streamed in chunks through mamm.Stream, each pull decoded: the decoded pieces."""
-    s = mamm.Stream(str(CLIP), foot_lock=foot_lock)
+def streamed_motion(chunk, foot_lock, speed_limit=1.2):
+    """Y streamed in chunks through mamm.Stream, each pull decoded: the decoded pieces (the
+    speed limit as `mamm stream`'s default unless given)."""
+    s = mamm.Stream(str(CLIP), foot_lock=foot_lock, speed_limit=speed_limit)
     assert s.foot_lock == foot_lock
     pieces = []
     for at in range(0, len(Y), chunk):
@@ -179,3 +180,34 @@ def test_foot_lock_decode_takes_the_pulled_frames():
     assert len(f) > 0
     with pytest.raises(ValueError, match="takes the frames pull\\(\\) returned"):
         s.decode(np.concatenate([f, f]))
+
+
+def mean_joint_steps(positions):
+    """Per frame after the first, the mean over joints of the distance moved (file units)."""
+    p = positions.reshape(len(positions), -1, 3)
+    return np.linalg.norm(np.diff(p, axis=0), axis=2).mean(axis=1)
+
+
+def test_speed_limit_gives_the_cli_streamed_lines_and_holds(tmp_path):
+    # A tight limit (0.5x the original's fastest frame) so that frames are held back: the CLI's
+    # streamed lines with --speed-limit 0.5 are what mamm.Stream(speed_limit=0.5) decodes, in
+    # any chunking, and the fast frames are slower than without it.
+    clip = mamm.read_bvh(str(CLIP))
+    fastest = mean_joint_steps(clip.positions()[1:]).max()  # leading T-pose frame trimmed
+    out, _ = cli_stream_lines(tmp_path, Y, "--foot-lock", "off", "--speed-limit", "0.5")
+    count = out.split("Frame Time:", 1)[1].split("\n", 1)[1].count("\n")
+    cli = mamm.parse_bvh(out.replace("Frames: 0\n", "Frames: %d\n" % count))
+    held = np.concatenate([m.positions() for m in streamed_motion(7, False, 0.5)])
+    assert np.abs(held - cli.positions()).max() / cli.rest_extent <= 1e-6
+    again = np.concatenate([m.positions() for m in streamed_motion(1, False, 0.5)])
+    assert np.array_equal(held, again)
+    # Frames whose steps the limit could hold back are slower; where the root's ground travel
+    # alone is faster than the limit (this take's jumps), the blend's pose is kept.
+    free = np.concatenate([m.positions() for m in streamed_motion(7, False, 0.0)])
+    fast = mean_joint_steps(free) > 0.5 * fastest
+    assert fast.sum() >= 5
+    assert np.abs(held - free).max() / cli.rest_extent > 1e-3
+    limit = 0.5 * fastest * (1 + 1e-6)
+    assert (mean_joint_steps(held)[fast] <= limit).sum() >= 5
+    with pytest.raises(ValueError, match="speed_limit must be from 0 to 10"):
+        mamm.Stream(str(CLIP), speed_limit=11)
