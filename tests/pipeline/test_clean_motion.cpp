@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include "clean_motion_cases.hpp"
 #include "mamm/io/read_bvh.hpp"
@@ -134,6 +136,27 @@ void expect_clean(const std::filesystem::path& clip, const Expect& e) {
   }
 }
 
+// One clip of ../shared/data/motion (`family`/`name`.bvh) on the 20 s circle with
+// bench_clean_motion --quick's schedule; empty when the data is not there.
+struct QuickCircle {
+  pipeline::RunOptions options;
+  pipeline::PreparedOriginal original;
+  clean_motion::Control circle;
+};
+
+std::optional<QuickCircle> quick_circle(const std::string& family, const std::string& name,
+                                        bool loop) {
+  const auto clip = test::shared_data() / "motion" / family / (name + ".bvh");
+  if (!std::filesystem::exists(clip)) return std::nullopt;
+  QuickCircle q;
+  q.options.align.stages = 2;
+  q.options.align.rounds = 6;
+  q.options.align.loop = loop;
+  q.original = pipeline::prepare_original(io::read_bvh(clip.string()), q.options, name);
+  q.circle = clean_motion::controls(q.options, test::shared_data())[0];
+  return q;
+}
+
 }  // namespace
 
 TEST(CleanMotion, CmuCgspeed) {
@@ -251,15 +274,12 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
 // heights) on the 20 s circle sinks the toes of the standing leg 0.09 heights below the lowest the
 // original's feet reach; the lock lifts every foot that passes below that ground back onto it.
 TEST(CleanMotion, FeetDoNotSinkBelowTheOriginalsGround) {
-  const auto clip = test::shared_data() / "motion" / "cmu_cc_library" / "005_09.bvh";
-  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  pipeline::RunOptions o;
-  o.align.stages = 2;  // bench_clean_motion --quick's schedule
-  o.align.rounds = 6;
-  pipeline::PreparedOriginal original =
-      pipeline::prepare_original(io::read_bvh(clip.string()), o, "005_09");
+  std::optional<QuickCircle> q = quick_circle("cmu_cc_library", "005_09", false);
+  if (!q) GTEST_SKIP() << "../shared/data not present";
+  const pipeline::RunOptions& o = q->options;
+  pipeline::PreparedOriginal& original = q->original;
+  const clean_motion::Control& circle = q->circle;
   ASSERT_TRUE(std::isfinite(original.swing.ground));
-  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
   const pipeline::Outcome grounded = pipeline::run_alignment(original, circle.control, o);
   original.swing.ground = -std::numeric_limits<double>::infinity();
   const pipeline::Outcome sunk = pipeline::run_alignment(original, circle.control, o);
@@ -279,16 +299,10 @@ TEST(CleanMotion, FeetDoNotSinkBelowTheOriginalsGround) {
 // from where the next round's carried first frame has it: a pop at the seam. The spot now slides
 // evenly over the loop instead.
 TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
-  const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_05.bvh";
-  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  pipeline::RunOptions o;
-  o.align.stages = 2;  // bench_clean_motion --quick's schedule
-  o.align.rounds = 6;
-  o.align.loop = true;
-  const pipeline::PreparedOriginal original =
-      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_05");
-  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
-  const pipeline::Outcome locked = pipeline::run_alignment(original, circle.control, o);
+  const std::optional<QuickCircle> q = quick_circle("cmu_cc", "002_05", true);
+  if (!q) GTEST_SKIP() << "../shared/data not present";
+  const pipeline::PreparedOriginal& original = q->original;
+  const pipeline::Outcome locked = pipeline::run_alignment(original, q->circle.control, q->options);
   ASSERT_TRUE(locked.ok()) << locked.result.message;
   // the case is what it says: some foot planted on every frame of the loop
   const std::vector<int> joints = original.feet.contact_joints();
@@ -315,15 +329,11 @@ TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
 // jerk. Under the pose speed limit (RunOptions::speed_limit, 1.2x) the pose falls behind and
 // catches up: no pops.
 TEST(CleanMotion, TheSpeedLimitRemovesPopsFromAFastBlend) {
-  const auto clip = test::shared_data() / "motion" / "cmu_cc_library" / "002_10.bvh";
-  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
-  pipeline::RunOptions o;
-  o.align.stages = 2;  // bench_clean_motion --quick's schedule
-  o.align.rounds = 6;
-  o.align.loop = true;
-  const pipeline::PreparedOriginal original =
-      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_10");
-  const clean_motion::Control circle = clean_motion::controls(o, test::shared_data())[0];
+  std::optional<QuickCircle> q = quick_circle("cmu_cc_library", "002_10", true);
+  if (!q) GTEST_SKIP() << "../shared/data not present";
+  pipeline::RunOptions& o = q->options;
+  const pipeline::PreparedOriginal& original = q->original;
+  const clean_motion::Control& circle = q->circle;
   const pipeline::Outcome limited = pipeline::run_alignment(original, circle.control, o);
   o.speed_limit = 0.0;
   const pipeline::Outcome free = pipeline::run_alignment(original, circle.control, o);
