@@ -385,14 +385,20 @@ int run_align(const std::vector<std::string>& words) {
       io::write_file_atomically(*rp, j.dump(2) + "\n");
     }
     const motion::PhysicalQuality& ph = outcome.physical;
+    // frames the pose speed limit held back behind the blend, when there were any
+    const std::string held =
+        outcome.limited_frames > 0
+            ? ", " + std::to_string(outcome.limited_frames) + " frames held to the speed limit"
+            : "";
     std::printf(
         "wrote %s: %d frames at %s fps (%.2f s of alignment; structure %.3f, fidelity %.3f, static "
         "%.3f; pops %d, flips %d, "
-        "height outside %.3f, foot skate %.2fx the original's%s)\n",
+        "height outside %.3f, foot skate %.2fx the original's%s%s)\n",
         out_path.c_str(), out.frames(), num(fps).c_str(), r.seconds, q.structure, q.fidelity,
         q.static_frames, ph.pops, ph.flips,
         std::max(ph.root_height_outside, ph.lowest_height_outside), ph.foot_skate_ratio,
-        original.feet.found() ? (opt.foot_lock ? ", feet locked" : "") : "; no feet found");
+        original.feet.found() ? (opt.foot_lock ? ", feet locked" : "") : "; no feet found",
+        held.c_str());
     if (signals.received()) return interrupted(" while writing; the outputs were written in full");
     return kExitOk;
   });
