@@ -10,6 +10,7 @@
 
 #include "mamm/motion/features.hpp"
 #include "mamm/motion/forward_kinematics.hpp"
+#include "mamm/motion/pose_speed.hpp"
 
 namespace mamm::motion {
 
@@ -27,16 +28,6 @@ Eigen::Vector3d at(const Eigen::MatrixXd& fk, int f, int j) {
 
 double up_value(const Eigen::Vector3d& p, const UpAxis& up) {
   return up.positive ? p[up.axis] : -p[up.axis];
-}
-
-// Mean over joints of the distance between two poses (rows of fk, the second shifted).
-double mean_step(const Eigen::MatrixXd& a, int fa, const Eigen::MatrixXd& b, int fb,
-                 const Eigen::Vector3d& shift_b = Eigen::Vector3d::Zero()) {
-  const int nj = static_cast<int>(a.cols() / 3);
-  if (nj == 0) return 0.0;
-  double sum = 0.0;
-  for (int j = 0; j < nj; ++j) sum += (at(b, fb, j) + shift_b - at(a, fa, j)).norm();
-  return sum / nj;
 }
 
 // Per frame, the hips' left-right axis on the ground plane (the first two legs' hip joints), or
@@ -159,22 +150,14 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
   auto step_of_original = [&](int f) { return joined.empty() || joined[static_cast<size_t>(f)]; };
 
   // Pops.
-  double largest_step0 = 0.0;
-  for (int f = 1; f < nf0; ++f) {
-    if (step_of_original(f)) largest_step0 = std::max(largest_step0, mean_step(fk0, f - 1, fk0, f));
-  }
-  const double pop_limit = 1.5 * largest_step0 + 1e-9 * extent;
+  const double pop_limit = 1.5 * largest_mean_step(fk0, clip_first) + 1e-9 * extent;
   for (int f = 1; f < nf; ++f) {
-    if (mean_step(fk, f - 1, fk, f) > pop_limit) ++q.pops;
+    if (mean_joint_step(fk, f - 1, f) > pop_limit) ++q.pops;
   }
   // The seam of a loop: frame 0 carried on from the last (seam_carry).
   const SeamCarry carry = seam && nf >= 3 ? seam_carry(output, fk, up) : SeamCarry{};
-  if (seam && nf >= 3) {
-    Eigen::MatrixXd carried(1, fk.cols());
-    for (int j = 0; j < output.joints(); ++j)
-      carried.block<1, 3>(0, 3 * j) = carry(at(fk, 0, j)).transpose();
-    if (mean_step(fk, nf - 1, carried, 0) > pop_limit) ++q.pops;
-  }
+  if (seam && nf >= 3 && mean_joint_step(fk.row(nf - 1), carry.carried(fk.row(0))) > pop_limit)
+    ++q.pops;
 
   // Flips.
   const std::vector<Eigen::Vector3d> h = headings(output, fk, feet, up);

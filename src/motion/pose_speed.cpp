@@ -34,15 +34,6 @@ void pose_positions(const Skeleton& s, const Eigen::Quaterniond* rot,
   }
 }
 
-double mean_step(const Eigen::Ref<const Eigen::RowVectorXd>& a,
-                 const Eigen::Ref<const Eigen::RowVectorXd>& b) {
-  const auto nj = a.size() / 3;
-  if (nj == 0) return 0.0;
-  double sum = 0.0;
-  for (Eigen::Index j = 0; j < nj; ++j) sum += (b.segment<3>(3 * j) - a.segment<3>(3 * j)).norm();
-  return sum / static_cast<double>(nj);
-}
-
 // One step of the limit. In: the previous output pose (`prev_rot`, its positions `prev_pos`) and
 // the blend's pose for this frame (`rot`, `trans`). Out: `rot` and the root's height in `trans`
 // (component `up_axis` of its first three) become the output's, and `pos` its positions. A step
@@ -59,14 +50,14 @@ bool limit_step(const Skeleton& s, const Eigen::Quaterniond* prev_rot,
                 std::vector<Eigen::Quaterniond>& scratch) {
   const int nj = s.size();
   pose_positions(s, rot, trans, global, pos);
-  if (limit <= 0.0 || mean_step(prev_pos, pos) <= limit) return false;
+  if (limit <= 0.0 || mean_joint_step(prev_pos, pos) <= limit) return false;
   scratch.resize(static_cast<size_t>(nj));
   const double height = trans[up_axis], prev_height = prev_pos[up_axis];
   auto at = [&](double a) {
     for (int j = 0; j < nj; ++j) scratch[static_cast<size_t>(j)] = prev_rot[j].slerp(a, rot[j]);
     trans[up_axis] = prev_height + a * (height - prev_height);
     pose_positions(s, scratch.data(), trans, global, pos);
-    return mean_step(prev_pos, pos);
+    return mean_joint_step(prev_pos, pos);
   };
   if (at(0.0) > limit) {
     trans[up_axis] = height;
@@ -85,8 +76,18 @@ bool limit_step(const Skeleton& s, const Eigen::Quaterniond* prev_rot,
 
 }  // namespace
 
+double mean_joint_step(const Eigen::Ref<const Eigen::RowVectorXd>& from,
+                       const Eigen::Ref<const Eigen::RowVectorXd>& to) {
+  const auto nj = from.size() / 3;
+  if (nj == 0) return 0.0;
+  double sum = 0.0;
+  for (Eigen::Index j = 0; j < nj; ++j)
+    sum += (to.segment<3>(3 * j) - from.segment<3>(3 * j)).norm();
+  return sum / static_cast<double>(nj);
+}
+
 double mean_joint_step(const Eigen::MatrixXd& fk, int a, int b) {
-  return mean_step(fk.row(a), fk.row(b));
+  return mean_joint_step(fk.row(a), fk.row(b));
 }
 
 double largest_mean_step(const Eigen::MatrixXd& fk, const std::vector<int>& clip_first) {
@@ -97,7 +98,7 @@ double largest_mean_step(const Eigen::MatrixXd& fk, const std::vector<int>& clip
   double largest = 0.0;
   for (Eigen::Index f = 1; f < fk.rows(); ++f) {
     if (boundary[static_cast<size_t>(f)] == 0)
-      largest = std::max(largest, mean_step(fk.row(f - 1), fk.row(f)));
+      largest = std::max(largest, mean_joint_step(fk.row(f - 1), fk.row(f)));
   }
   return largest;
 }
@@ -133,12 +134,10 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
     // through the seam, until a frame comes out as it did the lap before (from there on every
     // frame would repeat), at most two laps.
     const SeamCarry carry = seam_carry(m, fk, up);
-    Eigen::MatrixXd carried_fk0(1, fk.cols());
-    for (int j = 0; j < nj; ++j)
-      carried_fk0.block<1, 3>(0, 3 * j) = carry(fk.block<1, 3>(0, 3 * j).transpose()).transpose();
+    const Eigen::RowVectorXd carried_fk0 = carry.carried(fk.row(0));
     auto blend_step = [&](int f) {  // the blend's step into frame f
-      return f == 0 ? mean_step(fk.row(nf - 1), carried_fk0.row(0))
-                    : mean_step(fk.row(f - 1), fk.row(f));
+      return f == 0 ? mean_joint_step(fk.row(nf - 1), carried_fk0)
+                    : mean_joint_step(fk.row(f - 1), fk.row(f));
     };
     int s = 0;
     for (int f = 1; f < nf; ++f) {
@@ -182,19 +181,19 @@ PoseSpeedResult limit_pose_speed(const Motion& m, double limit, const UpAxis& up
 
 bool PoseSpeedLimiter::next(Motion& m, int f) {
   const int nj = m.joints();
-  std::vector<Eigen::Matrix3d> global(static_cast<size_t>(nj));
-  Eigen::RowVectorXd pos(3 * nj), trans = m.translations.row(f);
+  global_.resize(static_cast<size_t>(nj));
+  pos_.resize(3 * nj);
+  Eigen::RowVectorXd trans = m.translations.row(f);
   bool limited = false;
   if (!have_) {
-    pose_positions(m.skeleton, &m.rotation(f, 0), trans, global, pos);
+    pose_positions(m.skeleton, &m.rotation(f, 0), trans, global_, pos_);
   } else {
-    std::vector<Eigen::Quaterniond> scratch;
     limited = limit_step(m.skeleton, rotations_.data(), positions_, &m.rotation(f, 0), trans,
-                         up_.axis, limit_, global, pos, scratch);
+                         up_.axis, limit_, global_, pos_, scratch_);
     m.translations.row(f) = trans;
   }
   rotations_.assign(&m.rotation(f, 0), &m.rotation(f, 0) + nj);
-  positions_ = pos;
+  positions_.swap(pos_);
   have_ = true;
   return limited;
 }

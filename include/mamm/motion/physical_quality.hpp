@@ -59,6 +59,13 @@ struct SeamCarry {
   Eigen::Vector3d operator()(const Eigen::Vector3d& p) const {
     return turn * (p - first_root) + next_root;
   }
+  /// A row of global positions (1 by 3·#points, forward_kinematics), every point carried.
+  Eigen::RowVectorXd carried(const Eigen::Ref<const Eigen::RowVectorXd>& row) const {
+    Eigen::RowVectorXd out(row.size());
+    for (Eigen::Index j = 0; j + 2 < row.size(); j += 3)
+      out.segment<3>(j) = (*this)(Eigen::Vector3d(row.segment<3>(j).transpose())).transpose();
+    return out;
+  }
 };
 
 /// The carry of a loop `m` whose global joint positions are `fk` (forward_kinematics(m)); the

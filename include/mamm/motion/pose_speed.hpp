@@ -27,6 +27,9 @@ namespace mamm::motion {
 /// 3·#joints, forward_kinematics), file units: the mean joint step that ALGORITHM.md §7's pops
 /// measure.
 double mean_joint_step(const Eigen::MatrixXd& fk, int a, int b);
+/// The same between two rows of global positions (1 by 3·#joints each).
+double mean_joint_step(const Eigen::Ref<const Eigen::RowVectorXd>& from,
+                       const Eigen::Ref<const Eigen::RowVectorXd>& to);
 
 /// The largest mean joint step between consecutive frames of `fk` (file units; 0 with fewer
 /// than 2 frames), leaving out the steps into the frames `clip_first` lists (a library's clip
@@ -60,6 +63,10 @@ class PoseSpeedLimiter {
   bool have_ = false;
   std::vector<Eigen::Quaterniond> rotations_;  ///< the last frame returned
   Eigen::RowVectorXd positions_;               ///< its global joint positions, 1 by 3·#joints
+  // scratch kept between frames (no allocation per frame)
+  std::vector<Eigen::Matrix3d> global_;
+  std::vector<Eigen::Quaterniond> scratch_;
+  Eigen::RowVectorXd pos_;
 };
 
 }  // namespace mamm::motion
