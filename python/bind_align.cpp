@@ -252,24 +252,7 @@ py::tuple run_align(const py::object& motion, const py::object& control, const p
         std::to_string(original.clips.size()) +
         " clips give keyframes={...} whose entries name a \"clip\"");
   }
-  if (!keyframes.is_none()) {
-    if (const std::optional<std::string> kpath = as_path(keyframes)) {
-      append(cons, ctl::load_keyframes(*kpath, timing));
-    } else if (py::isinstance<py::dict>(keyframes)) {
-      try {
-        append(cons,
-               ctl::keyframes_from_json(
-                   json::parse(
-                       py::module_::import("json").attr("dumps")(keyframes).cast<std::string>()),
-                   timing));
-      } catch (const ctl::KeyframeError& e) {
-        throw py::value_error(std::string("keyframes.") + e.what());
-      }
-    } else {
-      throw py::type_error(
-          "keyframes must be the path of a keyframes file or a dict of the same form");
-    }
-  }
+  append(cons, keyframes_argument(keyframes, timing));
 
   // The alignment runs without the GIL; the callback takes it back after every solve, to see
   // Ctrl-C (KeyboardInterrupt stops the alignment) and to call `progress`.

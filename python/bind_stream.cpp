@@ -1,6 +1,7 @@
 // mamm.Stream: the streaming aligner (mamm::align::Stream, docs/streaming.md) with push/pull.
 // Thin: the original is prepared as mamm.align and `mamm stream` prepare it
-// (pipeline::prepare_original), the output is decoded chunk by chunk (motion::StreamDecoder).
+// (pipeline::prepare_original), the output is decoded chunk by chunk as `mamm stream` decodes its
+// lines (pipeline::StreamMotion).
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -10,11 +11,9 @@
 #include <mamm/align/stream.hpp>
 #include <mamm/io/error.hpp>
 #include <mamm/io/read_bvh.hpp>
-#include <mamm/motion/foot_lock.hpp>
-#include <mamm/motion/pose_speed.hpp>
-#include <mamm/motion/stream_decode.hpp>
 #include <mamm/pipeline/prepared_original.hpp>
 #include <mamm/pipeline/run_options.hpp>
+#include <mamm/pipeline/stream_motion.hpp>
 #include <memory>
 #include <optional>
 #include <string>
@@ -35,7 +34,7 @@ using namespace mamm::python;
 class PyStream {
  public:
   PyStream(const py::object& motion, double latency, int hop, double window, double fps,
-           bool foot_lock, double speed_limit) {
+           bool foot_lock, double speed_limit, const py::object& keyframes) {
     check_fps(fps, "fps");
     if (!(speed_limit >= 0.0 && speed_limit <= 10.0))
       throw py::value_error("speed_limit must be from 0 to 10 (got " + std::to_string(speed_limit) +
@@ -66,21 +65,17 @@ class PyStream {
     so.window = std::max(al::StreamOptions::frames_for(window > 0 ? window : 4.0, fps),
                          window > 0 ? 0 : 2 * so.lookahead + 2 * opt.align.patch);
     fps_ = fps;
-    stream_ = std::make_unique<al::Stream>(original_.X, opt.align, so);
+    // Keyframes count the stream's control frames from its first (no stretching, no
+    // normalisation of a "control" value: it is a raw control sample).
+    const al::Constraints cons = keyframes_argument(keyframes, original_.keyframe_timing(fps));
+    stream_ = std::make_unique<al::Stream>(original_.X, opt.align, so, cons);
     if (!stream_->ok()) throw py::value_error(stream_->message());
-    decoder_ = std::make_unique<mo::StreamDecoder>(original_.layout, original_.motion);
-    if (speed_limit > 0.0) {
-      speed_ = std::make_unique<mo::PoseSpeedLimiter>(speed_limit * original_.largest_step,
-                                                      original_.layout.up);
-    }
-    // The foot lock of `mamm stream`'s streamed lines: the original's contacts carried with the
-    // plan, each decoded chunk locked causally (motion::FootLockStream, the swing lift included).
-    if (foot_lock && original_.feet.found() && original_.contacts.rows() == original_.frames()) {
-      mo::FootLockOptions fl;
-      fl.swing = original_.swing;
-      lock_ = std::make_unique<mo::FootLockStream>(original_.feet, original_.layout.up, fl);
-      contact_columns_ = original_.contacts.cols();
-      stream_->carry(original_.contacts);
+    // The frames as `mamm stream` writes its lines: speed-limited, and with foot_lock the
+    // original's contacts carried with the plan and each decoded chunk locked causally.
+    shaped_ = std::make_unique<pl::StreamMotion>(original_, speed_limit, foot_lock);
+    if (shaped_->locking()) {
+      contact_columns_ = shaped_->contacts().cols();
+      stream_->carry(shaped_->contacts());
     }
     lookahead_ = so.lookahead;
     hop_ = so.hop;
@@ -109,9 +104,9 @@ class PyStream {
   Eigen::MatrixXd pull() {
     Eigen::MatrixXd out = stream_->pull();
     const Eigen::MatrixXd carried = stream_->pull_carried();
-    if (lock_) {
+    if (shaped_->locking()) {
       for (Eigen::Index i = 0; i < carried.rows(); ++i)
-        votes_.emplace_back(carried.row(i).head(contact_columns_).cwiseMax(0.0).cwiseMin(1.0));
+        votes_.emplace_back(carried.row(i).head(contact_columns_));
     }
     if (user_columns_ > 0) {
       pulled_ = carried.rightCols(user_columns_);
@@ -131,9 +126,9 @@ class PyStream {
     }
     if (!v.allFinite()) throw py::value_error("values contain NaN or infinity");
     user_columns_ = v.cols();
-    if (lock_) {
+    if (shaped_->locking()) {
       Eigen::MatrixXd both(v.rows(), contact_columns_ + v.cols());
-      both << original_.contacts, v;
+      both << shaped_->contacts(), v;
       v = std::move(both);
     }
     stream_->carry(v);
@@ -152,7 +147,7 @@ class PyStream {
       throw py::value_error("frames need " + std::to_string(stream_->channels()) +
                             " feature columns (got " + std::to_string(f.cols()) + ")");
     }
-    if (!lock_) return limited(decoder_->decode(f));
+    if (!shaped_->locking()) return shaped_->next(f, Eigen::MatrixXd());
     // The lock needs each frame's contact vote: the frames must be the pulled ones, in order.
     if (static_cast<size_t>(f.rows()) > votes_.size()) {
       throw py::value_error(
@@ -165,15 +160,7 @@ class PyStream {
       v.row(i) = votes_.front();
       votes_.pop_front();
     }
-    return lock_->lock(limited(decoder_->decode(f)), v);
-  }
-
-  // A decoded chunk under the pose speed limit (frame by frame, continuing from the last chunk).
-  mo::Motion limited(mo::Motion m) {
-    if (speed_) {
-      for (int k = 0; k < m.frames(); ++k) speed_->next(m, k);
-    }
-    return m;
+    return shaped_->next(f, v);
   }
 
   int received() const { return stream_->received(); }
@@ -184,7 +171,7 @@ class PyStream {
   double fps() const { return fps_; }
   Eigen::MatrixXd original_features() const { return original_.X; }
   Eigen::MatrixXd original_contacts() const { return original_.contacts; }
-  bool foot_lock() const { return lock_ != nullptr; }
+  bool foot_lock() const { return shaped_->locking(); }
 
  private:
   void check(al::AlignStatus s) const {
@@ -195,9 +182,7 @@ class PyStream {
 
   pl::PreparedOriginal original_;
   std::unique_ptr<al::Stream> stream_;
-  std::unique_ptr<mo::StreamDecoder> decoder_;
-  std::unique_ptr<mo::FootLockStream> lock_;
-  std::unique_ptr<mo::PoseSpeedLimiter> speed_;
+  std::unique_ptr<pl::StreamMotion> shaped_;
   Eigen::Index contact_columns_ = 0, user_columns_ = 0;
   std::deque<Eigen::RowVectorXd> votes_;  // contact votes of pulled frames not yet decoded
   Eigen::MatrixXd pulled_;                // the user's carried values of the last pull()
@@ -212,7 +197,8 @@ void bind_stream(py::module_& m) {
       m, "Stream",
       R"doc(Streaming alignment: control frames pushed as they arrive, final output frames pulled.
 
-Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0, foot_lock=False, speed_limit=0.0)
+Stream(motion, *, latency=0.5, hop=0, window=0, fps=30.0, foot_lock=False, speed_limit=0.0,
+       keyframes=None)
 motion: a mamm.Motion or the path of a BVH file, prepared as mamm.align prepares it (resampled to
   fps, leading outlier frames trimmed).
 latency: the lookahead in seconds: a frame is final, and returned by pull(), at the latest once
@@ -225,12 +211,17 @@ foot_lock: decode() holds planted feet still as `mamm stream` does on the lines 
 speed_limit: decode() lets no frame's joints move faster than speed_limit times the original's
   fastest frame, frame by frame as `mamm stream --speed-limit` (1.2 there) and mamm.align do;
   0 to 10, 0 (the default, as blended, like foot_lock=False) turns it off.
+keyframes: the path of a keyframes file or a dict of the same form, as mamm.align's (soft, hard
+  and negative); output frames and times count the stream's control from its first frame, a
+  "control" value is a raw control sample. A soft key given by an output frame acts once its
+  control has arrived, and keeps acting after the window has passed it.
 Steps happen at fixed frame counts, so any chunking of the same frames gives the same output.
 See docs/streaming.md.)doc")
-      .def(py::init<const py::object&, double, int, double, double, bool, double>(),
+      .def(py::init<const py::object&, double, int, double, double, bool, double,
+                    const py::object&>(),
            py::arg("motion"), py::kw_only(), py::arg("latency") = 0.5, py::arg("hop") = 0,
            py::arg("window") = 0.0, py::arg("fps") = 30.0, py::arg("foot_lock") = false,
-           py::arg("speed_limit") = 0.0)
+           py::arg("speed_limit") = 0.0, py::arg("keyframes") = py::none())
       .def("push", &PyStream::push, py::arg("frames"),
            "Appends control frames: (F,) or (F, dims) at fps (the first push sets dims). Raises "
            "ValueError (the library's message) on a bad frame or after finish(); the stream "

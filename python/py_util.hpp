@@ -7,7 +7,9 @@
 #include <pybind11/pybind11.h>
 
 #include <cmath>
+#include <mamm/control/keyframes.hpp>
 #include <mamm/pipeline/format_number.hpp>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -71,6 +73,29 @@ inline Eigen::MatrixXd frames_matrix(const py::handle& h, const char* what) {
 inline void check_fps(double fps, const char* what) {
   if (!(fps > 0.0) || !std::isfinite(fps))
     throw py::value_error(std::string(what) + " must be > 0 (got " + num(fps) + ")");
+}
+
+/// The `keyframes=` argument of mamm.align and mamm.Stream: the path of a keyframes file or a
+/// dict of the same form (control::keyframes_from_json on `timing`); None gives none. Raises
+/// ValueError naming the field ("keyframes.hard[0].output_frame: ..."), TypeError for anything
+/// else; a file's errors are the module's IoError naming the file.
+inline mamm::align::Constraints keyframes_argument(const py::object& keyframes,
+                                                   const mamm::control::KeyframeTiming& timing) {
+  if (keyframes.is_none()) return {};
+  if (const std::optional<std::string> path = as_path(keyframes))
+    return mamm::control::load_keyframes(*path, timing);
+  if (!py::isinstance<py::dict>(keyframes)) {
+    throw py::type_error(
+        "keyframes must be the path of a keyframes file or a dict of the same form");
+  }
+  try {
+    return mamm::control::keyframes_from_json(
+        nlohmann::json::parse(
+            py::module_::import("json").attr("dumps")(keyframes).cast<std::string>()),
+        timing);
+  } catch (const mamm::control::KeyframeError& e) {
+    throw py::value_error(std::string("keyframes.") + e.what());
+  }
 }
 
 }  // namespace mamm::python

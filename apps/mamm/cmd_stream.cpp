@@ -19,6 +19,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "mamm/align/stream.hpp"
+#include "mamm/control/keyframes.hpp"
 #include "mamm/control/mfcc.hpp"
 #include "mamm/control/sketch_stream.hpp"
 #include "mamm/io/atomic_file.hpp"
@@ -26,9 +27,8 @@
 #include "mamm/io/write_bvh.hpp"
 #include "mamm/motion/foot_lock.hpp"
 #include "mamm/motion/physical_quality.hpp"
-#include "mamm/motion/pose_speed.hpp"
-#include "mamm/motion/stream_decode.hpp"
 #include "mamm/pipeline/prepared_original.hpp"
+#include "mamm/pipeline/stream_motion.hpp"
 #include "option_flags.hpp"
 
 namespace mamm::cli {
@@ -37,7 +37,7 @@ namespace {
 const std::string kUsage =
     "usage: mamm stream --motion M.bvh --control-type wave|matrix|sketch|audio [--latency S]\n"
     "                   [--fps F] [--rate HZ] [--out F.bvh] [--foot-lock on|off]\n"
-    "                   [--speed-limit X] [--realtime FILE]\n";
+    "                   [--speed-limit X] [--keyframes K.json] [--realtime FILE]\n";
 
 std::string shortest(double v) {
   char buf[32];
@@ -78,6 +78,10 @@ std::vector<FlagSpec> stream_flags() {
        "no frame's joints faster than X times the original's fastest frame (the pose falls "
        "behind the blend and catches up, frame by frame, as mamm align --speed-limit does); 0 "
        "to 10, 0 = off (default 1.2)"},
+      {"--keyframes", "K.json",
+       "soft, hard and negative keyframes (the format of mamm align --keyframes; output frames "
+       "and times count the stream's control from its first frame, a \"control\" value is a raw "
+       "control sample). A soft key given by an output frame acts once its control has arrived"},
       {"--realtime", "FILE",
        "read the control from FILE instead of standard input, played at its own rate (rows at "
        "--fps, sketch points at their times, audio at --rate)"},
@@ -423,21 +427,23 @@ int run_stream(const std::vector<std::string>& words) {
 
     const pipeline::PreparedOriginal original =
         pipeline::prepare_original(io::read_bvh(motion_path), opt, motion_path);
-    align::Stream stream(original.X, opt.align, so);
-    // The contact vote of every streamed frame (the original's contacts blended with its plan
-    // rows), for the foot lock of the streamed lines (frame by frame) and of the --out file (the
-    // whole take at the end).
-    const bool lock =
-        foot_lock && original.feet.found() && original.contacts.rows() == original.frames();
+    align::Constraints cons;
+    const std::optional<std::string> keys = args.get("--keyframes");
+    // The stream's control is neither stretched nor normalised: frames count it as it arrives.
+    if (keys) cons = control::load_keyframes(*keys, original.keyframe_timing(fps));
+    align::Stream stream(original.X, opt.align, so, cons);
+    // The streamed lines: decoded, speed-limited and their feet locked frame by frame from the
+    // contact votes the stream carries (the original's contacts blended with its plan rows); the
+    // --out file is locked over the whole take at the end.
+    pipeline::StreamMotion shaped(original, opt.speed_limit, foot_lock);
+    const bool lock = shaped.locking();
     const bool lock_out = lock && out_path;
-    if (lock) stream.carry(original.contacts);
-    std::optional<motion::FootLockStream> live_lock;
-    if (lock) {
-      motion::FootLockOptions fl;
-      fl.swing = original.swing;
-      live_lock.emplace(original.feet, original.layout.up, fl);
+    if (lock) stream.carry(shaped.contacts());
+    if (!stream.ok()) {
+      // The constructor's keyframe checks name the keyframe ("hard keyframe 2: ...").
+      const bool about_keys = keys && stream.message().find("keyframe") != std::string::npos;
+      throw io::IoError(about_keys ? *keys : motion_path, 0, stream.message());
     }
-    if (!stream.ok()) throw io::IoError(motion_path, 0, stream.message());
 
     const std::string in_name = args.has("--realtime") ? *args.get("--realtime") : "stdin";
     std::unique_ptr<ControlReader> reader;
@@ -449,11 +455,6 @@ int run_stream(const std::vector<std::string>& words) {
       reader = std::make_unique<AudioReader>(in_name, *rate, fps);
     }
 
-    motion::StreamDecoder decoder(original.layout, original.motion);
-    // The pose speed limit, causal: the streamed lines and --out get the same limited frames.
-    std::optional<motion::PoseSpeedLimiter> speed;
-    if (opt.speed_limit > 0.0)
-      speed.emplace(opt.speed_limit * original.largest_step, original.layout.up);
     motion::Motion whole;     // the frames as blended (--out)
     motion::Motion streamed;  // as written to standard output (--out with the lock: its figures)
     Eigen::MatrixXd votes;    // whole's contact votes (lock_out)
@@ -476,11 +477,8 @@ int run_stream(const std::vector<std::string>& words) {
         votes.bottomRows(v.rows()) = v;
       }
       if (features.rows() == 0) return;
-      motion::Motion part = decoder.decode(features);
-      if (speed) {
-        for (int f = 0; f < part.frames(); ++f) speed->next(part, f);
-      }
-      const motion::Motion shown = live_lock ? live_lock->lock(part, v) : part;
+      motion::Motion part;  // decoded and speed-limited, before the lock (--out)
+      const motion::Motion shown = shaped.next(features, v, &part);
       if (!writer) {
         writer.emplace(shown);
         const std::string head = writer->header(0);

@@ -40,9 +40,10 @@ LiveRequest parse_live_request(const json& body, const Original& original) {
   if (!body.is_object()) throw BadRequest("body: expected a JSON object, got " + show(body));
   for (const auto& [key, value] : body.items()) {
     if (key != "latency" && key != "alpha" && key != "lambda" && key != "epsilon" &&
-        key != "keyframes")
+        key != "foot_lock" && key != "speed_limit" && key != "keyframes")
       throw BadRequest(key +
-                       ": unknown field (expected latency, alpha, lambda, epsilon or keyframes)");
+                       ": unknown field (expected latency, alpha, lambda, epsilon, foot_lock, "
+                       "speed_limit or keyframes)");
   }
   if (body.contains("keyframes") && !body["keyframes"].is_null()) {
     const json& kf = body["keyframes"];
@@ -54,11 +55,8 @@ LiveRequest parse_live_request(const json& body, const Original& original) {
                          std::to_string(kMaxEach));
       }
     }
-    if (kf.contains("soft") && !(kf["soft"].is_array() && kf["soft"].empty()))
-      throw BadRequest(
-          "keyframes.soft: a live stream takes no soft keys (hard keys and negative "
-          "ranges it does)");
-    // The stream's control is not stretched: "time" is seconds of it as drawn.
+    // The stream's control is neither stretched nor normalised: "time" is seconds of it as
+    // drawn, a soft key's "point" a raw sample.
     const control::KeyframeTiming timing = original.prepared.keyframe_timing(kFps);
     try {
       r.constraints = control::keyframes_from_json(kf, timing, control::KeyframeNames::Studio);
@@ -72,7 +70,7 @@ LiveRequest parse_live_request(const json& body, const Original& original) {
       throw BadRequest("latency: expected seconds from 0.1 to 2, got " + num(r.latency));
   }
   pipeline::RunOptions o;
-  for (const char* key : {"alpha", "lambda", "epsilon"}) {
+  for (const char* key : {"alpha", "lambda", "epsilon", "foot_lock", "speed_limit"}) {
     if (!body.contains(key)) continue;
     try {
       pipeline::set_option(o, key, body[key]);
@@ -81,6 +79,8 @@ LiveRequest parse_live_request(const json& body, const Original& original) {
     }
   }
   r.align = o.align;
+  r.foot_lock = o.foot_lock;
+  r.speed_limit = o.speed_limit;
   return r;
 }
 
@@ -103,15 +103,19 @@ LiveSession::LiveSession(std::string id, std::string workspace,
       original_(std::move(original)),
       lookahead_(stream_options(request).lookahead),
       stream_(original_->X(), request.align, stream_options(request), request.constraints),
-      decoder_(original_->prepared.layout, original_->prepared.motion),
+      shaped_(original_->prepared, request.speed_limit, request.foot_lock),
       last_input_(Clock::now()) {
   if (!stream_.ok()) throw BadRequest("keyframes: " + stream_.message());
+  if (shaped_.locking()) stream_.carry(shaped_.contacts());
   event("start", {{"stream", id_},
                   {"fps", kFps},
                   {"lookahead_frames", lookahead_},
                   {"lookahead_seconds", lookahead_ / kFps},
+                  {"soft_keys", request.constraints.soft.size()},
                   {"hard_keys", request.constraints.hard.size()},
-                  {"negative_ranges", request.constraints.negative.size()}});
+                  {"negative_ranges", request.constraints.negative.size()},
+                  {"foot_lock", shaped_.locking()},
+                  {"speed_limit", request.speed_limit}});
 }
 
 void LiveSession::event(const std::string& name, const json& data) {
@@ -127,8 +131,9 @@ void LiveSession::fail_locked(const std::string& why) {
 
 void LiveSession::emit_frames() {
   const Eigen::MatrixXd features = stream_.pull();
+  const Eigen::MatrixXd votes = stream_.pull_carried();
   if (features.rows() == 0) return;
-  const motion::Motion part = decoder_.decode(features);
+  const motion::Motion part = shaped_.next(features, votes);
   const json pos = positions_json(part);
   const json& rows = pos["frames"];
   // One event per frame: "frame" k of the output (the control frame at t0 + k / fps), the

@@ -21,7 +21,7 @@
 
 #include "mamm/align/stream.hpp"
 #include "mamm/control/sketch_stream.hpp"
-#include "mamm/motion/stream_decode.hpp"
+#include "mamm/pipeline/stream_motion.hpp"
 #include "studio_core.hpp"
 
 namespace mamm::studio {
@@ -45,15 +45,18 @@ class LiveBusy : public std::runtime_error {
 };
 
 /// The settings a page asks for in POST /api/live: {"latency": S, "alpha", "lambda", "epsilon",
-/// "keyframes": {"hard": [...], "negative": [...]}} (all optional). The keyframes are the page's,
-/// in the fields POST /api/align takes (docs/studio.md); a hard key's "time" counts seconds of the
-/// stream's control (frame k is the pen at t0 + k / kFps), its "frame" the original's working
-/// frame; negative ranges mask those original frames in every step. Soft keys are refused (a
-/// stream has none). Throws BadRequest naming the field.
+/// "foot_lock", "speed_limit", "keyframes": {"soft": [...], "hard": [...], "negative": [...]}}
+/// (all optional). The keyframes are the page's, in the fields POST /api/align takes
+/// (docs/studio.md); a key's "time" counts seconds of the stream's control (frame k is the pen at
+/// t0 + k / kFps), its "frame" the original's working frame, a soft key's "point" a canvas point
+/// as the pen's samples give them (the stream does not centre or scale the drawing); negative
+/// ranges mask those original frames in every step. Throws BadRequest naming the field.
 struct LiveRequest {
   double latency = 0.5;  ///< lookahead in seconds (0.1 to 2), rounded to frames at kFps
   align::AlignOptions align;
-  align::Constraints constraints;  ///< hard keys and negative ranges (no soft keys)
+  align::Constraints constraints;
+  bool foot_lock = true;     ///< planted feet held still, frame by frame (as `mamm stream`)
+  double speed_limit = 1.2;  ///< RunOptions::speed_limit (0 = off)
 };
 LiveRequest parse_live_request(const nlohmann::json& body, const Original& original);
 
@@ -66,6 +69,8 @@ class LiveSession {
   const std::string& id() const { return id_; }
   const std::string& workspace() const { return workspace_; }
   int lookahead() const { return lookahead_; }  ///< frames at kFps
+  /// True when its frames' planted feet are held still (asked, and the original's legs found).
+  bool foot_lock() const { return shaped_.locking(); }
 
   /// Appends sketch points `points` (a JSON array of [x, y, t], t in seconds on any clock, not
   /// going back; the pen's position at t0 + k / kFps, linear between points, is control frame
@@ -99,8 +104,8 @@ class LiveSession {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   align::Stream stream_;
-  motion::StreamDecoder decoder_;
-  std::string queue_;  // event text not yet taken by next_events
+  pipeline::StreamMotion shaped_;  // decoded, speed-limited, feet locked as `mamm stream`'s lines
+  std::string queue_;              // event text not yet taken by next_events
   bool attached_ = false, ended_ = false, closed_ = false, last_taken_ = false;
   std::chrono::steady_clock::time_point last_input_;
   // the sketch resampler: the last point, the first point's time, the next frame to make

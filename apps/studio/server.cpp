@@ -343,8 +343,11 @@ void add_live_routes(httplib::Server& svr, Workspaces& spaces, LiveStreams& live
                       {"fps", kFps},
                       {"lookahead_frames", s->lookahead()},
                       {"lookahead_seconds", s->lookahead() / kFps},
+                      {"soft_keys", r.constraints.soft.size()},
                       {"hard_keys", r.constraints.hard.size()},
                       {"negative_ranges", r.constraints.negative.size()},
+                      {"foot_lock", s->foot_lock()},
+                      {"speed_limit", r.speed_limit},
                       {"idle_seconds", std::chrono::duration<double>(live.limits().idle).count()}});
                }));
 

@@ -211,3 +211,26 @@ def test_speed_limit_gives_the_cli_streamed_lines_and_holds(tmp_path):
     assert (mean_joint_steps(held)[fast] <= limit).sum() >= 5
     with pytest.raises(ValueError, match="speed_limit must be from 0 to 10"):
         mamm.Stream(str(CLIP), speed_limit=11)
+
+
+def test_keyframes_hold_in_a_stream(tmp_path):
+    # A hard key: output frames 95..105 are consecutive frames of the prepared original, exactly.
+    s, _, out, _ = run(4, keyframes={"hard": [{"output_frame": 100, "original_frame": 300}]})
+    X = s.original_features
+    rows = [int(np.argmin(np.abs(X - out[t]).max(axis=1))) for t in range(95, 106)]
+    assert all(np.abs(X[r] - out[t]).max() < 1e-12 for r, t in zip(rows, range(95, 106)))
+    assert rows == list(range(rows[0], rows[0] + 11))
+    # A soft key changes the motion; a file and a dict of the same keys give the same frames.
+    soft = {"soft": [{"output_frame": 30, "original_frame": 140}]}
+    _, _, plain, _ = run(4)
+    _, _, keyed, _ = run(4, keyframes=soft)
+    path = tmp_path / "keys.json"
+    path.write_text('{"soft": [{"output_frame": 30, "original_frame": 140}]}')
+    _, _, from_file, _ = run(4, keyframes=str(path))
+    assert not np.array_equal(keyed, plain)
+    assert np.array_equal(keyed, from_file)
+    with pytest.raises(ValueError, match=r"keyframes\.soft\[0\]\.weight"):
+        mamm.Stream(str(CLIP), keyframes={"soft": [{"output_frame": 30, "original_frame": 1,
+                                                     "weight": -1}]})
+    with pytest.raises(TypeError, match="keyframes must be"):
+        mamm.Stream(str(CLIP), keyframes=[1, 2])

@@ -87,11 +87,6 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
     fail(AlignStatus::InvalidInput, "a stream has no end to wrap around: loop must be off");
     return;
   }
-  if (!cons_.soft.empty()) {
-    fail(AlignStatus::InvalidInput,
-         "soft keyframes are not supported in a stream (hard and negative keyframes are)");
-    return;
-  }
   if (X.rows() < opt_.patch + 1 || X.cols() < 1) {
     fail(AlignStatus::InvalidInput, "the original has " + std::to_string(X.rows()) +
                                         " frames, fewer than two patches of " +
@@ -110,6 +105,24 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
                                           ": original frame must be in 0.." +
                                           std::to_string(fx - 1) + " and control frame at least " +
                                           std::to_string(opt_.patch / 2) + " (half a patch)");
+      return;
+    }
+  }
+  for (size_t k = 0; k < cons_.soft.size(); ++k) {
+    const SoftKeyframe& e = cons_.soft[k];
+    const std::string which = "soft keyframe " + std::to_string(k + 1) + ": ";
+    if (e.frame < 0 || e.frame >= fx) {
+      fail(AlignStatus::InvalidInput,
+           which + "original frame must be in 0.." + std::to_string(fx - 1));
+      return;
+    }
+    if (!(e.weight > 0.0 && std::isfinite(e.weight))) {
+      fail(AlignStatus::InvalidInput, which + "weight must be a finite number > 0");
+      return;
+    }
+    if (e.control_frame < 0 && (e.control_value.size() == 0 || !e.control_value.allFinite())) {
+      fail(AlignStatus::InvalidInput,
+           which + "needs a control frame (>= 0) or a finite control value");
       return;
     }
   }
@@ -164,6 +177,19 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
       return;
     }
   }
+  // The soft keyframes' examples: those given by a value first (they act from the first solve),
+  // then by the first frame of their control patch (the order they arrive in).
+  for (size_t k = 0; k < cons_.soft.size(); ++k) {
+    const SoftKeyframe& e = cons_.soft[k];
+    Example ex;
+    ex.index = static_cast<int>(k);
+    ex.column = std::clamp(e.frame - opt_.patch / 2, 0, lx_ - 1);
+    ex.start = e.control_frame < 0 ? -1 : std::max(0, e.control_frame - opt_.patch / 2);
+    ex.mass = e.weight / static_cast<double>(cons_.soft.size());
+    examples_.push_back(std::move(ex));
+  }
+  std::stable_sort(examples_.begin(), examples_.end(),
+                   [](const Example& a, const Example& b) { return a.start < b.start; });
   pending_.resize(0, X.cols());
   z_out_.resize(0, Z_.cols());
 }
@@ -182,6 +208,17 @@ AlignStatus Stream::push(const Eigen::MatrixXd& rows) {
     if (rows.cols() < 1) return fail(AlignStatus::InvalidInput, "control frames need a dimension");
     dims_ = static_cast<int>(rows.cols());
     y_.resize(0, dims_);
+    // Examples given by a control value: a static patch of it (as align() makes them).
+    for (Example& ex : examples_) {
+      if (ex.start >= 0) continue;
+      const Eigen::VectorXd& v = cons_.soft[static_cast<size_t>(ex.index)].control_value;
+      if (v.size() != dims_) {
+        return fail(AlignStatus::InvalidInput,
+                    "soft keyframe " + std::to_string(ex.index + 1) + ": its control value has " +
+                        std::to_string(v.size()) + " values, the control " + std::to_string(dims_));
+      }
+      ex.patch = v.transpose().replicate(1, opt_.patch);
+    }
   }
   if (rows.cols() != dims_) {
     return fail(AlignStatus::InvalidInput, "control frame " + std::to_string(n_) + " has " +
@@ -301,6 +338,45 @@ void Stream::trim(int w0) {
   drop_before(z_out_, z0_, w0);
 }
 
+// Examples whose control patch has arrived join the solves, with that patch kept: it stays in
+// y_ until the step after it arrives (the window is longer than a hop and a patch).
+void Stream::activate_examples() {
+  const int p = opt_.patch;
+  const PatchSpec spec{p, false};
+  while (active_ < static_cast<int>(examples_.size())) {
+    Example& ex = examples_[static_cast<size_t>(active_)];
+    if (ex.start >= 0) {
+      if (ex.start + p > n_) break;
+      ex.patch = patch::extract(rows_of(y_, y0_, ex.start, ex.start + p), spec).row(0);
+    }
+    ++active_;
+  }
+}
+
+// D_X with the active examples' rows and columns (each example column is its original patch's
+// column of D_X), and its low-rank factors, when the active examples changed.
+void Stream::factor_examples() {
+  if (factored_ == active_) return;
+  const int na = active_;
+  D_Xa_.resize(lx_ + na, lx_ + na);
+  D_Xa_.topLeftCorner(lx_, lx_) = D_X_;
+  for (int e = 0; e < na; ++e) {
+    const int c = examples_[static_cast<size_t>(e)].column;
+    D_Xa_.block(0, lx_ + e, lx_, 1) = D_X_.col(c);
+    D_Xa_.block(lx_ + e, 0, 1, lx_) = D_X_.row(c);
+    for (int f = 0; f < na; ++f)
+      D_Xa_(lx_ + e, lx_ + f) = D_X_(c, examples_[static_cast<size_t>(f)].column);
+  }
+  const int rank = std::min(opt_.rank_x, lx_ + na);
+  if (opt_.single_precision()) {
+    D_Xaf_ = D_Xa_.cast<float>();
+    ot::low_rank_symmetric<float>(D_Xaf_, rank, U_Xaf_, W_Xaf_, 12345, opt_.thread_count());
+  } else {
+    ot::low_rank_symmetric<double>(D_Xa_, rank, U_Xa_, W_Xa_, 12345, opt_.thread_count());
+  }
+  factored_ = na;
+}
+
 bool Stream::step(bool last, bool solve_only) {
   const int p = opt_.patch;
   const int m = so_.lookahead - so_.hop + 1;  // frames kept unemitted behind the newest frame
@@ -312,6 +388,8 @@ bool Stream::step(bool last, bool solve_only) {
   const int ly = nw - p + 1;
   const PatchSpec spec{p, false};
   grow_distances(w0, n_ - p + 1);
+  activate_examples();
+  const int na = active_;  // examples in this step's solves: plan rows ly.., columns lx_..
   const int threads = opt_.thread_count();
 
   Eigen::MatrixXd plan;  // ly by lx, rows summing to a_i = 1 / ly
@@ -322,6 +400,14 @@ bool Stream::step(bool last, bool solve_only) {
     c.negative = cons_.negative;
     for (const HardKeyframe& h : cons_.hard)
       if (h.control_frame - p / 2 < ly) c.hard.push_back(h);
+    // The active examples, each weight scaled so that align()'s mass weight / #given is this
+    // stream's weight / #soft keyframes.
+    for (int e = 0; e < na; ++e) {
+      SoftKeyframe k = cons_.soft[static_cast<size_t>(examples_[static_cast<size_t>(e)].index)];
+      if (k.control_frame >= 0) k.control_frame -= w0;
+      k.weight = examples_[static_cast<size_t>(e)].mass * na;
+      c.soft.push_back(std::move(k));
+    }
     AlignResult r = align(X_, yw, opt_, c);
     if (!r.ok()) {
       fail(r.status, "step at control frame " + std::to_string(n_) + ": " + r.message);
@@ -330,7 +416,22 @@ bool Stream::step(bool last, bool solve_only) {
     plan = r.plan;
   } else {
     const double n_y = normaliser(d_y_, opt_.normalize);
-    const Eigen::MatrixXd D_Y = d_y_ / n_y;
+    // D_Y, (ly + na)^2: the window's patches, then the examples' control patches (distances to
+    // them computed as align()'s, on the same normaliser).
+    Eigen::MatrixXd D_Y(ly + na, ly + na);
+    D_Y.topLeftCorner(ly, ly) = d_y_ / n_y;
+    if (na > 0) {
+      const Eigen::MatrixXd py = patch::extract(yw, spec);  // ly by p * dims
+      for (int e = 0; e < na; ++e) {
+        const Eigen::RowVectorXd& ye = examples_[static_cast<size_t>(e)].patch;
+        const Eigen::VectorXd to = (py.rowwise() - ye).rowwise().norm() / n_y;
+        D_Y.block(0, ly + e, ly, 1) = to;
+        D_Y.block(ly + e, 0, 1, ly) = to.transpose();
+        for (int f = 0; f < na; ++f)
+          D_Y(ly + e, ly + f) = (ye - examples_[static_cast<size_t>(f)].patch).norm() / n_y;
+      }
+      factor_examples();
+    }
     // Start: the previous rows of the patches that were solved before; a new patch takes the
     // row of the nearest earlier window patch (D_Y; the latest on a tie).
     const int known_end = q0_ + static_cast<int>(plan_.rows());  // patches with a plan row
@@ -348,10 +449,17 @@ bool Stream::step(bool last, bool solve_only) {
     plan *= 1.0 / ly;
     const int pinned = std::max(0, std::min(emitted_, w0 + ly) - w0);  // rows 0..pinned-1
     const Eigen::MatrixXd pinned_rows = plan.topRows(pinned);
+    // Mask: the examples couple only to their own column, as in align(); negative ranges
+    // remove their patches' columns from the window's rows.
     ot::PlanMask mask;
-    if (!masked_columns_.empty()) {
-      mask = ot::PlanMask::Ones(ly, lx_);
-      for (int k : masked_columns_) mask.col(k).setZero();
+    if (!masked_columns_.empty() || na > 0) {
+      mask = ot::PlanMask::Ones(ly + na, lx_ + na);
+      for (int k : masked_columns_) mask.col(k).head(ly).setZero();
+      if (na > 0) {
+        mask.topRightCorner(ly, na).setZero();
+        mask.bottomRows(na).setZero();
+        for (int e = 0; e < na; ++e) mask(ly + e, lx_ + e) = 1;
+      }
     }
     std::vector<ot::FixedRow> fixed;
     for (const HardKeyframe& h : cons_.hard) {
@@ -381,18 +489,29 @@ bool Stream::step(bool last, bool solve_only) {
       using VecS = Eigen::Matrix<S, Eigen::Dynamic, 1>;
       const MatS dy = D_Y.cast<S>();
       ot::LowRankFactors<S> f;
-      ot::low_rank_symmetric<S>(dy, std::min(opt_.rank_y, ly), f.U_Y, f.W_Y, 12345, threads);
+      ot::low_rank_symmetric<S>(dy, std::min(opt_.rank_y, ly + na), f.U_Y, f.W_Y, 12345, threads);
       f.U_X = U_X;
       f.W_X = W_X;
-      const VecS a = VecS::Constant(ly, S(1) / S(ly));
-      const VecS b = VecS::Constant(lx_, S(1) / S(lx_));
+      VecS a(ly + na), b(lx_ + na);
+      a.head(ly).setConstant(S(1) / S(ly));
+      b.head(lx_).setConstant(S(1) / S(lx_));
+      for (int e = 0; e < na; ++e) {
+        a[ly + e] = static_cast<S>(examples_[static_cast<size_t>(e)].mass);
+        b[lx_ + e] = static_cast<S>(examples_[static_cast<size_t>(e)].mass);
+      }
       for (int r = 0; r < so_.rounds; ++r) {
-        // The W cost from the current output, its final frames as they were emitted.
+        // The W cost from the current output, its final frames as they were emitted; among the
+        // examples their original patches' distances (the rest is masked).
         Eigen::MatrixXd zp = patch::blend(plan, Z_, spec, nw, spec, threads);
         if (emitted_in_window > 0)
           zp.topRows(emitted_in_window) = rows_of(z_out_, z0_, w0, emitted_);
-        const MatS C = (patch::distances(zp, spec, Z_, spec, false, threads) / n_x_).cast<S>();
-        const MatS init = plan.cast<S>();
+        MatS C = MatS::Zero(ly + na, lx_ + na);
+        C.topLeftCorner(ly, lx_) =
+            (patch::distances(zp, spec, Z_, spec, false, threads) / n_x_).cast<S>();
+        C.bottomRightCorner(na, na) = D_X.bottomRightCorner(na, na);
+        MatS init = MatS::Zero(ly + na, lx_ + na);
+        init.topLeftCorner(ly, lx_) = plan.cast<S>();
+        for (int e = 0; e < na; ++e) init(ly + e, lx_ + e) = a[ly + e];
         fo.check_distances = r == 0;
         ot::FsugwResult<S> res = ot::solve_fsugw<S>(dy, D_X, C, a, b, fo, &init,
                                                     mask.size() > 0 ? &mask : nullptr, fixed, &f);
@@ -403,13 +522,15 @@ bool Stream::step(bool last, bool solve_only) {
                "step at control frame " + std::to_string(n_) + ": " + res.message);
           return false;
         }
-        plan = res.plan.template cast<double>();
+        plan = res.plan.topLeftCorner(ly, lx_).template cast<double>();
         plan.topRows(pinned) = pinned_rows;  // rows under emitted frames stay as they were
       }
       return true;
     };
-    if (!(opt_.single_precision() ? rounds(D_Xf_, U_Xf_, W_Xf_) : rounds(D_X_, U_X_, W_X_)))
-      return false;
+    const bool ok = opt_.single_precision()
+                        ? (na > 0 ? rounds(D_Xaf_, U_Xaf_, W_Xaf_) : rounds(D_Xf_, U_Xf_, W_Xf_))
+                        : (na > 0 ? rounds(D_Xa_, U_Xa_, W_Xa_) : rounds(D_X_, U_X_, W_X_));
+    if (!ok) return false;
   }
   // Rows normalised to 1 for the next step's start.
   Eigen::MatrixXd rows = plan;

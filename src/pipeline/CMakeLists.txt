@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # Python module and the studio.
 mamm_add_stage(pipeline SOURCES run_options.cpp prepared_original.cpp library_cache.cpp prepared_control.cpp run_alignment.cpp report.cpp
                library_schedule.cpp
-               preview.cpp suggest_keyframes.cpp
+               preview.cpp suggest_keyframes.cpp stream_motion.cpp
                DEPS mamm::align mamm::control mamm::motion mamm::io mamm::patch nlohmann_json::nlohmann_json)
 target_compile_definitions(mamm_pipeline PRIVATE MAMM_VERSION="${PROJECT_VERSION}")
 # The preparation code's hash, part of every library cache's key (docs/libraries.md): a cache

@@ -28,8 +28,8 @@ struct Streamed {
 
 // Streams Y in chunks of `chunk` rows (0: all at once), pulling after every push.
 Streamed stream(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int chunk,
-                const align::StreamOptions& so = {}) {
-  align::Stream s(X, {}, so);
+                const align::StreamOptions& so = {}, const align::Constraints& c = {}) {
+  align::Stream s(X, {}, so, c);
   EXPECT_TRUE(s.ok()) << s.message();
   Streamed run;
   run.output.resize(0, X.cols());
@@ -167,6 +167,36 @@ TEST(Stream, NegativeRangeIsNeverUsedAndHardKeyframeIsPinned) {
   EXPECT_LE((out.middleRows(115, 11) - X.middleRows(245, 11)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+TEST(Stream, SoftKeyframeDrawsItsPoseWhereTheControlIsLikeItsSampleAndPushesItAwayElsewhere) {
+  const Eigen::MatrixXd X = test::features(walk());
+  const Eigen::MatrixXd Y = test::sine(300, 40.0);  // troughs at frames 30 + 40 k
+  const int keyed = 70;
+  // The summed distance of output frames t-3..t+3 to the keyed original frame.
+  auto near = [&](const Eigen::MatrixXd& out, int t) {
+    double d = 0;
+    for (int f = t - 3; f <= t + 3; ++f) d += (out.row(f) - X.row(keyed)).norm();
+    return d;
+  };
+  const Streamed plain = stream(X, Y, 4);
+  align::Constraints by_frame, by_value, never;
+  by_frame.soft.push_back({30, Eigen::VectorXd(), keyed, 1.0});  // the first trough
+  by_value.soft.push_back({-1, Eigen::VectorXd::Constant(1, -1.0), keyed, 1.0});  // its value
+  never.soft.push_back({400, Eigen::VectorXd(), keyed, 1.0});  // after the stream's end
+  for (const align::Constraints* c : {&by_frame, &by_value}) {
+    const Streamed k = stream(X, Y, 4, {}, *c);
+    // Every trough, also those long after the keyed frame left the 120-frame window, is near the
+    // keyed pose (2.1x to 3.3x nearer than without the key here; offline 2.6x to 2.9x); every
+    // crest is pushed away from it (the paper's negative keyframes: 2.1x to 2.6x farther).
+    for (int t = 30; t < 290; t += 40) {
+      EXPECT_LT(near(k.output, t), 0.6 * near(plain.output, t)) << "trough " << t;
+      EXPECT_GT(near(k.output, t + 20), 1.5 * near(plain.output, t + 20)) << "crest " << t + 20;
+    }
+    EXPECT_TRUE(stream(X, Y, 1, {}, *c).output == k.output);  // any chunking, the same frames
+  }
+  // A keyframe whose control frame never arrives never acts.
+  EXPECT_TRUE(stream(X, Y, 4, {}, never).output == plain.output);
+}
+
 TEST(Stream, CarriedValuesAreBlendedWithTheFeaturesPlan) {
   // Carrying some of X's own columns must give exactly those columns of the pulled frames: the
   // same plan rows, the same blend, the hard keyframe's pin included, for any chunking.
@@ -260,5 +290,18 @@ TEST(Stream, BadInputFailsWithAMessageAndStaysFailed) {
     c.soft.push_back({});
     align::Stream s(X, {}, {}, c);
     EXPECT_EQ(s.status(), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(s.message(),
+              "soft keyframe 1: needs a control frame (>= 0) or a finite control value");
+    c.soft[0] = {-1, Eigen::VectorXd::Zero(3), 20, 1.0};  // a 3-D value for a 2-D control
+    align::Stream v(X, {}, {}, c);
+    ASSERT_TRUE(v.ok()) << v.message();
+    EXPECT_EQ(v.push(Eigen::MatrixXd::Zero(4, 2)), align::AlignStatus::InvalidInput);
+    EXPECT_EQ(v.message(), "soft keyframe 1: its control value has 3 values, the control 2");
+    c.soft[0] = {10, Eigen::VectorXd(), 20, 0.0};
+    EXPECT_EQ(align::Stream(X, {}, {}, c).message(),
+              "soft keyframe 1: weight must be a finite number > 0");
+    c.soft[0] = {10, Eigen::VectorXd(), 5000, 1.0};
+    EXPECT_EQ(align::Stream(X, {}, {}, c).message(),
+              "soft keyframe 1: original frame must be in 0.." + std::to_string(X.rows() - 1));
   }
 }

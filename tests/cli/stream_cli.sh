@@ -118,5 +118,35 @@ awk -v t="$took" 'BEGIN {exit !(t >= 1.9)}' || fail "realtime took $took s, expe
 "$MAMM" stream --motion "$MOTION" --control-type wave <"$W/wave2s.csv" >"$W/rt_once.bvh" 2>/dev/null
 cmp -s "$W/rt.bvh" "$W/rt_once.bvh" || fail "realtime output differs from the piped one"
 
+# 7. --keyframes: a hard key holds the original's pose (every joint below the root) in its frame;
+#    a soft key changes the motion; one past the stream's end does nothing; a bad file is named.
+line_of() { awk -v k="$2" 'f {n++; if (n == k + 1) {print; exit}} /^Frame Time:/ {f=1}' "$1"; }
+echo '{"hard": [{"output_frame": 100, "original_frame": 300}]}' >"$W/hard.json"
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off --speed-limit 0 \
+  --keyframes "$W/hard.json" >"$W/hard.bvh" 2>"$W/hard.err" || fail "hard key: $(cat "$W/hard.err")"
+# Channels 7.. are the joints below the root (the root's 6 carry the re-integrated heading).
+paste -d' ' <(line_of "$W/hard.bvh" 100) <(line_of "$MOTION" 300) | awk '{
+  h = NF / 2; worst = 0
+  for (i = 7; i <= h; i++) { d = $i - $(i + h); d -= 360 * int(d / 360); if (d > 180) d -= 360; if (d < -180) d += 360
+    if (d < 0) d = -d; if (d > worst) worst = d }
+  exit !(h == 96 && worst < 1e-3) }' || fail "hard key: output frame 100 is not the original's frame 300"
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off --speed-limit 0 \
+  >"$W/nokeys.bvh" 2>/dev/null
+echo '{"soft": [{"output_frame": 30, "original_frame": 140}]}' >"$W/soft.json"
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off --speed-limit 0 \
+  --keyframes "$W/soft.json" >"$W/soft.bvh" 2>"$W/soft.err" || fail "soft key: $(cat "$W/soft.err")"
+[ "$(frame_lines "$W/soft.bvh")" = 200 ] || fail "soft key: $(frame_lines "$W/soft.bvh") frames"
+cmp -s "$W/soft.bvh" "$W/nokeys.bvh" && fail "soft key: the output did not change"
+echo '{"soft": [{"output_frame": 500, "original_frame": 140}]}' >"$W/late.json"
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --foot-lock off --speed-limit 0 \
+  --keyframes "$W/late.json" >"$W/late.bvh" 2>/dev/null
+cmp -s "$W/late.bvh" "$W/nokeys.bvh" || fail "a soft key after the stream's end changed the output"
+echo '{"soft": [{"output_frame": 30, "original_frame": 140, "weight": 0}]}' >"$W/badkey.json"
+sine 200 40 | "$MAMM" stream --motion "$MOTION" --control-type wave --keyframes "$W/badkey.json" \
+  --out "$W/badkey.bvh" >/dev/null 2>"$W/badkey.err"
+[ $? = 1 ] || fail "bad keyframes: not exit 1"
+grep -q "^mamm stream: $W/badkey.json: soft\[0\].weight" "$W/badkey.err" || fail "bad keyframes: $(cat "$W/badkey.err")"
+[ -e "$W/badkey.bvh" ] && fail "bad keyframes: --out was written"
+
 [ $fails = 0 ] && echo "stream CLI: all checks passed"
 exit $((fails > 0))

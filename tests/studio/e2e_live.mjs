@@ -82,15 +82,15 @@ try {
   check(!fin.error && !cold.error && fin.warm === false && JSON.stringify(cold.matches) === JSON.stringify(fin.matches),
     `after pen-up the full alignment ran from scratch (warm ${fin.warm}) and equals the drawing aligned without live (${fin.matches && fin.matches.length} frames)`);
 
-  // The page's hard keys and negative ranges go with POST /api/live (soft keys stay with the
-  // pen-up alignment), and the stream runs with them while another stroke is drawn.
+  // The page's soft keys (a time and a canvas point), hard keys and negative ranges go with
+  // POST /api/live, and the stream runs with them while another stroke is drawn.
   const liveBodies = [];
   page.on('request', (q) => { if (q.method() === 'POST' && new URL(q.url()).pathname === '/api/live') liveBodies.push(JSON.parse(q.postData() || '{}')); });
   await page.evaluate(() => {
     const s = window.__mamm.state;
     s.keys.hard = [{ id: 'e2e-hard', time: 2, frame: 600 }, { id: 'e2e-early', time: 0.05, frame: 10 }];
     s.keys.negative = [{ id: 'e2e-neg', first: 0, last: 449 }];
-    s.keys.soft = [{ id: 'e2e-soft', time: 1, frame: 100 }];
+    s.keys.soft = [{ id: 'e2e-soft', time: 1, frame: 100 }, { id: 'e2e-point', point: [0.25, 0.5], frame: 200 }];
     window.__mamm.live.enabled = true;
   });
   await page.mouse.move(cx - r, cy);
@@ -102,8 +102,8 @@ try {
   const keyed = await page.evaluate(() => ({ frames: window.__mamm.live.frames.length, errors: window.__mamm.live.errors }));
   await page.mouse.up();
   const body = liveBodies.at(-1) || {};
-  check(JSON.stringify(body.keyframes) === JSON.stringify({ hard: [{ time: 2, frame: 600 }], negative: [{ first: 0, last: 449 }] }),
-    `POST /api/live carries the hard keys (the one within half a patch of the start left out) and negative ranges, no soft keys: ${JSON.stringify(body.keyframes)}`);
+  check(JSON.stringify(body.keyframes) === JSON.stringify({ soft: [{ time: 1, frame: 100 }, { point: [0.25, 0.5], frame: 200 }], hard: [{ time: 2, frame: 600 }], negative: [{ first: 0, last: 449 }] }),
+    `POST /api/live carries the soft keys, the hard keys (the one within half a patch of the start left out) and negative ranges: ${JSON.stringify(body.keyframes)}`);
   check(keyed.errors.length === 0 && keyed.frames > 0, `the stream ran with the keys (${keyed.frames} frames, errors ${JSON.stringify(keyed.errors)})`);
   check(pageErrors.length === 0, `no page errors (${pageErrors.join(' | ')})`);
 } catch (e) {

@@ -183,7 +183,8 @@ describe('live stream', () => {
     const free = a.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
     // A hard key at 2 s of the stream (control frame 60) on the original's frame 300: output
     // frame 60 is that pose; without the key it is not.
-    const keyed = await streamAll(points, 16, { keyframes: { hard: [{ time: 2, frame: 300 }] } });
+    // (The lock moves the legs of a keyed frame like any other: off here, so the pose is exact.)
+    const keyed = await streamAll(points, 16, { foot_lock: false, speed_limit: 0, keyframes: { hard: [{ time: 2, frame: 300 }] } });
     assert.equal(keyed.s.hard_keys, 1);
     assert.equal(keyed.ev.events[0].data.hard_keys, 1);
     const fk = keyed.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
@@ -219,7 +220,15 @@ describe('live stream', () => {
     };
     const masked = share(fn), unmasked = share(free);
     assert.ok(masked >= 0.4 && masked >= 2.5 * unmasked, `${masked} of the stretches nearest allowed ones, ${unmasked} without the range`);
-    // Bad keys are refused by name before a stream opens; soft keys are the pen-up alignment's.
+    // A soft key at 2 s on the original's frame 300 draws the frames around it towards that pose
+    // (the summed gap over frames 55..65: 0.77x the unkeyed one here), as the pen-up alignment's
+    // soft keys do.
+    const soft = await streamAll(points, 16, { keyframes: { soft: [{ time: 2, frame: 300 }] } });
+    assert.equal(soft.ev.events[0].data.soft_keys, 1);
+    const fs = soft.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    const around = (frames) => { let d = 0; for (let k = 55; k <= 65; ++k) d += gap(frames[k], m.frames[300]); return d; };
+    assert.ok(around(fs) < 0.9 * around(free), `soft key: gap ${around(fs)} keyed, ${around(free)} without`);
+    // Bad keys are refused by name before a stream opens.
     const ws = await workspace();
     let r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { negative: [{ first: 5, last: 99999 }] } } });
     assert.equal(r.status, 400);
@@ -230,9 +239,43 @@ describe('live stream', () => {
     r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { hard: [{ time: 'x', frame: 3 }] } } });
     assert.equal(r.status, 400);
     assert.match(r.json.error, /^keyframes\.hard\[0\]\.time: /);
-    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { soft: [{ time: 1, frame: 3 }] } } });
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { soft: [{ time: 1, frame: 3, weight: 0 }] } } });
     assert.equal(r.status, 400);
-    assert.match(r.json.error, /^keyframes\.soft: a live stream takes no soft keys/);
+    assert.match(r.json.error, /^keyframes\.soft\[0\]\.weight: /);
+    r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { foot_lock: 'maybe' } });
+    assert.equal(r.status, 400);
+    assert.match(r.json.error, /^foot_lock: /);
+  });
+
+  test('the live frames hold planted feet still, as mamm stream writes its lines', async () => {
+    const m = (await request('GET', '/api/motion')).json;
+    assert.equal(a.ev.events[0].data.foot_lock, true);
+    const loose = await streamAll(points, 4, { foot_lock: false, speed_limit: 0 });
+    assert.equal(loose.ev.events[0].data.foot_lock, false);
+    assert.equal(loose.s.foot_lock, false);
+    assert.equal(a.s.foot_lock, true);
+    // Foot skate as ALGORITHM.md §7 has it, on the joints /api/motion names as feet: the mean
+    // ground-plane speed of a foot joint over frame pairs with both heights within 3 % of the
+    // extent above the floor.
+    const up = 'xyz'.indexOf(m.up.at(-1)), sign = m.up.startsWith('-') ? -1 : 1;
+    const skate = (frames) => {
+      let sum = 0, n = 0;
+      for (const j of m.feet.joints) {
+        for (let f = 1; f < frames.length; ++f) {
+          const p = frames[f - 1].slice(3 * j, 3 * j + 3), q = frames[f].slice(3 * j, 3 * j + 3);
+          const band = (v) => sign * v[up] - m.floor <= 0.03 * m.extent;
+          if (!band(p) || !band(q)) continue;
+          let d2 = 0;
+          for (let c = 0; c < 3; ++c) if (c !== up) d2 += (q[c] - p[c]) ** 2;
+          sum += Math.sqrt(d2); ++n;
+        }
+      }
+      return n ? sum / n : 0;
+    };
+    const frames = (run) => run.ev.events.filter((e) => e.name === 'frame').map((e) => e.data.positions);
+    const original = skate(m.frames), locked = skate(frames(a)), unlocked = skate(frames(loose));
+    console.log(`foot skate: locked ${locked / original}x the original's, unlocked ${unlocked / original}x`);
+    assert.ok(locked < 0.6 * unlocked, `foot skate locked ${locked}, unlocked ${unlocked}`);
   });
 
   test('a bad sample is refused by name and the stream goes on', async () => {

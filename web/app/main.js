@@ -88,8 +88,8 @@ const projects = installProjects({ state, $, canvas, timeline, renderKeys, rende
 // Follow while drawing (live.js): partial strokes aligned while the pen is down; their results
 // are shown but never downloaded, and the pen-up alignment replaces them.
 // The default is the stream (live_stream.js: the server's align::Stream, frames pushed as they
-// become final), with the page's hard keys and negative ranges; ?follow=align keeps the
-// request-based follow (live.js), which honours the soft keys too.
+// become final, their planted feet held still), with the page's soft keys, hard keys and
+// negative ranges; ?follow=align keeps the request-based follow (live.js).
 const liveHooksStream = {
   api,
   fetchRaw: (path, opts = {}) => fetch(path, { ...opts, headers: { ...(opts.headers || {}), ...(state.workspace ? { 'X-Mamm-Workspace': state.workspace } : {}) } }),
@@ -349,13 +349,19 @@ function hardAndNegativeKeys(timeOf) {
 }
 
 // The live stream's keys: its control is the pen as drawn (not stretched to the seconds box), so
-// hard keys keep their times; keys within half a patch of the start are left out (the stream's
-// first rows cannot be pinned); soft keys apply to the pen-up alignment only (a stream has none).
+// keys keep their times and a soft key's point is a canvas point like the pen's samples; hard keys
+// within half a patch of the start are left out (the stream's first rows cannot be pinned); a
+// wave's value keys do not apply (the stream follows the pen).
 function liveKeys() {
   const half = Math.floor((params.has('patch') ? Number(params.get('patch')) : 11) / 2);
-  const keys = hardAndNegativeKeys((t) => Math.max(t, 0));
-  keys.hard = keys.hard.filter((k) => Math.round(k.time * FPS) >= half);
-  return keys;
+  const { hard, negative } = hardAndNegativeKeys((t) => Math.max(t, 0));
+  const soft = [];
+  for (const k of state.keys.soft) {
+    if (k.point) soft.push({ point: k.point.map(r3), frame: k.frame });
+    else if (!k.value) soft.push({ time: r3(Math.max(k.time, 0)), frame: k.frame });
+  }
+  for (const k of soft) Object.assign(k, clipFrame(k.frame));
+  return { soft, hard: hard.filter((k) => Math.round(k.time * FPS) >= half), negative };
 }
 
 // ---- libraries -----------------------------------------------------------------------------------

@@ -60,8 +60,14 @@ struct StreamOptions {
 /// nothing, so the step that releases the first frames is a warm one.
 ///
 /// Constraints: negative ranges (original frames never used) and hard keyframes (stream control
-/// frame -> original frame, pinned in the solve and the blend when their patch is solved) hold;
-/// soft keyframes are not supported (InvalidInput). options.loop must be false.
+/// frame -> original frame, pinned in the solve and the blend when their patch is solved) hold.
+/// Soft keyframes (ALGORITHM.md §5) are example pairs appended to every step's solve, as align()
+/// appends them: one given by a control value acts from the first solve on; one given by a
+/// control frame acts from the first step after its control patch (the patch centred on it) has
+/// arrived, and keeps acting with that patch once the window has moved past it (so later control
+/// like it is pulled towards its pose too, and control far from it away); one whose control
+/// frame never arrives never acts. Its mass is weight / #soft keyframes, as offline.
+/// options.loop must be false.
 /// Pure apart from its state: matrices in, frames out; no I/O.
 class Stream {
  public:
@@ -102,6 +108,17 @@ class Stream {
   bool step(bool last, bool solve_only = false);  // solve_only: the early cold solve, no emission
   void grow_distances(int w0, int patches_end);
   void trim(int w0);
+  void activate_examples();
+  void factor_examples();
+
+  /// A soft keyframe as the steps' solves use it: one more plan row and column (ALGORITHM.md §5).
+  struct Example {
+    int index = 0;             // its place in Constraints::soft (messages, the cold solve)
+    int column = 0;            // its original patch (centred on its frame)
+    int start = -1;            // first control frame of its control patch; -1: given as a value
+    double mass = 0.0;         // weight / #soft keyframes (its row's and its column's marginal)
+    Eigen::RowVectorXd patch;  // its control patch, flattened as patch::extract; empty until known
+  };
 
   Eigen::MatrixXd X_, Z_;  // original features; their principal coordinates (for distances)
   AlignOptions opt_;
@@ -113,6 +130,11 @@ class Stream {
   Eigen::MatrixXd U_X_, W_X_;           // its factors (double solves)
   Eigen::MatrixXf D_Xf_, U_Xf_, W_Xf_;  // D_X and its factors for single-precision solves
   std::vector<int> masked_columns_;
+  std::vector<Example> examples_;          // values first, then by start
+  int active_ = 0;                         // examples_[0, active_) are in the solves
+  int factored_ = 0;                       // the examples D_Xa_ and its factors include
+  Eigen::MatrixXd D_Xa_, U_Xa_, W_Xa_;     // (lx + factored_)^2 D_X with the examples (double)
+  Eigen::MatrixXf D_Xaf_, U_Xaf_, W_Xaf_;  // the same for single-precision solves
 
   AlignStatus status_ = AlignStatus::Success;
   std::string message_;
