@@ -1,7 +1,8 @@
 // align::Stream against the Targets of issue 20 (docs/streaming.md): a 600-frame original (the
 // bundled CMU 01_01, first 600 frames at 30 fps) and three controls arriving at 30 fps in real
-// time: a wave (a sine whose period changes), a sketch (2-D curve) and 40-dim MFCC (of
-// data/loop_compus.flac when audio is built, else of a synthetic tone; tiled to length).
+// time: a wave (a sine whose period changes), a sketch (2-D curve), the sketch with 9 soft keys
+// and a hard key, and 40-dim MFCC (of data/loop_compus.flac when audio is built, else of a
+// synthetic tone; tiled to length).
 //
 // Latency of output frame f: the wall time from the arrival of control frame f to the moment
 // frame f is returned by pull(), on a simulated real-time clock: control frame n arrives at n / fps
@@ -50,8 +51,8 @@ std::string load_average() {
 
 // Streams Y frame by frame on the simulated clock; returns the compute seconds.
 double run(const char* name, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, double fps,
-           const align::AlignOptions& opt, bool report_latency) {
-  align::Stream s(X, opt);
+           const align::AlignOptions& opt, bool report_latency, const align::Constraints& c = {}) {
+  align::Stream s(X, opt, {}, c);
   if (!s.ok()) {
     std::printf("%s: %s\n", name, s.message().c_str());
     return 0;
@@ -154,6 +155,15 @@ int main(int argc, char** argv) {
 
   run("wave", X, wave, fps, opt, true);
   run("sketch", X, sketch, fps, opt, true);
+  // The sketch with keys: 8 soft keys by control frame joining the solves every 7.5 s (each a
+  // new factorisation of D_X with the examples, in the step it arrives), one by a value, and a
+  // hard key.
+  align::Constraints keys;
+  for (int k = 0; k < 8; ++k)
+    keys.soft.push_back({100 + 225 * k, Eigen::VectorXd(), 50 + 60 * k, 1.0});
+  keys.soft.push_back({-1, Eigen::Vector2d(200.0, 0.0), 300, 1.0});
+  keys.hard.push_back({900, 250});
+  run("keyed", X, sketch, fps, opt, true, keys);
   run("mfcc40", X, tiled(mfcc, frames), fps, opt, true);
 
   const auto long_frames = static_cast<Eigen::Index>(minutes * 60 * fps);
