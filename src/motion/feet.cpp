@@ -320,6 +320,16 @@ double height(const Eigen::MatrixXd& fk, int f, int j, const UpAxis& up) {
 
 }  // namespace
 
+/// detect_contacts' fallback for a leg with fewer than kMinContactFrames still frames in the band:
+/// each joint's still frames up to kStanceBand skeleton heights above the floor give its stance
+/// height (their 10th percentile), and the band is taken above that instead. bench_clean_motion
+/// (600 alignments): 550 -> 560 clean on the default schedule, 533 -> 547 on --quick, none made
+/// worse (only the run 002_03 and its 30 fps copy change). Tried and not kept: the stance height
+/// for every joint of every clip (--quick 560 clean, but 6 clean outputs lost: ankles now planted
+/// at their stance height with the toes sweeping the floor round them as the ankle lock let go).
+constexpr double kStanceBand = 0.1;
+constexpr int kMinContactFrames = 3;
+
 double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& up) {
   std::vector<int> joints = feet.contact_joints();
   if (joints.empty()) {
@@ -342,15 +352,45 @@ Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk,
   const int nc = static_cast<int>(joints.size());
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(nf, nc);
   const double extent = motion.skeleton.rest_extent();
-  const double max_height = floor + height_tolerance * extent;
   const double max_speed = speed_tolerance * extent;
-  for (int c = 0; c < nc; ++c) {
+  // Column c's frames that are still and no higher than `top`.
+  auto mark = [&](int c, const std::vector<double>& speed, double top) {
     const int j = joints[static_cast<size_t>(c)];
-    const std::vector<double> speed = ground_speeds(fk, j, up, motion.fps);
+    int n = 0;
     for (int f = 0; f < nf; ++f) {
-      if (height(fk, f, j, up) > max_height) continue;
-      if (speed[static_cast<size_t>(f)] < max_speed) out(f, c) = 1.0;
+      if (height(fk, f, j, up) > top || speed[static_cast<size_t>(f)] >= max_speed) continue;
+      out(f, c) = 1.0;
+      ++n;
     }
+    return n;
+  };
+  int c = 0;
+  for (const Leg& leg : feet.legs) {
+    const int first = c, count = (leg.ankle >= 0 ? 1 : 0) + (leg.toe >= 0 ? 1 : 0);
+    std::vector<std::vector<double>> speeds;
+    int found = 0;
+    for (int k = 0; k < count; ++k) {
+      speeds.push_back(ground_speeds(fk, joints[static_cast<size_t>(first + k)], up, motion.fps));
+      found += mark(first + k, speeds.back(), floor + height_tolerance * extent);
+    }
+    // A leg that is never still within the band (a retargeted clip whose planted feet stand
+    // above the floor its toes dip to in the swing): its joints' own stance heights instead.
+    if (found < kMinContactFrames) {
+      for (int k = 0; k < count; ++k) {
+        const int j = joints[static_cast<size_t>(first + k)];
+        std::vector<double> still;
+        for (int f = 0; f < nf; ++f) {
+          const double h = height(fk, f, j, up);
+          if (speeds[static_cast<size_t>(k)][static_cast<size_t>(f)] < max_speed &&
+              h <= floor + kStanceBand * extent)
+            still.push_back(h);
+        }
+        if (static_cast<int>(still.size()) < kMinContactFrames) continue;
+        mark(first + k, speeds[static_cast<size_t>(k)],
+             percentile(still, 0.1) + height_tolerance * extent);
+      }
+    }
+    c += count;
   }
   return out;
 }

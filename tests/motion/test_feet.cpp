@@ -276,6 +276,56 @@ TEST(Feet, ContactsOnAWalkAlternateLeftAndRight) {
   }
 }
 
+TEST(Feet, ContactsOnARunWhosePlantedFeetStandAboveItsFloorAreFoundAtTheirStanceHeight) {
+  // CMU 02_03 (run/jog, Character Creator): the toes dip to the floor (their 2nd percentile) in
+  // the swing, and each planted foot stands 3-6 % of the skeleton height above it, so no still
+  // frame lies in the 3 % band (the band alone found 2 frames, on one toe, and the foot lock
+  // held nothing: foot skate 1.9x the original's on a 12 s sine).
+  for (const char* file : {"cmu_cc/002_03.bvh", "derived_30fps/002_03_30fps.bvh"}) {
+    const auto path = test::shared_data() / "motion" / file;
+    if (!std::filesystem::exists(path)) GTEST_SKIP() << "../shared/data not present";
+    SCOPED_TRACE(file);
+    const Found r = load(path);
+    ASSERT_EQ(r.feet.legs.size(), 2u);
+    const double floor = motion::floor_height(r.fk, r.feet, r.up);
+    const double extent = r.motion.skeleton.rest_extent();
+    const Eigen::MatrixXd c = motion::detect_contacts(r.motion, r.fk, r.feet, r.up, floor);
+    ASSERT_EQ(c.cols(), 4);
+    const std::vector<int> joints = r.feet.contact_joints();
+    // Each leg plants (on its toe: the ankles of a run are hardly ever still), the frames
+    // alternate between the legs, and every contact is still and low on the body.
+    std::string steps;
+    for (int leg = 0; leg < 2; ++leg) EXPECT_GE(c.col(2 * leg + 1).sum(), 4.0) << "leg " << leg;
+    for (int f = 0; f < c.rows(); ++f) {
+      const bool left = c.row(f).head<2>().maxCoeff() > 0.5;
+      const bool right = c.row(f).tail<2>().maxCoeff() > 0.5;
+      const char s = left && !right ? 'L' : right && !left ? 'R' : 0;
+      if (s && (steps.empty() || steps.back() != s)) steps.push_back(s);
+      for (int k = 0; k < 4; ++k) {
+        if (c(f, k) < 0.5) continue;
+        const int j = joints[static_cast<size_t>(k)];
+        EXPECT_LT(r.fk(f, 3 * j + 1) - floor, 0.13 * extent) << "frame " << f << " joint " << k;
+        const std::vector<double> v = motion::ground_speeds(r.fk, j, r.up, r.motion.fps);
+        EXPECT_LT(v[static_cast<size_t>(f)], 0.15 * extent) << "frame " << f << " joint " << k;
+      }
+    }
+    EXPECT_GE(steps.size(), 3u) << steps;  // 1.4 s of running: three footfalls
+  }
+  // A walk whose feet do reach the band is read as before: the band alone.
+  const Found w = load(test::repo_data() / "cmu_01_01_30fps.bvh");
+  const double floor = motion::floor_height(w.fk, w.feet, w.up);
+  const double extent = w.motion.skeleton.rest_extent();
+  const Eigen::MatrixXd c = motion::detect_contacts(w.motion, w.fk, w.feet, w.up, floor);
+  const std::vector<int> joints = w.feet.contact_joints();
+  for (int f = 0; f < c.rows(); ++f) {
+    for (int k = 0; k < c.cols(); ++k) {
+      if (c(f, k) > 0.5) {
+        ASSERT_LE(w.fk(f, 3 * joints[static_cast<size_t>(k)] + 1), floor + 0.03 * extent + 1e-9);
+      }
+    }
+  }
+}
+
 TEST(Feet, ContactsOnTheJumpingClipPlantBothFeetAndLeaveTheFlights) {
   const Found r = load(test::repo_data() / "cmu_01_01_30fps.bvh");
   const double floor = motion::floor_height(r.fk, r.feet, r.up);

@@ -348,3 +348,24 @@ TEST(CleanMotion, TheSpeedLimitRemovesPopsFromAFastBlend) {
   EXPECT_LT(limited.limited_frames, limited.output.frames() / 4);  // a few frames per sweep
   EXPECT_EQ(limited.physical.flips, 0);
 }
+
+TEST(CleanMotion, ARunWhosePlantedFeetStandAboveItsFloorIsLockedToo) {
+  // CMU 02_03 (run/jog, Character Creator): its planted feet stand above the 3 % band, so the
+  // band alone found no contacts, the lock held nothing and the output glided: foot skate 1.98x
+  // the original's on this sine (bench_clean_motion --quick, 2.0-2.5x on every control).
+  std::optional<QuickCircle> q = quick_circle("cmu_cc", "002_03", false);
+  if (!q) GTEST_SKIP() << "../shared/data not present";
+  const clean_motion::Control sine = clean_motion::controls(q->options, test::shared_data())[1];
+  ASSERT_EQ(sine.name, "sine 12 s");
+  EXPECT_GT(q->original.contacts.sum(), 8.0);
+  const pipeline::Outcome locked = pipeline::run_alignment(q->original, sine.control, q->options);
+  q->options.foot_lock = false;
+  const pipeline::Outcome free = pipeline::run_alignment(q->original, sine.control, q->options);
+  ASSERT_TRUE(locked.ok() && free.ok());
+  std::cout << "002_03 x sine: foot skate " << locked.physical.foot_skate_ratio << "x locked, "
+            << free.physical.foot_skate_ratio << "x unlocked\n";
+  EXPECT_LE(locked.physical.foot_skate_ratio, 1.2);
+  EXPECT_LT(locked.physical.foot_skate_ratio, 0.5 * free.physical.foot_skate_ratio);
+  EXPECT_EQ(locked.physical.pops, 0);
+  EXPECT_EQ(locked.physical.flips, 0);
+}

@@ -49,7 +49,11 @@ double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& u
 /// the joint is at most `height_tolerance` (a fraction of the skeleton height, rest_extent()) above
 /// `floor` (or anywhere below it) and moves on the ground plane slower than `speed_tolerance`
 /// skeleton heights per second (central differences; the ends one-sided; a single frame counts as
-/// still).
+/// still). A leg with fewer than 3 such frames over its ankle and toe (a retargeted run whose
+/// planted feet stand 3-6 % of the height above the floor its toes dip to in the swing: CMU 02_03
+/// in the Character Creator family) is read at its joints' own stance heights instead: each joint's
+/// still frames up to 10 % of the height above the floor give its stance height (their 10th
+/// percentile), and the band of `height_tolerance` starts there.
 Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
                                 const UpAxis& up, double floor, double height_tolerance = 0.03,
                                 double speed_tolerance = 0.15);
