@@ -242,19 +242,50 @@ TEST(Feet, AChainWithoutLegsHasNoFeet) {
   EXPECT_FALSE(motion::find_feet(motion::Skeleton{}, kYUp).found());
 }
 
+namespace {
+
+// A two-legged clip's contacts (columns: left ankle, left toe, right ankle, right toe) and its
+// floor.
+struct Planted {
+  Found r;
+  double floor = 0.0;
+  Eigen::MatrixXd c;
+};
+
+Planted planted(const std::filesystem::path& path) {
+  Planted p;
+  p.r = load(path);
+  EXPECT_EQ(p.r.feet.legs.size(), 2u);
+  p.floor = motion::floor_height(p.r.fk, p.r.feet, p.r.up);
+  p.c = motion::detect_contacts(p.r.motion, p.r.fk, p.r.feet, p.r.up, p.floor);
+  EXPECT_EQ(p.c.rows(), p.r.motion.frames());
+  EXPECT_EQ(p.c.cols(), 4);
+  return p;
+}
+
+// The frames with only one foot planted, as a run-length string: L R L R ...
+std::string steps_of(const Eigen::MatrixXd& c) {
+  std::string steps;
+  for (int f = 0; f < c.rows(); ++f) {
+    const bool left = c.row(f).head<2>().maxCoeff() > 0.5;
+    const bool right = c.row(f).tail<2>().maxCoeff() > 0.5;
+    const char s = left && !right ? 'L' : right && !left ? 'R' : 0;
+    if (s && (steps.empty() || steps.back() != s)) steps.push_back(s);
+  }
+  return steps;
+}
+
+}  // namespace
+
 TEST(Feet, ContactsOnAWalkAlternateLeftAndRight) {
   for (const char* file : {"derived_30fps/002_01_30fps.bvh", "cmu_cc/002_01.bvh"}) {
     const auto path = test::shared_data() / "motion" / file;
     if (!std::filesystem::exists(path)) GTEST_SKIP() << "../shared/data not present";
     SCOPED_TRACE(file);
-    const Found r = load(path);
-    ASSERT_EQ(r.feet.legs.size(), 2u);
-    const double floor = motion::floor_height(r.fk, r.feet, r.up);
-    const Eigen::MatrixXd c = motion::detect_contacts(r.motion, r.fk, r.feet, r.up, floor);
-    ASSERT_EQ(c.rows(), r.motion.frames());
+    const Planted p = planted(path);
+    const Eigen::MatrixXd& c = p.c;
     ASSERT_EQ(c.cols(), 4);
-    // Frames with only one foot planted, as a run-length string: L R L R ...
-    std::string steps;
+    const std::string steps = steps_of(c);
     int left_frames = 0, right_frames = 0, some_frames = 0;
     for (int f = 0; f < c.rows(); ++f) {
       const bool left = c.row(f).head<2>().maxCoeff() > 0.5;
@@ -262,8 +293,6 @@ TEST(Feet, ContactsOnAWalkAlternateLeftAndRight) {
       left_frames += left;
       right_frames += right;
       some_frames += left || right;
-      const char s = left && !right ? 'L' : right && !left ? 'R' : 0;
-      if (s && (steps.empty() || steps.back() != s)) steps.push_back(s);
     }
     // The walk's ~3 s (86 frames at 30 fps) hold about three steps per foot.
     EXPECT_GE(steps.size(), 5u) << steps;
@@ -285,22 +314,16 @@ TEST(Feet, ContactsOnARunWhosePlantedFeetStandAboveItsFloorAreFoundAtTheirStance
     const auto path = test::shared_data() / "motion" / file;
     if (!std::filesystem::exists(path)) GTEST_SKIP() << "../shared/data not present";
     SCOPED_TRACE(file);
-    const Found r = load(path);
-    ASSERT_EQ(r.feet.legs.size(), 2u);
-    const double floor = motion::floor_height(r.fk, r.feet, r.up);
-    const double extent = r.motion.skeleton.rest_extent();
-    const Eigen::MatrixXd c = motion::detect_contacts(r.motion, r.fk, r.feet, r.up, floor);
+    const Planted p = planted(path);
+    const Found& r = p.r;
+    const Eigen::MatrixXd& c = p.c;
     ASSERT_EQ(c.cols(), 4);
+    const double floor = p.floor, extent = r.motion.skeleton.rest_extent();
     const std::vector<int> joints = r.feet.contact_joints();
     // Each leg plants (on its toe: the ankles of a run are hardly ever still), the frames
     // alternate between the legs, and every contact is still and low on the body.
-    std::string steps;
     for (int leg = 0; leg < 2; ++leg) EXPECT_GE(c.col(2 * leg + 1).sum(), 4.0) << "leg " << leg;
     for (int f = 0; f < c.rows(); ++f) {
-      const bool left = c.row(f).head<2>().maxCoeff() > 0.5;
-      const bool right = c.row(f).tail<2>().maxCoeff() > 0.5;
-      const char s = left && !right ? 'L' : right && !left ? 'R' : 0;
-      if (s && (steps.empty() || steps.back() != s)) steps.push_back(s);
       for (int k = 0; k < 4; ++k) {
         if (c(f, k) < 0.5) continue;
         const int j = joints[static_cast<size_t>(k)];
@@ -309,18 +332,17 @@ TEST(Feet, ContactsOnARunWhosePlantedFeetStandAboveItsFloorAreFoundAtTheirStance
         EXPECT_LT(v[static_cast<size_t>(f)], 0.15 * extent) << "frame " << f << " joint " << k;
       }
     }
-    EXPECT_GE(steps.size(), 3u) << steps;  // 1.4 s of running: three footfalls
+    EXPECT_GE(steps_of(c).size(), 3u) << steps_of(c);  // 1.4 s of running: three footfalls
   }
   // A walk whose feet do reach the band is read as before: the band alone.
-  const Found w = load(test::repo_data() / "cmu_01_01_30fps.bvh");
-  const double floor = motion::floor_height(w.fk, w.feet, w.up);
-  const double extent = w.motion.skeleton.rest_extent();
-  const Eigen::MatrixXd c = motion::detect_contacts(w.motion, w.fk, w.feet, w.up, floor);
-  const std::vector<int> joints = w.feet.contact_joints();
+  const Planted w = planted(test::repo_data() / "cmu_01_01_30fps.bvh");
+  const double floor = w.floor, extent = w.r.motion.skeleton.rest_extent();
+  const Eigen::MatrixXd& c = w.c;
+  const std::vector<int> joints = w.r.feet.contact_joints();
   for (int f = 0; f < c.rows(); ++f) {
     for (int k = 0; k < c.cols(); ++k) {
       if (c(f, k) > 0.5) {
-        ASSERT_LE(w.fk(f, 3 * joints[static_cast<size_t>(k)] + 1), floor + 0.03 * extent + 1e-9);
+        ASSERT_LE(w.r.fk(f, 3 * joints[static_cast<size_t>(k)] + 1), floor + 0.03 * extent + 1e-9);
       }
     }
   }
