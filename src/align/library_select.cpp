@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -94,7 +95,8 @@ void assign(const Eigen::MatrixXf& PT, const Eigen::VectorXf& pn, const Eigen::M
 // data traffic each), then Lloyd rounds on all of them. An emptied cluster keeps its centroid.
 // PT: D x n, one candidate per column. Returns the centroids, k x D.
 Eigen::MatrixXd kmeans(const Eigen::MatrixXf& PT, int k, int rounds, parallel::Workers& workers,
-                       std::vector<int>& label, Eigen::VectorXd& dist) {
+                       std::vector<int>& label, Eigen::VectorXd& dist,
+                       const std::function<void()>& check) {
   const int n = static_cast<int>(PT.cols());
   const Eigen::Index D = PT.rows();
   const int m = std::min(n, 8 * k);
@@ -133,6 +135,7 @@ Eigen::MatrixXd kmeans(const Eigen::MatrixXf& PT, int k, int rounds, parallel::W
   }
   const Eigen::VectorXf pn = PT.colwise().squaredNorm().transpose();
   for (int r = 0; r < rounds; ++r) {
+    check();
     assign(PT, pn, CT, workers, label, dist);
     Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(D, k);
     std::vector<int> count(static_cast<size_t>(k), 0);
@@ -216,6 +219,10 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
       !m.empty()) {
     throw std::invalid_argument(m);
   }
+  // Between passes: the caller may cancel.
+  const std::function<void()> check = [&sel] {
+    if (sel.keep_going && !sel.keep_going()) throw SelectionCancelled();
+  };
   const std::vector<Piece> pieces = usable_pieces(fx, cons.clips, cons.negative, p + 1);
   if (pieces.empty()) {
     throw std::invalid_argument("the library has no " + std::to_string(p + 1) +
@@ -302,6 +309,7 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     Eigen::RowVectorXd mean;
     const Eigen::MatrixXd V = detail::principal_axes(sample, opt.pca_dims, mean);
     sample.resize(0, 0);
+    check();
     const int d = static_cast<int>(V.cols());
     Eigen::MatrixXd ZT(d, fx);
     workers.run((fx + kRows - 1) / kRows, [&](int task, int) {
@@ -321,7 +329,9 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     const int k_asked = std::min(sel.clusters, std::max(1, n / 4));  // at least ~4 members each
     std::vector<int> label;
     Eigen::VectorXd dist;
-    const Eigen::MatrixXd C_all = kmeans(PT, k_asked, sel.kmeans_rounds, workers, label, dist);
+    check();
+    const Eigen::MatrixXd C_all =
+        kmeans(PT, k_asked, sel.kmeans_rounds, workers, label, dist, check);
     // Clusters left without members (repeated takes give many identical candidates, and k-means++
     // then seeds centroids that no candidate ends nearest to) are dropped: a representative of
     // mass 0 has no place in the marginal b.
@@ -365,6 +375,7 @@ Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
     so.threads = sel.threads;
     Eigen::MatrixXd plan;
     for (int solve = 0; solve < sel.coarse_solves; ++solve) {
+      check();
       Eigen::MatrixXd cost;
       if (solve > 0) {
         so.alpha = opt.alpha;

@@ -112,10 +112,23 @@ Outcome run_library_schedule(const PreparedOriginal& original, const PreparedCon
   cons.clips = original.clip_frames();
   align::Selection sel;
   align::Constraints sub_cons;
+  align::SelectOptions so = select_options(options);
+  if (progress) {
+    // The selection is the alignment's first 0 %: asked between its passes, as align() asks after
+    // every solve, so that Ctrl-C, the studio's cancel and a Python callback stop it too.
+    align::Progress at;
+    at.stages = options.align.stages;
+    at.round = -1;
+    at.rounds = options.align.rounds;
+    so.keep_going = [&progress, at] { return progress(at); };
+  }
   try {
-    sel = align::select_library(original.X, control.y.values, options.align, cons,
-                                select_options(options));
+    sel = align::select_library(original.X, control.y.values, options.align, cons, so);
     sub_cons = constraints_on(constraints, sel);
+  } catch (const align::SelectionCancelled&) {
+    o.result.status = align::AlignStatus::Cancelled;
+    o.result.message = "cancelled during the library selection";
+    return o;
   } catch (const std::invalid_argument& e) {
     o.result.status = align::AlignStatus::InvalidInput;
     o.result.message = std::string("library schedule: ") + e.what();

@@ -299,3 +299,55 @@ TEST(LibrarySchedule, RepeatedTakesLeaveNoEmptyRepresentative) {
   ASSERT_TRUE(out.ok()) << out.result.message;
   EXPECT_EQ(out.output.frames(), y.frames());
 }
+
+// The selection can be stopped between its passes (at 100,000 frames it takes about 5 s before
+// the dense alignment's first solve): by SelectOptions::keep_going, and through run_alignment by
+// the progress callback that the CLI's Ctrl-C, the studio's cancel and a Python callback use.
+TEST(LibrarySchedule, TheSelectionCanBeCancelledBetweenItsPasses) {
+  SKIP_WITHOUT_LIBRARY();
+  const pipeline::RunOptions o = short_options();
+  const pipeline::PreparedOriginal lib = six(o);
+  const pipeline::PreparedControl y = sine(300, 60.0, o);
+  align::Constraints cons;
+  cons.clips = lib.clip_frames();
+  align::SelectOptions sel;
+  sel.budget = 300;
+  sel.clusters = 64;
+  const align::Selection plain = align::select_library(lib.X, y.y.values, o.align, cons, sel);
+  int asked = 0;
+  sel.keep_going = [&asked] { return ++asked > 0; };
+  const align::Selection counted = align::select_library(lib.X, y.y.values, o.align, cons, sel);
+  // Asked after the principal coordinates, before the k-means, at each Lloyd round and each
+  // coarse solve; asking changes nothing.
+  EXPECT_EQ(asked, 2 + sel.kmeans_rounds + sel.coarse_solves);
+  ASSERT_EQ(counted.segments.size(), plain.segments.size());
+  for (size_t s = 0; s < plain.segments.size(); ++s) {
+    EXPECT_EQ(counted.segments[s].first, plain.segments[s].first);
+    EXPECT_EQ(counted.segments[s].frames, plain.segments[s].frames);
+  }
+  for (int stop = 1; stop <= asked; ++stop) {
+    int n = 0;
+    sel.keep_going = [&n, stop] { return ++n < stop; };
+    EXPECT_THROW(align::select_library(lib.X, y.y.values, o.align, cons, sel),
+                 align::SelectionCancelled)
+        << "stopped at pass " << stop;
+    EXPECT_EQ(n, stop);
+  }
+  // Through run_alignment: the first call of the progress callback comes from the selection, at
+  // 0 %, and a false there ends the run as cancelled without a dense solve.
+  pipeline::RunOptions lo = o;
+  lo.align.schedule = align::Schedule::Library;
+  lo.align.library_budget = 300;
+  std::vector<align::Progress> calls;
+  const pipeline::Outcome out =
+      pipeline::run_alignment(lib, y, lo, {}, [&calls](const align::Progress& p) {
+        calls.push_back(p);
+        return false;
+      });
+  EXPECT_EQ(out.result.status, align::AlignStatus::Cancelled);
+  EXPECT_EQ(out.result.message, "cancelled during the library selection");
+  ASSERT_EQ(calls.size(), 1u);
+  EXPECT_EQ(calls[0].fraction, 0.0);
+  EXPECT_EQ(calls[0].stages, lo.align.stages);
+  EXPECT_EQ(out.output.frames(), 0);
+}

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -44,9 +46,19 @@ struct SelectOptions {
   /// Threads for the clustering's distance products, 1 to 64 (the result is the same for any
   /// count). Default: 1.
   int threads = 1;
+  /// Asked between the selection's passes (the principal coordinates, the k-means++ start, each
+  /// Lloyd round, each coarse solve: at most about half a second apart at 100,000 frames); false
+  /// cancels, and select_library throws SelectionCancelled. Empty: never cancelled.
+  std::function<bool()> keep_going;
 
   /// Empty when every member is in range, else the messages joined by "; ".
   std::string validate(int patch) const;
+};
+
+/// select_library was cancelled by SelectOptions::keep_going.
+class SelectionCancelled : public std::runtime_error {
+ public:
+  SelectionCancelled() : std::runtime_error("the library selection was cancelled") {}
 };
 
 /// Frames [first, first + frames) of the library X.
@@ -86,7 +98,8 @@ struct Selection {
 ///     their score, until the budget; runs shorter than patch + 1 frames are grown inside their
 ///     piece.
 /// Deterministic: the same inputs give the same segments for any thread count. Throws
-/// std::invalid_argument for invalid options or constraints, or an X without usable frames.
+/// std::invalid_argument for invalid options or constraints, or an X without usable frames, and
+/// SelectionCancelled when select.keep_going returns false.
 Selection select_library(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
                          const AlignOptions& options, const Constraints& constraints,
                          const SelectOptions& select = {});
