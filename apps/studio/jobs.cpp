@@ -4,6 +4,8 @@
 #include <chrono>
 #include <exception>
 
+#include "mamm/pipeline/library_schedule.hpp"
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -205,8 +207,14 @@ std::optional<align::WarmStart> JobQueue::warm_start_for(const Job& job) const {
 
 void JobQueue::execute(const std::shared_ptr<Job>& job) {
   const AlignRequest& req = job->request;
-  // With refine, the preview takes the first 25 % of the progress bar.
-  const double split = req.refine ? 0.25 : 0.0;
+  // Under the library schedule (asked for, or a library above its threshold) there is no
+  // preview: it would align the whole library densely at a third of its length (4,000 frames or
+  // more against the control), slower than the library schedule's full run.
+  const bool preview_first =
+      req.refine && pipeline::effective_schedule(req.options, job->original->prepared.frames()) !=
+                        align::Schedule::Library;
+  // With a preview, it takes the first 25 % of the progress bar.
+  const double split = preview_first ? 0.25 : 0.0;
   auto progress_from = [&](double lo, double hi) {
     return [this, job, lo, hi](const align::Progress& p) {
       std::lock_guard lock(mu_);
@@ -257,7 +265,7 @@ void JobQueue::execute(const std::shared_ptr<Job>& job) {
       run_final(0.0, &*warm);
       return;
     }
-    if (req.refine) {
+    if (preview_first) {
       {
         std::lock_guard lock(mu_);
         job->phase = "preview";

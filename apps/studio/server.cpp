@@ -90,9 +90,9 @@ json defaults_json(const WorkspaceLimits& limits) {
   // The options a page may set, with the library's defaults (pipeline::options_json).
   const json all = pipeline::options_json(pipeline::RunOptions{}, false);
   json options = json::object();
-  for (const char* key :
-       {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch", "iterations",
-        "normalize", "schedule", "precision", "foot_lock", "carry_root", "speed_limit"}) {
+  for (const char* key : {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch",
+                          "iterations", "normalize", "schedule", "precision", "foot_lock",
+                          "carry_root", "speed_limit", "library_budget"}) {
     options[key] = all[key];
   }
   return {{"fps", kFps},

@@ -119,6 +119,29 @@ describe('library uploads', () => {
     assert.ok(r.matches.every((f) => f >= 687), 'every output frame from other.bvh');
   });
 
+  test('the library schedule runs without the dense preview', async () => {
+    const h = { 'X-Mamm-Workspace': ws };
+    // The same request with and without the library schedule: a preview first (refine) only
+    // for the dense one; the library one still gives provenance over both clips.
+    const finished = async (options) => {
+      const r = await call('POST', '/api/align', { control: { type: 'wave', values: sine }, options }, h);
+      assert.equal(r.status, 202, r.text);
+      for (;;) {
+        const s = (await call('GET', `/api/jobs/${r.json.id}`, undefined, h)).json;
+        if (s.state === 'done') return { s, r: (await call('GET', `/api/jobs/${r.json.id}/result.json`, undefined, h)).json };
+        assert.ok(s.state === 'queued' || s.state === 'running', `job ${s.state}: ${s.error}`);
+        assert.notEqual(s.phase === 'preview' && options.schedule === 'library', true, 'a preview under the library schedule');
+        await sleep(20);
+      }
+    };
+    const dense = await finished({ ...quick, warm: false, refine: true });
+    assert.equal(dense.s.preview_ready, true);
+    const lib = await finished({ ...quick, warm: false, refine: true, schedule: 'library', library_budget: 400 });
+    assert.equal(lib.s.preview_ready, false);
+    assert.equal(lib.r.frame_count, 150);
+    assert.equal(lib.r.provenance.share.length, 2);
+  });
+
   test('a single file through /api/library is an ordinary original (no provenance)', async () => {
     const w = await workspace();
     const r = await call('POST', '/api/library', { files: [{ name: 'walk.bvh', bvh: WALK }] }, { 'X-Mamm-Workspace': w });

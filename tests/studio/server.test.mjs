@@ -126,6 +126,7 @@ describe('GET /api/defaults and /api/motion', () => {
     const r = await get('/api/defaults');
     assert.equal(r.status, 200);
     assert.deepEqual([r.json.options.alpha, r.json.options.lambda, r.json.options.epsilon, r.json.options.stages], [0.8, 0.05, 1, 6]);
+    assert.equal(r.json.options.library_budget, 4000);
     assert.equal(r.json.max_body_bytes, 8 * 1024 * 1024);
   });
   test('the bundled motion: skeleton, joint positions per frame, fps', async () => {
