@@ -295,11 +295,12 @@ PreparedOriginal LibraryBuilder::finish() {
         if (!added) it->second = std::min(it->second, c.swing.height[i]);
       }
     }
-    lib.swing = {};
-    lib.swing.floor = lib.floor;
-    // The ground: the lowest any clip's feet reach.
+    // The ground: the lowest any clip's feet reach (taken before lib, the first clip, is reset:
+    // reset first, its ground read as -infinity and the library's ground pass was off).
     double ground = std::numeric_limits<double>::infinity();
     for (const PreparedOriginal& c : clips) ground = std::min(ground, c.swing.ground);
+    lib.swing = {};
+    lib.swing.floor = lib.floor;
     if (std::isfinite(ground)) lib.swing.ground = ground;
     for (const auto& [speed, height] : lowest) {
       lib.swing.min_speed.push_back(speed);

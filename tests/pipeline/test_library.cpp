@@ -7,8 +7,10 @@
 // and skeleton mismatches behave as documented.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -70,9 +72,14 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
   const pipeline::PreparedOriginal lib = pipeline::prepare_library(l.motions, l.names, o);
   ASSERT_EQ(lib.clips.size(), 3u);
   int at = 0;
+  // The foot lock's ground is the lowest any clip's feet reach (the first clip's was lost once,
+  // and with it every library's ground: -infinity, no ground pass).
+  double ground = std::numeric_limits<double>::infinity();
   for (size_t c = 0; c < 3; ++c) {
     const pipeline::PreparedOriginal alone =
         pipeline::prepare_original(l.motions[c], o, l.names[c]);
+    ASSERT_TRUE(std::isfinite(alone.swing.ground));
+    ground = std::min(ground, alone.swing.ground);
     const pipeline::OriginalClip& clip = lib.clips[c];
     EXPECT_EQ(clip.name, l.names[c]);
     EXPECT_EQ(clip.first, at);
@@ -86,6 +93,7 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
     EXPECT_EQ(lib.clip_of(at + clip.frames - 1), static_cast<int>(c));
     at += clip.frames;
   }
+  EXPECT_EQ(lib.swing.ground, ground);
   EXPECT_EQ(lib.frames(), at);
   EXPECT_EQ(lib.motion.frames(), at);
   EXPECT_EQ(lib.clip_frames(),
