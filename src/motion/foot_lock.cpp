@@ -210,14 +210,91 @@ class BendTracker {
   Vector3d previous_normal_ = Vector3d::Zero();
 };
 
+/// How far the heading hold turns a flat foot from the blend's own heading at most (radians, 30
+/// degrees): a body that turns on flat feet drags their held heading along beyond it, as
+/// within_reach drags a spot, so the leg never twists further than that about the ankle.
+constexpr double kHeadingHoldMax = 0.5235987755982988;
+
+/// The signed angle (radians) about the unit vector `up` that turns ground-plane vector a onto b.
+double signed_angle(const Vector3d& a, const Vector3d& b, const Vector3d& up) {
+  return std::atan2(up.dot(a.cross(b)), a.dot(b));
+}
+
+/// The heading hold of a flat foot, one frame (foot_lock's header: "Flat feet"): `flat` whether
+/// the leg's ankle and toe are both planted at this frame, `foot` the input's ankle-to-toe vector
+/// (file units, any frame of reference the caller keeps from frame to frame). Returns the turn
+/// about `up` (radians, counter-clockwise seen from above) to put in front of the ankle's global
+/// orientation: while flat, the one that keeps the heading the foot had at the stretch's first
+/// frame (at most kHeadingHoldMax from the input's, the held heading dragged along beyond it);
+/// after a stretch, the last turn faded out by a smoothstep over `blend` frames; else 0.
+double heading_turn(HeadingHoldState& s, bool flat, const Vector3d& foot, const Vector3d& up,
+                    int blend) {
+  Vector3d dir = ground(foot, up);
+  const double length = dir.norm();
+  if (flat && length > 1e-12) {
+    dir /= length;
+    double a = 0.0;
+    if (s.holding) {
+      a = signed_angle(dir, s.held, up);
+    } else if (s.since >= 0 && s.since <= blend) {
+      // A new stretch while the last one's turn fades: it starts from the turn reached, so nothing
+      // jumps.
+      a = s.angle * smoothstep(1.0 - static_cast<double>(s.since) / static_cast<double>(blend + 1));
+    }
+    a = std::clamp(a, -kHeadingHoldMax, kHeadingHoldMax);
+    s.held = Eigen::AngleAxisd(a, up) * dir;
+    s.holding = true;
+    s.angle = a;
+    s.since = 0;
+    return a;
+  }
+  s.holding = false;
+  if (s.since < 0) return 0.0;
+  ++s.since;
+  if (s.since > blend) return 0.0;
+  return s.angle * smoothstep(1.0 - static_cast<double>(s.since) / static_cast<double>(blend + 1));
+}
+
+/// foot_lock's heading hold of one leg (heading_turn) over every frame: flat[f] whether its ankle
+/// and toe are both planted at f; fk the input's positions. A loop is held from just after a frame
+/// that is not flat, once round and on over the next blend + 1 frames (so a stretch across the
+/// seam is one and its fade reaches past it), each round's foot turned by `seam_turn` as playback
+/// turns it; a loop flat on every frame is not held (no one heading fits both sides of a seam
+/// that turns).
+std::vector<double> heading_turns(const Eigen::MatrixXd& fk, const Leg& leg,
+                                  const std::vector<char>& flat, const Vector3d& up, int blend,
+                                  bool loop, const Matrix3d& seam_turn) {
+  const int nf = static_cast<int>(flat.size());
+  std::vector<double> out(static_cast<size_t>(nf), 0.0);
+  int start = 0, end = nf;
+  if (loop) {
+    start = -1;
+    for (int f = 0; f < nf && start < 0; ++f) {
+      if (!flat[static_cast<size_t>(f)]) start = f;
+    }
+    if (start < 0) return out;
+    end = start + nf + blend + 1;
+  }
+  HeadingHoldState state;
+  for (int u = start; u < end; ++u) {
+    const int f = u % nf;
+    Vector3d foot = at(fk, f, leg.toe) - at(fk, f, leg.ankle);
+    for (int k = 0; k < u / nf; ++k) foot = seam_turn * foot;
+    out[static_cast<size_t>(f)] =
+        heading_turn(state, flat[static_cast<size_t>(f)] != 0, foot, up, blend);
+  }
+  return out;
+}
+
 /// The two-bone IK of one leg at frame f of `base` (positions fk, global rotations g at f, bend
 /// normal n): the hip and knee rotations that put the ankle on `target` (as near as the leg
 /// reaches: the leg straightens, never flips), bone lengths kept, the knee bending in the plane it
-/// bends in, the ankle's global orientation kept. Slerped with the input's local rotations by
-/// `weight` (1: the solution) and written into `out`'s hip, knee and ankle at f.
+/// bends in, the ankle's global orientation kept (turned by `turn` first: HeadingHold). Slerped
+/// with the input's local rotations by `weight` (1: the solution) and written into `out`'s hip,
+/// knee and ankle at f.
 void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<Quaterniond>& g,
                int f, const Leg& leg, const Vector3d& n, const Vector3d& target, double weight,
-               Motion& out) {
+               Motion& out, const Quaterniond& turn = Quaterniond::Identity()) {
   const int ph = parent_of(base, leg.hip), pk = parent_of(base, leg.knee);
   const int pa = parent_of(base, leg.ankle);
   const Vector3d H = at(fk, f, leg.hip), K = at(fk, f, leg.knee), A = at(fk, f, leg.ankle);
@@ -260,7 +337,7 @@ void solve_leg(const Motion& base, const Eigen::MatrixXd& fk, const std::vector<
   // ankle, keep their local rotations.
   const Quaterniond new_pk = qph * hip * qh.conjugate() * qpk;
   const Quaterniond new_pa = new_pk * knee * qk.conjugate() * qpa;
-  Quaterniond ankle = (new_pa.conjugate() * g[static_cast<size_t>(leg.ankle)]).normalized();
+  Quaterniond ankle = (new_pa.conjugate() * turn * g[static_cast<size_t>(leg.ankle)]).normalized();
   if (ankle.dot(base.rotation(f, leg.ankle)) < 0.0) ankle.coeffs() = -ankle.coeffs();
   out.rotation(f, leg.hip) = hip;
   out.rotation(f, leg.knee) = knee;
@@ -589,6 +666,17 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     }
 
     if (!runs.empty()) {
+      // The flat foot's heading hold: per frame the turn about up in front of the ankle's global
+      // orientation (0 where the foot is not held).
+      std::vector<double> turn(static_cast<size_t>(nf), 0.0);
+      if (ct >= 0) {
+        std::vector<char> flat(static_cast<size_t>(nf));
+        for (int f = 0; f < nf; ++f) {
+          flat[static_cast<size_t>(f)] =
+              weight(f, c) >= options.threshold && weight(f, ct) >= options.threshold ? 1 : 0;
+        }
+        turn = heading_turns(fk, leg, flat, upv, blend, loop, carry.turn);
+      }
       BendTracker bends;
       for (int f = 0; f < nf; ++f) {
         global_rotations(base, f, g);
@@ -597,8 +685,16 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
         const Hold hold = hold_of(f, run_of, blend, loop);
         if (hold.run < 0) continue;
         // The target: inside a run the run's spot; after it the input's ankle carried by the
-        // offset the run ended with. Either way at the input's height, so heel lifts remain.
-        solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + offset(hold, f), hold.weight, out);
+        // offset the run ended with. Either way at the input's height, so heel lifts remain. A
+        // turned foot turns about its pin: the ankle moves so that the pin stays on its target.
+        Vector3d target = at(fk, f, leg.ankle) + offset(hold, f);
+        const double a = turn[static_cast<size_t>(f)];
+        const Quaterniond q(Eigen::AngleAxisd(a, upv));
+        if (a != 0.0) {
+          const Vector3d arm = at(fk, f, pin[static_cast<size_t>(hold.run)]) - at(fk, f, leg.ankle);
+          target += arm - q * arm;
+        }
+        solve_leg(base, fk, g, f, leg, n, target, hold.weight, out, q);
       }
     }
 
@@ -678,6 +774,14 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
     std::vector<int> since_run(static_cast<size_t>(nf), -1);  // frames since a planted one
     for (int f = 0; f < nf; ++f) {
       const bool planted = std::max(weight(f, c), weight(f, ct)) >= options_.threshold;
+      // The flat foot's heading hold, as foot_lock's.
+      const Vector3d ankle_in = at(fk, f, leg.ankle);
+      const double turn = ct >= 0 ? heading_turn(st.heading,
+                                                 weight(f, c) >= options_.threshold &&
+                                                     weight(f, ct) >= options_.threshold,
+                                                 at(fk, f, leg.toe) - ankle_in, upv, blend)
+                                  : 0.0;
+      const Quaterniond q(Eigen::AngleAxisd(turn, upv));
       if (planted && !st.in_run) {
         // A run starts: its pin is chosen now (later frames are not known yet), its spot is the
         // pin's ground position here, so the lock starts where the input's foot is.
@@ -690,8 +794,14 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
         const int other = st.pin == leg.ankle ? leg.toe : leg.ankle;
         const Eigen::Index co = st.pin == leg.ankle ? ct : c, cp = st.pin == leg.ankle ? c : ct;
         if (ct >= 0 && weight(f, co) >= options_.threshold && weight(f, co) > weight(f, cp)) {
+          if (turn == 0.0) {
+            st.spot = ground(at(fk, f, other), upv) + st.end_offset;
+          } else {
+            // Where the lock has the other joint with the foot turned about the pin.
+            const Vector3d arm = at(fk, f, st.pin) - ankle_in, to = at(fk, f, other) - ankle_in;
+            st.spot = ground(ankle_in + st.end_offset + arm - q * arm + q * to, upv);
+          }
           st.pin = other;
-          st.spot = ground(at(fk, f, other), upv) + st.end_offset;
         }
       }
       st.in_run = planted;
@@ -713,7 +823,12 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
         const double x = 1.0 - static_cast<double>(st.since_run) / static_cast<double>(blend + 1);
         w = x * x * (3.0 - 2.0 * x);  // smoothstep: 1 at the run, 0 past the blend
       }
-      solve_leg(base, fk, g, f, leg, n, at(fk, f, leg.ankle) + st.end_offset, w, out);
+      Vector3d target = ankle_in + st.end_offset;
+      if (turn != 0.0) {
+        const Vector3d arm = at(fk, f, st.pin) - ankle_in;
+        target += arm - q * arm;
+      }
+      solve_leg(base, fk, g, f, leg, n, target, w, out, q);
     }
     bends.state(st.have_normal, st.normal);
 

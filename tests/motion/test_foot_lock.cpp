@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <limits>
+#include <numbers>
 #include <vector>
 
 #include "mamm/io/read_bvh.hpp"
@@ -897,6 +899,108 @@ TEST(FootLockStream, ChunkingGivesTheSameFramesAndPlantedFeetStayStill) {
             << " heights per frame (input " << sum_in / pairs << ")\n";
   EXPECT_GT(pairs, 100);
   EXPECT_LT(sum, 0.1 * sum_in);
+}
+
+namespace {
+
+/// The slide's held pose (root still), its left foot turned about the up axis through the ankle
+/// by turn(f) radians on each frame f: the ankle stays where it is, the toe swings round it, as a
+/// blend of feet facing different ways swings it.
+motion::Motion pivoting(const Slide& s, int frames, const std::function<double(int)>& turn) {
+  motion::Motion m = frozen(s.original, s.pose, frames, 0, Vector3d::Zero());
+  const motion::Leg& leg = s.feet.legs[0];
+  const int parent = m.skeleton.joints[static_cast<size_t>(leg.ankle)].parent;
+  for (int f = 0; f < frames; ++f) {
+    const Quaterniond gp = global_rotation(m, f, parent);
+    const Quaterniond yaw(Eigen::AngleAxisd(turn(f), s.up.vector()));
+    m.rotation(f, leg.ankle) = (gp.conjugate() * yaw * gp * m.rotation(f, leg.ankle)).normalized();
+  }
+  return m;
+}
+
+/// The signed heading (radians about up) of the left foot's ankle-to-toe line at frame f.
+double foot_heading(const Eigen::MatrixXd& fk, int f, const motion::Leg& leg, const Vector3d& up,
+                    const Vector3d& from) {
+  const Vector3d d = ground(at(fk, f, leg.toe) - at(fk, f, leg.ankle), up);
+  return std::atan2(up.dot(from.cross(d)), from.dot(d));
+}
+
+}  // namespace
+
+TEST(FootLock, AFlatFootThatTheBlendTurnsKeepsItsHeading) {
+  // Both the left ankle and toe planted on frames 5..24 while the input turns the foot about the
+  // ankle by up to 20 degrees (a blend of feet facing different ways): with the ankle held, the
+  // toe would sweep round it. The lock keeps the heading the foot had when it became flat, so
+  // neither joint moves; after the stretch the turn fades out over the blend frames, and past
+  // them the ankle's orientation is the input's again. The stream lock does the same.
+  const Slide s = make_slide(40, 0, 1.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const Vector3d up = s.up.vector();
+  const double height = s.original.skeleton.rest_extent();
+  const double deg = std::numbers::pi / 180.0;
+  const motion::Motion input =
+      pivoting(s, 40, [&](int f) { return 20.0 * deg * std::clamp((f - 5) / 19.0, 0.0, 1.0); });
+  Eigen::MatrixXd contacts = left_ankle_planted(s, 40, 5, 20);
+  contacts.block(5, column_of(s.feet, leg.toe), 20, 1).setOnes();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(input);
+  const Vector3d toe0 = ground(at(fk0, 5, leg.toe), up);
+  double toe_in = 0.0;
+  for (int f = 5; f < 25; ++f)
+    toe_in = std::max(toe_in, (ground(at(fk0, f, leg.toe), up) - toe0).norm());
+  EXPECT_GT(toe_in, 0.02 * height);  // the sweep is there to see
+  for (const bool stream : {false, true}) {
+    const motion::Motion out = stream
+                                   ? stream_locked(input, s.feet, contacts, s.up, 7, legs_only())
+                                   : motion::foot_lock(input, s.feet, contacts, s.up, legs_only());
+    const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+    const Vector3d ankle0 = ground(at(fk, 5, leg.ankle), up), toe = ground(at(fk, 5, leg.toe), up);
+    double ankle_moved = 0.0, toe_moved = 0.0;
+    for (int f = 5; f < 25; ++f) {
+      ankle_moved = std::max(ankle_moved, (ground(at(fk, f, leg.ankle), up) - ankle0).norm());
+      toe_moved = std::max(toe_moved, (ground(at(fk, f, leg.toe), up) - toe).norm());
+    }
+    std::cout << "[ figures  ] " << (stream ? "stream" : "whole take") << ": the toe swept "
+              << toe_in / height << " skeleton heights in the input, " << toe_moved / height
+              << " locked (ankle " << ankle_moved / height << ")\n";
+    EXPECT_LT(toe_moved, 1e-6 * height) << (stream ? "stream" : "whole take");
+    EXPECT_LT(ankle_moved, 1e-6 * height) << (stream ? "stream" : "whole take");
+    // The fade: the turn eases back to the input's heading in small steps, and past the blend
+    // frames (25..28) the ankle's global orientation is the input's.
+    const Vector3d from = ground(at(fk0, 0, leg.toe) - at(fk0, 0, leg.ankle), up);
+    for (int f = 25; f < 40; ++f) {
+      const double gap =
+          std::abs(foot_heading(fk, f, leg, up, from) - foot_heading(fk0, f, leg, up, from));
+      const double before = std::abs(foot_heading(fk, f - 1, leg, up, from) -
+                                     foot_heading(fk0, f - 1, leg, up, from));
+      EXPECT_LE(gap, before + 1e-9) << "frame " << f;
+      EXPECT_LT(before - gap, 8.0 * deg) << "frame " << f;
+      if (f >= 29) {
+        EXPECT_LT(global_rotation(out, f, leg.ankle)
+                      .angularDistance(global_rotation(input, f, leg.ankle)),
+                  1e-9)
+            << "frame " << f;
+      }
+    }
+  }
+  // Turned further than 30 degrees, the held heading is dragged along beyond that, so the ankle
+  // never twists further from the blend's: the foot's heading stays within 30 degrees of the
+  // input's, and the toe moves only once it has turned that far.
+  const motion::Motion far =
+      pivoting(s, 40, [&](int f) { return 60.0 * deg * std::clamp((f - 5) / 19.0, 0.0, 1.0); });
+  const Eigen::MatrixXd fkf = motion::forward_kinematics(far);
+  const motion::Motion out = motion::foot_lock(far, s.feet, contacts, s.up, legs_only());
+  const Eigen::MatrixXd fk = motion::forward_kinematics(out);
+  const Vector3d from = ground(at(fkf, 0, leg.toe) - at(fkf, 0, leg.ankle), up);
+  const Vector3d toe = ground(at(fk, 5, leg.toe), up);
+  for (int f = 5; f < 25; ++f) {
+    const double gap = foot_heading(fkf, f, leg, up, from) - foot_heading(fk, f, leg, up, from);
+    EXPECT_LE(std::abs(gap), 30.0 * deg + 1e-9) << "frame " << f;
+    if (60.0 * (f - 5) / 19.0 < 30.0 - 1e-9) {
+      EXPECT_LT((ground(at(fk, f, leg.toe), up) - toe).norm(), 1e-6 * height) << "frame " << f;
+    }
+  }
+  EXPECT_NEAR(foot_heading(fkf, 24, leg, up, from) - foot_heading(fk, 24, leg, up, from),
+              30.0 * deg, 1e-6);
 }
 
 TEST(FootLockStream, RejectsLoopsAndContactsOfTheWrongShape) {

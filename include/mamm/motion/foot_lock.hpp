@@ -90,6 +90,14 @@ class RootCarrier {
   Eigen::MatrixXd last_relative_;  ///< 3 by #contact joints: each one's position minus the root's
 };
 
+/// The state of one leg's flat-foot heading hold between frames (foot_lock's "Flat feet").
+struct HeadingHoldState {
+  bool holding = false;                            ///< the last frame was flat
+  Eigen::Vector3d held = Eigen::Vector3d::Zero();  ///< the held heading (unit, ground plane)
+  double angle = 0.0;  ///< the turn at the last flat frame (radians about up)
+  int since = -1;      ///< frames since the last flat frame; -1: none yet
+};
+
 /// `motion` with every planted foot held still: for each leg and each run of frames whose ankle or
 /// toe contact weight (contacts columns of the leg's ankle and toe, in Feet::contact_joints()
 /// order) is at or above options.threshold, the run pins the joint planted more of the run (the
@@ -114,6 +122,19 @@ class RootCarrier {
 /// (Holding the spot itself through the blend made the knee snap straight at take-off: on the walk
 /// with a drift of 0.09 skeleton heights per second, 2.6x the
 /// input's largest hip or knee step around a contact's end, against 1.9x this way.)
+///
+/// Flat feet: where both the ankle and the toe of a leg are planted (each contact weight at or
+/// above options.threshold), the foot keeps the heading (the ground-plane direction from ankle to
+/// toe) it had at the first such frame: the ankle's global orientation is turned about the up axis
+/// by the difference, and the ankle's target moves so that the run's pin stays on its spot, so
+/// neither joint sweeps round the other as a blend of feet facing different ways turns the foot.
+/// The turn is at most 30 degrees from the input's (the held heading is dragged along beyond
+/// that, so the ankle never twists further); after the flat frames it eases out by a smoothstep
+/// over blend_frames frames, and a flat stretch that starts in the fade starts from the turn
+/// reached. Loops hold a stretch across the seam as one, the next round's heading turned as
+/// playback turns it (a loop flat on every frame is not held). bench_clean_motion: 560 -> 564
+/// clean of 600 on the default schedule, 547 -> 561 at --quick, none made worse (45 degrees: the
+/// same cases). The stream lock holds it frame by frame, the same way.
 ///
 /// Swing clearance (options.swing given): after the lock, every frame of a leg outside its runs
 /// whose ankle or toe is lower above options.swing.floor than options.swing.at(its ground speed)
@@ -188,6 +209,7 @@ class FootLockStream {
  private:
   /// One leg's state between frames.
   struct LegState {
+    HeadingHoldState heading;                        ///< the flat foot's heading hold
     bool in_run = false;                             ///< the last frame was planted
     int pin = -1;                                    ///< the current or last run's pinned joint
     Eigen::Vector3d spot = Eigen::Vector3d::Zero();  ///< its ground position (file units)
