@@ -9,6 +9,7 @@
 #include <random>
 #include <type_traits>
 
+#include "examples.hpp"
 #include "mamm/align/metrics.hpp"
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
@@ -127,13 +128,12 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
   s.n_x = normaliser(dx, opt.normalize);
   const double n_y = normaliser(dy, opt.normalize);
 
-  // Soft keyframes (ALGORITHM.md §5): example patches appended to both sides.
+  // Soft keyframes (ALGORITHM.md §5): example patches appended to both sides (examples.hpp).
   std::vector<int> ex_col(s.ne);
-  Eigen::MatrixXd ey(s.ne, dy.rows());  // distances from each control example to each control patch
-  Eigen::MatrixXd eyy(s.ne, s.ne);
+  Eigen::MatrixXd py, ye;  // the control's patches, the examples' (ne by p·dims)
   if (s.ne > 0) {
-    const Eigen::MatrixXd py = patch::extract(s.Yk, s.spec_y);
-    Eigen::MatrixXd ye(s.ne, py.cols());
+    py = patch::extract(s.Yk, s.spec_y);
+    ye.resize(s.ne, py.cols());
     for (int e = 0; e < s.ne; ++e) {
       const SoftKeyframe& k = cons.soft[e];
       ex_col[e] = clips.patch_at(k.frame, s.spec_x);
@@ -143,27 +143,10 @@ StageProblem make_stage(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, int 
         ye.row(e) = k.control_value.transpose().replicate(1, opt.patch);
       }
     }
-    for (int e = 0; e < s.ne; ++e) {
-      ey.row(e) = (py.rowwise() - ye.row(e)).rowwise().norm().transpose();
-      for (int f = 0; f < s.ne; ++f) eyy(e, f) = (ye.row(e) - ye.row(f)).norm();
-    }
   }
-  s.D_X.resize(s.lx + s.ne, s.lx + s.ne);
-  s.D_X.topLeftCorner(s.lx, s.lx) = dx / s.n_x;
-  s.D_Y.resize(s.ly + s.ne, s.ly + s.ne);
-  s.D_Y.topLeftCorner(s.ly, s.ly) = dy / n_y;
-  s.C_examples.resize(s.ne, s.ne);
-  for (int e = 0; e < s.ne; ++e) {
-    s.D_X.block(0, s.lx + e, s.lx, 1) = dx.col(ex_col[e]) / s.n_x;
-    s.D_X.block(s.lx + e, 0, 1, s.lx) = dx.row(ex_col[e]) / s.n_x;
-    s.D_Y.block(0, s.ly + e, s.ly, 1) = ey.row(e).transpose() / n_y;
-    s.D_Y.block(s.ly + e, 0, 1, s.ly) = ey.row(e) / n_y;
-    for (int f = 0; f < s.ne; ++f) {
-      s.D_X(s.lx + e, s.lx + f) = dx(ex_col[e], ex_col[f]) / s.n_x;
-      s.D_Y(s.ly + e, s.ly + f) = eyy(e, f) / n_y;
-      s.C_examples(e, f) = dx(ex_col[e], ex_col[f]) / s.n_x;
-    }
-  }
+  s.D_X = with_example_columns(dx / s.n_x, ex_col);
+  s.D_Y = with_example_patches(dy, py, ye, n_y);
+  s.C_examples = s.D_X.bottomRightCorner(s.ne, s.ne);
   s.a.resize(s.ly + s.ne);
   s.b.resize(s.lx + s.ne);
   s.a.head(s.ly).setConstant(1.0 / s.ly);

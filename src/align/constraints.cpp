@@ -8,6 +8,12 @@ namespace mamm::align {
 
 std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
   auto in = [](int v, int n) { return v >= 0 && v < n; };
+  // A control frame: within the control, or (its length not known) not negative.
+  auto in_y = [&](int v) { return frames_y < 0 ? v >= 0 : in(v, frames_y); };
+  auto control_frames = [&] {
+    return frames_y < 0 ? std::string("the control's frames (0 or more)")
+                        : "the control's frames 0.." + std::to_string(frames_y - 1);
+  };
   for (size_t i = 0; i < soft.size(); ++i) {
     const SoftKeyframe& k = soft[i];
     const std::string name = "soft keyframe " + std::to_string(i + 1) + ": ";
@@ -17,9 +23,14 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
     }
     if (!(k.weight > 0.0) || !std::isfinite(k.weight)) return name + "weight must be > 0";
     if (k.control_frame >= 0) {
-      if (!in(k.control_frame, frames_y)) {
-        return name + "control frame " + std::to_string(k.control_frame) +
-               " is outside the control's frames 0.." + std::to_string(frames_y - 1);
+      if (!in_y(k.control_frame)) {
+        return name + "control frame " + std::to_string(k.control_frame) + " is outside " +
+               control_frames();
+      }
+    } else if (dims < 0) {
+      if (k.control_value.size() == 0 || !k.control_value.allFinite()) {
+        return name + "needs a control frame (>= 0) or a control value of finite numbers (got " +
+               std::to_string(k.control_value.size()) + " numbers)";
       }
     } else if (k.control_value.size() != dims || !k.control_value.allFinite()) {
       return name + "control value needs " + std::to_string(dims) + " finite numbers (got " +
@@ -33,9 +44,9 @@ std::string Constraints::validate(int frames_x, int frames_y, int dims) const {
       return name + "frame " + std::to_string(k.frame) + " is outside the original's frames 0.." +
              std::to_string(frames_x - 1);
     }
-    if (!in(k.control_frame, frames_y)) {
-      return name + "control frame " + std::to_string(k.control_frame) +
-             " is outside the control's frames 0.." + std::to_string(frames_y - 1);
+    if (!in_y(k.control_frame)) {
+      return name + "control frame " + std::to_string(k.control_frame) + " is outside " +
+             control_frames();
     }
     for (size_t j = 0; j < i; ++j) {
       if (hard[j].control_frame == k.control_frame)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "examples.hpp"
 #include "mamm/ot/low_rank.hpp"
 #include "mamm/ot/solve_fsugw.hpp"
 #include "mamm/patch/patches.hpp"
@@ -98,39 +99,18 @@ Stream::Stream(const Eigen::MatrixXd& X, const AlignOptions& options, const Stre
     return;
   }
   const int fx = static_cast<int>(X.rows());
+  // The keyframes' rules are align()'s (the control's length and width are not known yet), and
+  // a hard keyframe's control patch must start within the stream: half a patch in or later.
+  if (std::string m = cons_.validate(fx, -1, -1); !m.empty()) {
+    fail(AlignStatus::InvalidInput, m);
+    return;
+  }
   for (size_t k = 0; k < cons_.hard.size(); ++k) {
-    const HardKeyframe& h = cons_.hard[k];
-    if (h.frame < 0 || h.frame >= fx || h.control_frame < opt_.patch / 2) {
-      fail(AlignStatus::InvalidInput, "hard keyframe " + std::to_string(k + 1) +
-                                          ": original frame must be in 0.." +
-                                          std::to_string(fx - 1) + " and control frame at least " +
-                                          std::to_string(opt_.patch / 2) + " (half a patch)");
-      return;
-    }
-  }
-  for (size_t k = 0; k < cons_.soft.size(); ++k) {
-    const SoftKeyframe& e = cons_.soft[k];
-    const std::string which = "soft keyframe " + std::to_string(k + 1) + ": ";
-    if (e.frame < 0 || e.frame >= fx) {
+    if (cons_.hard[k].control_frame < opt_.patch / 2) {
       fail(AlignStatus::InvalidInput,
-           which + "original frame must be in 0.." + std::to_string(fx - 1));
-      return;
-    }
-    if (!(e.weight > 0.0 && std::isfinite(e.weight))) {
-      fail(AlignStatus::InvalidInput, which + "weight must be a finite number > 0");
-      return;
-    }
-    if (e.control_frame < 0 && (e.control_value.size() == 0 || !e.control_value.allFinite())) {
-      fail(AlignStatus::InvalidInput,
-           which + "needs a control frame (>= 0) or a finite control value");
-      return;
-    }
-  }
-  for (size_t k = 0; k < cons_.negative.size(); ++k) {
-    const NegativeKeyframe& r = cons_.negative[k];
-    if (r.first < 0 || r.last < r.first || r.last >= fx) {
-      fail(AlignStatus::InvalidInput, "negative keyframe " + std::to_string(k + 1) +
-                                          ": range must lie in 0.." + std::to_string(fx - 1));
+           "hard keyframe " + std::to_string(k + 1) + ": control frame " +
+               std::to_string(cons_.hard[k].control_frame) + " is less than half a patch (" +
+               std::to_string(opt_.patch / 2) + " frames) in");
       return;
     }
   }
@@ -358,15 +338,9 @@ void Stream::activate_examples() {
 void Stream::factor_examples() {
   if (factored_ == active_) return;
   const int na = active_;
-  D_Xa_.resize(lx_ + na, lx_ + na);
-  D_Xa_.topLeftCorner(lx_, lx_) = D_X_;
-  for (int e = 0; e < na; ++e) {
-    const int c = examples_[static_cast<size_t>(e)].column;
-    D_Xa_.block(0, lx_ + e, lx_, 1) = D_X_.col(c);
-    D_Xa_.block(lx_ + e, 0, 1, lx_) = D_X_.row(c);
-    for (int f = 0; f < na; ++f)
-      D_Xa_(lx_ + e, lx_ + f) = D_X_(c, examples_[static_cast<size_t>(f)].column);
-  }
+  std::vector<int> columns;
+  for (int e = 0; e < na; ++e) columns.push_back(examples_[static_cast<size_t>(e)].column);
+  D_Xa_ = with_example_columns(D_X_, columns);
   const int rank = std::min(opt_.rank_x, lx_ + na);
   if (opt_.single_precision()) {
     D_Xaf_ = D_Xa_.cast<float>();
@@ -418,20 +392,14 @@ bool Stream::step(bool last, bool solve_only) {
     const double n_y = normaliser(d_y_, opt_.normalize);
     // D_Y, (ly + na)^2: the window's patches, then the examples' control patches (distances to
     // them computed as align()'s, on the same normaliser).
-    Eigen::MatrixXd D_Y(ly + na, ly + na);
-    D_Y.topLeftCorner(ly, ly) = d_y_ / n_y;
+    Eigen::MatrixXd py, ye;  // ly by p·dims, na by p·dims
     if (na > 0) {
-      const Eigen::MatrixXd py = patch::extract(yw, spec);  // ly by p * dims
-      for (int e = 0; e < na; ++e) {
-        const Eigen::RowVectorXd& ye = examples_[static_cast<size_t>(e)].patch;
-        const Eigen::VectorXd to = (py.rowwise() - ye).rowwise().norm() / n_y;
-        D_Y.block(0, ly + e, ly, 1) = to;
-        D_Y.block(ly + e, 0, 1, ly) = to.transpose();
-        for (int f = 0; f < na; ++f)
-          D_Y(ly + e, ly + f) = (ye - examples_[static_cast<size_t>(f)].patch).norm() / n_y;
-      }
+      py = patch::extract(yw, spec);
+      ye.resize(na, py.cols());
+      for (int e = 0; e < na; ++e) ye.row(e) = examples_[static_cast<size_t>(e)].patch;
       factor_examples();
     }
+    const Eigen::MatrixXd D_Y = with_example_patches(d_y_, py, ye, n_y);
     // Start: the previous rows of the patches that were solved before; a new patch takes the
     // row of the nearest earlier window patch (D_Y; the latest on a tie).
     const int known_end = q0_ + static_cast<int>(plan_.rows());  // patches with a plan row

@@ -291,17 +291,26 @@ TEST(Stream, BadInputFailsWithAMessageAndStaysFailed) {
     align::Stream s(X, {}, {}, c);
     EXPECT_EQ(s.status(), align::AlignStatus::InvalidInput);
     EXPECT_EQ(s.message(),
-              "soft keyframe 1: needs a control frame (>= 0) or a finite control value");
+              "soft keyframe 1: needs a control frame (>= 0) or a control value of finite "
+              "numbers (got 0 numbers)");
     c.soft[0] = {-1, Eigen::VectorXd::Zero(3), 20, 1.0};  // a 3-D value for a 2-D control
     align::Stream v(X, {}, {}, c);
     ASSERT_TRUE(v.ok()) << v.message();
     EXPECT_EQ(v.push(Eigen::MatrixXd::Zero(4, 2)), align::AlignStatus::InvalidInput);
     EXPECT_EQ(v.message(), "soft keyframe 1: its control value has 3 values, the control 2");
     c.soft[0] = {10, Eigen::VectorXd(), 20, 0.0};
-    EXPECT_EQ(align::Stream(X, {}, {}, c).message(),
-              "soft keyframe 1: weight must be a finite number > 0");
+    EXPECT_EQ(align::Stream(X, {}, {}, c).message(), "soft keyframe 1: weight must be > 0");
     c.soft[0] = {10, Eigen::VectorXd(), 5000, 1.0};
     EXPECT_EQ(align::Stream(X, {}, {}, c).message(),
-              "soft keyframe 1: original frame must be in 0.." + std::to_string(X.rows() - 1));
+              "soft keyframe 1: frame 5000 is outside the original's frames 0.." +
+                  std::to_string(X.rows() - 1));
+    // The hard keyframes' rules are align()'s too, and a stream's control patch must start in it.
+    align::Constraints h;
+    h.hard = {{2, 10}};
+    EXPECT_EQ(align::Stream(X, {}, {}, h).message(),
+              "hard keyframe 1: control frame 2 is less than half a patch (5 frames) in");
+    h.hard = {{20, 10}, {20, 30}};
+    EXPECT_EQ(align::Stream(X, {}, {}, h).message(),
+              "hard keyframe 2: control frame already keyed by hard keyframe 1");
   }
 }

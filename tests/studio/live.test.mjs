@@ -232,7 +232,7 @@ describe('live stream', () => {
     const ws = await workspace();
     let r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { negative: [{ first: 5, last: 99999 }] } } });
     assert.equal(r.status, 400);
-    assert.match(r.json.error, /^keyframes: negative keyframe 1: range must lie in 0\.\.\d+$/);
+    assert.match(r.json.error, /^keyframes: negative keyframe 1: frames 5\.\.99999 are not a range within the original's frames 0\.\.\d+$/);
     r = await request('POST', '/api/live', { headers: { 'X-Mamm-Workspace': ws }, body: { keyframes: { hard: [{ time: 2, frame: 300 }], negative: [{ first: 0, last: 449 }] } } });
     assert.equal(r.status, 400);
     assert.match(r.json.error, /^keyframes: hard keyframe 1: original frame 300 is within half a patch/);

@@ -46,8 +46,11 @@ struct Constraints {
   /// True when no keyframe is given (`clips` is not a keyframe).
   bool empty() const { return soft.empty() && hard.empty() && negative.empty(); }
   /// Empty when valid for an original of `frames_x` frames and a control of `frames_y` frames with
-  /// `dims` dimensions, else a message naming the keyframe ("hard keyframe 2: frame 900 is past
-  /// the original's last frame 687").
+  /// `dims` dimensions, else a message naming the keyframe ("hard keyframe 2: frame 900 is outside
+  /// the original's frames 0..687"). For a control whose length or width is not known yet (a
+  /// stream, align::Stream), frames_y < 0 checks control frames to be >= 0 only, and dims < 0
+  /// checks a control value to be one or more finite numbers (its width is checked when the
+  /// control arrives).
   std::string validate(int frames_x, int frames_y, int dims) const;
 };
 
