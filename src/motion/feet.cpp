@@ -469,12 +469,20 @@ SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, 
   const std::vector<int> joints = feet.contact_joints();
   if (joints.empty() || fk.rows() < 1) return out;
   double ground = std::numeric_limits<double>::infinity();
+  std::vector<double> lowest(static_cast<size_t>(fk.rows()),
+                             std::numeric_limits<double>::infinity());
   for (const Leg& leg : feet.legs) {
     const std::vector<int> foot = foot_joints(motion.skeleton, leg);
-    for (int f = 0; f < fk.rows(); ++f)
-      ground = std::min(ground, lowest_point(motion, fk, f, foot, up));
+    for (int f = 0; f < fk.rows(); ++f) {
+      const double lo = lowest_point(motion, fk, f, foot, up);
+      ground = std::min(ground, lo);
+      lowest[static_cast<size_t>(f)] = std::min(lowest[static_cast<size_t>(f)], lo);
+    }
   }
-  if (std::isfinite(ground)) out.ground = ground;
+  if (std::isfinite(ground)) {
+    out.ground = ground;
+    out.stance_top = *std::max_element(lowest.begin(), lowest.end());
+  }
   if (fk.rows() < 2) return out;
   const double extent = motion.skeleton.rest_extent();
   const std::vector<double> edges = {0.15, 0.3, 0.6, 1.2, 2.4};  // skeleton heights per second

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -457,6 +458,43 @@ void ground_leg(const Motion& base, const Leg& leg, double ground, const UpAxis&
   }
 }
 
+/// How far above the original's stance top (SwingClearance::stance_top) the lowest foot of an
+/// output frame may be before the feet are brought down (foot_lock: "A foot on the floor"), as a
+/// fraction of the skeleton's rest extent: half of ALGORITHM.md §7's 2 % height tolerance.
+constexpr double kStanceTopMargin = 0.01;
+
+/// The pass that keeps a foot on the floor: at every frame of `base` whose legs' feet all have
+/// their lowest points (foot_joints and their end sites) above `top`, every leg's ankle is lowered
+/// straight down by the lowest one's excess through the two-bone IK (as far as the leg reaches),
+/// written into `out`. Lowering every leg by the same amount keeps the pass continuous where the
+/// lowest foot changes legs. `bends` (one per leg of feet.legs) carries the bend planes on.
+void descend_legs(const Motion& base, const Feet& feet, double top, const UpAxis& up,
+                  std::vector<BendTracker>& bends, Motion& out) {
+  const Eigen::MatrixXd fk = forward_kinematics(base);
+  std::vector<std::vector<int>> foot;
+  for (const Leg& leg : feet.legs) foot.push_back(foot_joints(base.skeleton, leg));
+  const Vector3d upv = up.vector();
+  const double tiny = 1e-9 * base.skeleton.rest_extent();
+  std::vector<Quaterniond> g;
+  std::vector<Vector3d> n(feet.legs.size());
+  std::vector<char> ok(feet.legs.size());
+  for (int f = 0; f < base.frames(); ++f) {
+    global_rotations(base, f, g);
+    double lowest = std::numeric_limits<double>::infinity();
+    for (size_t l = 0; l < feet.legs.size(); ++l) {
+      ok[l] = bends[l].next(base, fk, g, f, feet.legs[l], n[l]) ? 1 : 0;
+      lowest = std::min(lowest, lowest_point(base, fk, f, foot[l], up));
+    }
+    const double excess = lowest - top;
+    if (!(excess > tiny) || !std::isfinite(excess)) continue;
+    for (size_t l = 0; l < feet.legs.size(); ++l) {
+      if (!ok[l]) continue;
+      const Leg& leg = feet.legs[l];
+      solve_leg(base, fk, g, f, leg, n[l], at(fk, f, leg.ankle) - excess * upv, 1.0, out);
+    }
+  }
+}
+
 /// Throws std::invalid_argument (prefixed by `who`) unless the root-carrying weights ramp up:
 /// 0 <= carry_from < carry_full.
 void check_carry(const FootLockOptions& o, const char* who) {
@@ -725,6 +763,14 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
       ground_leg(lifted, leg, options.swing.ground, up, bends, out);
     }
   }
+  if (std::isfinite(options.swing.stance_top) && !feet.legs.empty()) {
+    // A foot on the floor: no frame with every foot higher than the original ever had them all.
+    const Motion grounded = out;
+    std::vector<BendTracker> bends(feet.legs.size());
+    descend_legs(grounded, feet,
+                 options.swing.stance_top + kStanceTopMargin * motion.skeleton.rest_extent(), up,
+                 bends, out);
+  }
   return out;
 }
 
@@ -840,6 +886,17 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
       ground_leg(lifted, leg, options_.swing.ground, up_, grounds, out);
       grounds.state(st.have_ground_normal, st.ground_normal);
     }
+  }
+  if (std::isfinite(options_.swing.stance_top) && !feet_.legs.empty()) {
+    // A foot on the floor, frame by frame, as foot_lock.
+    const Motion grounded = out;
+    std::vector<BendTracker> bends;
+    for (const LegState& st : legs_) bends.emplace_back(st.have_descend_normal, st.descend_normal);
+    descend_legs(grounded, feet_,
+                 options_.swing.stance_top + kStanceTopMargin * motion.skeleton.rest_extent(), up_,
+                 bends, out);
+    for (size_t l = 0; l < legs_.size(); ++l)
+      bends[l].state(legs_[l].have_descend_normal, legs_[l].descend_normal);
   }
   frames_ += nf;
   return out;

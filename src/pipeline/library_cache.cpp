@@ -176,6 +176,7 @@ void write_original(Writer& w, const PreparedOriginal& o) {
   w.vector(o.swing.min_speed);
   w.vector(o.swing.height);
   w.f64(o.swing.ground);
+  w.f64(o.swing.stance_top);
   w.f64(o.largest_step);
   // The clip table.
   w.u64(o.clips.size());
@@ -369,6 +370,7 @@ PreparedOriginal read_original(Reader& r) {
   o.swing.min_speed = r.vector("the swing clearance");
   o.swing.height = r.vector("the swing clearance");
   o.swing.ground = r.f64("the swing clearance");
+  o.swing.stance_top = r.f64("the swing clearance");
   o.largest_step = r.f64("the largest step");
   o.clips.resize(r.count("the clips", 32));
   for (OriginalClip& c : o.clips) {

@@ -297,11 +297,18 @@ PreparedOriginal LibraryBuilder::finish() {
     }
     // The ground: the lowest any clip's feet reach (taken before lib, the first clip, is reset:
     // reset first, its ground read as -infinity and the library's ground pass was off).
+    // Its stance top: the highest any clip's lowest foot reaches (the range of the whole
+    // library's, as physical_quality measures a library output against).
     double ground = std::numeric_limits<double>::infinity();
-    for (const PreparedOriginal& c : clips) ground = std::min(ground, c.swing.ground);
+    double top = -std::numeric_limits<double>::infinity();
+    for (const PreparedOriginal& c : clips) {
+      ground = std::min(ground, c.swing.ground);
+      top = std::max(top, c.swing.stance_top);
+    }
     lib.swing = {};
     lib.swing.floor = lib.floor;
     if (std::isfinite(ground)) lib.swing.ground = ground;
+    if (std::isfinite(top)) lib.swing.stance_top = top;
     for (const auto& [speed, height] : lowest) {
       lib.swing.min_speed.push_back(speed);
       lib.swing.height.push_back(height);

@@ -1003,6 +1003,66 @@ TEST(FootLock, AFlatFootThatTheBlendTurnsKeepsItsHeading) {
               30.0 * deg, 1e-6);
 }
 
+TEST(FootLock, FramesWithEveryFootHigherThanTheOriginalHadThemAreBroughtDown) {
+  // A stance top at the 70th percentile of the walk's frames' lowest foot points (of both legs):
+  // every frame whose feet are all higher than that plus 1 % of the skeleton height has both
+  // ankles lowered straight down by the excess, as far as the legs reach, so its lowest foot
+  // comes down to that height; every other frame is left as it was, bit for bit; no foot is
+  // ever raised. Nothing planted, no swing clearance, no ground: this pass alone. The same
+  // frames from the stream, however chunked.
+  const motion::Motion w = walk();
+  const motion::UpAxis up = motion::guess_up_axis(w);
+  const motion::Feet feet = cmu_feet(w.skeleton);
+  const double height = w.skeleton.rest_extent();
+  const std::vector<double> left = foot_bottom(w, feet.legs[0].ankle, up);
+  const std::vector<double> right = foot_bottom(w, feet.legs[1].ankle, up);
+  std::vector<double> lowest(left.size());
+  for (size_t f = 0; f < left.size(); ++f) lowest[f] = std::min(left[f], right[f]);
+  std::vector<double> sorted = lowest;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() * 7 / 10, sorted.end());
+  motion::FootLockOptions o = legs_only();
+  o.swing.stance_top = sorted[sorted.size() * 7 / 10];
+  const double cap = o.swing.stance_top + 0.01 * height;
+  const Eigen::MatrixXd none = Eigen::MatrixXd::Zero(w.frames(), 4);
+  const motion::Motion out = motion::foot_lock(w, feet, none, up, o);
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(w), fk = motion::forward_kinematics(out);
+  const std::vector<double> left_out = foot_bottom(out, feet.legs[0].ankle, up);
+  const std::vector<double> right_out = foot_bottom(out, feet.legs[1].ankle, up);
+  int above = 0, down = 0;
+  for (int f = 0; f < w.frames(); ++f) {
+    SCOPED_TRACE("frame " + std::to_string(f));
+    EXPECT_LE(left_out[f], left[f] + 1e-9 * height);
+    EXPECT_LE(right_out[f], right[f] + 1e-9 * height);
+    if (lowest[f] <= cap) {
+      for (const motion::Leg& leg : feet.legs)
+        for (const int j : {leg.hip, leg.knee, leg.ankle})
+          EXPECT_EQ(out.rotation(f, j).coeffs(), w.rotation(f, j).coeffs());
+      continue;
+    }
+    ++above;
+    const double now = std::min(left_out[f], right_out[f]);
+    EXPECT_GE(now, cap - 1e-6 * height);  // never pushed below the cap
+    if (now <= cap + 1e-6 * height) {
+      ++down;
+      continue;
+    }
+    // Not down to the cap: the leg of the lower foot went as far as it reaches (straight).
+    const motion::Leg& leg = feet.legs[left[f] <= right[f] ? 0 : 1];
+    const double reach = bone(fk0, f, leg.hip, leg.knee) + bone(fk0, f, leg.knee, leg.ankle);
+    EXPECT_GT(bone(fk, f, leg.hip, leg.ankle), reach * (1.0 - 1e-6)) << leg.side;
+  }
+  std::cout << "[ figures  ] " << above << " of " << w.frames()
+            << " frames had every foot above the stance top + 1 %; " << down
+            << " brought down to it (the rest as far as the legs reach)\n";
+  EXPECT_GT(above, w.frames() / 10);
+  EXPECT_GT(down, 10);
+  EXPECT_EQ(out.translations, w.translations);
+  for (const int chunk : {1, 7, w.frames()}) {
+    const motion::Motion s = stream_locked(w, feet, none, up, chunk, o);
+    EXPECT_LT(largest_rotation_gap(s, out), 1e-12) << "chunks of " << chunk;
+  }
+}
+
 TEST(FootLockStream, RejectsLoopsAndContactsOfTheWrongShape) {
   const motion::Motion original = walk();
   const motion::Feet feet = cmu_feet(original.skeleton);

@@ -74,12 +74,15 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
   int at = 0;
   // The foot lock's ground is the lowest any clip's feet reach (the first clip's was lost once,
   // and with it every library's ground: -infinity, no ground pass).
+  // Its stance top (the foot lock's "a foot on the floor") is the highest of the clips'.
   double ground = std::numeric_limits<double>::infinity();
+  double top = -std::numeric_limits<double>::infinity();
   for (size_t c = 0; c < 3; ++c) {
     const pipeline::PreparedOriginal alone =
         pipeline::prepare_original(l.motions[c], o, l.names[c]);
     ASSERT_TRUE(std::isfinite(alone.swing.ground));
     ground = std::min(ground, alone.swing.ground);
+    top = std::max(top, alone.swing.stance_top);
     const pipeline::OriginalClip& clip = lib.clips[c];
     EXPECT_EQ(clip.name, l.names[c]);
     EXPECT_EQ(clip.first, at);
@@ -94,6 +97,8 @@ TEST(Library, ClipsAreConcatenatedEachPreparedOnItsOwn) {
     at += clip.frames;
   }
   EXPECT_EQ(lib.swing.ground, ground);
+  EXPECT_EQ(lib.swing.stance_top, top);
+  EXPECT_TRUE(std::isfinite(top));
   EXPECT_EQ(lib.frames(), at);
   EXPECT_EQ(lib.motion.frames(), at);
   EXPECT_EQ(lib.clip_frames(),

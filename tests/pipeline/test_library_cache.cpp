@@ -85,6 +85,8 @@ void expect_identical(const pipeline::PreparedOriginal& a, const pipeline::Prepa
   EXPECT_TRUE(same_bits(a.swing.min_speed, b.swing.min_speed)) << "swing speeds";
   EXPECT_TRUE(same_bits(a.swing.height, b.swing.height)) << "swing heights";
   EXPECT_EQ(std::memcmp(&a.swing.ground, &b.swing.ground, sizeof(double)), 0) << "ground";
+  EXPECT_EQ(std::memcmp(&a.swing.stance_top, &b.swing.stance_top, sizeof(double)), 0)
+      << "stance top";
   ASSERT_EQ(a.clips.size(), b.clips.size());
   for (size_t i = 0; i < a.clips.size(); ++i) {
     EXPECT_EQ(a.clips[i].name, b.clips[i].name);
@@ -318,7 +320,9 @@ TEST_F(LibraryCacheTest, ATruncatedOrCorruptCacheWarnsOnceAndIsRebuilt) {
   }
   write_cache(version);
   (void)read(options_);
-  EXPECT_NE(warnings_.at(0).find("format version 99, this mamm reads 1"), std::string::npos);
+  EXPECT_NE(warnings_.at(0).find("format version 99, this mamm reads " +
+                                 std::to_string(pipeline::kLibraryCacheVersion)),
+            std::string::npos);
 }
 
 TEST_F(LibraryCacheTest, APlaceWhereNoCacheCanBeWrittenWarnsAndStillPrepares) {

@@ -75,6 +75,12 @@ struct SwingClearance {
   /// leg's foot point (foot_joints and their end sites), file units; -infinity without feet. The
   /// foot lock lifts an output foot whose lowest point would pass below it (foot_lock: "Ground").
   double ground = -std::numeric_limits<double>::infinity();
+  /// The highest the clip's lowest foot reaches: over the clip's frames, the largest of each
+  /// frame's lowest foot point over its legs (file units along up); +infinity without feet. A
+  /// clip that always keeps a foot on the floor has it a little above its floor, one that jumps
+  /// has it at the jump's height. The foot lock brings an output frame whose feet are all
+  /// higher than this back down towards it (foot_lock: "A foot on the floor").
+  double stance_top = std::numeric_limits<double>::infinity();
 
   bool empty() const { return min_speed.empty(); }
   /// The height above the floor that nine in ten of the clip's contact-joint frames moving at
@@ -100,7 +106,8 @@ std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis
 /// Bins start at 0.15, 0.3, 0.6, 1.2 and 2.4 skeleton heights per second (0.15 is detect_contacts'
 /// speed tolerance: slower feet count as planted); a bin with fewer than 10 frames is left out, so
 /// its speeds take the next slower bin's value (or none, below the first). Empty without feet.
-/// Its ground is the lowest lowest_point of the legs' foot_joints over the clip's frames.
+/// Its ground is the lowest lowest_point of the legs' foot_joints over the clip's frames, its
+/// stance_top the highest of each frame's lowest.
 SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
                                const UpAxis& up, double floor);
 

@@ -155,6 +155,18 @@ struct HeadingHoldState {
 /// skeleton heights below); over bench_clean_motion's 600 alignments this took the cases with the
 /// lowest joint within 2 % of the original's range from 508 to 593 (default schedule).
 ///
+/// A foot on the floor (options.swing.stance_top finite): after the ground, at every frame whose
+/// legs' feet all have their lowest points higher than options.swing.stance_top (the highest the
+/// original's lowest foot reaches) plus 1 % of the skeleton height, every leg's ankle is lowered
+/// straight down by the lowest foot's excess through the same IK, as far as the leg reaches, so
+/// the lower foot comes down to that height; the same amount on every leg keeps the pass
+/// continuous where the lower foot changes legs. A blend of two phases of a walk can lift both
+/// feet at once where the original always kept one down (CMU 131_01: both toes 0.06 skeleton
+/// heights above its floor, where its lowest foot never rose above 0.03). bench_clean_motion:
+/// outputs with the lowest joint outside the original's range by more than 2 % 10 -> 1 of 600
+/// on the default schedule, clean 564 -> 573; --quick 561 -> 565; none made worse. FootLockStream
+/// applies it frame by frame, the same way.
+///
 /// Loops: a run across the seam is one run; frames after the seam are one loop round further on, so
 /// the spot moves back by the root's ground-plane travel over the loop (the last frame's root minus
 /// the first's plus one step, the mean of the two steps beside the seam; 0 for a loop in place).
@@ -224,9 +236,11 @@ class FootLockStream {
     bool have_last = false;
     Eigen::Vector3d last_ankle = Eigen::Vector3d::Zero(), last_toe = Eigen::Vector3d::Zero();
     std::vector<double> needs;
-    // The ground pass's bend tracker.
+    // The ground pass's bend tracker, and the pass's that keeps a foot on the floor.
     bool have_ground_normal = false;
     Eigen::Vector3d ground_normal = Eigen::Vector3d::Zero();
+    bool have_descend_normal = false;
+    Eigen::Vector3d descend_normal = Eigen::Vector3d::Zero();
   };
   /// The swing clearance's lift of one leg over the frames of `out` (the lock's result), in place.
   void lift_stream_leg(const Leg& leg, LegState& st, const Eigen::MatrixXd& contacts,

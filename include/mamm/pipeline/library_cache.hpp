@@ -34,7 +34,7 @@
 namespace mamm::pipeline {
 
 /// The format version written in the header; a cache of any other version is rebuilt.
-inline constexpr std::uint32_t kLibraryCacheVersion = 1;
+inline constexpr std::uint32_t kLibraryCacheVersion = 2;
 
 /// One source file as the cache knows it.
 struct CachedFile {
