@@ -82,6 +82,23 @@ struct Run {
   int length = 0;
 };
 
+/// `planted` (one leg's frames) with every stretch of at most `longest` unplanted frames between
+/// two planted ones set planted (circularly with `loop`): foot_lock's "Short gaps".
+void bridge_gaps(std::vector<char>& planted, int longest, bool loop) {
+  const int nf = static_cast<int>(planted.size());
+  if (longest < 1 || nf < 3) return;
+  const std::vector<char> was = planted;
+  int last = -1;  // unwrapped index of the last planted frame seen
+  for (int u = 0; u < (loop ? 2 : 1) * nf; ++u) {
+    if (!was[static_cast<size_t>(u % nf)]) continue;
+    const int gap = u - last - 1;
+    if (last >= 0 && gap > 0 && gap <= longest) {
+      for (int k = last + 1; k < u; ++k) planted[static_cast<size_t>(k % nf)] = 1;
+    }
+    last = u;
+  }
+}
+
 /// How a run holds one frame: the run, the frame of the run that the hold is measured at (the
 /// frame itself inside the run; the run's last frame after it) and the weight (1 inside the run).
 struct Hold {
@@ -609,6 +626,9 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   if (!(options.lift >= 0.0))
     throw std::invalid_argument("foot_lock: lift must be at least 0 (got " +
                                 std::to_string(options.lift) + ")");
+  if (!(options.bridge >= 0.0) || !std::isfinite(options.bridge))
+    throw std::invalid_argument("foot_lock: bridge must be a finite number of seconds >= 0 (got " +
+                                std::to_string(options.bridge) + ")");
   check_legs(motion, feet, "foot_lock");
   check_carry(options, "foot_lock");
 
@@ -619,6 +639,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   const Vector3d upv = up.vector();
   const int blend = options.blend_frames;
   const bool loop = options.loop && nf > 1;
+  const int bridge = static_cast<int>(std::lround(options.bridge * motion.fps));
 
   // A loop's next round starts where this one ends, carried on as playback carries it
   // (seam_carry: a turn about up by the loop's heading change and a shift by its ground-plane
@@ -653,6 +674,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     // The pose this leg starts from (earlier legs already solved, should they share a joint).
     const Motion base = out;
     const Eigen::MatrixXd fk = forward_kinematics(base);
+    bridge_gaps(planted, bridge, loop);
     std::vector<int> run_of, unwrapped;
     std::vector<Run> runs;
     // Where each run holds the ankle on the ground plane, and the hold's offset from the input's

@@ -202,6 +202,53 @@ TEST(FootLock, SlidingFootStaysPlanted) {
     EXPECT_GT(out.rotation(f, leg.hip).angularDistance(s.input.rotation(f, leg.hip)), 1e-6);
 }
 
+TEST(FootLock, AShortGapBetweenTwoContactsIsBridged) {
+  // The slide with its left ankle planted on frames 5..14 and 17..26: a two-frame dip of the vote
+  // (1/15 s at 30 fps) is a blend passing from one patch's planted foot to another's. Bridged
+  // (the default 0.05 s rounds to 2 frames), the foot stays on its first spot through the gap and
+  // the second contact, as one contact; with bridge 0 it is let go in the gap and planted again
+  // where the input's foot has slid to. A gap one frame longer is not bridged.
+  const Slide s = make_slide(34, 5, 19.0 / 2.0);
+  const motion::Leg& leg = s.feet.legs[0];
+  const Vector3d up = s.up.vector();
+  const double height = s.input.skeleton.rest_extent();
+  auto contacts_with_gap = [&](int gap) {
+    Eigen::MatrixXd c = left_ankle_planted(s, 34, 5, 10);
+    c.block(15 + gap, column_of(s.feet, leg.ankle), 12 - gap, 1).setOnes();
+    return c;
+  };
+  auto spread = [&](const motion::Motion& m, int first, int last) {
+    const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+    const Vector3d a = ground(at(fk, first, leg.ankle), up);
+    double d = 0.0;
+    for (int f = first; f <= last; ++f)
+      d = std::max(d, (ground(at(fk, f, leg.ankle), up) - a).norm());
+    return d;
+  };
+  const motion::Motion bridged =
+      motion::foot_lock(s.input, s.feet, contacts_with_gap(2), s.up, legs_only());
+  motion::FootLockOptions none = legs_only();
+  none.bridge = 0.0;
+  const motion::Motion apart = motion::foot_lock(s.input, s.feet, contacts_with_gap(2), s.up, none);
+  const motion::Motion longer =
+      motion::foot_lock(s.input, s.feet, contacts_with_gap(3), s.up, legs_only());
+  std::cout << "[ figures  ] two contacts 2 frames apart: the ankle moves "
+            << spread(bridged, 5, 26) / height << " skeleton heights over both bridged, "
+            << spread(apart, 5, 26) / height << " let go; 3 frames apart "
+            << spread(longer, 5, 26) / height << "\n";
+  EXPECT_LT(spread(bridged, 5, 26), 1e-6 * height);
+  EXPECT_GT(spread(apart, 5, 26), 0.02 * height);
+  EXPECT_GT(spread(longer, 5, 26), 0.02 * height);
+  // The rest of the lock is the same: each contact's own frames held still.
+  EXPECT_LT(spread(apart, 5, 14), 1e-6 * height);
+  EXPECT_LT(spread(apart, 17, 26), 1e-6 * height);
+  // A bad bridge is refused by name.
+  motion::FootLockOptions bad = legs_only();
+  bad.bridge = -1.0;
+  EXPECT_THROW(motion::foot_lock(s.input, s.feet, contacts_with_gap(2), s.up, bad),
+               std::invalid_argument);
+}
+
 TEST(FootLock, NoContactsLeavesTheMotionAsItIs) {
   const motion::Motion m = walk();
   const motion::Feet feet = cmu_feet(m.skeleton);
@@ -392,7 +439,10 @@ TEST(FootLock, BlendsOutOfEachContactWithoutSnapping) {
       contacts(f, column_of(feet, leg.ankle)) = low && speed < 0.15 * height ? 1.0 : 0.0;
     }
   }
-  const motion::Motion out = motion::foot_lock(input, feet, contacts, up, legs_only());
+  // Every contact's end blended out, none bridged (FootLockOptions::bridge: its own test).
+  motion::FootLockOptions unbridged = legs_only();
+  unbridged.bridge = 0.0;
+  const motion::Motion out = motion::foot_lock(input, feet, contacts, up, unbridged);
   const Eigen::MatrixXd fk_in = motion::forward_kinematics(input);
   const Eigen::MatrixXd fk = motion::forward_kinematics(out);
 
@@ -789,9 +839,11 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
   for (const motion::Leg& leg : feet.legs) contacts.col(column_of(feet, leg.toe)).setZero();
   ASSERT_GT(contacts.sum(), 40.0);
   // With the root carried (the default) too: the carrier is causal, so both locks see the same
-  // carried frames, and their roots are the same bit for bit.
+  // carried frames, and their roots are the same bit for bit. The stream does not bridge short
+  // gaps (it cannot know the next contact), so the whole take's lock does not either here.
   for (const bool carry : {false, true}) {
-    const motion::FootLockOptions o = carry ? motion::FootLockOptions{} : legs_only();
+    motion::FootLockOptions o = carry ? motion::FootLockOptions{} : legs_only();
+    o.bridge = 0.0;
     const motion::Motion whole = motion::foot_lock(input, feet, contacts, up, o);
     for (const int chunk : {1, 7, nf}) {
       const motion::Motion s = stream_locked(input, feet, contacts, up, chunk, o);
@@ -806,6 +858,7 @@ TEST(FootLockStream, IsTheWholeTakeLockWhereEachRunPinsTheAnkle) {
   // The ground pass is frame by frame too: with a ground the lock reaches (0.03 heights above
   // the lowest the walk's feet reach), the stream is still the whole take's lock.
   motion::FootLockOptions o;
+  o.bridge = 0.0;
   o.swing.ground = motion::swing_clearance(original, fk0, feet, up, floor).ground +
                    0.03 * original.skeleton.rest_extent();
   const motion::Motion whole = motion::foot_lock(input, feet, contacts, up, o);

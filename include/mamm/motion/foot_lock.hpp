@@ -20,6 +20,15 @@ struct FootLockOptions {
   double threshold = 0.3;
   /// Frames over which the lock is blended out after a contact ends. Default: 4.
   int blend_frames = 4;
+  /// The longest gap between two contacts of a leg that foot_lock bridges, seconds (frames:
+  /// rounded at the motion's rate): a vote that dips below the threshold for a moment between two
+  /// contacts is a blend passing from one patch's planted foot to another's, not a step, and the
+  /// lock let the foot slide low along the floor to the next spot (CC 006_15 x a sine: 0.13
+  /// skeleton heights in 3 frames at 60 fps). 0.05: over bench_clean_motion's 600 alignments 573
+  /// -> 578 clean on the default schedule, 565 -> 574 at --quick, none made worse (0.1: 579 with
+  /// one made worse; 0.2: 580 with two). 0: no bridging. FootLockStream does not bridge (the next
+  /// contact is not known yet). Default: 0.05.
+  double bridge = 0.05;
   /// How far a held spot may lift a planted foot above the input's height, as a fraction of the
   /// skeleton's rest extent. A spot the leg cannot reach is approached as far as the leg reaches,
   /// which leaves the ankle short of it, above the ground, by at most the distance it is out of
@@ -123,6 +132,9 @@ struct HeadingHoldState {
 /// with a drift of 0.09 skeleton heights per second, 2.6x the
 /// input's largest hip or knee step around a contact's end, against 1.9x this way.)
 ///
+/// Short gaps: a gap of at most options.bridge seconds between two runs of a leg is planted too,
+/// so the two runs are one, held at the first one's spot (dragged where the leg would not reach).
+///
 /// Flat feet: where both the ankle and the toe of a leg are planted (each contact weight at or
 /// above options.threshold), the foot keeps the heading (the ground-plane direction from ankle to
 /// toe) it had at the first such frame: the ankle's global orientation is turned about the up axis
@@ -191,6 +203,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
 /// correction the run ended with is faded out by the same smoothstep slerp; the same two-bone IK
 /// (bone lengths kept, the knee in its own bend plane, the ankle's global orientation kept).
 /// What differs, because later frames are not known:
+///  - short gaps are not bridged (options.bridge is not used);
 ///  - the pinned joint is chosen at the run's first frame (the toe where its weight there is above
 ///    the ankle's, else the ankle; foot_lock picks the joint planted more of the whole run), and
 ///    passes to the other joint inside the run when that one's weight is higher (a heel strike
