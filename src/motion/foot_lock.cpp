@@ -99,6 +99,18 @@ void bridge_gaps(std::vector<char>& planted, int longest, bool loop) {
   }
 }
 
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+/// The blend-out weight `k` frames after the last frame a correction applies fully (k = 0: 1),
+/// a smoothstep falling to 0 at k = blend + 1: a run's lock after it ends, the heading hold's turn
+/// after its flat frames.
+double blend_out(int k, int blend) {
+  return smoothstep(1.0 - static_cast<double>(k) / static_cast<double>(blend + 1));
+}
+
 /// How a run holds one frame: the run, the frame of the run that the hold is measured at (the
 /// frame itself inside the run; the run's last frame after it) and the weight (1 inside the run).
 struct Hold {
@@ -156,8 +168,7 @@ Hold hold_of(int f, const std::vector<int>& run_of, int blend, bool loop) {
     }
     const int r = run_of[static_cast<size_t>(g)];
     if (r < 0) continue;
-    const double x = 1.0 - static_cast<double>(k) / static_cast<double>(blend + 1);
-    return {r, g, x * x * (3.0 - 2.0 * x)};  // smoothstep: 1 at the run, 0 past the blend
+    return {r, g, blend_out(k, blend)};
   }
   return {};
 }
@@ -180,11 +191,6 @@ Vector3d bend_normal(const Vector3d& hk, const Vector3d& ka, const Vector3d& w,
     return n.dot(h) >= 0.0 ? n : Vector3d(-n);
   }
   return h;
-}
-
-double smoothstep(double x) {
-  x = std::clamp(x, 0.0, 1.0);
-  return x * x * (3.0 - 2.0 * x);
 }
 
 /// The leg's bend normal frame by frame, each frame's side taken from the last one's (kept in the
@@ -257,7 +263,7 @@ double heading_turn(HeadingHoldState& s, bool flat, const Vector3d& foot, const 
     } else if (s.since >= 0 && s.since <= blend) {
       // A new stretch while the last one's turn fades: it starts from the turn reached, so nothing
       // jumps.
-      a = s.angle * smoothstep(1.0 - static_cast<double>(s.since) / static_cast<double>(blend + 1));
+      a = s.angle * blend_out(s.since, blend);
     }
     a = std::clamp(a, -kHeadingHoldMax, kHeadingHoldMax);
     s.held = Eigen::AngleAxisd(a, up) * dir;
@@ -270,7 +276,7 @@ double heading_turn(HeadingHoldState& s, bool flat, const Vector3d& foot, const 
   if (s.since < 0) return 0.0;
   ++s.since;
   if (s.since > blend) return 0.0;
-  return s.angle * smoothstep(1.0 - static_cast<double>(s.since) / static_cast<double>(blend + 1));
+  return s.angle * blend_out(s.since, blend);
 }
 
 /// foot_lock's heading hold of one leg (heading_turn) over every frame: flat[f] whether its ankle
@@ -303,6 +309,10 @@ std::vector<double> heading_turns(const Eigen::MatrixXd& fk, const Leg& leg,
   }
   return out;
 }
+
+/// How far the ankle moves when the heading hold turns the foot by `q` about its pin, `arm` being
+/// the input's pin minus its ankle: the pin stays where it was (0 for an ankle pin).
+Vector3d turned_about_pin(const Vector3d& arm, const Quaterniond& q) { return arm - q * arm; }
 
 /// The two-bone IK of one leg at frame f of `base` (positions fk, global rotations g at f, bend
 /// normal n): the hip and knee rotations that put the ankle on `target` (as near as the leg
@@ -481,12 +491,14 @@ void ground_leg(const Motion& base, const Leg& leg, double ground, const UpAxis&
 constexpr double kStanceTopMargin = 0.01;
 
 /// The pass that keeps a foot on the floor: at every frame of `base` whose legs' feet all have
-/// their lowest points (foot_joints and their end sites) above `top`, every leg's ankle is lowered
+/// their lowest points (foot_joints and their end sites) above `top` (`stance_top` plus
+/// kStanceTopMargin skeleton heights), every leg's ankle is lowered
 /// straight down by the lowest one's excess through the two-bone IK (as far as the leg reaches),
 /// written into `out`. Lowering every leg by the same amount keeps the pass continuous where the
 /// lowest foot changes legs. `bends` (one per leg of feet.legs) carries the bend planes on.
-void descend_legs(const Motion& base, const Feet& feet, double top, const UpAxis& up,
+void descend_legs(const Motion& base, const Feet& feet, double stance_top, const UpAxis& up,
                   std::vector<BendTracker>& bends, Motion& out) {
+  const double top = stance_top + kStanceTopMargin * base.skeleton.rest_extent();
   const Eigen::MatrixXd fk = forward_kinematics(base);
   std::vector<std::vector<int>> foot;
   for (const Leg& leg : feet.legs) foot.push_back(foot_joints(base.skeleton, leg));
@@ -751,8 +763,8 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
         const double a = turn[static_cast<size_t>(f)];
         const Quaterniond q(Eigen::AngleAxisd(a, upv));
         if (a != 0.0) {
-          const Vector3d arm = at(fk, f, pin[static_cast<size_t>(hold.run)]) - at(fk, f, leg.ankle);
-          target += arm - q * arm;
+          target += turned_about_pin(
+              at(fk, f, pin[static_cast<size_t>(hold.run)]) - at(fk, f, leg.ankle), q);
         }
         solve_leg(base, fk, g, f, leg, n, target, hold.weight, out, q);
       }
@@ -789,9 +801,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
     // A foot on the floor: no frame with every foot higher than the original ever had them all.
     const Motion grounded = out;
     std::vector<BendTracker> bends(feet.legs.size());
-    descend_legs(grounded, feet,
-                 options.swing.stance_top + kStanceTopMargin * motion.skeleton.rest_extent(), up,
-                 bends, out);
+    descend_legs(grounded, feet, options.swing.stance_top, up, bends, out);
   }
   return out;
 }
@@ -886,16 +896,9 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
       Vector3d n;
       if (!bends.next(base, fk, g, f, leg, n)) continue;
       if (st.since_run < 0 || st.since_run > blend) continue;
-      double w = 1.0;
-      if (!planted) {
-        const double x = 1.0 - static_cast<double>(st.since_run) / static_cast<double>(blend + 1);
-        w = x * x * (3.0 - 2.0 * x);  // smoothstep: 1 at the run, 0 past the blend
-      }
+      const double w = planted ? 1.0 : blend_out(st.since_run, blend);
       Vector3d target = ankle_in + st.end_offset;
-      if (turn != 0.0) {
-        const Vector3d arm = at(fk, f, st.pin) - ankle_in;
-        target += arm - q * arm;
-      }
+      if (turn != 0.0) target += turned_about_pin(at(fk, f, st.pin) - ankle_in, q);
       solve_leg(base, fk, g, f, leg, n, target, w, out, q);
     }
     bends.state(st.have_normal, st.normal);
@@ -914,9 +917,7 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
     const Motion grounded = out;
     std::vector<BendTracker> bends;
     for (const LegState& st : legs_) bends.emplace_back(st.have_descend_normal, st.descend_normal);
-    descend_legs(grounded, feet_,
-                 options_.swing.stance_top + kStanceTopMargin * motion.skeleton.rest_extent(), up_,
-                 bends, out);
+    descend_legs(grounded, feet_, options_.swing.stance_top, up_, bends, out);
     for (size_t l = 0; l < legs_.size(); ++l)
       bends[l].state(legs_[l].have_descend_normal, legs_[l].descend_normal);
   }
