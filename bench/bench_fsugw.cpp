@@ -2,7 +2,9 @@
 // case) and 2000x2000 patches, in float and double, against this machine's Eigen GEMM rate
 // measured in the same run. Prints figures; never passes or fails on time.
 //
-//   build/release/bench/bench_fsugw [--quick]
+//   build/release/bench/bench_fsugw [--quick | --factored]
+//
+// --factored: only the fast schedule's low-rank solve (run_factored), per plan entry.
 //
 // FLOP counts: one gradient = the two products D_Y T (2 L_Y^2 L_X) and (D_Y T) D_X
 // (2 L_Y L_X^2); a solve of n iterations evaluates n + 1 gradients (the last for the final
@@ -16,6 +18,7 @@
 #include <cstring>
 #include <functional>
 #include <mamm/ot/gw_gradient.hpp>
+#include <mamm/ot/low_rank.hpp>
 #include <mamm/ot/solve_fsugw.hpp>
 #include <random>
 #include <string>
@@ -102,10 +105,55 @@ void run(const Case& c, const char* name) {
   (void)G;
 }
 
+// The fast schedule's solve (low-rank factors, rank 32 for D_Y and 16 for D_X, with a W cost:
+// the factored pass of src/ot/solve_factored.cpp) at the paper's final stage (1431 x 584
+// patches) and its first (350 x 138), on `threads` threads: seconds a 25-iteration solve and
+// nanoseconds per plan entry and iteration (26 passes: 25 iterations and the start's).
+void run_factored(Eigen::Index ny, Eigen::Index nx, int reps, int threads) {
+  using Mat = Eigen::MatrixXf;
+  using Vec = Eigen::VectorXf;
+  const Mat DY = distances<float>(ny, 1), DX = distances<float>(nx, 2);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Mat C(ny, nx);
+  for (Eigen::Index k = 0; k < nx; ++k)
+    for (Eigen::Index i = 0; i < ny; ++i) C(i, k) = static_cast<float>(u(rng));
+  const Vec a = Vec::Constant(ny, 1.0f / static_cast<float>(ny));
+  const Vec b = Vec::Constant(nx, 1.0f / static_cast<float>(nx));
+  mamm::ot::LowRankFactors<float> f;
+  mamm::ot::low_rank_symmetric<float>(DY, 32, f.U_Y, f.W_Y);
+  mamm::ot::low_rank_symmetric<float>(DX, 16, f.U_X, f.W_X);
+  mamm::ot::FsugwOptions options;
+  options.threads = threads;
+  options.tolerance =
+      0;  // the factored path's conditions (solve_fsugw.cpp), as the stages set them
+  options.record_trace = false;
+  mamm::ot::FsugwStatus status = mamm::ot::FsugwStatus::Success;
+  const double t = median_seconds(
+      [&] {
+        status =
+            mamm::ot::solve_fsugw<float>(DY, DX, C, a, b, options, nullptr, nullptr, {}, &f).status;
+      },
+      reps);
+  const double entries = static_cast<double>(ny) * static_cast<double>(nx);
+  std::printf(
+      "%5lldx%-5lld factored float, %d thread(s): %8.4f s a solve, %5.2f ns an entry "
+      "and pass %s\n",
+      static_cast<long long>(ny), static_cast<long long>(nx), threads, t,
+      t / (26.0 * entries) * 1e9, mamm::ot::to_string(status));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  if (argc > 1 && std::strcmp(argv[1], "--factored") == 0) {
+    for (int threads : {1, 2}) {
+      run_factored(1431, 584, 15, threads);
+      run_factored(350, 138, 101, threads);
+    }
+    return 0;
+  }
   // Fewer repetitions and iterations for the big sizes keep the whole run to a couple of
   // minutes on a 2-core machine; the 25-iteration column extrapolates from the per-iteration
   // time (26 gradient evaluations: 25 iterations plus the final objective).

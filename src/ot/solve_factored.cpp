@@ -27,6 +27,7 @@
 
 #include "fsugw_internal.hpp"
 #include "parallel/workers.hpp"
+#include "pass_kernels.hpp"
 #include "shifted_exp.hpp"
 
 namespace mamm::ot {
@@ -62,11 +63,12 @@ template <typename S>
 struct PassInputs {
   const Layout* layout = nullptr;
   const Vec<S>* a = nullptr;
-  const Mat<S>* W_X = nullptr;  // r_X x L_X
-  const Mat<S>* U_X = nullptr;  // L_X x r_X
-  const Mat<S>* C = nullptr;    // the cost in z (null: beta is not used)
-  const Mat<S>* L0 = nullptr;   // log(initial_plan) (null: gamma is not used)
-  bool may_have_zeros = true;   // an entry of z may be -infinity
+  const Mat<S>* W_X = nullptr;   // r_X x L_X
+  const Mat<S>* U_X = nullptr;   // L_X x r_X
+  const Mat<S>* U_Xt = nullptr;  // U_X transposed (r_X x L_X), for times_u (null: no marginals)
+  const Mat<S>* C = nullptr;     // the cost in z (null: beta is not used)
+  const Mat<S>* L0 = nullptr;    // log(initial_plan) (null: gamma is not used)
+  bool may_have_zeros = true;    // an entry of z may be -infinity
   // The solver's form of A: A = U_Y B (every step adds a multiple of UG = U_Y (W_Y T U_X) to A,
   // which starts at 0), each block forming its rows U_Y[rows] B and, with marginals, its share
   // W_Y[:, rows] (T U_X)[rows] of M = W_Y T U_X. Null: A is read from the state
@@ -105,28 +107,49 @@ bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Ind
   using ConstColMap = Eigen::Map<const Col>;
   const S neg_inf = -std::numeric_limits<S>::infinity();
   const Index nx = z.cols(), ny = in.layout->ny;
-  if (in.B != nullptr) {
-    ab.noalias() = in.U_Y->middleRows(r0, n) * (*in.B);
-    z.noalias() = ab * (*in.W_X);
-  } else {
-    z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
-  }
   const S* C = in.C != nullptr && st.beta != S(0) ? in.C->data() + r0 : nullptr;
   const S* L0 = in.L0 != nullptr && st.gamma > S(0) ? in.L0->data() + r0 : nullptr;
   const bool masked = in.layout->masked;
   const std::uint8_t* allow = masked ? in.layout->allow.data() + r0 : nullptr;
   Col mx = Col::Constant(n, neg_inf);
-  for (Index k = 0; k < nx; ++k) {  // z += g_k + beta C + gamma L0, masked; the running row max
-    ColMap zc(z.col(k).data(), n);
-    zc += st.g(k);
-    if (C != nullptr) zc += st.beta * ConstColMap(C + k * ny, n);
-    if (L0 != nullptr) zc += st.gamma * ConstColMap(L0 + k * ny, n);
-    if (masked) {  // a plain loop (Eigen's select is not vectorised; this one is)
-      S* zp = zc.data();
-      const std::uint8_t* ap = allow + k * ny;
-      for (Index j = 0; j < n; ++j) zp[j] = ap[j] != 0 ? zp[j] : neg_inf;
+  if constexpr (N != Eigen::Dynamic) {
+    // Full blocks: z and its row maxima in one register-tiled pass (pass_kernels.hpp).
+    // The block's rows of A, N x r_X contiguous (form_z's layout).
+    if (in.B != nullptr) {  // U_Y[rows] B, r_Y deep (product: B(l, j) at j r_Y + l)
+      const Index ry = in.B->rows(), rx = in.B->cols();
+      ab.resize(N, rx);
+      product<S>(N, in.U_Y->data() + r0, ny, in.B->data(), 1, ry, rx, ry, ab.data());
+    } else {
+      ab = st.A.middleRows(r0, n);
     }
-    mx = mx.max(zc);
+    ZTerms<S> t;
+    t.g = st.g.data();
+    t.C = C;
+    t.beta = st.beta;
+    t.L0 = L0;
+    t.gamma = st.gamma;
+    t.allow = allow;
+    t.ld = ny;
+    form_z<N, S>(ab.data(), in.W_X->data(), in.W_X->rows(), nx, t, z.data(), mx.data());
+  } else {
+    if (in.B != nullptr) {
+      ab.noalias() = in.U_Y->middleRows(r0, n) * (*in.B);
+      z.noalias() = ab * (*in.W_X);
+    } else {
+      z.noalias() = st.A.middleRows(r0, n) * (*in.W_X);
+    }
+    for (Index k = 0; k < nx; ++k) {  // z += g_k + beta C + gamma L0, masked; the running row max
+      ColMap zc(z.col(k).data(), n);
+      zc += st.g(k);
+      if (C != nullptr) zc += st.beta * ConstColMap(C + k * ny, n);
+      if (L0 != nullptr) zc += st.gamma * ConstColMap(L0 + k * ny, n);
+      if (masked) {  // a plain loop (Eigen's select is not vectorised; this one is)
+        S* zp = zc.data();
+        const std::uint8_t* ap = allow + k * ny;
+        for (Index j = 0; j < n; ++j) zp[j] = ap[j] != 0 ? zp[j] : neg_inf;
+      }
+      mx = mx.max(zc);
+    }
   }
   if (!mx.isFinite().all()) return false;
   Col acc = Col::Zero(n);
@@ -182,16 +205,34 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
       return;
     }
     if (out.marginals) {
-      sc.pu.noalias() = z * (*in.U_X);
+      if (fn == kBlock && in.U_Xt != nullptr) {  // e U_X over the full block (pass_kernels.hpp)
+        sc.pu.resize(fn, r);
+        times_u<kBlock, S>(z_full.data(), in.U_Xt->data(), r, nx, sc.pu.data());
+        if (n < fn) sc.pu = sc.pu.bottomRows(n).eval();
+      } else {
+        sc.pu.noalias() = z * (*in.U_X);
+      }
       sc.pu = w.asDiagonal() * sc.pu;  // (T U_X)[rows]
-      out.M_part.middleCols(block * r, r).noalias() = in.W_Y->middleCols(r0, n) * sc.pu;
+      const Index ry = in.W_Y->rows();
+      if (whole_packet_pairs<S>(ry)) {  // W_Y[:, rows] (T U_X)[rows], n deep (product)
+        product<S>(ry, in.W_Y->data() + r0 * ry, ry, sc.pu.data(), 1, n, r, n,
+                   out.M_part.data() + block * r * ry);
+      } else {
+        out.M_part.middleCols(block * r, r).noalias() = in.W_Y->middleCols(r0, n) * sc.pu;
+      }
       out.nu_part.col(block).noalias() = z.transpose() * w;
     }
     if (!final_pass) return;
     auto T = out.plan->middleRows(r0, n);
     T.noalias() = w.asDiagonal() * z;
     if (terms) {
-      sc.pu.noalias() = z * in.W_X->transpose();
+      if (fn == kBlock) {  // e W_X^T: W_X's column k is row k of W_X^T (times_u's layout)
+        sc.pu.resize(fn, r);
+        times_u<kBlock, S>(z_full.data(), in.W_X->data(), r, nx, sc.pu.data());
+        if (n < fn) sc.pu = sc.pu.bottomRows(n).eval();
+      } else {
+        sc.pu.noalias() = z * in.W_X->transpose();
+      }
       out.Q.middleRows(r0, n).noalias() = w.asDiagonal() * sc.pu;
       // T = w e with e = exp(x): sum_k T log T = w (log(w) rowsum(e) + sum_k e x), no log per
       // entry; sum_k T = w rowsum(e).
@@ -294,6 +335,8 @@ void solve_factored(const Mat<S>& D_Y, const Mat<S>& D_X, const Mat<S>& C, const
   in.a = &a;
   in.W_X = &factors.W_X;
   in.U_X = &factors.U_X;
+  const Mat<S> U_Xt = factors.U_X.transpose();
+  in.U_Xt = &U_Xt;
   in.C = use_c ? &C : nullptr;
   in.L0 = initial_plan != nullptr ? &L0 : nullptr;
   in.may_have_zeros = layout.masked || (b.array() == S(0)).any() ||

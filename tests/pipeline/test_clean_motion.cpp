@@ -324,12 +324,13 @@ TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
   EXPECT_LE(locked.physical.foot_skate_ratio, 1.2);
 }
 
-// A blend that sweeps through the original's poses faster than they were taken (CC 002_10 x the
-// circle with a loop: 14 frames past 1.5x the original's fastest step, up to 1.7x) plays as a
-// jerk. Under the pose speed limit (RunOptions::speed_limit, 1.2x) the pose falls behind and
-// catches up: no pops.
+// A blend that sweeps through the original's poses faster than they were taken plays as a jerk.
+// Under the pose speed limit (RunOptions::speed_limit, 1.2x) the pose falls behind and catches
+// up: no pops. The case is CC 005_06 x the circle with a loop (7 pops without the limit, 24
+// frames behind the blend with it). It was 002_10 until the solver's pass changed its rounding
+// (docs/speed.md step 31): that blend then had no pop left to remove.
 TEST(CleanMotion, TheSpeedLimitRemovesPopsFromAFastBlend) {
-  std::optional<QuickCircle> q = quick_circle("cmu_cc_library", "002_10", true);
+  std::optional<QuickCircle> q = quick_circle("cmu_cc_library", "005_06", true);
   if (!q) GTEST_SKIP() << "../shared/data not present";
   pipeline::RunOptions& o = q->options;
   const pipeline::PreparedOriginal& original = q->original;
@@ -338,10 +339,10 @@ TEST(CleanMotion, TheSpeedLimitRemovesPopsFromAFastBlend) {
   o.speed_limit = 0.0;
   const pipeline::Outcome free = pipeline::run_alignment(original, circle.control, o);
   ASSERT_TRUE(limited.ok() && free.ok());
-  std::cout << "[ figures  ] 002_10 x circle loop: " << free.physical.pops
+  std::cout << "[ figures  ] 005_06 x circle loop: " << free.physical.pops
             << " pops without the speed limit, " << limited.physical.pops << " with it ("
             << limited.limited_frames << " frames behind the blend)\n";
-  EXPECT_GE(free.physical.pops, 1);  // 14 here; 4 in the sanitizer build (other rounding)
+  EXPECT_GE(free.physical.pops, 1);  // 7 here
   EXPECT_EQ(free.limited_frames, 0);
   EXPECT_EQ(limited.physical.pops, 0);
   EXPECT_GT(limited.limited_frames, 0);
