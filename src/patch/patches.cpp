@@ -58,6 +58,96 @@ Eigen::MatrixXd squared_frame_distances(const Eigen::MatrixXd& A, const Eigen::M
 
 namespace {
 
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+// Eigen's packet types carry vector attributes.
+#pragma GCC diagnostic ignored "-Wignored-attributes"
+#endif
+
+// Squared distances |a_i - b_k|^2 in single precision, summed from the differences (no
+// |a|^2 + |b|^2 - 2 a.b, so no cancellation for near frames: each entry is within float
+// rounding of the double value of the float inputs). A: rows x c column-major with rows a
+// multiple of 2 packets (padded), B: nb x c column-major (row k of B at B + k, stride nb).
+// Returns rows x nb. Tiles of 2 packets of A's frames by 4 of B's: 8 accumulators, one
+// subtraction and one multiply-add per frame pair and channel (the subtractions go to the adder
+// ports beside the multiply-adds), the channels summed in order.
+Eigen::MatrixXf squared_frame_distances_f(const Eigen::MatrixXf& A, const float* B, Eigen::Index nb,
+                                          Eigen::Index ldb) {
+  namespace ei = Eigen::internal;
+  using P = ei::packet_traits<float>::type;
+  constexpr int W = ei::unpacket_traits<P>::size;
+  using Eigen::Index;
+  const Index rows = A.rows(), c = A.cols();
+  Eigen::MatrixXf d(rows, nb);
+  for (Index i0 = 0; i0 < rows; i0 += 2 * W) {
+    const float* a = A.data() + i0;
+    Index k = 0;
+    for (; k + 4 <= nb; k += 4) {
+      P c00 = ei::pset1<P>(0.0f), c01 = c00, c10 = c00, c11 = c00, c20 = c00, c21 = c00, c30 = c00,
+        c31 = c00;
+      for (Index j = 0; j < c; ++j) {
+        const P a0 = ei::ploadu<P>(a + j * rows), a1 = ei::ploadu<P>(a + j * rows + W);
+        const float* bj = B + j * ldb + k;
+        const P b0 = ei::pset1<P>(bj[0]), b1 = ei::pset1<P>(bj[1]), b2 = ei::pset1<P>(bj[2]),
+                b3 = ei::pset1<P>(bj[3]);
+        P t = ei::psub(a0, b0);
+        c00 = ei::pmadd(t, t, c00);
+        t = ei::psub(a1, b0);
+        c01 = ei::pmadd(t, t, c01);
+        t = ei::psub(a0, b1);
+        c10 = ei::pmadd(t, t, c10);
+        t = ei::psub(a1, b1);
+        c11 = ei::pmadd(t, t, c11);
+        t = ei::psub(a0, b2);
+        c20 = ei::pmadd(t, t, c20);
+        t = ei::psub(a1, b2);
+        c21 = ei::pmadd(t, t, c21);
+        t = ei::psub(a0, b3);
+        c30 = ei::pmadd(t, t, c30);
+        t = ei::psub(a1, b3);
+        c31 = ei::pmadd(t, t, c31);
+      }
+      float* o = d.data() + k * rows + i0;
+      ei::pstoreu(o, c00);
+      ei::pstoreu(o + W, c01);
+      ei::pstoreu(o + rows, c10);
+      ei::pstoreu(o + rows + W, c11);
+      ei::pstoreu(o + 2 * rows, c20);
+      ei::pstoreu(o + 2 * rows + W, c21);
+      ei::pstoreu(o + 3 * rows, c30);
+      ei::pstoreu(o + 3 * rows + W, c31);
+    }
+    for (; k < nb; ++k) {
+      P c0 = ei::pset1<P>(0.0f), c1 = c0;
+      for (Index j = 0; j < c; ++j) {
+        const P bk = ei::pset1<P>(B[j * ldb + k]);
+        P t = ei::psub(ei::ploadu<P>(a + j * rows), bk);
+        c0 = ei::pmadd(t, t, c0);
+        t = ei::psub(ei::ploadu<P>(a + j * rows + W), bk);
+        c1 = ei::pmadd(t, t, c1);
+      }
+      ei::pstoreu(d.data() + k * rows + i0, c0);
+      ei::pstoreu(d.data() + k * rows + i0 + W, c1);
+    }
+  }
+  return d;
+}
+
+// A in single precision with its rows padded by zeros to whole pairs of packets
+// (squared_frame_distances_f's layout; the padded rows' distances are never read).
+Eigen::MatrixXf padded_float(const Eigen::MatrixXd& A) {
+  constexpr Eigen::Index W2 =
+      2 * Eigen::internal::unpacket_traits<Eigen::internal::packet_traits<float>::type>::size;
+  const Eigen::Index rows = (A.rows() + W2 - 1) / W2 * W2;
+  Eigen::MatrixXf out = Eigen::MatrixXf::Zero(rows, A.cols());
+  out.topRows(A.rows()) = A.cast<float>();
+  return out;
+}
+
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
 // scale * sqrt(sum_t d2(i + t, k + t)) into `out` (la x lb), column by column: output column k
 // reads the p frame columns k .. k+p-1, which stay in cache for the next output columns (one pass
 // over d2 instead of p). The sum runs over t in order, in d2's precision.
@@ -105,6 +195,12 @@ Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(
   const int lb = spec_b.count(static_cast<int>(B.rows()));
   const Eigen::MatrixXd ua = unrolled(A, spec_a);
   const Eigen::MatrixXd ub = same ? ua : unrolled(B, spec_b);
+  // Single precision: the frames rounded to float once, the differences summed in float.
+  Eigen::MatrixXf uaf, ubf;
+  if constexpr (!std::is_same_v<S, double>) {
+    uaf = padded_float(ua);
+    ubf = ub.cast<float>();
+  }
   Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> d(la, lb);
   const int chunks = static_cast<int>((lb + kCostColumns - 1) / kCostColumns);
   parallel::for_chunks(chunks, Eigen::Index{la} * lb >= kThreadedEntries ? threads : 1, [&](int c) {
@@ -115,7 +211,7 @@ Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> chunked_distances(
                     part);
     } else {
       const Eigen::MatrixXf d2 =
-          squared_frame_distances(ua, ub.middleRows(k0, w + p - 1)).cast<float>();
+          squared_frame_distances_f(uaf, ubf.data() + k0, w + p - 1, ubf.rows());
       diagonal_sums(d2, p, la, w, static_cast<float>(scale), part);
     }
     d.middleCols(k0, w) = part;

@@ -47,8 +47,9 @@ Eigen::MatrixXd distances(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
                           int threads = 1);
 
 /// scale times distances(A, spec_a, B, spec_b) in single precision (the fast schedule's W cost):
-/// the squared frame distances are computed in double (no cancellation for near frames) and
-/// rounded once; their sums along the patch diagonals, the square root and the scale in float.
+/// the frames rounded to float once, the squared frame distances summed from their differences
+/// (not |a|^2 + |b|^2 - 2 a.b: no cancellation for near frames), then their sums along the
+/// patch diagonals, the square root and the scale, all in float.
 /// Computed by chunks of 128 columns on up to `threads` threads (the same result for any count;
 /// one thread below 2^15 entries).
 Eigen::MatrixXf scaled_distances_f(const Eigen::MatrixXd& A, const PatchSpec& spec_a,
