@@ -151,6 +151,8 @@ int main(int argc, char** argv) {
     for (int threads : {1, 2}) {
       run_factored(1431, 584, 15, threads);
       run_factored(350, 138, 101, threads);
+      // the first three stages of a 300-frame sketch
+      for (const Eigen::Index n : {65, 90, 123}) run_factored(n, n, 401, threads);
     }
     return 0;
   }

@@ -44,11 +44,13 @@ namespace {
 constexpr Index kBlock = 64;
 }  // namespace
 // Plans this large use the requested threads. One pass is one hand-off to the workers, who poll
-// for 50 microseconds before they sleep, so back-to-back passes of a solve find them awake: from
-// 4096 entries (about 8 microseconds of work a pass) two threads beat one. At 1 << 15 the first
-// four stages of a 300 x 300 sketch (65^2 to 167^2 patches) ran on one thread, 0.146 -> 0.125 s in
-// process (docs/speed.md step 29). The blocks are fixed, so the plan does not depend on it.
-constexpr Index kThreadedEntries = Index{1} << 12;
+// for 50 microseconds before they sleep, so back-to-back passes of a solve find them awake. At
+// 1 << 15 the first four stages of a 300 x 300 sketch (65^2 to 167^2 patches) ran on one thread,
+// 0.146 -> 0.125 s in process at 1 << 12 (docs/speed.md step 29). Since the pass's own products
+// (step 31) and the short last blocks (step 33), a 65 x 65 solve is faster on one thread (2.6
+// against 3.1 ns an entry and pass, bench_fsugw --factored), 90 x 90 even and 123 x 123 faster on
+// two (1.9 against 1.6): from 1 << 13. The blocks are fixed, so the plan does not depend on it.
+constexpr Index kThreadedEntries = Index{1} << 13;
 namespace {
 
 template <typename S>
@@ -162,6 +164,41 @@ bool exp_block(const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0, Ind
   return true;
 }
 
+// The fixed block sizes of a pass: 16, 32, 48 and 64 rows where they are whole pairs of packets.
+template <typename S>
+constexpr bool is_fixed_rows(Index rows) {
+  return rows >= 16 && rows <= kBlock && rows % 16 == 0 && whole_packet_pairs<S>(rows);
+}
+
+// The rows a block of n rows (the last block: n <= kBlock) is formed with: the shortest fixed
+// size that holds n and fits in the plan's ny rows, else n (the dynamic-size code).
+template <typename S>
+Index fixed_rows_for(Index n, Index ny) {
+  for (Index f = 16; f <= kBlock; f += 16) {
+    if (f >= n && f <= ny && is_fixed_rows<S>(f)) return f;
+  }
+  return n;
+}
+
+// exp_block with the rows fixed at compile time where `rows` is one of the fixed sizes.
+template <typename S>
+bool exp_block_rows(Index rows, const PassInputs<S>& in, const FactoredPlan<S>& st, Index r0,
+                    Mat<S>& z, Mat<S>& ab, Vec<S>& sum, Vec<S>* xe) {
+  if constexpr (is_fixed_rows<S>(64)) {
+    if (rows == 64) return exp_block<64>(in, st, r0, rows, z, ab, sum, xe);
+  }
+  if constexpr (is_fixed_rows<S>(48)) {
+    if (rows == 48) return exp_block<48>(in, st, r0, rows, z, ab, sum, xe);
+  }
+  if constexpr (is_fixed_rows<S>(32)) {
+    if (rows == 32) return exp_block<32>(in, st, r0, rows, z, ab, sum, xe);
+  }
+  if constexpr (is_fixed_rows<S>(16)) {
+    if (rows == 16) return exp_block<16>(in, st, r0, rows, z, ab, sum, xe);
+  }
+  return exp_block<Eigen::Dynamic>(in, st, r0, rows, z, ab, sum, xe);
+}
+
 // One pass over the plan of state `st`. Returns false when a row has no finite entry or a sum
 // is not finite (the caller reports a NumericalIssue).
 template <typename S>
@@ -183,17 +220,16 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
   workers.run(blocks, [&](int block, int thread) {
     PassScratch<S>& sc = scratch[static_cast<size_t>(thread)];
     const Index r0 = block * kBlock, n = std::min(kBlock, ny - r0);
-    // A short last block is formed as the full block that ends at the last row (through the
-    // fixed-size code, 3x faster per entry than the dynamic one); its first rows, which the block
-    // before owns, are dropped.
-    const Index f0 = n < kBlock && ny >= kBlock ? ny - kBlock : r0, fn = ny >= kBlock ? kBlock : n;
+    // A short last block is formed as the shortest fixed-size block (16, 32, 48 or 64 rows: whole
+    // pairs of packets) that holds it and ends at the last row (the fixed-size code is 3x faster
+    // per entry than the dynamic one); its first rows, which the block before owns, are dropped.
+    // Every entry's arithmetic is the same in any of them (pass_kernels.hpp).
+    const Index fn = fixed_rows_for<S>(n, ny), f0 = fn > n ? ny - fn : r0;
     Mat<S>& z_full = sc.z;
     z_full.resize(fn, nx);
     Vec<S> sum_full, xe_full;
     Vec<S>* want_xe = terms ? &xe_full : nullptr;
-    if (!(fn == kBlock
-              ? exp_block<kBlock>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe)
-              : exp_block<Eigen::Dynamic>(in, st, f0, fn, z_full, sc.ab, sum_full, want_xe))) {
+    if (!exp_block_rows(fn, in, st, f0, z_full, sc.ab, sum_full, want_xe)) {
       ok = false;
       return;
     }
@@ -205,9 +241,9 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
       return;
     }
     if (out.marginals) {
-      if (fn == kBlock && in.U_Xt != nullptr) {  // e U_X over the full block (pass_kernels.hpp)
+      if (is_fixed_rows<S>(fn) && in.U_Xt != nullptr) {  // e U_X over the block (product)
         sc.pu.resize(fn, r);
-        times_u<kBlock, S>(z_full.data(), in.U_Xt->data(), r, nx, sc.pu.data());
+        product<S>(fn, z_full.data(), fn, in.U_Xt->data(), r, 1, r, nx, sc.pu.data());
         if (n < fn) sc.pu = sc.pu.bottomRows(n).eval();
       } else {
         sc.pu.noalias() = z * (*in.U_X);
@@ -226,9 +262,9 @@ bool plan_pass(const PassInputs<S>& in, const FactoredPlan<S>& st, PassOutputs<S
     auto T = out.plan->middleRows(r0, n);
     T.noalias() = w.asDiagonal() * z;
     if (terms) {
-      if (fn == kBlock) {  // e W_X^T: W_X's column k is row k of W_X^T (times_u's layout)
+      if (is_fixed_rows<S>(fn)) {  // e W_X^T: W_X's column k is row k of W_X^T
         sc.pu.resize(fn, r);
-        times_u<kBlock, S>(z_full.data(), in.W_X->data(), r, nx, sc.pu.data());
+        product<S>(fn, z_full.data(), fn, in.W_X->data(), r, 1, r, nx, sc.pu.data());
         if (n < fn) sc.pu = sc.pu.bottomRows(n).eval();
       } else {
         sc.pu.noalias() = z * in.W_X->transpose();

@@ -76,7 +76,7 @@ struct FsugwOptions {
   /// Threads for the plan-sized work (the GW products by column chunks, the fused mirror step by
   /// row blocks), the calling thread included, 1 to 64. The pieces are fixed (64 columns, 32 or 64
   /// rows) whatever the count, so the plan is bit-identical for every thread count. Small plans use
-  /// one thread (waking the others costs more than it saves): below 2^12 entries on the low-rank
+  /// one thread (waking the others costs more than it saves): below 2^13 entries on the low-rank
   /// factored path, below 2^17 on the others. Default: 1.
   int threads = 1;
 
