@@ -1,6 +1,7 @@
 #include "mamm/pipeline/run_alignment.hpp"
 
 #include <algorithm>
+#include <future>
 #include <numeric>
 #include <vector>
 
@@ -154,6 +155,12 @@ Outcome run_alignment(const PreparedOriginal& original, const PreparedControl& c
   return run_dense_alignment(original, control, options, constraints, progress, warm, quality_ref);
 }
 
+namespace {
+// Output frames x original frames up to which the report's figures run beside the decoding and
+// the foot lock (run_dense_alignment).
+constexpr double kQualityBesideFrames = 400.0 * 400.0;
+}  // namespace
+
 Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedControl& control,
                             const RunOptions& options, const align::Constraints& constraints,
                             const align::ProgressCallback& progress, const align::WarmStart* warm,
@@ -171,6 +178,24 @@ Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedCont
   o.result = warm != nullptr ? align::realign(original.X, Y, *warm, options.align, cons, progress)
                              : align::align(original.X, Y, options.align, cons, progress);
   if (!o.result.ok()) return o;
+  const int threads = options.align.thread_count();  // the figures are the same for any count
+  auto report_quality = [&](int t) {
+    return quality_ref != nullptr && quality_ref->patch == options.align.patch
+               ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, t,
+                                &o.result.output_weights)
+               : align::quality(align::quality_reference(original.X, options.align.patch, t),
+                                o.result.output, Y, options.align.loop, t,
+                                &o.result.output_weights);
+  };
+  // The report's figures read only the aligned features. For a small alignment they run on a
+  // thread of their own beside the decoding and the foot lock (mostly one-threaded steps that
+  // leave a core idle); a large one's figures take longer than those steps and run after them on
+  // every thread.
+  const bool beside = threads > 1 && static_cast<double>(o.result.output.rows()) *
+                                             static_cast<double>(original.frames()) <=
+                                         kQualityBesideFrames;
+  std::future<align::Quality> quality_job;
+  if (beside) quality_job = std::async(std::launch::async, report_quality, 1);
   std::vector<int> clip_first;
   for (const OriginalClip& c : original.clips) clip_first.push_back(c.first);
   o.provenance = provenance(o.result.plan, clip_first, original.frames(), control.frames(),
@@ -206,15 +231,9 @@ Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedCont
       o.output = motion::foot_lock(o.output, original.feet, lock, up, fl);
     }
   }
-  const int threads = options.align.thread_count();  // the figures are the same for any count
   o.physical = motion::physical_quality(o.output, original.motion, original.feet, up,
                                         options.align.loop, clip_first);
-  o.quality = quality_ref != nullptr && quality_ref->patch == options.align.patch
-                  ? align::quality(*quality_ref, o.result.output, Y, options.align.loop, threads,
-                                   &o.result.output_weights)
-                  : align::quality(
-                        align::quality_reference(original.X, options.align.patch, threads),
-                        o.result.output, Y, options.align.loop, threads, &o.result.output_weights);
+  o.quality = beside ? quality_job.get() : report_quality(threads);
   return o;
 }
 
