@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "mamm/io/atomic_file.hpp"
 #include "mamm/io/error.hpp"
 #include "mamm/motion/rotation.hpp"
+#include "parallel/workers.hpp"
 
 namespace mamm::io {
 namespace {
@@ -107,11 +109,19 @@ bool parse_channel(std::string_view tok, Channel& c) {
   return false;
 }
 
+// Frame values from which a file's frame lines are read on several threads: below, waking the
+// pool's threads costs more than they save.
+constexpr long long kThreadedValues = 1 << 15;
+
 class Parser {
  public:
   Parser(std::string_view text, const std::string& name, const BvhLimits& limits,
-         std::vector<std::string>* warnings)
-      : lines_(text), name_(name), limits_(limits), warnings_(warnings) {}
+         std::vector<std::string>* warnings, int threads)
+      : lines_(text),
+        name_(name),
+        limits_(limits),
+        warnings_(warnings),
+        threads_(std::clamp(threads, 1, 64)) {}
 
   motion::Motion run() {
     parse_hierarchy();
@@ -337,28 +347,55 @@ class Parser {
     std::vector<std::vector<int>> axes(nj);
     for (int j = 0; j < nj; ++j) axes[j] = m.skeleton.joints[j].rotation_axes();
 
-    std::vector<double> values(static_cast<size_t>(channels));
-    std::vector<double> angles;
-    for (int f = 0; f < frames; ++f) {
-      if (!lines_.next_nonblank(line)) {
-        fail("file ends after " + std::to_string(f) + " frame lines, but 'Frames:' declares " +
-             std::to_string(frames));
-      }
-      read_frame_line(line, f, values);
-      size_t v = 0;
-      for (int j = 0; j < nj; ++j) {
-        const Joint& joint = m.skeleton.joints[j];
-        angles.clear();
-        for (Channel c : joint.channels) {
-          const double x = values[v++];
-          if (motion::is_rotation(c)) {
-            angles.push_back(x);
-          } else {
-            m.translations(f, 3 * j + motion::channel_axis(c)) = x;
-          }
+    // The frame lines first (a memchr scan), then their numbers by fixed chunks of frames on up to
+    // threads_ threads: each line is read on its own, so the motion is the same for any count.
+    // Errors are reported in the file's order: the first bad line of the first chunk that has one,
+    // and a file that ends early only when the lines it has are good.
+    std::vector<std::string_view> frame_lines(static_cast<size_t>(frames));
+    std::vector<int> line_numbers(static_cast<size_t>(frames));
+    int have = 0;
+    for (; have < frames && lines_.next_nonblank(line); ++have) {
+      frame_lines[static_cast<size_t>(have)] = line;
+      line_numbers[static_cast<size_t>(have)] = lines_.line();
+    }
+    constexpr int kChunkFrames = 64;
+    const int chunks = (have + kChunkFrames - 1) / kChunkFrames;
+    std::vector<std::optional<IoError>> errors(static_cast<size_t>(chunks));
+    const bool threaded = static_cast<long long>(have) * channels >= kThreadedValues;
+    parallel::for_chunks(chunks, threaded ? threads_ : 1, [&](int chunk) {
+      std::vector<double> values(static_cast<size_t>(channels));
+      std::vector<double> angles;
+      const int f1 = std::min(have, (chunk + 1) * kChunkFrames);
+      for (int f = chunk * kChunkFrames; f < f1; ++f) {
+        try {
+          read_frame_line(frame_lines[static_cast<size_t>(f)], f,
+                          line_numbers[static_cast<size_t>(f)], values);
+        } catch (const IoError& e) {
+          errors[static_cast<size_t>(chunk)] = e;
+          return;
         }
-        if (!angles.empty()) m.rotation(f, j) = motion::euler_to_quaternion(axes[j], angles);
+        size_t v = 0;
+        for (int j = 0; j < nj; ++j) {
+          const Joint& joint = m.skeleton.joints[j];
+          angles.clear();
+          for (Channel c : joint.channels) {
+            const double x = values[v++];
+            if (motion::is_rotation(c)) {
+              angles.push_back(x);
+            } else {
+              m.translations(f, 3 * j + motion::channel_axis(c)) = x;
+            }
+          }
+          if (!angles.empty()) m.rotation(f, j) = motion::euler_to_quaternion(axes[j], angles);
+        }
       }
+    });
+    for (const std::optional<IoError>& e : errors) {
+      if (e) throw *e;
+    }
+    if (have < frames) {
+      fail("file ends after " + std::to_string(have) + " frame lines, but 'Frames:' declares " +
+           std::to_string(frames));
     }
     // More frame lines than declared: three.js' BVHLoader reads the declared count and ignores the
     // rest, so a file that loads there (Boxing_Toes.bvh of assimp's test models has one extra
@@ -379,7 +416,8 @@ class Parser {
     return m;
   }
 
-  void read_frame_line(std::string_view line, int frame, std::vector<double>& values) {
+  void read_frame_line(std::string_view line, int frame, int line_number,
+                       std::vector<double>& values) const {
     size_t count = 0;
     size_t i = 0;
     while (i < line.size()) {
@@ -391,20 +429,22 @@ class Parser {
         const std::string_view tok = line.substr(start, i - start);
         double x = 0.0;
         if (!to_double(tok, x)) {
-          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) +
-               " ('" + std::string(tok) + "') is not a number");
+          fail_at(line_number, "value " + std::to_string(count + 1) + " of frame " +
+                                   std::to_string(frame + 1) + " ('" + std::string(tok) +
+                                   "') is not a number");
         }
         if (!std::isfinite(x)) {
-          fail("value " + std::to_string(count + 1) + " of frame " + std::to_string(frame + 1) +
-               " is not finite ('" + std::string(tok) + "')");
+          fail_at(line_number, "value " + std::to_string(count + 1) + " of frame " +
+                                   std::to_string(frame + 1) + " is not finite ('" +
+                                   std::string(tok) + "')");
         }
         values[count] = x;
       }
       ++count;
     }
     if (count != values.size()) {
-      fail("expected " + std::to_string(values.size()) + " values on frame line " +
-           std::to_string(frame + 1) + ", found " + std::to_string(count));
+      fail_at(line_number, "expected " + std::to_string(values.size()) + " values on frame line " +
+                               std::to_string(frame + 1) + ", found " + std::to_string(count));
     }
   }
 
@@ -412,6 +452,7 @@ class Parser {
   const std::string& name_;
   BvhLimits limits_;
   std::vector<std::string>* warnings_;
+  int threads_ = 1;
   motion::Skeleton skel_;
   std::vector<Block> stack_;
   Pending pending_;
@@ -420,14 +461,14 @@ class Parser {
 }  // namespace
 
 motion::Motion parse_bvh(std::string_view text, const std::string& name, const BvhLimits& limits,
-                         std::vector<std::string>* warnings) {
-  return Parser(text, name, limits, warnings).run();
+                         std::vector<std::string>* warnings, int threads) {
+  return Parser(text, name, limits, warnings, threads).run();
 }
 
 motion::Motion read_bvh(const std::string& path, const BvhLimits& limits,
-                        std::vector<std::string>* warnings) {
+                        std::vector<std::string>* warnings, int threads) {
   const std::string text = read_file(path);
-  return parse_bvh(text, path, limits, warnings);
+  return parse_bvh(text, path, limits, warnings, threads);
 }
 
 }  // namespace mamm::io

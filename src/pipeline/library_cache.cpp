@@ -705,7 +705,8 @@ LibraryRead read_library(const std::vector<std::string>& paths, const RunOptions
       f.size = text.size();
       f.hash = hash_bytes(text);
       const size_t before = c.warnings.size();
-      const motion::Motion source = io::parse_bvh(text, p, {}, &c.warnings);
+      const motion::Motion source =
+          io::parse_bvh(text, p, {}, &c.warnings, options.align.thread_count());
       warn.insert(warn.end(), c.warnings.begin() + static_cast<std::ptrdiff_t>(before),
                   c.warnings.end());
       std::string().swap(text);

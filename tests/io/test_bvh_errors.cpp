@@ -3,6 +3,7 @@
 // the reader crash, hang or throw anything but IoError.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -152,4 +153,54 @@ TEST(BvhErrors, BraceInAJointNameIsRefused) {
   std::string ok = kSmall;
   ok.replace(ok.find("ROOT r\n{"), 8, "ROOT r {");
   EXPECT_EQ(error_of(ok), "(no error)");
+}
+
+// Frame lines are read by chunks of 64 frames on several threads (parse_bvh's `threads`): the
+// motion is the same as on one, and the error is still the file's first (a bad value in frame 100
+// is reported, not the one in frame 300 that another thread may reach first, and not the missing
+// frame lines at the end).
+TEST(BvhErrors, ThreadedFrameLinesGiveTheSameMotionAndTheFirstError) {
+  const auto path = test::shared_data() / "motion/cmu_mb/01_01.bvh";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "../shared/data not present";
+  const std::string text = io::read_file(path.string());
+  const motion::Motion one = io::parse_bvh(text, "01_01.bvh", {}, nullptr, 1);
+  const motion::Motion two = io::parse_bvh(text, "01_01.bvh", {}, nullptr, 2);
+  ASSERT_GT(one.frames(), 1000);
+  EXPECT_EQ(one.translations, two.translations);
+  ASSERT_EQ(one.rotations.size(), two.rotations.size());
+  for (size_t i = 0; i < one.rotations.size(); ++i)
+    ASSERT_EQ(one.rotations[i].coeffs(), two.rotations[i].coeffs()) << i;
+
+  // The frame lines' starts, to spoil frames 100 and 300 and drop the last.
+  const size_t motion_at = text.find("Frame Time:");
+  std::vector<size_t> starts;
+  for (size_t p = text.find('\n', motion_at) + 1; p < text.size(); p = text.find('\n', p) + 1) {
+    starts.push_back(p);
+    if (text.find('\n', p) == std::string::npos) break;
+  }
+  ASSERT_GT(starts.size(), 400u);
+  std::string bad = text;
+  for (const size_t frame : {300u, 100u}) bad[starts[frame - 1]] = 'x';
+  bad.resize(starts.back());  // the last frame line gone: the file also ends early
+  for (const int threads : {1, 2, 4}) {
+    SCOPED_TRACE(threads);
+    try {
+      io::parse_bvh(bad, "bad.bvh", {}, nullptr, threads);
+      FAIL() << "no error";
+    } catch (const io::IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("value 1 of frame 100 ("), std::string::npos)
+          << e.what();
+    }
+  }
+  bad = text;
+  bad.resize(starts.back());
+  for (const int threads : {1, 2}) {
+    EXPECT_NE(error_of(bad).find("file ends after"), std::string::npos);
+    try {
+      io::parse_bvh(bad, "bad.bvh", {}, nullptr, threads);
+      FAIL() << "no error";
+    } catch (const io::IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("file ends after"), std::string::npos) << e.what();
+    }
+  }
 }

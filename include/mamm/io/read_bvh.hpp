@@ -32,13 +32,15 @@ struct BvhLimits {
 /// Frame lines beyond the count 'Frames:' declares are ignored, as three.js' BVHLoader ignores
 /// them, and reported in `warnings` (when given) as one line "NAME:LINE: ..." naming the first
 /// line left out; fewer frame lines than declared is an error. Throws IoError ("NAME:LINE: what was
-/// expected") on malformed input; never allocates from an unchecked header number.
+/// expected") on malformed input, the first in the file's order; never allocates from an unchecked
+/// header number. threads: the frame lines' numbers by fixed chunks of 64 frames on up to this many
+/// threads (1 to 64) from 2^15 values; the motion is the same for any count. Default 1.
 motion::Motion parse_bvh(std::string_view text, const std::string& name,
-                         const BvhLimits& limits = {},
-                         std::vector<std::string>* warnings = nullptr);
+                         const BvhLimits& limits = {}, std::vector<std::string>* warnings = nullptr,
+                         int threads = 1);
 
 /// Reads and parses a BVH file (see parse_bvh; warnings name the file by `path`).
 motion::Motion read_bvh(const std::string& path, const BvhLimits& limits = {},
-                        std::vector<std::string>* warnings = nullptr);
+                        std::vector<std::string>* warnings = nullptr, int threads = 1);
 
 }  // namespace mamm::io
