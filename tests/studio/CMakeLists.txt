@@ -72,6 +72,15 @@ add_test(NAME studio_e2e_library
                  --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_library)
 set_tests_properties(studio_e2e_library PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 
+# The viewer frames a newly loaded clip whole: a CMU clip and a Character Creator one (its root
+# joint on the floor under the hips); screenshots land in <build>/tests/studio/e2e_framing/.
+add_test(NAME studio_e2e_framing
+         COMMAND ${MAMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e_framing.mjs --server $<TARGET_FILE:mamm-studio>
+                 --web ${PROJECT_SOURCE_DIR}/web --data ${PROJECT_SOURCE_DIR}/data
+                 --shared ${PROJECT_SOURCE_DIR}/../shared/data
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_framing)
+set_tests_properties(studio_e2e_framing PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+
 # The latency benchmark runs once, quickly, so that it keeps building and working (no timing check).
 add_test(NAME studio_bench_smoke COMMAND $<TARGET_FILE:bench_studio> --reps 1 --full-reps 0)
 set_tests_properties(studio_bench_smoke PROPERTIES TIMEOUT 120)

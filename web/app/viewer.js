@@ -201,9 +201,15 @@ export class Viewer {
     this.grid.position.y = Number.isFinite(clip.floor) ? clip.floor : 0;
     this.buildGround(clip, ext);
     if (frameCamera || !this.framed) {
-      const p = this.root(0);
-      this.controls.target.set(p[0], p[1] * 0.8, p[2]);
-      this.camera.position.set(p[0] + ext * 1.3, ext * 0.9, p[2] + ext * 1.3);
+      // Aimed at the middle of the body's height on the first frame, not at the root joint:
+      // Character Creator and Blender rigs have their root on the floor under the hips (the
+      // camera looked at the feet and cut the body off at the waist).
+      const p = this.root(0), f0 = clip.frames[0];
+      let lo = Infinity, hi = -Infinity;
+      for (let i = 1; i < f0.length; i += 3) { lo = Math.min(lo, f0[i]); hi = Math.max(hi, f0[i]); }
+      const mid = Number.isFinite(lo) ? 0.5 * (lo + hi) : p[1];
+      this.controls.target.set(p[0], mid, p[2]);
+      this.camera.position.set(p[0] + ext * 1.3, mid + ext * 0.35, p[2] + ext * 1.3);
       this.framed = true;
     }
     this.update();
