@@ -60,8 +60,12 @@ int main(int argc, char** argv) {
       "frames, %d frames\n",
       argv[1], lib.frames(), lib.clips.size(), read_s, read.from_cache ? " (cache)" : "", period,
       y.frames());
-  std::printf("%-8s %8s %8s %8s %9s %8s %7s %5s %5s %7s %7s\n", "schedule", "frames", "select_s",
-              "align_s", "structure", "fidelity", "period", "pops", "flips", "height", "skate");
+  // skate: the output's foot skate against the original it was aligned to (the library schedule's
+  // is its selection, the sub-library); out and orig: the output's and that original's own foot
+  // skate (skeleton heights per second), so the outputs of the two schedules compare directly.
+  std::printf("%-8s %8s %8s %8s %9s %8s %7s %5s %5s %7s %7s %7s %7s\n", "schedule", "frames",
+              "select_s", "align_s", "structure", "fidelity", "period", "pops", "flips", "height",
+              "skate", "out", "orig");
   std::stringstream list(schedules);
   for (std::string name; std::getline(list, name, ',');) {
     pipeline::RunOptions o = base;
@@ -72,11 +76,12 @@ int main(int argc, char** argv) {
       continue;
     }
     const motion::PhysicalQuality& ph = out.physical;
-    std::printf("%-8s %8d %8.1f %8.1f %9.3f %8.3f %7.1f %5d %5d %7.3f %6.2fx\n", name.c_str(),
-                out.library.used ? out.library.frames : lib.frames(), out.library.seconds,
-                out.result.seconds, out.quality.structure, out.quality.fidelity,
-                align::dominant_period(out.result.output), ph.pops, ph.flips,
-                std::max(ph.root_height_outside, ph.lowest_height_outside), ph.foot_skate_ratio);
+    std::printf("%-8s %8d %8.1f %8.1f %9.3f %8.3f %7.1f %5d %5d %7.3f %6.2fx %7.4f %7.4f\n",
+                name.c_str(), out.library.used ? out.library.frames : lib.frames(),
+                out.library.seconds, out.result.seconds, out.quality.structure,
+                out.quality.fidelity, align::dominant_period(out.result.output), ph.pops, ph.flips,
+                std::max(ph.root_height_outside, ph.lowest_height_outside), ph.foot_skate_ratio,
+                ph.foot_skate, ph.original_foot_skate);
   }
   return 0;
 }
