@@ -1,8 +1,8 @@
 // Internal to ot/: the products of the factored pass (solve_factored.cpp) for one full block of
 // N plan rows, written as register-tiled loops on Eigen's packets (AVX2 + FMA on the presets'
 // builds, SSE or scalar elsewhere: the same code): z = A W_X with the pass's other terms
-// (form_z), e U_X and e W_X^T (times_u), and the block's small ones, U_Y[rows] B and
-// W_Y[:, rows] (T U_X)[rows] (product).
+// (form_z), and e U_X, e W_X^T and the block's small ones, U_Y[rows] B and W_Y[:, rows]
+// (T U_X)[rows] (product).
 //
 // Why not Eigen's GEMM: the products are r_X = 16 deep (z = A W_X) or 16 wide (e U_X), shapes
 // where Eigen's general kernel spends a good part of its time packing both operands, zeroing
@@ -204,15 +204,6 @@ void product(Eigen::Index rows, const S* e, Eigen::Index lde, const S* u, Eigen:
 template <typename S>
 constexpr bool whole_packet_pairs(Eigen::Index rows) {
   return rows % (2 * pass_kernels_impl::kWidth<S>) == 0;
-}
-
-/// out (N x r, column-major, leading dimension N) = e u, e: N x nx column-major (leading
-/// dimension N), u: nx x r with u(k, j) = u[k * r + j] (so W_X itself serves for e W_X^T, and
-/// U_X transposed for e U_X).
-template <int N, typename S>
-void times_u(const S* e, const S* u, Eigen::Index r, Eigen::Index nx, S* out) {
-  static_assert(N % (2 * pass_kernels_impl::kWidth<S>) == 0, "a block is whole pairs of packets");
-  product<S>(N, e, N, u, r, 1, r, nx, out);
 }
 
 #if defined(__GNUC__)

@@ -67,7 +67,7 @@ struct PassInputs {
   const Vec<S>* a = nullptr;
   const Mat<S>* W_X = nullptr;   // r_X x L_X
   const Mat<S>* U_X = nullptr;   // L_X x r_X
-  const Mat<S>* U_Xt = nullptr;  // U_X transposed (r_X x L_X), for times_u (null: no marginals)
+  const Mat<S>* U_Xt = nullptr;  // U_X transposed (r_X x L_X), for product (null: no marginals)
   const Mat<S>* C = nullptr;     // the cost in z (null: beta is not used)
   const Mat<S>* L0 = nullptr;    // log(initial_plan) (null: gamma is not used)
   bool may_have_zeros = true;    // an entry of z may be -infinity

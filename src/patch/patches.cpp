@@ -67,8 +67,8 @@ namespace {
 // Squared distances |a_i - b_k|^2 in single precision, summed from the differences (no
 // |a|^2 + |b|^2 - 2 a.b, so no cancellation for near frames: each entry is within float
 // rounding of the double value of the float inputs). A: rows x c column-major with rows a
-// multiple of 2 packets (padded), B: nb x c column-major (row k of B at B + k, stride nb).
-// Returns rows x nb. Tiles of 2 packets of A's frames by 4 of B's: 8 accumulators, one
+// multiple of 2 packets (padded), B: nb x c column-major with leading dimension ldb (row k of B at
+// B + k). Returns rows x nb. Tiles of 2 packets of A's frames by 4 of B's: 8 accumulators, one
 // subtraction and one multiply-add per frame pair and channel (the subtractions go to the adder
 // ports beside the multiply-adds), the channels summed in order.
 Eigen::MatrixXf squared_frame_distances_f(const Eigen::MatrixXf& A, const float* B, Eigen::Index nb,

@@ -88,11 +88,11 @@ void check_form_z(Index r, Index nx, bool terms, bool masked, unsigned seed) {
 }
 
 template <typename S>
-void check_times_u(Index r, Index nx, unsigned seed) {
+void check_e_u(Index r, Index nx, unsigned seed) {
   using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
   const Mat e = random<S>(N, nx, seed), ut = random<S>(r, nx, seed + 1);  // u(k, j) = ut(j, k)
   Mat out(N, r);
-  times_u<N, S>(e.data(), ut.data(), r, nx, out.data());
+  product<S>(N, e.data(), N, ut.data(), r, 1, r, nx, out.data());  // e U_X, U_X^T given
   const Eigen::MatrixXd ref = e.template cast<double>() * ut.template cast<double>().transpose();
   for (Index j = 0; j < r; ++j) {
     for (Index i = 0; i < N; ++i) {
@@ -136,10 +136,10 @@ TEST(PassKernels, FormZIsTheInOrderChainWithItsTermsMaskAndRowMax) {
 }
 
 TEST(PassKernels, TimesUIsTheInOrderChainAcrossColumnChunks) {
-  // 600 columns: three of times_u's 256-column chunks, the last partial.
-  check_times_u<float>(16, 600, 4);
-  check_times_u<float>(10, 13, 5);
-  check_times_u<double>(5, 300, 6);
+  // 600 columns: three of product's 256-column chunks, the last partial.
+  check_e_u<float>(16, 600, 4);
+  check_e_u<float>(10, 13, 5);
+  check_e_u<double>(5, 300, 6);
   check_product<float>(64, 32, 16, 7);  // U_Y[rows] B
   check_product<float>(32, 64, 16, 8);  // W_Y[:, rows] (T U_X)[rows]
   check_product<double>(16, 7, 3, 9);
