@@ -18,6 +18,7 @@ option(MAMM_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(MAMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MAMM_CCACHE "Compile through ccache when it is installed (scripts/install-deps.sh installs it): the pip test's module build and rebuilds reuse the objects" ON)
 option(MAMM_NATIVE "Optimise for the building machine's CPU (-march=native; the presets turn it on: builds run where they are used)" OFF)
+option(MAMM_AVX512 "With MAMM_NATIVE: use AVX-512 where the building CPU has it (OFF: AVX2/FMA only, -mno-avx512f)" ON)
 
 if(MAMM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   find_program(MAMM_CCACHE_PROGRAM ccache)
@@ -49,15 +50,32 @@ if(MAMM_SANITIZE)
   target_link_options(mamm_flags INTERFACE -fsanitize=address,undefined)
 endif()
 if(MAMM_NATIVE)
-  # AVX2/FMA where the CPU has them, but not AVX-512: GCC 12 reports false maybe-uninitialized
-  # warnings inside its AVX-512 headers through Eigen, and valgrind (callgrind) cannot run it.
+  # Everything the building CPU has, AVX-512 included unless MAMM_AVX512 is OFF. On this project's
+  # machine (AMD Zen 5, full-width 512-bit FMA units) AVX-512 doubles Eigen's float GEMM rate
+  # (78 -> 153 GFLOP/s) and the solver's pass: the paper's case aligns in 0.41 s instead of 0.58
+  # (docs/speed.md, step 36). Turn it OFF for valgrind (callgrind cannot run AVX-512) or on CPUs
+  # whose AVX-512 is slower than their AVX2.
   include(CheckCXXCompilerFlag)
+  include(CheckCXXSourceCompiles)
   check_cxx_compiler_flag("-march=native -mno-avx512f" MAMM_HAS_NATIVE_NO_AVX512)
-  if(MAMM_HAS_NATIVE_NO_AVX512)
-    target_compile_options(mamm_flags INTERFACE -march=native -mno-avx512f)
+  set(CMAKE_REQUIRED_FLAGS "-march=native")
+  check_cxx_source_compiles("#ifndef __AVX512F__\n#error no AVX-512F\n#endif\nint main() {}"
+                            MAMM_NATIVE_HAS_AVX512)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(MAMM_AVX512 OR NOT MAMM_HAS_NATIVE_NO_AVX512)
+    set(MAMM_ARCH_FLAGS -march=native)  # also handed on to installed targets' users (MammInstall)
+    if(MAMM_NATIVE_HAS_AVX512 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+       AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      # GCC 12's own AVX-512 headers write "__m512 __Y = __Y;" for an unused operand, and every
+      # intrinsic inlined from them (thousands, through Eigen) is then reported as a possibly
+      # uninitialised read (GCC bug 105593, fixed in 13). The asan and fuzz builds, which do not
+      # use -march=native, keep both warnings on for our code.
+      target_compile_options(mamm_flags INTERFACE -Wno-maybe-uninitialized -Wno-uninitialized)
+    endif()
   else()
-    target_compile_options(mamm_flags INTERFACE -march=native)
+    set(MAMM_ARCH_FLAGS -march=native -mno-avx512f)  # AVX2/FMA where the CPU has them
   endif()
+  target_compile_options(mamm_flags INTERFACE ${MAMM_ARCH_FLAGS})
 endif()
 
 include(GNUInstallDirs)

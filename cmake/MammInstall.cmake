@@ -15,12 +15,8 @@ get_property(mamm_installed GLOBAL PROPERTY MAMM_INSTALLED_TARGETS)
 # that uses them must be compiled with the same flags, or the two disagree on struct layouts. So
 # the installed targets hand the flags on to their users.
 if(MAMM_NATIVE)
-  set(mamm_arch_flags -march=native)
-  if(MAMM_HAS_NATIVE_NO_AVX512)
-    list(APPEND mamm_arch_flags -mno-avx512f)
-  endif()
   foreach(t ${mamm_installed})
-    foreach(f ${mamm_arch_flags})
+    foreach(f ${MAMM_ARCH_FLAGS})  # CMakeLists.txt: -march=native, -mno-avx512f without MAMM_AVX512
       target_compile_options(${t} INTERFACE $<INSTALL_INTERFACE:${f}>)
     endforeach()
   endforeach()

@@ -1,16 +1,17 @@
 // Internal to ot/: e = exp(z - shift) over one column of a row block, with the row sums, in the
 // solver's innermost loop (solve_factored.cpp).
 //
-// Single precision uses the same range reduction and degree-6 polynomial as Eigen's vectorised
-// expf (Cephes: x = m ln 2 + r, |r| <= ln 2 / 2), but forms 2^m by writing m + 127 into the
-// exponent bits. Eigen scales by 2^m in four multiplications so that any m is safe; here the
-// argument is clamped to [-87.33, 0] first (z <= shift: the shift is the row max), so 2^m is a
-// normal float and one multiplication is exact. Measured on the bench machine: 0.28 ns per entry
-// against Eigen's 0.51 (exp and the row sum of a 32 x 584 block, one core), and the same value to
-// the last bit for arguments in [-87, 0] (tests/ot/test_shifted_exp.cpp; between -87.33 and -87
-// the results are near FLT_MIN and may round differently). Below -87.33 (e^-87.33 ~ 1.2e-38) the
-// result is about 1.2e-38 instead of a smaller number: invisible next to the row's largest entry,
-// 1. Double precision uses Eigen's exp.
+// Single precision uses the range reduction and degree-6 polynomial of Eigen's generic
+// vectorised expf, pexp_float (Cephes: x = m ln 2 + r, |r| <= ln 2 / 2; Eigen's SSE and AVX
+// packets use it, its AVX-512 packets have an expf of their own with a one-part ln 2), but forms
+// 2^m by writing m + 127 into the exponent bits. Eigen scales by 2^m in four multiplications so
+// that any m is safe; here the argument is clamped to [-87.33, 0] first (z <= shift: the shift is
+// the row max), so 2^m is a normal float and one multiplication is exact. Measured on the bench
+// machine: 0.28 ns per entry against Eigen's 0.51 (exp and the row sum of a 32 x 584 block, one
+// core, AVX2), and the same value as pexp_float to the last bit for arguments in [-87, 0]
+// (tests/ot/test_shifted_exp.cpp; between -87.33 and -87 the results are near FLT_MIN and may
+// round differently). Below -87.33 (e^-87.33 ~ 1.2e-38) the result is about 1.2e-38 instead of a
+// smaller number: invisible next to the row's largest entry, 1. Double precision uses Eigen's exp.
 #pragma once
 
 #include <Eigen/Core>

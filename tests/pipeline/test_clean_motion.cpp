@@ -297,10 +297,14 @@ TEST(CleanMotion, FeetDoNotSinkBelowTheOriginalsGround) {
 // Character Creator punches 002_05 on the circle: the root goes 9 units and turns 71 degrees over
 // the loop, the left foot planted throughout). One spot held all round put the foot 0.23 heights
 // from where the next round's carried first frame has it: a pop at the seam. The spot now slides
-// evenly over the loop instead.
+// evenly over the loop instead. On the default schedule: a circle's distances are the same under
+// any shift in time, so its many equally good plans make the --quick schedule's output follow the
+// rounding (with AVX-512 its skate here went 0.78 -> 1.36x the original's; the default's 0.58x).
 TEST(CleanMotion, AFootPlantedThroughALoopDoesNotPopAtTheSeam) {
-  const std::optional<QuickCircle> q = quick_circle("cmu_cc", "002_05", true);
+  std::optional<QuickCircle> q = quick_circle("cmu_cc", "002_05", true);
   if (!q) GTEST_SKIP() << "../shared/data not present";
+  q->options.align.stages = pipeline::RunOptions{}.align.stages;
+  q->options.align.rounds = pipeline::RunOptions{}.align.rounds;
   const pipeline::PreparedOriginal& original = q->original;
   const pipeline::Outcome locked = pipeline::run_alignment(original, q->circle.control, q->options);
   ASSERT_TRUE(locked.ok()) << locked.result.message;
