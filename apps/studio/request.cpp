@@ -213,9 +213,9 @@ control::Sequence parse_labels(const json& c) {
 // ranges and messages as the CLI and Python), plus the studio's own refine and warm.
 void parse_options(const json& o, AlignRequest& r) {
   static const std::vector<const char*> kShared = {
-      "alpha",     "lambda",     "epsilon",     "loop",          "stages",    "rounds",
-      "patch",     "iterations", "normalize",   "schedule",      "precision", "seconds",
-      "foot_lock", "carry_root", "speed_limit", "library_budget"};
+      "alpha",     "lambda",     "epsilon",      "loop",        "stages",        "rounds",
+      "patch",     "iterations", "normalize",    "schedule",    "precision",     "seconds",
+      "foot_lock", "carry_root", "plant_glides", "speed_limit", "library_budget"};
   static const std::vector<const char*> kAllowed = [] {
     std::vector<const char*> k = kShared;
     k.insert(k.end(), {"refine", "warm"});

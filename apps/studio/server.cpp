@@ -92,7 +92,7 @@ json defaults_json(const WorkspaceLimits& limits) {
   json options = json::object();
   for (const char* key : {"alpha", "lambda", "epsilon", "loop", "stages", "rounds", "patch",
                           "iterations", "normalize", "schedule", "precision", "foot_lock",
-                          "carry_root", "speed_limit", "library_budget"}) {
+                          "carry_root", "plant_glides", "speed_limit", "library_budget"}) {
     options[key] = all[key];
   }
   return {{"fps", kFps},

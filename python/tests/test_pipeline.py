@@ -202,7 +202,7 @@ def test_align_defaults_come_from_the_cpp_struct():
                  "fps": 30.0, "trim": "auto", "range": None, "control_type": None, "control_fps": None,
                  "sigma": 2.0, "standardize": False, "control_range": None, "seconds": None,
                  "up": "auto", "foot_lock": True, "carry_root": True,
-                 "speed_limit": 1.2}
+                 "plant_glides": True, "speed_limit": 1.2}
     doc = mamm.align.__doc__
     for key in d:
         assert re.search(rf"^  {'lam .lambda.' if key == 'lambda' else key}: ", doc, re.M), key

@@ -627,12 +627,53 @@ Motion RootCarrier::carry(const Motion& motion, const Eigen::MatrixXd& contacts)
   return out;
 }
 
-Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& contacts,
+GlideContacts::GlideContacts(const Feet& feet, const UpAxis& up, double floor, int ramp)
+    : columns_(feet.contact_joints()),
+      up_(up),
+      floor_(floor),
+      ramp_(std::max(1, ramp)),
+      run_(columns_.size(), 0) {}
+
+Eigen::MatrixXd GlideContacts::raise(const Motion& motion, const Eigen::MatrixXd& contacts) {
+  Eigen::MatrixXd out = contacts;
+  const int nf = motion.frames();
+  const Eigen::Index nc = static_cast<Eigen::Index>(columns_.size());
+  if (nf == 0 || nc == 0 || motion.joints() == 0) return out;
+  const Vector3d upv = up_.vector();
+  const Eigen::MatrixXd fk = forward_kinematics(motion);
+  const double extent = motion.skeleton.rest_extent();
+  const double band = kGlideBand * extent;
+  const double slow = kGlideSpeed * extent / motion.fps;  // file units a frame
+  std::vector<Vector3d> relative(static_cast<size_t>(nc));
+  for (int f = 0; f < nf; ++f) {
+    const Vector3d root = motion.translation(f, 0);
+    const bool travels = have_last_ && ground(root - last_root_, upv).norm() > slow;
+    for (Eigen::Index k = 0; k < nc; ++k) {
+      const size_t u = static_cast<size_t>(k);
+      const Vector3d p = at(fk, f, columns_[u]);
+      relative[u] = ground(p - root, upv);
+      const bool rides =
+          travels && p.dot(upv) - floor_ <= band && (relative[u] - last_relative_[u]).norm() < slow;
+      int& run = run_[u];
+      run = rides ? run + 1 : 0;
+      if (run == 0) continue;
+      const double w = smoothstep(static_cast<double>(run) / static_cast<double>(ramp_));
+      double& c = out(f, k);
+      if (std::isnan(c) || c < w) c = w;
+    }
+    have_last_ = true;
+    last_root_ = root;
+    last_relative_ = relative;
+  }
+  return out;
+}
+
+Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& votes,
                  const UpAxis& up, const FootLockOptions& options) {
   const int nf = motion.frames();
   const int nj = motion.joints();
   const std::vector<int> columns = feet.contact_joints();
-  check_contacts(contacts, nf, columns, "foot_lock");
+  check_contacts(votes, nf, columns, "foot_lock");
   if (options.blend_frames < 0)
     throw std::invalid_argument("foot_lock: blend_frames must be at least 0");
   if (!(options.lift >= 0.0))
@@ -645,8 +686,13 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   check_carry(options, "foot_lock");
 
   if (nf == 0) return motion;
-  // The root carried by the planted feet first (options.carry_root), then the legs locked on it
-  // (the legs' IK changes rotations only, so out's root stays the carried one throughout).
+  // The votes with the glides planted (options.glide), then the root carried by the planted feet
+  // (options.carry_root), then the legs locked on it (the legs' IK changes rotations only, so
+  // out's root stays the carried one throughout).
+  const Eigen::MatrixXd contacts =
+      options.glide && !options.swing.empty()
+          ? GlideContacts(feet, up, options.swing.floor, options.blend_frames).raise(motion, votes)
+          : votes;
   Motion out = options.carry_root ? RootCarrier(feet, up, options).carry(motion, contacts) : motion;
   const Vector3d upv = up.vector();
   const int blend = options.blend_frames;
@@ -811,7 +857,8 @@ FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLoc
       up_(up),
       options_(options),
       legs_(feet.legs.size()),
-      carrier_(feet, up, options) {
+      carrier_(feet, up, options),
+      glide_(feet, up, options.swing.floor, options.blend_frames) {
   if (options.blend_frames < 0)
     throw std::invalid_argument("FootLockStream: blend_frames must be at least 0");
   if (options.loop) throw std::invalid_argument("FootLockStream: a stream does not loop");
@@ -820,10 +867,10 @@ FootLockStream::FootLockStream(const Feet& feet, const UpAxis& up, const FootLoc
                                 std::to_string(options.lift) + ")");
 }
 
-Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contacts) {
+Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& votes) {
   const int nf = motion.frames();
   const std::vector<int> columns = feet_.contact_joints();
-  check_contacts(contacts, nf, columns, "FootLockStream");
+  check_contacts(votes, nf, columns, "FootLockStream");
   if (joints_ >= 0 && motion.joints() != joints_) {
     throw std::invalid_argument("FootLockStream: frames of " + std::to_string(motion.joints()) +
                                 " joints after frames of " + std::to_string(joints_));
@@ -831,7 +878,9 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& contact
   check_legs(motion, feet_, "FootLockStream");
   joints_ = motion.joints();
   if (nf == 0) return motion;
-  // The root carried by the planted feet first (options.carry_root), as foot_lock does.
+  // The glides planted and the root carried by the planted feet first, as foot_lock does.
+  const Eigen::MatrixXd contacts =
+      options_.glide && !options_.swing.empty() ? glide_.raise(motion, votes) : votes;
   Motion out = options_.carry_root ? carrier_.carry(motion, contacts) : motion;
   const Vector3d upv = up_.vector();
   const int blend = options_.blend_frames;

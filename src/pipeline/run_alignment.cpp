@@ -218,6 +218,7 @@ Outcome run_dense_alignment(const PreparedOriginal& original, const PreparedCont
       fl.loop = options.align.loop;
       fl.swing = original.swing;
       fl.carry_root = options.carry_root;
+      fl.glide = options.plant_glides;
       // Hard keyframes win: their patches keep the original's pose exactly, so no lock (nor the
       // fade after one) reaches into them.
       Eigen::MatrixXd lock = o.contacts;

@@ -382,6 +382,13 @@ const std::vector<Entry>& entries() {
         [](R& o, const json& v, const std::string& k) { o.carry_root = boolean(v, k); },
         [](const R& o) { return json(o.carry_root); });
     add(
+        "plant_glides", "on|off",
+        "with the foot lock, a foot that stays on the floor while the root travels and the foot "
+        "does not move under the body counts as planted, so a blend frozen in mid-step stands "
+        "instead of sliding; off for an original that slides on purpose (default on)",
+        [](R& o, const json& v, const std::string& k) { o.plant_glides = boolean(v, k); },
+        [](const R& o) { return json(o.plant_glides); });
+    add(
         "speed_limit", "X",
         "no output frame moves its joints faster than X times the original's fastest frame "
         "does: where the blend sweeps through poses faster, the pose falls behind it and catches "

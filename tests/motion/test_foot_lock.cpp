@@ -736,6 +736,10 @@ TEST(FootLock, SkimmingFootIsLiftedToTheClearance) {
   o.swing.floor = top - 0.05 * height;
   o.swing.min_speed = {0.15 * height};
   o.swing.height = {0.07 * height};  // 0.02 above the higher joint
+  // The slide is a frozen pose travelling with its foot in the floor band: a glide, which
+  // GlideContacts would plant (FootLock.ABlendFrozenInMidStepStandsInsteadOfGliding). This test is
+  // the lift's.
+  o.glide = false;
   Eigen::MatrixXd contacts = Eigen::MatrixXd::Zero(nf, 4);
   contacts.block(14, column_of(s.feet, leg.ankle), 12, 1).setOnes();
   const motion::Motion lifted = motion::foot_lock(s.input, s.feet, contacts, s.up, o);
@@ -1343,4 +1347,147 @@ TEST(RootCarrier, ARealWalkCarriedByItsOwnContactsTravelsAsItDid) {
   EXPECT_GT(carried, 0.9 * path);
   EXPECT_LT(q.foot_skate_ratio, 1.0);
   EXPECT_EQ(q.pops, 0);
+}
+
+namespace {
+
+/// smoothstep(x) on [0, 1], as the lock's fades.
+double smooth(double x) { return x * x * (3.0 - 2.0 * x); }
+
+/// A ground-plane unit vector (any one, perpendicular to up).
+Vector3d ground_direction(const motion::UpAxis& up) {
+  const Vector3d u = up.vector();
+  return ground(std::abs(u.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY(), u).normalized();
+}
+
+/// The walk's planted-left-foot pose held still while its root travels a skeleton height a second
+/// (a blend frozen in mid-step gliding over the floor), and the walk's floor.
+struct Glide {
+  motion::Motion original, input;
+  motion::Feet feet;
+  motion::UpAxis up;
+  double floor = 0.0;
+};
+
+Glide make_glide(int frames) {
+  Glide g;
+  g.original = walk();
+  g.up = motion::guess_up_axis(g.original);
+  g.feet = cmu_feet(g.original.skeleton);
+  const int pose = planted_frame(g.original, g.feet, g.up);
+  const double height = g.original.skeleton.rest_extent();
+  g.input = frozen(g.original, pose, frames, 0, ground_direction(g.up) * height / g.original.fps);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(g.original);
+  g.floor = motion::floor_height(fk, g.feet, g.up);
+  return g;
+}
+
+}  // namespace
+
+TEST(GlideContacts, AFootThatRidesWithATravellingRootOnTheFloorIsPlanted) {
+  // Every contact joint of the frozen pose that lies in the floor band gets 0 at the first frame
+  // (no step yet), then smoothstep(k / 4) for the k-th frame of the glide: planted (>= 0.3) from
+  // the second frame, fully from the fourth; a joint above the band keeps its vote.
+  const Glide g = make_glide(20);
+  const double height = g.input.skeleton.rest_extent();
+  const Eigen::MatrixXd fk = motion::forward_kinematics(g.input);
+  const std::vector<int> joints = g.feet.contact_joints();
+  const Eigen::MatrixXd votes = Eigen::MatrixXd::Zero(20, static_cast<Eigen::Index>(joints.size()));
+  const Eigen::MatrixXd raised =
+      motion::GlideContacts(g.feet, g.up, g.floor, 4).raise(g.input, votes);
+  int low = 0;
+  for (size_t k = 0; k < joints.size(); ++k) {
+    const bool in_band =
+        at(fk, 0, joints[k]).dot(g.up.vector()) - g.floor <= motion::kGlideBand * height;
+    low += in_band ? 1 : 0;
+    for (int f = 0; f < 20; ++f) {
+      const double want = !in_band || f == 0 ? 0.0 : smooth(std::min(1.0, f / 4.0));
+      EXPECT_DOUBLE_EQ(raised(f, static_cast<Eigen::Index>(k)), want)
+          << "joint " << k << " frame " << f;
+    }
+  }
+  EXPECT_GE(low, 1) << "the planted foot of the pose lies in the floor band";
+  // A higher vote is kept; a root that does not travel is no glide.
+  const Eigen::MatrixXd high = Eigen::MatrixXd::Constant(20, votes.cols(), 0.9);
+  const Eigen::MatrixXd kept = motion::GlideContacts(g.feet, g.up, g.floor, 4).raise(g.input, high);
+  EXPECT_EQ(kept.cwiseMax(high), kept);
+  EXPECT_EQ(kept.bottomRows(10).minCoeff(), 0.9) << "joints above the band keep 0.9";
+  EXPECT_EQ(kept.bottomRows(10).maxCoeff(), 1.0);
+  const motion::Motion still =
+      frozen(g.original, planted_frame(g.original, g.feet, g.up), 20, 0, Vector3d::Zero());
+  EXPECT_EQ(motion::GlideContacts(g.feet, g.up, g.floor, 4).raise(still, votes), votes);
+  // Causal: fed in chunks, the same weights.
+  motion::GlideContacts chunked(g.feet, g.up, g.floor, 4);
+  Eigen::MatrixXd parts(20, votes.cols());
+  for (const auto& [first, count] : {std::pair{0, 3}, {3, 7}, {10, 10}})
+    parts.middleRows(first, count) =
+        chunked.raise(slice(g.input, first, count), votes.middleRows(first, count));
+  EXPECT_EQ(parts, raised);
+}
+
+TEST(GlideContacts, ARealWalkHasNoGlides) {
+  // Real steps move the foot under the body (a planted foot relative to the travelling root, a
+  // swinging one faster still), so the bundled walk's own contacts are all but unchanged: of its
+  // 688 frames x 4 contact joints, a handful of single frames are raised, and at most a frame or
+  // two newly planted.
+  const motion::Motion m = walk();
+  const motion::Feet feet = cmu_feet(m.skeleton);
+  const motion::UpAxis up = motion::guess_up_axis(m);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(m);
+  const double floor = motion::floor_height(fk, feet, up);
+  const Eigen::MatrixXd votes = motion::detect_contacts(m, fk, feet, up, floor);
+  const Eigen::MatrixXd raised = motion::GlideContacts(feet, up, floor, 4).raise(m, votes);
+  int changed = 0, planted = 0;
+  for (Eigen::Index f = 0; f < votes.rows(); ++f) {
+    for (Eigen::Index k = 0; k < votes.cols(); ++k) {
+      const double v = std::isnan(votes(f, k)) ? 0.0 : votes(f, k);
+      if (raised(f, k) == votes(f, k) || (std::isnan(raised(f, k)) && std::isnan(votes(f, k))))
+        continue;
+      ++changed;
+      if (raised(f, k) >= 0.3 && v < 0.3) ++planted;
+    }
+  }
+  std::cout << "[ figures  ] the walk's own contacts: " << changed << " of " << votes.size()
+            << " raised, " << planted << " newly planted\n";
+  EXPECT_LE(changed, votes.size() / 200);
+  EXPECT_LE(planted, 2);
+}
+
+TEST(FootLock, ABlendFrozenInMidStepStandsInsteadOfGliding) {
+  // The frozen pose travelling a skeleton height a second with no vote on any foot: without the
+  // glide the lock leaves it sliding at the root's speed; with it (the default, given the swing
+  // clearance, which has the floor) the foot in the band is planted from the second frame and the
+  // root stops with it within the ramp, the planted ankle still from then on.
+  const Glide g = make_glide(40);
+  const double height = g.input.skeleton.rest_extent();
+  const Vector3d u = g.up.vector();
+  const Eigen::MatrixXd fk0 = motion::forward_kinematics(g.original);
+  motion::FootLockOptions o;
+  o.swing = motion::swing_clearance(g.original, fk0, g.feet, g.up, g.floor);
+  ASSERT_FALSE(o.swing.empty());
+  const Eigen::MatrixXd votes = Eigen::MatrixXd::Zero(40, 4);
+  auto travel = [&](const motion::Motion& m) {
+    return ground(m.translation(39, 0) - m.translation(0, 0), u).norm();
+  };
+  const double input_travel = travel(g.input);
+  ASSERT_NEAR(input_travel, 39.0 * height / g.input.fps, 1e-9 * height);
+  motion::FootLockOptions off = o;
+  off.glide = false;
+  const motion::Motion slid = motion::foot_lock(g.input, g.feet, votes, g.up, off);
+  EXPECT_NEAR(travel(slid), input_travel, 1e-9 * height);
+  const motion::Motion stood = motion::foot_lock(g.input, g.feet, votes, g.up, o);
+  std::cout << "[ figures  ] a frozen pose gliding 1 height a second: the root travels "
+            << travel(stood) / input_travel << " of the glide's path with the glide planted\n";
+  EXPECT_LT(travel(stood), 4.0 * height / g.input.fps);
+  const Eigen::MatrixXd fk = motion::forward_kinematics(stood);
+  const int ankle = g.feet.legs[0].ankle;
+  for (int f = 5; f < 40; ++f) {
+    EXPECT_LT(ground(at(fk, f, ankle) - at(fk, 4, ankle), u).norm(), 1e-6 * height) << f;
+  }
+  // The stream lock, chunk by chunk, plants it too.
+  motion::FootLockStream stream(g.feet, g.up, o);
+  const motion::Motion a = stream.lock(slice(g.input, 0, 13), votes.topRows(13));
+  const motion::Motion b = stream.lock(slice(g.input, 13, 27), votes.bottomRows(27));
+  EXPECT_LT(ground(b.translation(26, 0) - a.translation(0, 0), u).norm(),
+            4.0 * height / g.input.fps);
 }

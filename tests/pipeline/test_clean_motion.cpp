@@ -269,6 +269,36 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
   EXPECT_LE(lifted.physical.lowest_height_outside, 0.02);
 }
 
+// Glides: a constant label asks for patches that are all alike, and the plan spreads each of its
+// rows over the phases of the run/jog 002_03, so the blended pose freezes in mid-step while the
+// root still travels at the run's speed; the vote, split between the phases, planted no foot, and
+// the character slid over the floor for 3 s at a time (1.5x the original's foot skate, 1.5 skeleton
+// heights a second). A foot that stays on the floor and still under a travelling root is now
+// planted (plant_glides, motion::GlideContacts), so the frozen pose stands.
+TEST(CleanMotion, ABlendFrozenInMidStepStandsInsteadOfGliding) {
+  const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_03.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
+  const pipeline::RunOptions o;  // the default schedule: this clip is 86 frames
+  const pipeline::PreparedOriginal original =
+      pipeline::prepare_original(io::read_bvh(clip.string()), o, "002_03");
+  const clean_motion::Control labels = clean_motion::controls(o, test::shared_data())[2];
+  ASSERT_EQ(labels.name, "labels");
+  pipeline::RunOptions off = o;
+  off.plant_glides = false;
+  const pipeline::Outcome stood = pipeline::run_alignment(original, labels.control, o);
+  const pipeline::Outcome slid = pipeline::run_alignment(original, labels.control, off);
+  ASSERT_TRUE(stood.ok() && slid.ok());
+  std::cout << "[ figures  ] 002_03 x labels: foot skate " << slid.physical.foot_skate_ratio
+            << "x the original's with the glides as blended, " << stood.physical.foot_skate_ratio
+            << "x with them planted\n";
+  EXPECT_GT(slid.physical.foot_skate_ratio, 1.3);
+  EXPECT_LE(stood.physical.foot_skate_ratio, 0.5);
+  EXPECT_EQ(stood.physical.pops, 0);
+  EXPECT_EQ(stood.physical.flips, 0);
+  EXPECT_LE(stood.physical.lowest_height_outside, 0.02);
+  EXPECT_LE(stood.physical.root_height_outside, 0.02);
+}
+
 // The ground: a blend of poses can put a foot through the floor further than any frame of the
 // original did. A kick of the Character Creator library (005_09: one leg swung up to 1.2 skeleton
 // heights) on the 20 s circle sinks the toes of the standing leg 0.09 heights below the lowest the

@@ -57,6 +57,48 @@ struct FootLockOptions {
   /// carries it fully (a smoothstep between). Defaults: 0.3 (threshold's default) and 0.6.
   double carry_from = 0.3;
   double carry_full = 0.6;
+  /// A foot that rides along with a travelling root on the floor counts as planted (GlideContacts;
+  /// needs `swing`, for its floor). Default: true.
+  bool glide = true;
+};
+
+/// Contacts for a glide (FootLockOptions::glide): a blend of many phases of a step (a plan spread
+/// over a walk or run cycle, as a constant label or a still stretch of control asks for) freezes
+/// the pose while the root still travels at the blended speed, so the character slides over the
+/// floor with its feet held still under it, and the vote, split between the phases, calls no foot
+/// planted (CC 002_03, a run, aligned to labels: both feet in the floor band for 3 s at a time at
+/// 1.5 skeleton heights a second, votes 0.27-0.30). A person cannot travel without stepping, so a
+/// contact joint that stays in the floor band (within kGlideBand of the skeleton's rest extent of
+/// `floor`) while its ground-plane step relative to the root is slower, and the root's own faster,
+/// than kGlideSpeed skeleton heights a second, for k frames in a row, gets the weight smoothstep(k
+/// / ramp) if its vote is lower, the run's k counted from 1 at its first frame: planted from the
+/// second frame of a glide at the default ramp (4), fully weighted from the fourth. The foot lock
+/// then holds the foot and RootCarrier stops the root with it. Causal (frame f from frames up to
+/// f), so foot_lock and FootLockStream, which keep one across chunks, give the same weights.
+/// GlideContacts' floor band, as a fraction of the skeleton's rest extent: ALGORITHM.md §7's
+/// contact band.
+inline constexpr double kGlideBand = 0.03;
+/// GlideContacts' speed bound, skeleton heights per second: detect_contacts' speed tolerance.
+inline constexpr double kGlideSpeed = 0.15;
+
+class GlideContacts {
+ public:
+  /// floor: the clip's floor along up (file units); ramp >= 1 frames.
+  GlideContacts(const Feet& feet, const UpAxis& up, double floor, int ramp);
+  /// `contacts` (the rows of `motion`'s frames, continuing earlier calls' frames) with each glide's
+  /// weight where it is higher. The caller checks the shapes.
+  Eigen::MatrixXd raise(const Motion& motion, const Eigen::MatrixXd& contacts);
+
+ private:
+  std::vector<int> columns_;
+  UpAxis up_;
+  double floor_;
+  int ramp_;
+  bool have_last_ = false;
+  Eigen::Vector3d last_root_ = Eigen::Vector3d::Zero();
+  /// Per contact joint: its ground-plane position minus the root's, last frame.
+  std::vector<Eigen::Vector3d> last_relative_;
+  std::vector<int> run_;  ///< per contact joint: frames in a row it has glided
 };
 
 /// The root's ground-plane travel taken from the planted feet, frame by frame (causal: frame f
@@ -118,10 +160,12 @@ struct HeadingHoldState {
 /// root never stretches the leg up off the ground. Hip and knee rotations are solved by a
 /// two-bone IK (knee bends in the plane it already bends in, bone lengths kept exactly), and the
 /// ankle's global orientation is kept, so the foot does not tilt (also in the blends) and the toe
-/// moves with the ankle. First, with options.carry_root (the default), the root is carried by the
-/// planted feet (RootCarrier); then the legs are locked on that motion, and its root motion and
-/// every joint off the legs' chains are unchanged. Out-of-reach targets are
-/// approached as far as the leg reaches (the leg straightens, never flips). Pure.
+/// moves with the ankle. First, with options.glide and options.swing (the defaults in the
+/// pipeline), the glides are planted (GlideContacts: a foot that rides with a travelling root on
+/// the floor); then, with options.carry_root (the default), the root is carried by the planted feet
+/// (RootCarrier); then the legs are locked on that motion, and its root motion and every joint off
+/// the legs' chains are unchanged. Out-of-reach targets are approached as far as the leg reaches
+/// (the leg straightens, never flips). Pure.
 ///
 /// Blending: a run's lock starts where the input's ankle is, so frames before a run are left as
 /// they are. After a run the ankle's target is the input's ankle moved by the offset the run ended
@@ -264,6 +308,7 @@ class FootLockStream {
   FootLockOptions options_;
   std::vector<LegState> legs_;
   RootCarrier carrier_;
+  GlideContacts glide_;
   int frames_ = 0;
   int joints_ = -1;
 };

@@ -60,6 +60,11 @@ struct RunOptions {
   /// With the foot lock, the root travels as far as the planted feet take it before the legs are
   /// locked (motion::FootLockOptions::carry_root, motion::RootCarrier). Default: true.
   bool carry_root = true;
+  /// With the foot lock, a foot that stays on the floor while the root travels and the foot does
+  /// not move under the body counts as planted (motion::FootLockOptions::glide,
+  /// motion::GlideContacts): a blend frozen in mid-step stands instead of sliding. Off for an
+  /// original that slides on purpose (skating). Default: true.
+  bool plant_glides = true;
   /// No output frame's joints move faster than this many times the original's fastest step
   /// (motion::limit_pose_speed on PreparedOriginal::largest_step; pops count frames past 1.5x):
   /// where the blend sweeps through poses faster, the pose falls behind it and catches up. 0 to
