@@ -432,6 +432,19 @@ std::vector<double> ground_speeds(const Eigen::MatrixXd& fk, int j, const UpAxis
 /// contact share (interpolated, as here: 378 clean, 1.05, 110).
 constexpr double kSwingQuantile = 0.1;
 
+/// From this speed on (skeleton heights per second, a bin edge: 4x detect_contacts' speed
+/// tolerance) a foot is swinging, and SwingClearance keeps it at least kSwingAboveBand skeleton
+/// heights above the floor, just above ALGORITHM.md §7's 3 % contact band, whatever the quantile.
+/// A clip whose own fast toes pass low (the Character Creator kicks and dances 005_07 and 005_12:
+/// its 10th percentile inside the band) had its blends' lift-offs and landings sweep along the
+/// floor at 2-3.5 skeleton heights a second, and their outputs spend fewer frames planted than the
+/// original, so those frames weigh more in the output's skate. bench_clean_motion (with the glides
+/// planted): default schedule 584 -> 592 clean of 600 from 0.6 (590 from 1.2, 585 from 2.4),
+/// --quick 572 -> 581 (577 from 1.2), none made worse; the outputs whose feet are on the floor less
+/// than 0.8x as often as the original's 105 -> 116 (108 from 1.2).
+constexpr double kSwingAboveBandFrom = 0.6;
+constexpr double kSwingAboveBand = 0.031;
+
 std::vector<int> foot_joints(const Skeleton& skeleton, const Leg& leg) {
   std::vector<int> out;
   const int nj = static_cast<int>(skeleton.joints.size());
@@ -501,7 +514,9 @@ SwingClearance swing_clearance(const Motion& motion, const Eigen::MatrixXd& fk, 
     std::vector<double>& h = bins[i];
     if (h.size() < 10) continue;
     out.min_speed.push_back(edges[i] * extent);
-    out.height.push_back(percentile(h, kSwingQuantile));
+    double clearance = percentile(h, kSwingQuantile);
+    if (edges[i] >= kSwingAboveBandFrom) clearance = std::max(clearance, kSwingAboveBand * extent);
+    out.height.push_back(clearance);
   }
   return out;
 }

@@ -274,7 +274,8 @@ TEST(CleanMotion, SwingClearanceKeepsBlendedFeetOffTheFloor) {
 // root still travels at the run's speed; the vote, split between the phases, planted no foot, and
 // the character slid over the floor for 3 s at a time (1.5x the original's foot skate, 1.5 skeleton
 // heights a second). A foot that stays on the floor and still under a travelling root is now
-// planted (plant_glides, motion::GlideContacts), so the frozen pose stands.
+// planted (plant_glides, motion::GlideContacts), so the frozen pose stands, and the root travels
+// only while the blend steps.
 TEST(CleanMotion, ABlendFrozenInMidStepStandsInsteadOfGliding) {
   const auto clip = test::shared_data() / "motion" / "cmu_cc" / "002_03.bvh";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "../shared/data not present";
@@ -288,10 +289,24 @@ TEST(CleanMotion, ABlendFrozenInMidStepStandsInsteadOfGliding) {
   const pipeline::Outcome stood = pipeline::run_alignment(original, labels.control, o);
   const pipeline::Outcome slid = pipeline::run_alignment(original, labels.control, off);
   ASSERT_TRUE(stood.ok() && slid.ok());
-  std::cout << "[ figures  ] 002_03 x labels: foot skate " << slid.physical.foot_skate_ratio
-            << "x the original's with the glides as blended, " << stood.physical.foot_skate_ratio
-            << "x with them planted\n";
-  EXPECT_GT(slid.physical.foot_skate_ratio, 1.3);
+  // How far the root travels over the floor, skeleton heights a second. (The foot skate alone does
+  // not show the glide: the swing clearance lifts feet that move this fast to just above the
+  // contact band, so the frozen pose slides a few centimetres above the floor instead.)
+  auto travel = [&](const motion::Motion& m) {
+    const Eigen::Vector3d u = original.layout.up.vector();
+    double path = 0.0;
+    for (int f = 1; f < m.frames(); ++f) {
+      const Eigen::Vector3d d = m.translation(f, 0) - m.translation(f - 1, 0);
+      path += (d - d.dot(u) * u).norm();
+    }
+    return path / m.skeleton.rest_extent() / (static_cast<double>(m.frames() - 1) / m.fps);
+  };
+  std::cout << "[ figures  ] 002_03 x labels: the root travels " << travel(slid.output)
+            << " skeleton heights a second with the glides as blended, " << travel(stood.output)
+            << " with them planted (the original " << travel(original.motion) << "); foot skate "
+            << slid.physical.foot_skate_ratio << "x and " << stood.physical.foot_skate_ratio
+            << "x the original's\n";
+  EXPECT_LT(travel(stood.output), 0.5 * travel(slid.output));
   EXPECT_LE(stood.physical.foot_skate_ratio, 0.5);
   EXPECT_EQ(stood.physical.pops, 0);
   EXPECT_EQ(stood.physical.flips, 0);

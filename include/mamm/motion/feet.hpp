@@ -69,7 +69,9 @@ struct SwingClearance {
   /// min_speed[i + 1] (the last bin has no upper edge).
   std::vector<double> min_speed;
   /// Per bin: the 10th percentile of the heights above `floor` of the contact joints' frames whose
-  /// ground-plane speed lies in the bin, file units (never negative).
+  /// ground-plane speed lies in the bin, file units (never negative); from 0.6 skeleton heights a
+  /// second on at least 0.031 skeleton heights, just above ALGORITHM.md §7's 3 % contact band (a
+  /// foot that fast is swinging).
   std::vector<double> height;
   /// The lowest the clip's feet reach: the lowest height along up, over the clip's frames, of any
   /// leg's foot point (foot_joints and their end sites), file units; -infinity without feet. The
