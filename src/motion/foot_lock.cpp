@@ -534,6 +534,9 @@ void check_carry(const FootLockOptions& o, const char* who) {
   }
 }
 
+/// Whether the lock plants glides (GlideContacts needs the swing clearance's floor).
+bool plants_glides(const FootLockOptions& o) { return o.glide && !o.swing.empty(); }
+
 /// How fast RootCarrier's pace follows the feet: the weight of each carried frame in the running
 /// sums of the feet's and the input's step lengths. 0.3, measured on bench_clean_motion --quick
 /// (the bench's clean cases: 273 of 600 with the pace held at 1, 296 with this; a smoothed ratio
@@ -642,8 +645,8 @@ Eigen::MatrixXd GlideContacts::raise(const Motion& motion, const Eigen::MatrixXd
   const Vector3d upv = up_.vector();
   const Eigen::MatrixXd fk = forward_kinematics(motion);
   const double extent = motion.skeleton.rest_extent();
-  const double band = kGlideBand * extent;
-  const double slow = kGlideSpeed * extent / motion.fps;  // file units a frame
+  const double band = kContactBand * extent;
+  const double slow = kContactSpeed * extent / motion.fps;  // file units a frame
   std::vector<Vector3d> relative(static_cast<size_t>(nc));
   for (int f = 0; f < nf; ++f) {
     const Vector3d root = motion.translation(f, 0);
@@ -690,7 +693,7 @@ Motion foot_lock(const Motion& motion, const Feet& feet, const Eigen::MatrixXd& 
   // (options.carry_root), then the legs locked on it (the legs' IK changes rotations only, so
   // out's root stays the carried one throughout).
   const Eigen::MatrixXd contacts =
-      options.glide && !options.swing.empty()
+      plants_glides(options)
           ? GlideContacts(feet, up, options.swing.floor, options.blend_frames).raise(motion, votes)
           : votes;
   Motion out = options.carry_root ? RootCarrier(feet, up, options).carry(motion, contacts) : motion;
@@ -879,8 +882,7 @@ Motion FootLockStream::lock(const Motion& motion, const Eigen::MatrixXd& votes) 
   joints_ = motion.joints();
   if (nf == 0) return motion;
   // The glides planted and the root carried by the planted feet first, as foot_lock does.
-  const Eigen::MatrixXd contacts =
-      options_.glide && !options_.swing.empty() ? glide_.raise(motion, votes) : votes;
+  const Eigen::MatrixXd contacts = plants_glides(options_) ? glide_.raise(motion, votes) : votes;
   Motion out = options_.carry_root ? carrier_.carry(motion, contacts) : motion;
   const Vector3d upv = up_.vector();
   const int blend = options_.blend_frames;

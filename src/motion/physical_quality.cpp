@@ -194,7 +194,7 @@ PhysicalQuality physical_quality(const Motion& output, const Motion& original, c
     }
   }
   if (!contacts.empty()) {
-    const double max_height = floor_height(fk0, feet, up) + 0.03 * extent;
+    const double max_height = floor_height(fk0, feet, up) + kContactBand * extent;
     const Skate out = foot_skate(output, fk, contacts, up, max_height);
     const Skate orig = foot_skate(original, fk0, contacts, up, max_height, joined);
     q.foot_skate = out.speed / extent;

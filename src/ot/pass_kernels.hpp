@@ -1,8 +1,8 @@
 // Internal to ot/: the products of the factored pass (solve_factored.cpp) for one full block of
-// N plan rows, written as register-tiled loops on Eigen's packets (AVX2 + FMA on the presets'
-// builds, SSE or scalar elsewhere: the same code): z = A W_X with the pass's other terms
-// (form_z), and e U_X, e W_X^T and the block's small ones, U_Y[rows] B and W_Y[:, rows]
-// (T U_X)[rows] (product).
+// N plan rows, written as register-tiled loops on Eigen's packets (AVX-512 or AVX2 + FMA
+// on the presets' builds, SSE or scalar elsewhere: the same code): z = A W_X with the pass's other
+// terms (form_z), and e U_X, e W_X^T and the block's small ones, U_Y[rows] B and W_Y[:, rows] (T
+// U_X)[rows] (product).
 //
 // Why not Eigen's GEMM: the products are r_X = 16 deep (z = A W_X) or 16 wide (e U_X), shapes
 // where Eigen's general kernel spends a good part of its time packing both operands, zeroing

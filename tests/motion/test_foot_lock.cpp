@@ -1398,7 +1398,7 @@ TEST(GlideContacts, AFootThatRidesWithATravellingRootOnTheFloorIsPlanted) {
   int low = 0;
   for (size_t k = 0; k < joints.size(); ++k) {
     const bool in_band =
-        at(fk, 0, joints[k]).dot(g.up.vector()) - g.floor <= motion::kGlideBand * height;
+        at(fk, 0, joints[k]).dot(g.up.vector()) - g.floor <= motion::kContactBand * height;
     low += in_band ? 1 : 0;
     for (int f = 0; f < 20; ++f) {
       const double want = !in_band || f == 0 ? 0.0 : smooth(std::min(1.0, f / 4.0));

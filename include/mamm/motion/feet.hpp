@@ -45,6 +45,13 @@ Feet find_feet(const Skeleton& skeleton, const UpAxis& up);
 /// forward_kinematics(motion).
 double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& up);
 
+/// ALGORITHM.md §7's contact band: a contact joint at most this fraction of the skeleton height
+/// (rest_extent()) above the clip's floor is on it (detect_contacts, the foot skate, the glides).
+inline constexpr double kContactBand = 0.03;
+/// A contact joint on the floor slower than this many skeleton heights a second may be planted
+/// (detect_contacts; a foot still under a travelling root, GlideContacts).
+inline constexpr double kContactSpeed = 0.15;
+
 /// Per frame and contact joint (#frames by feet.contact_joints().size(), 1 = in contact, 0 = not):
 /// the joint is at most `height_tolerance` (a fraction of the skeleton height, rest_extent()) above
 /// `floor` (or anywhere below it) and moves on the ground plane slower than `speed_tolerance`
@@ -55,8 +62,9 @@ double floor_height(const Eigen::MatrixXd& fk, const Feet& feet, const UpAxis& u
 /// still frames up to 10 % of the height above the floor give its stance height (their 10th
 /// percentile), and the band of `height_tolerance` starts there.
 Eigen::MatrixXd detect_contacts(const Motion& motion, const Eigen::MatrixXd& fk, const Feet& feet,
-                                const UpAxis& up, double floor, double height_tolerance = 0.03,
-                                double speed_tolerance = 0.15);
+                                const UpAxis& up, double floor,
+                                double height_tolerance = kContactBand,
+                                double speed_tolerance = kContactSpeed);
 
 /// How high a clip keeps its moving feet above its floor, by speed. A blend of patches at different
 /// phases of a step flattens the swing: the blended foot passes lower, and faster, than the

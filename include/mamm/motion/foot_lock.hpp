@@ -68,19 +68,14 @@ struct FootLockOptions {
 /// floor with its feet held still under it, and the vote, split between the phases, calls no foot
 /// planted (CC 002_03, a run, aligned to labels: both feet in the floor band for 3 s at a time at
 /// 1.5 skeleton heights a second, votes 0.27-0.30). A person cannot travel without stepping, so a
-/// contact joint that stays in the floor band (within kGlideBand of the skeleton's rest extent of
+/// contact joint that stays in the floor band (within kContactBand of the skeleton's rest extent of
 /// `floor`) while its ground-plane step relative to the root is slower, and the root's own faster,
-/// than kGlideSpeed skeleton heights a second, for k frames in a row, gets the weight smoothstep(k
-/// / ramp) if its vote is lower, the run's k counted from 1 at its first frame: planted from the
-/// second frame of a glide at the default ramp (4), fully weighted from the fourth. The foot lock
-/// then holds the foot and RootCarrier stops the root with it. Causal (frame f from frames up to
-/// f), so foot_lock and FootLockStream, which keep one across chunks, give the same weights.
-/// GlideContacts' floor band, as a fraction of the skeleton's rest extent: ALGORITHM.md §7's
-/// contact band.
-inline constexpr double kGlideBand = 0.03;
-/// GlideContacts' speed bound, skeleton heights per second: detect_contacts' speed tolerance.
-inline constexpr double kGlideSpeed = 0.15;
-
+/// than kContactSpeed skeleton heights a second, for k frames in a row, gets the weight
+/// smoothstep(k / ramp) if its vote is lower, the run's k counted from 1 at its first frame:
+/// planted from the second frame of a glide at the default ramp (4), fully weighted from the
+/// fourth. The foot lock then holds the foot and RootCarrier stops the root with it. Causal (frame
+/// f from frames up to f), so foot_lock and FootLockStream, which keep one across chunks, give the
+/// same weights.
 class GlideContacts {
  public:
   /// floor: the clip's floor along up (file units); ramp >= 1 frames.
